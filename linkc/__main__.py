@@ -1,0 +1,5 @@
+"""``python -m linkc``."""
+
+from linkc.cli import main
+
+main()

@@ -1,0 +1,214 @@
+"""Numeric kinematic kernels of a compiled linkage (batched numpy, generated once).
+
+Coordinates ``x`` (shape (N, n)) are the joint variables of the spanning-tree pairs in
+definition order, followed by the implicit derived parameters. ``p`` (shape (P,)) are the
+simple parameter values. Link transforms ``T_ground_link`` have shape (N, L, 4, 4).
+
+Jacobians are analytic: the twist of each elementary tree motion, in the Ground frame, is
+``(v, w)`` with ``w`` the unit axis and ``v = p x w`` for a rotation through point ``p``,
+``(0, axis)`` for a translation. For a loop-closing pair with ``A = T_g_lower · M_lower`` and
+``B = T_g_upper · M_upper`` the relative marker pose is ``E = inv(A) · B`` and
+``dE/dx_k = s_k · inv(A) · hat(xi_k) · B`` with ``s_k = [k on upper path] - [k on lower path]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from linkc.compiler.joints import Motion, numeric_motion
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a tree step's transform: a constant matrix or an elementary motion.
+
+    A motion moves by ``sign * (x[coord] + offset)``; ``offset`` indexes the scalar
+    constants (``-1``: none). ``const`` indexes the matrix constants.
+    """
+
+    const: int = -1
+    motion: Motion | None = None
+    coord: int = -1
+    sign: float = 1.0
+    offset: int = -1
+
+
+@dataclass(frozen=True)
+class StepKernel:
+    parent: int
+    child: int
+    factors: tuple[Factor, ...]
+
+
+@dataclass(frozen=True)
+class ClosureRow:
+    """One scalar closure equation: entry ``E[i, j]`` of a loop's relative marker pose,
+    times ``scale`` (1/length scale for position entries), minus ``target``."""
+
+    i: int
+    j: int
+    scale: float = 1.0
+    target: float = 0.0
+
+
+@dataclass(frozen=True)
+class LoopKernel:
+    lower: int  # link index
+    upper: int
+    lower_marker: int  # matrix-constant index
+    upper_marker: int
+
+
+def rigid_inverse(t: np.ndarray) -> np.ndarray:
+    """Inverse of rigid transforms (…, 4, 4)."""
+    out = np.zeros_like(t)
+    rt = np.swapaxes(t[..., :3, :3], -1, -2)
+    out[..., :3, :3] = rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", rt, t[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def hat(twist: np.ndarray) -> np.ndarray:
+    """4x4 matrices of twists (…, 6) ordered (v, w)."""
+    v, w = twist[..., :3], twist[..., 3:]
+    out = np.zeros(twist.shape[:-1] + (4, 4))
+    out[..., 0, 1], out[..., 0, 2] = -w[..., 2], w[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = w[..., 2], -w[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -w[..., 1], w[..., 0]
+    out[..., :3, 3] = v
+    return out
+
+
+class Kernel:
+    """Forward kinematics, twists and loop-closure residuals/Jacobians of one linkage.
+
+    ``constants(p)`` evaluates the parameter-dependent matrices and scalar offsets once per
+    parameter vector (cached).
+    """
+
+    def __init__(
+        self,
+        n_links: int,
+        n_tree: int,
+        steps: tuple[StepKernel, ...],
+        loops: tuple[LoopKernel, ...],
+        constants_fn: Callable[[np.ndarray], tuple[list[np.ndarray], list[float]]],
+    ) -> None:
+        self.n_links = n_links
+        self.n_tree = n_tree
+        self.steps = steps
+        self.loops = loops
+        self._constants_fn = constants_fn
+        self._cache: dict[bytes, tuple[list[np.ndarray], np.ndarray]] = {}
+        # affects[k, L]: tree coordinate k moves link L
+        affects = np.zeros((n_tree, n_links), dtype=bool)
+        child_of: dict[int, list[int]] = {}
+        for s in steps:
+            child_of.setdefault(s.parent, []).append(s.child)
+        for s in steps:
+            coords = [f.coord for f in s.factors if f.motion is not None]
+            stack = [s.child]
+            while stack:
+                link = stack.pop()
+                affects[coords, link] = True
+                stack.extend(child_of.get(link, []))
+        self.affects = affects
+
+    def constants(self, p: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+        key = np.asarray(p, dtype=float).tobytes()
+        hit = self._cache.get(key)
+        if hit is None:
+            mats, scalars = self._constants_fn(np.asarray(p, dtype=float))
+            hit = ([np.asarray(m, dtype=float) for m in mats], np.asarray(scalars, dtype=float))
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = hit
+        return hit
+
+    def forward(
+        self, x: np.ndarray, p: np.ndarray, *, twists: bool = False
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Link transforms (N, L, 4, 4) and, if asked, tree-coordinate twists (N, n_tree, 6)."""
+        mats, scalars = self.constants(p)
+        n = x.shape[0]
+        t = np.empty((n, self.n_links, 4, 4))
+        t[:, 0] = np.eye(4)
+        xi = np.zeros((n, self.n_tree, 6)) if twists else None
+        for s in self.steps:
+            cur = t[:, s.parent]
+            for f in s.factors:
+                if f.motion is None:
+                    cur = cur @ mats[f.const]
+                    continue
+                value = x[:, f.coord]
+                if f.offset >= 0:
+                    value = value + scalars[f.offset]
+                if xi is not None:
+                    axis = cur[:, :3, f.motion.axis] * f.sign
+                    if f.motion.kind == "R":
+                        xi[:, f.coord, 3:] = axis
+                        xi[:, f.coord, :3] = np.cross(cur[:, :3, 3], axis)
+                    else:
+                        xi[:, f.coord, :3] = axis
+                cur = cur @ numeric_motion(f.motion, f.sign * value)
+            t[:, s.child] = cur
+        return t, xi
+
+    def loop_poses(self, t: np.ndarray, p: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per loop: (inv(A), B) with A, B the lower/upper joint-marker frames in Ground."""
+        mats, _ = self.constants(p)
+        out = []
+        for lp in self.loops:
+            a = t[:, lp.lower] @ mats[lp.lower_marker]
+            b = t[:, lp.upper] @ mats[lp.upper_marker]
+            out.append((rigid_inverse(a), b))
+        return out
+
+    def relative_poses(self, x: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
+        """Per loop: the relative marker pose E = inv(A) · B, (N, 4, 4)."""
+        t, _ = self.forward(x, p)
+        return [ia @ b for ia, b in self.loop_poses(t, p)]
+
+    def closure(
+        self,
+        x: np.ndarray,
+        p: np.ndarray,
+        rows: list[list[ClosureRow]],
+        *,
+        jacobian: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray | None, list[np.ndarray]]:
+        """Closure residuals (N, m) of the given rows per loop, their Jacobian
+        (N, m, n_tree) with respect to the tree coordinates, and the E matrices."""
+        t, xi = self.forward(x, p, twists=jacobian)
+        n = x.shape[0]
+        m = sum(len(r) for r in rows)
+        f = np.empty((n, m))
+        jac = np.zeros((n, m, self.n_tree)) if jacobian else None
+        es: list[np.ndarray] = []
+        r0 = 0
+        for li, ((ia, b), loop_rows) in enumerate(zip(self.loop_poses(t, p), rows, strict=True)):
+            e = ia @ b
+            es.append(e)
+            if not loop_rows:
+                continue
+            ii = np.array([r.i for r in loop_rows])
+            jj = np.array([r.j for r in loop_rows])
+            sc = np.array([r.scale for r in loop_rows])
+            tg = np.array([r.target for r in loop_rows])
+            f[:, r0 : r0 + len(loop_rows)] = (e[:, ii, jj] - tg) * sc
+            if jac is not None and xi is not None:
+                lp = self.loops[li]
+                sgn = self.affects[:, lp.upper].astype(float) - self.affects[:, lp.lower]
+                ks = np.nonzero(sgn)[0]
+                if ks.size:
+                    # dE_k = s_k inv(A) hat(xi_k) B  -> (N, K, 4, 4)
+                    d = ia[:, None] @ hat(xi[:, ks]) @ b[:, None]
+                    jac[:, r0 : r0 + len(loop_rows), ks] = (
+                        np.swapaxes(d[:, :, ii, jj], 1, 2) * sgn[ks] * sc[:, None]
+                    )
+            r0 += len(loop_rows)
+        return f, jac, es

@@ -1,0 +1,124 @@
+"""The resolved model: a document whose names are checked and whose expressions are sympy.
+
+This is the compiler's input (pipeline stage 3). It is produced by
+:func:`linkc.compiler.resolve.resolve` from a validated :class:`linkc.schema.Document`.
+
+Conventions
+-----------
+- Every symbol is made by :func:`linkc.expr.symbol` (``real=True``), so names compare equal.
+- Matrices are 4x4 ``sympy.ImmutableMatrix`` homogeneous transforms whose entries may
+  contain parameter symbols (never joint variables, except DH ``theta``/``d``).
+- Joint markers are given in the LLRF of their link (in-place pairs are converted to
+  markers by the resolver). ``T_lower_upper = M_lower · J(q) · inv(M_upper)``.
+- Values (``parameters``, ``drive``) are sympy expressions of numbers and parameters only;
+  angles in radians, lengths in model units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy
+
+from linkc.errors import Location
+
+#: canonical joint types and the number of joint variables each takes
+JOINT_FREEDOMS: dict[str, int] = {
+    "rotational": 1,
+    "translational": 1,
+    "cylindrical": 2,
+    "universal": 2,
+    "spherical": 3,
+    "planar": 3,
+    "fixed": 0,
+}
+JOINT_ALIASES: dict[str, str] = {"revolute": "rotational", "prismatic": "translational"}
+
+
+@dataclass(frozen=True)
+class DHParameters:
+    """Denavit-Hartenberg pair ``Rz(theta) Tz(d) Tx(a) Rx(alpha)`` from lower to upper LLRF.
+
+    ``theta`` (rotational pair) or ``d`` (translational pair) contains the joint variable
+    symbol, possibly plus a constant offset (``theta: q1 + pi/2``).
+    """
+
+    a: sympy.Expr
+    d: sympy.Expr
+    alpha: sympy.Expr
+    theta: sympy.Expr
+
+
+@dataclass(frozen=True)
+class ResolvedPair:
+    """One kinematic pair, in definition order."""
+
+    name: str
+    type: str  # canonical type, a key of JOINT_FREEDOMS
+    variables: tuple[str, ...]
+    lower: str  # lower link name
+    upper: str  # upper link name
+    lower_marker: sympy.ImmutableMatrix  # 4x4, joint marker in the lower link's LLRF
+    upper_marker: sympy.ImmutableMatrix  # 4x4, joint marker in the upper link's LLRF
+    dh: DHParameters | None = None  # set for DH pairs (markers are then identity)
+    limits: dict[str, tuple[sympy.Expr, sympy.Expr]] = field(default_factory=dict)
+    pose: dict[str, sympy.Expr] = field(default_factory=dict)  # JointPose offsets
+    loop_variables: tuple[str, ...] | None = None  # CandidateLoopVariables, in order
+    locking: bool = False
+    enforce_dof: tuple[int, int] | None = None  # (rotation, translation)
+    location: Location = Location()  # the pair's mapping in the source
+    #: locations of the pair's keys (``"type"``, ``"variables"``, ``"loop_variables"``, ...)
+    locations: dict[str, Location] = field(default_factory=dict)
+    #: instance prefix for attached pairs ("" for the model's own), for graph clusters
+    instance: str = ""
+
+
+@dataclass(frozen=True)
+class ImplicitBlock:
+    """Implicit derived parameters (DerivedParametersB): ``equations`` (each ``expr == 0``)
+    determine ``variables`` together with the loop-closure equations."""
+
+    variables: tuple[str, ...]
+    equations: tuple[sympy.Expr, ...]
+    location: Location = Location()
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """``expect:`` assertions, checked by ``linkc check`` after compiling."""
+
+    mobility: int | None = None
+    loops: int | None = None
+    driving_variables: tuple[str, ...] | None = None
+    location: Location = Location()
+    locations: dict[str, Location] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ResolvedModel:
+    """A model with checked names and parsed expressions, attachments inlined."""
+
+    name: str
+    path: str  # display path of the source file
+    ground: str
+    workbench: str
+    placement: sympy.ImmutableMatrix  # Ground -> Workbench, 4x4
+    length_unit: str  # e.g. "mm"; exporters scale to metres
+    parameters: dict[str, sympy.Expr]  # simple parameters, in file order
+    derived: dict[str, sympy.Expr]  # explicit derived parameters, in dependency order
+    implicit: tuple[ImplicitBlock, ...]
+    pairs: tuple[ResolvedPair, ...]
+    drive: dict[str, sympy.Expr]  # initial values of joint variables (assembly guess)
+    freeze: tuple[str, ...]
+    expect: Expectations | None
+    #: the validated document (pydantic), for geometry and motions consumers
+    document: Any = None
+    #: the loaded source (linkc.source.SourceDocument), for locating later errors
+    source: Any = None
+    #: location of each named entity: "parameters.l1", "pairs.3", "drive.theta1", ...
+    locations: dict[str, Location] = field(default_factory=dict)
+
+    def location_of(self, key: str) -> Location:
+        """Best known location for ``key`` (falls back to the file)."""
+        return self.locations.get(key, Location(self.path))

@@ -1,0 +1,1 @@
+"""Numeric analyses of compiled linkages: poses, motions, rates."""
