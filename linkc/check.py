@@ -1,0 +1,196 @@
+"""The library side of ``linkc check``: find model files, check each, format the results.
+
+``check_file`` runs load -> validate -> resolve and then an optional compile step (the
+compiler supplies it; it returns diagnostics such as failed ``expect:`` assertions).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from linkc.errors import Diagnostic, LinkcError, Location, UsageError
+
+#: the compile step: diagnostics for a resolved model (an empty list when it is fine)
+CompileStep = Callable[[Any], list[Diagnostic]]
+
+MODEL_SUFFIXES = (".yaml", ".yml", ".json")
+FORMATS = ("text", "json", "github")
+_LINKC_KEY = re.compile(r'^(?:linkc|"linkc"|\'linkc\')[ \t]*:|"linkc"\s*:', re.MULTILINE)
+_SKIP_DIRS = {".git", ".venv", "venv", "node_modules", "__pycache__", ".hypothesis"}
+
+
+@dataclass
+class FileResult:
+    """The outcome of checking one file."""
+
+    path: str
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True when no diagnostic is an error (warnings are fine)."""
+        return not any(d.severity == "error" for d in self.diagnostics)
+
+
+def default_compile_step() -> CompileStep | None:
+    """The compile step ``linkc check`` uses: compile, then evaluate ``expect:``."""
+    from linkc.compiler.expect import compile_and_check
+
+    return compile_and_check
+
+
+def looks_like_model(path: str) -> bool:
+    """True when the file at ``path`` has a top-level ``linkc:`` key (cheap text test)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            text = handle.read(4 * 1024 * 1024)
+    except OSError:
+        return False
+    return bool(_LINKC_KEY.search(text))
+
+
+def find_model_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
+    """Files to check: each named file, and every model file under each named folder.
+
+    Folders are searched recursively, in sorted order, for ``*.yaml``/``*.yml``/``*.json``
+    files with a top-level ``linkc:`` key; others are skipped. A path that does not exist
+    is a :class:`UsageError`.
+    """
+    found: list[str] = []
+    for raw in paths:
+        path = os.fspath(raw)
+        if os.path.isdir(path):
+            for root, dirs, files in os.walk(path):
+                dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS)
+                for name in sorted(files):
+                    full = os.path.join(root, name)
+                    if name.lower().endswith(MODEL_SUFFIXES) and looks_like_model(full):
+                        found.append(full)
+        elif os.path.exists(path):
+            found.append(path)
+        else:
+            raise UsageError(f"no such file or folder: '{path}'", Location(path))
+    return list(dict.fromkeys(found))
+
+
+def check_file(
+    path: str | os.PathLike[str], compile_step: CompileStep | None = None
+) -> list[Diagnostic]:
+    """Diagnostics of the model file at ``path`` (empty when it is valid)."""
+    from linkc.compiler.resolve import resolve
+    from linkc.schema import validate_document
+    from linkc.source import load_source
+
+    name = os.fspath(path)
+    try:
+        source = load_source(name)
+        if isinstance(source.data, dict) and "linkc" not in source.data:
+            return [Diagnostic("not a linkc model: no top-level 'linkc: 1' key",
+                               source.locate(()))]
+        model = resolve(validate_document(source), source)
+        if compile_step is not None:
+            return list(compile_step(model))
+    except LinkcError as error:
+        return list(error.diagnostics)
+    except RecursionError:
+        return [Diagnostic("model nested too deeply", Location(name))]
+    return []
+
+
+def check_paths(
+    paths: Sequence[str | os.PathLike[str]], compile_step: CompileStep | None = None
+) -> list[FileResult]:
+    """Check every model file found under ``paths`` (see :func:`find_model_files`)."""
+    return [FileResult(p, check_file(p, compile_step)) for p in find_model_files(paths)]
+
+
+def summary(results: Sequence[FileResult]) -> dict[str, int]:
+    """Counts: ``files``, ``invalid``, ``errors``, ``warnings``."""
+    diags = [d for r in results for d in r.diagnostics]
+    return {
+        "files": len(results),
+        "invalid": sum(not r.ok for r in results),
+        "errors": sum(d.severity == "error" for d in diags),
+        "warnings": sum(d.severity != "error" for d in diags),
+    }
+
+
+def summary_line(results: Sequence[FileResult]) -> str:
+    """``3 files checked, 1 with errors``."""
+    counts = summary(results)
+    files = counts["files"]
+    return f"{files} file{'' if files == 1 else 's'} checked, {counts['invalid']} with errors"
+
+
+def format_text(results: Sequence[FileResult]) -> tuple[str, str]:
+    """(diagnostic lines for stderr, summary line for stdout), each ending in a newline."""
+    lines = [str(d) for r in results for d in r.diagnostics]
+    return ("".join(line + "\n" for line in lines), summary_line(results) + "\n")
+
+
+def _diagnostic_json(diag: Diagnostic, path: str) -> dict[str, Any]:
+    loc = diag.location
+    return {
+        "file": loc.file or path,
+        "line": loc.line,
+        "column": loc.column,
+        "severity": diag.severity,
+        "message": diag.message,
+    }
+
+
+def format_json(results: Sequence[FileResult]) -> str:
+    """``{"files": [{"path", "ok", "diagnostics": [...]}], "summary": {...}}`` as text."""
+    payload = {
+        "files": [
+            {
+                "path": r.path,
+                "ok": r.ok,
+                "diagnostics": [_diagnostic_json(d, r.path) for d in r.diagnostics],
+            }
+            for r in results
+        ],
+        "summary": summary(results),
+    }
+    return json.dumps(payload, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+
+
+def _escape_data(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def _escape_property(text: str) -> str:
+    return _escape_data(text).replace(":", "%3A").replace(",", "%2C")
+
+
+def format_github(results: Sequence[FileResult]) -> str:
+    """GitHub Actions annotations (``::error file=..,line=..,col=..::message``) + summary."""
+    lines = []
+    for r in results:
+        for d in r.diagnostics:
+            level = "error" if d.severity == "error" else "warning"
+            props = [f"file={_escape_property(d.location.file or r.path)}"]
+            if d.location.line > 0:
+                props.append(f"line={d.location.line}")
+                if d.location.column > 0:
+                    props.append(f"col={d.location.column}")
+            lines.append(f"::{level} {','.join(props)}::{_escape_data(d.message)}")
+    lines.append(summary_line(results))
+    return "\n".join(lines) + "\n"
+
+
+def choose_format(requested: str | None, environ: dict[str, str] | None = None) -> str:
+    """The output format: ``requested``, else github under GitHub Actions, else text."""
+    env = os.environ if environ is None else environ
+    if requested is None:
+        return "github" if env.get("GITHUB_ACTIONS", "").lower() == "true" else "text"
+    if requested not in FORMATS:
+        raise UsageError(
+            f"unknown format '{requested}' (choose text, json or github)", Location("--format")
+        )
+    return requested

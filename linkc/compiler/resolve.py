@@ -1,0 +1,698 @@
+"""The resolver (pipeline stage 3): a validated document becomes a :class:`ResolvedModel`.
+
+Every expression is parsed with :mod:`linkc.expr`, joint markers become 4x4 sympy matrices
+(in each link's LLRF; in-place and DH pairs are converted), and the semantic checks run over
+the whole document. All problems are reported together in one :class:`SemanticError`
+(expression syntax errors included), each located at the offending node.
+
+Keys of ``ResolvedModel.locations`` are dotted document paths with 0-based list indices
+(``"pairs.3"`` is the fourth pair, ``"pairs.3.loop_variables"``, ``"parameters.l1"``,
+``"drive.theta1"``, ``"expect.mobility"``), plus ``"variables.<name>"`` for the place where
+each joint variable is declared.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import re
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import sympy
+
+from linkc import expr as lexpr
+from linkc.compiler import transforms
+from linkc.compiler.resolved import (
+    JOINT_ALIASES,
+    JOINT_FREEDOMS,
+    DHParameters,
+    Expectations,
+    ImplicitBlock,
+    ResolvedModel,
+    ResolvedPair,
+)
+from linkc.errors import Diagnostic, LinkcError, Location, SemanticError
+from linkc.schema.models import Document, LinkMarker, TransformStep
+
+DocPath = tuple[str | int, ...]
+
+#: name of the Ground -> Workbench pair that the compiler adds
+PLACEMENT_PAIR = "Base-0"
+#: the time symbol of time-driven drive: values (ReplaceDrivingVariables)
+TIME = "t"
+
+
+def _reserved_names() -> frozenset[str]:
+    """Function and constant names of the expression language (not usable as names)."""
+    return frozenset(lexpr.RESERVED_NAMES)
+
+
+def _dotted(path: DocPath) -> str:
+    return ".".join(str(p) for p in path)
+
+
+def _pair_default_name(kind: str, index: int) -> str:
+    """``RotationalJoint-4`` for the fourth pair (1-based, as in the manual)."""
+    return f"{kind.capitalize()}Joint-{index + 1}"
+
+
+class _Resolver:
+    """Collects diagnostics while building the resolved model."""
+
+    def __init__(self, doc: Document, source: Any, base_dir: Path) -> None:
+        self.doc = doc
+        self.source = source
+        self.base_dir = base_dir
+        self.diagnostics: list[Diagnostic] = []
+        self.locations: dict[str, Location] = {}
+        self.reserved = _reserved_names()
+        self.parameters: list[str] = list(doc.parameters)
+        self.derived: list[str] = list(doc.derived)
+        self.implicit_vars: list[str] = []
+        self.joint_vars: dict[str, int] = {}  # variable -> pair index
+        self.links: list[str] = [doc.ground, doc.workbench]
+        self.time_drive: dict[str, sympy.Expr] = {}
+
+    # -- locating and reporting --------------------------------------------------------------
+    def loc(self, path: DocPath) -> Location:
+        return self.source.locate(path)
+
+    def key_loc(self, path: DocPath) -> Location:
+        return self.source.locate_key(path)
+
+    def error(self, message: str, path: DocPath, *, key: bool = False) -> None:
+        where = self.key_loc(path) if key else self.loc(path)
+        self.diagnostics.append(Diagnostic(message, where))
+
+    def remember(self, path: DocPath, *, key: bool = False) -> Location:
+        where = self.key_loc(path) if key else self.loc(path)
+        self.locations[_dotted(path)] = where
+        return where
+
+    def _name_location(self, value: Any, path: DocPath, name: str) -> Location:
+        """The position of ``name`` inside the expression text at ``path`` (best effort)."""
+        where = self.loc(path)
+        if isinstance(value, str) and "\n" not in value:
+            found = re.search(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])", value)
+            if found:
+                return where.shifted(found.start())
+        return where
+
+    # -- expressions -------------------------------------------------------------------------
+    def expression(
+        self,
+        value: Any,
+        path: DocPath,
+        allowed: Iterable[str],
+        what: str,
+        *,
+        equation: bool = False,
+    ) -> sympy.Expr:
+        """Parse ``value`` at ``path``; report names outside ``allowed`` (``what`` says where)."""
+        where = self.loc(path)
+        try:
+            if equation:
+                parsed = lexpr.parse_equation(value, where)
+            elif isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
+                parsed = -lexpr.parse_expression(-value, where)
+            else:
+                parsed = lexpr.parse_expression(value, where)
+        except LinkcError as error:
+            self.diagnostics.extend(error.diagnostics)
+            return sympy.S.Zero
+        except (RecursionError, ValueError, ArithmeticError, TypeError) as error:
+            self.diagnostics.append(Diagnostic(f"cannot read expression: {error}", where))
+            return sympy.S.Zero
+        allowed_set = set(allowed)
+        for name in sorted(lexpr.free_names(parsed) - allowed_set):
+            self.diagnostics.append(
+                Diagnostic(self._unknown_name(name, allowed_set, what),
+                           self._name_location(value, path, name))
+            )
+        return parsed
+
+    def _unknown_name(self, name: str, allowed: set[str], what: str) -> str:
+        if name in self.joint_vars:
+            return f"joint variable {name!r} cannot be used in {what}"
+        if name in self.implicit_vars:
+            return f"implicit variable {name!r} cannot be used in {what}"
+        if name in self.derived and name not in allowed:
+            if what == "derived parameters":
+                return f"{name!r} is defined later in derived: (use only earlier derived names)"
+            return f"derived parameter {name!r} cannot be used in {what}"
+        if name in self.parameters and name not in allowed:
+            return f"parameter {name!r} cannot be used in {what}"
+        message = f"undefined name {name!r} in {what}"
+        match = difflib.get_close_matches(name, sorted(allowed), n=1)
+        if match:
+            message += f"; did you mean {match[0]!r}?"
+        return message
+
+    def constants(self) -> set[str]:
+        """Names usable in markers, limits, poses, geometry: parameters and derived."""
+        return set(self.parameters) | set(self.derived)
+
+    def transform(self, spec: Any, path: DocPath, allowed: set[str], what: str) -> Any:
+        """The 4x4 matrix of ``spec`` (identity when None); entries may use ``allowed``."""
+
+        def parse(value: Any, where: DocPath) -> sympy.Expr:
+            return self.expression(value, where, allowed, what)
+
+        if spec is None:
+            return transforms.identity()
+        steps = spec if isinstance(spec, list) else [spec]
+        for i, step in enumerate(steps):
+            self._check_step(step, (*path, i) if isinstance(spec, list) else path)
+        try:
+            return transforms.transform_matrix(spec, parse, path)
+        except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
+            self.error(f"cannot build the transform: {error}", path)
+            return transforms.identity()
+
+    def _check_step(self, step: TransformStep, path: DocPath) -> None:
+        def zero(vector: list[Any] | None) -> bool:
+            return vector is not None and all(
+                isinstance(v, int | float) and not isinstance(v, bool) and v == 0 for v in vector
+            )
+
+        if step.z is not None and zero(step.z):
+            self.error("the z direction must not be the zero vector", (*path, "z"))
+        if step.rotate is not None and not isinstance(step.rotate.axis, str):
+            if zero(step.rotate.axis):
+                self.error("the rotation axis must not be the zero vector",
+                           (*path, "rotate", "axis"))
+        if step.matrix is not None:
+            last = step.matrix[3]
+            if any(isinstance(v, int | float) and v != want
+                   for v, want in zip(last, (0, 0, 0, 1), strict=True)):
+                self.error("the last row of a homogeneous matrix must be [0, 0, 0, 1]",
+                           (*path, "matrix", 3))
+
+    # -- names -------------------------------------------------------------------------------
+    def check_name(self, name: str, path: DocPath, kind: str) -> bool:
+        if name in self.reserved:
+            self.error(f"{name!r} is a reserved name (a function or constant); rename the {kind}",
+                       path)
+            return False
+        return True
+
+    def declare_names(self) -> None:
+        doc = self.doc
+        for name in doc.parameters:
+            self.check_name(name, ("parameters", name), "parameter")
+            self.remember(("parameters", name), key=True)
+        for name in doc.derived:
+            self.remember(("derived", name), key=True)
+            if name in doc.parameters:
+                self.error(f"derived parameter {name!r} is already a simple parameter",
+                           ("derived", name), key=True)
+            else:
+                self.check_name(name, ("derived", name), "derived parameter")
+        for b, block in enumerate(doc.implicit):
+            self.remember(("implicit", b))
+            for v, name in enumerate(block.variables):
+                path: DocPath = ("implicit", b, "variables", v)
+                if name in doc.parameters or name in doc.derived:
+                    self.error(f"implicit variable {name!r} is already a parameter", path)
+                elif name in self.implicit_vars:
+                    self.error(f"implicit variable {name!r} is defined twice", path)
+                elif self.check_name(name, path, "variable"):
+                    self.implicit_vars.append(name)
+        for p, pair in enumerate(doc.pairs):
+            for v, name in enumerate(pair.variables):
+                path = ("pairs", p, "variables", v)
+                if name in self.joint_vars:
+                    first = self.joint_vars[name]
+                    self.error(f"joint variable {name!r} is defined twice (first in pair {first})",
+                               path)
+                elif name in doc.parameters or name in doc.derived:
+                    self.error(f"joint variable {name!r} clashes with a parameter of that name",
+                               path)
+                elif name in self.implicit_vars:
+                    self.error(f"joint variable {name!r} clashes with an implicit variable", path)
+                elif self.check_name(name, path, "variable"):
+                    self.joint_vars[name] = p
+                    self.locations[f"variables.{name}"] = self.loc(path)
+            for side in ("lower", "upper"):
+                end = getattr(pair, side)
+                link = end.link if isinstance(end, LinkMarker) else end
+                if link not in self.links:
+                    self.links.append(link)
+
+    # -- sections ----------------------------------------------------------------------------
+    def resolve_parameters(self) -> tuple[dict[str, sympy.Expr], dict[str, sympy.Expr]]:
+        params: dict[str, sympy.Expr] = {}
+        for name, value in self.doc.parameters.items():
+            params[name] = self.expression(
+                value, ("parameters", name), set(), "simple parameters (constants only; "
+                "use derived: for expressions of parameters)"
+            )
+        derived: dict[str, sympy.Expr] = {}
+        earlier = set(self.parameters)
+        for name, value in self.doc.derived.items():
+            derived[name] = self.expression(value, ("derived", name), earlier,
+                                            "derived parameters")
+            earlier.add(name)
+        return params, derived
+
+    def resolve_implicit(self) -> tuple[ImplicitBlock, ...]:
+        allowed = self.constants() | set(self.implicit_vars) | set(self.joint_vars)
+        blocks = []
+        for b, block in enumerate(self.doc.implicit):
+            equations = tuple(
+                self.expression(eq, ("implicit", b, "equations", e), allowed,
+                                "implicit equations", equation=True)
+                for e, eq in enumerate(block.equations)
+            )
+            blocks.append(ImplicitBlock(tuple(block.variables), equations,
+                                        self.loc(("implicit", b))))
+        return tuple(blocks)
+
+    def resolve_pairs(self) -> tuple[ResolvedPair, ...]:
+        out: list[ResolvedPair] = []
+        names: dict[str, int] = {}
+        for p, pair in enumerate(self.doc.pairs):
+            resolved = self.resolve_pair(p, pair)
+            if resolved.name == PLACEMENT_PAIR:
+                self.error(f"the pair name {PLACEMENT_PAIR!r} is reserved for the placement",
+                           ("pairs", p, "name"))
+            elif resolved.name in names:
+                self.error(f"pair name {resolved.name!r} is used twice (first by pair "
+                           f"{names[resolved.name]})", ("pairs", p, "name"))
+            else:
+                names[resolved.name] = p
+            out.append(resolved)
+        return tuple(out)
+
+    def resolve_pair(self, p: int, pair: Any) -> ResolvedPair:
+        base: DocPath = ("pairs", p)
+        kind = JOINT_ALIASES.get(pair.type, pair.type)
+        name = pair.name or _pair_default_name(kind, p)
+        pair_loc = self.remember(base)
+        keys = ("type", "name", "variables", "lower", "upper", "in_place", "dh", "limits",
+                "pose", "loop_variables", "locking", "enforce_dof")
+        locations = {}
+        data = self.source.data["pairs"][p]
+        for key in keys:
+            if key in data:
+                locations[key] = self.remember((*base, key))
+        variables = tuple(pair.variables)
+        freedoms = JOINT_FREEDOMS[kind]
+        if len(variables) != freedoms:
+            where: DocPath = (*base, "variables") if "variables" in data else (*base, "type")
+            self.error(f"a {kind} pair takes {freedoms} joint variable"
+                       f"{'' if freedoms == 1 else 's'}, got {len(variables)}", where)
+        lower, upper = (self._link_of(pair.lower), self._link_of(pair.upper))
+        if lower == upper:
+            self.error(f"the two links of a pair must differ (both are {lower!r})",
+                       (*base, "upper"))
+        constants = self.constants()
+        what = "joint markers (only parameters and derived names)"
+        lower_marker = upper_marker = transforms.identity()
+        dh = None
+        if pair.dh is not None and pair.in_place is not None:
+            self.error("a pair takes either dh or in_place, not both", (*base, "dh"), key=True)
+        if pair.in_place is not None or pair.dh is not None:
+            form = "in_place" if pair.in_place is not None else "dh"
+            for side in ("lower", "upper"):
+                if isinstance(getattr(pair, side), LinkMarker):
+                    self.error(f"with {form}, {side!r} must be a plain link name (no marker)",
+                               (*base, side))
+        if pair.dh is not None:
+            dh = self._resolve_dh(base, kind, pair, variables, constants)
+        elif pair.in_place is not None:
+            path = (*base, "in_place")
+            frame_l = self.transform(pair.in_place.lower_frame, (*path, "lower_frame"),
+                                     constants, what)
+            frame_u = self.transform(pair.in_place.upper_frame, (*path, "upper_frame"),
+                                     constants, what)
+            joint = self.transform(pair.in_place.joint, (*path, "joint"), constants, what)
+            lower_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_l) * joint)
+            upper_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_u) * joint)
+        else:
+            lower_marker = self._marker(pair.lower, (*base, "lower"), constants, what)
+            upper_marker = self._marker(pair.upper, (*base, "upper"), constants, what)
+        limits = self._resolve_limits(base, pair, variables, constants)
+        pose = {}
+        for var, value in pair.pose.items():
+            if self._own_variable(var, variables, (*base, "pose", var)):
+                pose[var] = self.expression(value, (*base, "pose", var), constants, "joint poses")
+        loop_variables = None
+        if pair.loop_variables is not None:
+            seen: set[str] = set()
+            for i, var in enumerate(pair.loop_variables):
+                path = (*base, "loop_variables", i)
+                if var in seen:
+                    self.error(f"loop variable {var!r} is listed twice", path)
+                elif var not in self.joint_vars:
+                    self.error(self._not_a_variable(var, "loop variable"), path)
+                seen.add(var)
+            loop_variables = tuple(pair.loop_variables)
+        enforce = None
+        if pair.enforce_dof is not None:
+            enforce = (pair.enforce_dof.rotation, pair.enforce_dof.translation)
+        return ResolvedPair(
+            name=name, type=kind, variables=variables, lower=lower, upper=upper,
+            lower_marker=lower_marker, upper_marker=upper_marker, dh=dh, limits=limits,
+            pose=pose, loop_variables=loop_variables, locking=pair.locking,
+            enforce_dof=enforce, location=pair_loc, locations=locations,
+        )
+
+    @staticmethod
+    def _link_of(end: Any) -> str:
+        return end.link if isinstance(end, LinkMarker) else end
+
+    def _marker(self, end: Any, path: DocPath, constants: set[str], what: str) -> Any:
+        if isinstance(end, LinkMarker):
+            return self.transform(end.marker, (*path, "marker"), constants, what)
+        return transforms.identity()
+
+    def _resolve_dh(
+        self, base: DocPath, kind: str, pair: Any, variables: tuple[str, ...],
+        constants: set[str],
+    ) -> DHParameters | None:
+        path = (*base, "dh")
+        if kind not in ("rotational", "translational"):
+            self.error(f"dh takes a rotational or translational pair, not {kind}", path, key=True)
+            return None
+        var = variables[0] if len(variables) == 1 else None
+        moving = "theta" if kind == "rotational" else "d"
+        values: dict[str, sympy.Expr] = {}
+        for key in ("a", "d", "alpha", "theta"):
+            given = getattr(pair.dh, key)
+            if given is None:
+                if key == moving and var is not None:
+                    values[key] = lexpr.symbol(var)
+                else:
+                    values[key] = sympy.S.Zero
+                continue
+            allowed = constants | ({var} if key == moving and var else set())
+            what = f"dh {key}" + (" (parameters, derived names and the joint variable)"
+                                  if key == moving else " (parameters and derived names)")
+            values[key] = self.expression(given, (*path, key), allowed, what)
+            if key == moving and var is not None and var not in lexpr.free_names(values[key]):
+                self.error(f"dh {key} of a {kind} pair must contain its joint variable {var!r}",
+                           (*path, key))
+        return DHParameters(values["a"], values["d"], values["alpha"], values["theta"])
+
+    def _own_variable(self, var: str, variables: tuple[str, ...], path: DocPath) -> bool:
+        if var in variables:
+            return True
+        if var in self.joint_vars:
+            self.error(f"{var!r} is not a variable of this pair (its variables: "
+                       f"{', '.join(variables) or 'none'})", path, key=True)
+        else:
+            self.error(self._not_a_variable(var, "variable"), path, key=True)
+        return False
+
+    def _not_a_variable(self, var: str, what: str) -> str:
+        message = f"{what} {var!r} is not a joint variable"
+        match = difflib.get_close_matches(var, sorted(self.joint_vars), n=1)
+        return message + (f"; did you mean {match[0]!r}?" if match else "")
+
+    def _resolve_limits(
+        self, base: DocPath, pair: Any, variables: tuple[str, ...], constants: set[str]
+    ) -> dict[str, tuple[sympy.Expr, sympy.Expr]]:
+        limits = {}
+        for var, (low, high) in pair.limits.items():
+            path = (*base, "limits", var)
+            if not self._own_variable(var, variables, path):
+                continue
+            lo = self.expression(low, (*path, 0), constants, "joint limits")
+            hi = self.expression(high, (*path, 1), constants, "joint limits")
+            if lo.is_number and hi.is_number and lo.is_real and hi.is_real and bool(lo > hi):
+                self.error(f"limits of {var!r}: min is larger than max", path)
+            limits[var] = (lo, hi)
+        return limits
+
+    def resolve_drive(self) -> dict[str, sympy.Expr]:
+        drive = {}
+        time_ok = self.time_available()
+        allowed = set(self.parameters) | ({TIME} if time_ok else set())
+        what = "drive values (only simple parameters)"
+        for var, value in self.doc.drive.items():
+            path: DocPath = ("drive", var)
+            self.remember(path, key=True)
+            if var not in self.joint_vars:
+                self.error(self._not_a_variable(var, "drive:"), path, key=True)
+                continue
+            parsed = self.expression(value, path, allowed, what)
+            if time_ok and TIME in lexpr.free_names(parsed):
+                self.time_drive[var] = parsed
+                parsed = parsed.xreplace({lexpr.symbol(TIME): sympy.S.Zero})
+            drive[var] = parsed
+        return drive
+
+    def time_available(self) -> bool:
+        """``t`` means the time unless the model names something ``t``."""
+        return TIME not in (set(self.parameters) | set(self.derived) | set(self.joint_vars)
+                            | set(self.implicit_vars))
+
+    def resolve_rates(self) -> dict[str, sympy.Expr]:
+        """``rates:``: driving velocities of joint variables (expressions of parameters)."""
+        rates = {}
+        allowed = self.constants()
+        for var, value in self.doc.rates.items():
+            path: DocPath = ("rates", var)
+            self.remember(path, key=True)
+            if var not in self.joint_vars:
+                self.error(self._not_a_variable(var, "rates:"), path, key=True)
+                continue
+            if var in self.time_drive:
+                self.error(f"{var!r} is driven by a function of the time t in drive:; its rate "
+                           "is that function's derivative", path, key=True)
+                continue
+            rates[var] = self.expression(value, path, allowed,
+                                         "rates (only parameters and derived names)")
+        return rates
+
+    def resolve_freeze(self) -> tuple[str, ...]:
+        seen: set[str] = set()
+        for i, var in enumerate(self.doc.freeze):
+            path: DocPath = ("freeze", i)
+            self.remember(path)
+            if var in seen:
+                self.error(f"{var!r} is frozen twice", path)
+            elif var not in self.joint_vars:
+                self.error(self._not_a_variable(var, "freeze:"), path)
+            seen.add(var)
+        return tuple(self.doc.freeze)
+
+    def check_workbench(self) -> None:
+        doc = self.doc
+        if doc.ground == doc.workbench:
+            self.error(f"ground and workbench must be different links (both {doc.ground!r})",
+                       ("workbench",))
+        used = any(
+            doc.workbench in (self._link_of(p.lower), self._link_of(p.upper)) for p in doc.pairs
+        ) or any(a.base_link in (None, doc.workbench) for a in doc.attach)
+        if not used:
+            data = self.source.data
+            path: DocPath = ("workbench",) if "workbench" in data else (
+                ("pairs",) if "pairs" in data else ())
+            self.error(f"the workbench {doc.workbench!r} is used by no pair and no attachment",
+                       path, key=bool(path))
+
+    def check_geometry(self) -> None:
+        constants = self.constants()
+        what = "geometry (only parameters and derived names)"
+        for link, items in self.doc.geometry.items():
+            self.remember(("geometry", link), key=True)
+            if link not in self.links:
+                match = difflib.get_close_matches(link, self.links, n=1)
+                hint = f"; did you mean {match[0]!r}?" if match else ""
+                self.error(f"geometry for unknown link {link!r}{hint}", ("geometry", link),
+                           key=True)
+            for i, item in enumerate(items):
+                path: DocPath = ("geometry", link, i)
+                self._check_item(item, path, constants, what)
+
+    def _check_item(self, item: Any, path: DocPath, constants: set[str], what: str) -> None:
+        def ex(value: Any, where: DocPath) -> None:
+            self.expression(value, where, constants, what)
+
+        def vec(values: list[Any], where: DocPath) -> None:
+            for k, v in enumerate(values):
+                ex(v, (*where, k))
+
+        prim = item.primitive
+        shape = getattr(item, prim)
+        base = (*path, prim)
+        if prim == "mesh":
+            self._check_mesh(shape, base)
+        elif prim in ("polygon", "polyline"):
+            for k, point in enumerate(shape.points):
+                vec(point, (*base, "points", k))
+        elif prim == "box":
+            vec(shape.size, (*base, "size"))
+        else:
+            for key, value in shape:
+                ex(value, (*base, key))
+        if item.transform is not None:
+            self.transform(item.transform, (*path, "transform"), constants, what)
+        if item.scale is not None:
+            if isinstance(item.scale, list):
+                vec(item.scale, (*path, "scale"))
+            else:
+                ex(item.scale, (*path, "scale"))
+
+    def _check_mesh(self, mesh: str, path: DocPath) -> None:
+        if os.path.isabs(mesh) or mesh.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", mesh):
+            self.error("mesh paths must be relative to the model file", path)
+            return
+        base = self.base_dir.resolve()
+        target = (base / mesh).resolve()
+        if target != base and base not in target.parents:
+            self.error(f"mesh path {mesh!r} leaves the model's folder", path)
+        elif not target.is_file():
+            self.error(f"mesh file {mesh!r} does not exist (relative to {str(base)!r})", path)
+
+    def check_motions(self) -> None:
+        params = set(self.parameters)
+        for name, motion in self.doc.motions.items():
+            base: DocPath = ("motions", name)
+            self.remember(base, key=True)
+            for k, frame in enumerate(motion.keyframes):
+                for var, value in frame.items():
+                    path = (*base, "keyframes", k, var)
+                    if var not in self.joint_vars:
+                        self.error(self._not_a_variable(var, "keyframe variable"), path, key=True)
+                    else:
+                        self.expression(value, path, params,
+                                        "keyframe values (only simple parameters)")
+            segments = len(motion.keyframes) - 1
+            if isinstance(motion.resolution, list) and len(motion.resolution) != segments:
+                self.error(f"resolution lists {len(motion.resolution)} counts for {segments}"
+                           f" keyframe segment{'' if segments == 1 else 's'}",
+                           (*base, "resolution"))
+            for t, trace in enumerate(motion.trace):
+                if trace.link not in self.links:
+                    self.error(f"trace of unknown link {trace.link!r}",
+                               (*base, "trace", t, "link"))
+                for k, v in enumerate(trace.point):
+                    self.expression(v, (*base, "trace", t, "point", k), self.constants(),
+                                    "trace points")
+            if motion.cycle_time is not None:
+                ct = self.expression(motion.cycle_time, (*base, "cycle_time"), params,
+                                     "cycle_time")
+                if ct.is_number and ct.is_real and bool(ct <= 0):
+                    self.error("cycle_time must be positive (seconds)", (*base, "cycle_time"))
+
+    def declare_common_variables(self) -> None:
+        """Common names of attachments that are not parameters here are joint variables
+        brought by the attachment (drive:, motions: and expect: may name them)."""
+        for attachment in self.doc.attach:
+            for name in attachment.common:
+                if name not in self.parameters and name not in self.derived and \
+                        name not in self.implicit_vars:
+                    self.joint_vars.setdefault(name, -1)
+
+    def check_attach(self) -> None:
+        for i, attachment in enumerate(self.doc.attach):
+            self.remember(("attach", i))
+            if attachment.placement is not None:
+                steps = attachment.placement
+                for k, step in enumerate(steps if isinstance(steps, list) else [steps]):
+                    self._check_step(step, ("attach", i, "placement", k)
+                                     if isinstance(steps, list) else ("attach", i, "placement"))
+
+    def resolve_expect(self) -> Expectations | None:
+        expect = self.doc.expect
+        if expect is None:
+            return None
+        where = self.remember(("expect",))
+        locations = {}
+        data = self.source.data.get("expect", {})
+        for key in ("mobility", "loops", "driving_variables"):
+            if key in data:
+                locations[key] = self.remember(("expect", key))
+        if expect.driving_variables is not None:
+            for i, var in enumerate(expect.driving_variables):
+                if var not in self.joint_vars:
+                    self.error(self._not_a_variable(var, "expected driving variable"),
+                               ("expect", "driving_variables", i))
+        return Expectations(
+            mobility=expect.mobility,
+            loops=expect.loops,
+            driving_variables=(tuple(expect.driving_variables)
+                               if expect.driving_variables is not None else None),
+            location=where,
+            locations=locations,
+        )
+
+
+def _base_dir(source: Any) -> Path:
+    path = Path(str(source.path))
+    if path.is_file():
+        return path.parent
+    return Path.cwd()
+
+
+def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None,
+            attach_stack: tuple[str, ...] = ()) -> ResolvedModel:
+    """Resolve a validated ``doc`` loaded from ``source`` (a ``linkc.source.SourceDocument``).
+
+    ``base_dir`` is the folder that mesh paths and attached models are relative to (default:
+    the model file's folder); ``attach:`` entries are inlined (:mod:`linkc.compiler.attach`;
+    ``attach_stack``: the files attaching this one, for cycle detection). Raises
+    :class:`SemanticError` with every problem found.
+    """
+    r = _Resolver(doc, source, Path(base_dir) if base_dir is not None else _base_dir(source))
+    r.remember(("name",))
+    r.declare_names()
+    r.declare_common_variables()
+    params, derived = r.resolve_parameters()
+    placement = r.transform(doc.placement, ("placement",), r.constants(),
+                            "the placement (only parameters and derived names)")
+    if doc.placement is not None:
+        r.remember(("placement",))
+    implicit = r.resolve_implicit()
+    pairs = r.resolve_pairs()
+    drive = r.resolve_drive()
+    freeze = r.resolve_freeze()
+    rates = r.resolve_rates()
+    r.check_workbench()
+    r.check_geometry()
+    r.check_motions()
+    r.check_attach()
+    expect = r.resolve_expect()
+    if r.diagnostics:
+        unique = list(dict.fromkeys(r.diagnostics))
+        unique.sort(key=lambda d: (d.location.line, d.location.column))
+        raise SemanticError(diagnostics=unique)
+    model = ResolvedModel(
+        name=doc.name,
+        path=str(source.path),
+        ground=doc.ground,
+        workbench=doc.workbench,
+        placement=placement,
+        length_unit=doc.units.length,
+        parameters=params,
+        derived=derived,
+        implicit=implicit,
+        pairs=pairs,
+        drive=drive,
+        freeze=freeze,
+        expect=expect,
+        document=doc,
+        source=source,
+        locations=r.locations,
+        rates=rates,
+        time_drive=dict(r.time_drive),
+    )
+    if not doc.attach:
+        return model
+    from linkc.compiler.attach import inline_attachments
+
+    return inline_attachments(model, r.base_dir, attach_stack)
+
+
+def load_model(path: str | os.PathLike[str]) -> ResolvedModel:
+    """Load, validate and resolve the model file at ``path``."""
+    from linkc.schema import validate_document
+    from linkc.source import load_source
+
+    source = load_source(path)
+    return resolve(validate_document(source), source)

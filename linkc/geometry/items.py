@@ -1,0 +1,259 @@
+"""Geometry items of a link (plain dicts as in the YAML) resolved into exporter shapes."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from linkc.errors import Location, SchemaError, SemanticError, SourceError
+from linkc.export.scene import Shape
+from linkc.geometry import primitives
+from linkc.geometry.colors import parse_color
+from linkc.geometry.numbers import (
+    evaluate_number,
+    evaluate_points,
+    evaluate_transform,
+    evaluate_vector,
+)
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import trimesh
+    from numpy import ndarray
+
+PRIMITIVE_KEYS = (
+    "link_shape",
+    "box",
+    "cylinder",
+    "sphere",
+    "polygon",
+    "polyline",
+    "mesh",
+    "marker",
+)
+OPTION_KEYS = ("transform", "scale", "color", "opacity")
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
+MAX_MESH_BYTES = 256 * 1024 * 1024
+
+DEFAULT_SURFACE_COLOR = (0.8, 0.8, 0.8)
+DEFAULT_LINE_COLOR = (0.0, 0.0, 0.0)
+DEFAULT_TEXT_COLOR = (0.0, 0.0, 0.0)
+
+Values = Mapping[str, float]
+
+
+def marker_shape(size: float, transform: ndarray | None = None) -> Shape:
+    """An x/y/z axis triad (drawn red, green, blue) of axis length ``size``.
+
+    ``transform`` (4x4, in the LLRF) places the triad; ``size`` <= 0 means automatic.
+    """
+    import numpy as np
+
+    s = size if size > 0 else 1.0
+    local = np.array([[0, 0, 0, 1], [s, 0, 0, 1], [0, s, 0, 1], [0, 0, s, 1]], dtype=float)
+    if transform is not None:
+        local = local @ np.asarray(transform, dtype=float).T
+    return Shape(kind="marker", points=local[:, :3].copy(), size=float(size))
+
+
+def default_shapes(link_name: str) -> tuple[Shape, ...]:
+    """The default visual of a link without geometry: its name as text (used by VRML)
+    and a small axis triad (used by glTF), both of automatic size at the LLRF origin."""
+    import numpy as np
+
+    text = Shape(
+        kind="text",
+        points=np.zeros((1, 3)),
+        text=link_name,
+        color=DEFAULT_TEXT_COLOR,
+        size=0.0,
+    )
+    return (text, marker_shape(0.0))
+
+
+def build_shapes(
+    items: list[dict[str, Any]],
+    values: Values,
+    base_dir: Path,
+    location_of: Callable[[int], Location] | None = None,
+) -> tuple[Shape, ...]:
+    """Resolve the geometry items of one link into shapes in its LLRF.
+
+    ``values`` gives the numbers of parameters used in expressions; ``base_dir`` is the
+    folder of the model file (mesh paths are relative to it); ``location_of(i)`` locates
+    item ``i`` for error messages.
+    """
+    if not isinstance(items, list | tuple):
+        where = location_of(0) if location_of else Location()
+        raise SchemaError("geometry must be a list of items", where)
+    shapes = []
+    for index, item in enumerate(items):
+        location = location_of(index) if location_of else Location()
+        shapes.append(build_shape(item, values, base_dir, location))
+    return tuple(shapes)
+
+
+def build_shape(item: Any, values: Values, base_dir: Path, location: Location) -> Shape:
+    """Resolve one geometry item (exactly one primitive key plus options) into a shape."""
+
+    if not isinstance(item, Mapping):
+        raise SchemaError(f"a geometry item must be a mapping, got {item!r}", location)
+    keys = [str(k) for k in item]
+    unknown = [k for k in keys if k not in PRIMITIVE_KEYS and k not in OPTION_KEYS]
+    if unknown:
+        raise SchemaError(
+            f"unknown geometry key {unknown[0]!r} (expected one of "
+            f"{', '.join(PRIMITIVE_KEYS)} with {', '.join(OPTION_KEYS)})",
+            location,
+        )
+    kinds = [k for k in keys if k in PRIMITIVE_KEYS]
+    if len(kinds) != 1:
+        found = ", ".join(kinds) if kinds else "none"
+        raise SchemaError(
+            f"a geometry item needs exactly one primitive ({', '.join(PRIMITIVE_KEYS)}); "
+            f"found {found}",
+            location,
+        )
+    kind = kinds[0]
+    placement = evaluate_transform(item.get("transform", []), values, location)
+    placement = placement @ _scale_matrix(item.get("scale", 1), values, location)
+    opacity = 1.0
+    if "opacity" in item:
+        opacity = evaluate_number(item["opacity"], values, location, "opacity")
+        if not 0.0 <= opacity <= 1.0:
+            raise SemanticError(f"opacity must lie in 0..1, got {opacity:g}", location)
+    line_like = kind in ("polyline", "marker")
+    default = DEFAULT_LINE_COLOR if line_like else DEFAULT_SURFACE_COLOR
+    color = parse_color(item["color"], values, location) if "color" in item else default
+    spec = item[kind]
+
+    if kind == "marker":
+        size = _sized(spec, ("size",), values, location, kind)["size"]
+        return marker_shape(size, placement)
+    if kind == "polyline":
+        points = _points_of(spec, values, location, kind, 2)
+        return Shape(
+            kind="polyline", points=_apply(placement, points), color=color, opacity=opacity
+        )
+    mesh = _mesh_of(kind, spec, values, base_dir, location)
+    mesh.apply_transform(placement)  # trimesh re-orients the faces of a mirror
+    return Shape(kind="mesh", mesh=mesh, color=color, opacity=opacity)
+
+
+def _mesh_of(
+    kind: str, spec: Any, values: Values, base_dir: Path, location: Location
+) -> trimesh.Trimesh:
+    if kind == "link_shape":
+        p = _sized(spec, ("length", "r1", "r2", "width"), values, location, kind,
+                   zero_ok=("length",))
+        return primitives.link_shape(p["length"], p["r1"], p["r2"], p["width"])
+    if kind == "box":
+        p = _fields(spec, ("size",), location, kind)
+        size = evaluate_vector(p["size"], values, location, "box size")
+        if min(size) <= 0:
+            raise SemanticError(f"box size must be positive, got {size}", location)
+        return primitives.box((size[0], size[1], size[2]))
+    if kind == "cylinder":
+        p = _sized(spec, ("radius", "height"), values, location, kind)
+        return primitives.cylinder(p["radius"], p["height"])
+    if kind == "sphere":
+        p = _sized(spec, ("radius",), values, location, kind)
+        return primitives.sphere(p["radius"])
+    if kind == "polygon":
+        points = _points_of(spec, values, location, kind, 3)
+        mesh = primitives.polygon(points)
+        if mesh is None:
+            raise SemanticError("polygon has no area (its points are collinear)", location)
+        return mesh
+    return load_mesh(spec, base_dir, location)
+
+
+def load_mesh(spec: Any, base_dir: Path, location: Location) -> trimesh.Trimesh:
+    """Load an STL/OBJ/PLY/GLB file (path relative to ``base_dir``) as one mesh."""
+    import numpy as np
+    import trimesh
+
+    if not isinstance(spec, str) or not spec.strip():
+        raise SchemaError(f"mesh must be a file path, got {spec!r}", location)
+    path = (Path(base_dir) / spec).resolve()
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise SchemaError(
+            f"mesh {spec!r}: unsupported file type (use {', '.join(MESH_SUFFIXES)})", location
+        )
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise SourceError(f"mesh {spec!r}: cannot read {path}: {exc.strerror}", location) from exc
+    if size > MAX_MESH_BYTES:
+        raise SourceError(f"mesh {spec!r} is larger than {MAX_MESH_BYTES} bytes", location)
+    try:
+        loaded = trimesh.load(str(path), force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for bad files
+        raise SourceError(f"mesh {spec!r}: cannot load {path.name}: {exc}", location) from exc
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise SourceError(f"mesh {spec!r} contains no triangles", location)
+    if not np.all(np.isfinite(loaded.vertices)):
+        raise SourceError(f"mesh {spec!r} has non-finite vertices", location)
+    return trimesh.Trimesh(
+        vertices=np.asarray(loaded.vertices, dtype=float),
+        faces=np.asarray(loaded.faces, dtype=np.int64),
+        process=False,
+    )
+
+
+def _fields(spec: Any, names: tuple[str, ...], location: Location, kind: str) -> dict:
+    if not isinstance(spec, Mapping):
+        raise SchemaError(f"{kind} must be a mapping with {', '.join(names)}", location)
+    missing = [n for n in names if n not in spec]
+    extra = sorted(str(k) for k in spec if k not in names)
+    if missing:
+        raise SchemaError(f"{kind} is missing {missing[0]!r}", location)
+    if extra:
+        raise SchemaError(f"{kind} has unknown key {extra[0]!r}", location)
+    return dict(spec)
+
+
+def _sized(
+    spec: Any,
+    names: tuple[str, ...],
+    values: Values,
+    location: Location,
+    kind: str,
+    zero_ok: tuple[str, ...] = (),
+) -> dict[str, float]:
+    """Evaluate the named sizes of a primitive; each must be positive (or >= 0)."""
+    raw = _fields(spec, names, location, kind)
+    result = {}
+    for name in names:
+        number = evaluate_number(raw[name], values, location, f"{kind} {name}")
+        if number < 0 or (number == 0 and name not in zero_ok):
+            raise SemanticError(f"{kind} {name} must be positive, got {number:g}", location)
+        result[name] = number
+    return result
+
+
+def _points_of(spec: Any, values: Values, location: Location, kind: str, minimum: int):
+    """Points of a polygon/polyline: ``{points: [...]}`` or the list itself."""
+    raw = _fields(spec, ("points",), location, kind)["points"] if isinstance(
+        spec, Mapping
+    ) else spec
+    return evaluate_points(raw, values, location, f"{kind} points", minimum)
+
+
+def _scale_matrix(spec: Any, values: Values, location: Location) -> ndarray:
+    import numpy as np
+
+    if isinstance(spec, list | tuple):
+        factors = evaluate_vector(spec, values, location, "scale")
+    else:
+        factors = [evaluate_number(spec, values, location, "scale")] * 3
+    if any(f == 0 for f in factors):
+        raise SemanticError("scale factors must not be zero", location)
+    return np.diag(factors + [1.0])
+
+
+def _apply(matrix: ndarray, points: ndarray) -> ndarray:
+    import numpy as np
+
+    homogeneous = np.column_stack([points, np.ones(len(points))])
+    return (homogeneous @ np.asarray(matrix).T)[:, :3].copy()

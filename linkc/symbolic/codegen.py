@@ -1,0 +1,362 @@
+"""Numeric programs for closed-form IK solutions: a layered, CSE'd assignment list that is either
+interpreted with numpy (:func:`evaluate_program`) or printed as a standalone module
+(:func:`emit_python`, numpy only).
+
+Layers follow the solution's steps: the values of one unknown for every distinct choice of the
+earlier steps' branches are computed together, after ``sympy.cse`` over that layer.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import sympy as sp
+
+if TYPE_CHECKING:
+    from .ik import IKSolution
+
+TARGET_INDEX = {
+    "x1": (0, 0), "x2": (1, 0), "x3": (2, 0),
+    "y1": (0, 1), "y2": (1, 1), "y3": (2, 1),
+    "z1": (0, 2), "z2": (1, 2), "z3": (2, 2),
+    "O1": (0, 3), "O2": (1, 3), "O3": (2, 3),
+}
+
+
+@dataclass(frozen=True)
+class Program:
+    """Straight-line code computing every branch.
+
+    ``targets``: (symbol, (row, col)) read from the target matrix; ``inputs``: other free
+    symbols (parameters, known joint variables); ``assignments``: (symbol, expression) in
+    order; ``outputs[b][k]``: the symbol holding unknown ``k`` of branch ``b``.
+    """
+
+    targets: tuple[tuple[sp.Symbol, tuple[int, int]], ...]
+    inputs: tuple[sp.Symbol, ...]
+    assignments: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    outputs: tuple[tuple[sp.Symbol, ...], ...]
+    unknowns: tuple[sp.Symbol, ...]
+    wrap: tuple[bool, ...] = ()  # per unknown: an angle, wrapped into (-pi, pi] on output
+
+
+def _cse_layer(
+    exprs: list[sp.Expr], names: list[sp.Symbol], tag: str
+) -> list[tuple[sp.Symbol, sp.Expr]]:
+    repl, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(tag, real=True),
+                           optimizations="basic")
+    return [*repl, *zip(names, reduced, strict=True)]
+
+
+def build_program(solution: IKSolution) -> Program:
+    """Layered CSE program of a solution's branches (targets read by their matrix position).
+
+    For every step and every distinct choice of the earlier steps' branches (a *prefix*), the
+    step's coefficients are computed once, then each of its unknowns for every branch.
+    """
+    assignments: list[tuple[sp.Symbol, sp.Expr]] = []
+    value_symbol: dict[tuple[sp.Symbol, tuple[int, ...]], sp.Symbol] = {}
+    counter = 0
+
+    def fresh() -> sp.Symbol:
+        nonlocal counter
+        counter += 1
+        return sp.Symbol(f"_v{counter - 1}", real=True)
+
+    def earlier(prefix: tuple[int, ...]) -> dict[sp.Symbol, sp.Symbol]:
+        return {u: sym for (u, p), sym in value_symbol.items() if prefix[: len(p)] == p}
+
+    defs: dict[sp.Symbol, sp.Expr] = {}
+    trig: dict[sp.Symbol, tuple[sp.Expr, sp.Expr]] = {}
+
+    def emit(pairs: list[tuple[sp.Symbol, sp.Expr]]) -> None:
+        assignments.extend(pairs)
+        defs.update(pairs)
+
+    def cos_sin(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+        """cos and sin of ``expr`` without trig calls where it is built of atan2 terms."""
+        if expr.is_Symbol:
+            if expr in defs:
+                return trig_of(expr)
+            return sp.cos(expr), sp.sin(expr)
+        if expr.is_Add:
+            c, s_ = sp.Integer(1), sp.Integer(0)
+            for term in expr.args:
+                ct, st = cos_sin(term)
+                c, s_ = c * ct - s_ * st, s_ * ct + c * st
+            return c, s_
+        if expr.is_Mul and len(expr.args) == 2 and expr.args[0] == -1:
+            c, s_ = cos_sin(expr.args[1])
+            return c, -s_
+        if isinstance(expr, sp.atan2):
+            y, x = expr.args
+            r = fresh()
+            emit([(r, sp.sqrt(x**2 + y**2))])
+            return x / r, y / r
+        return sp.cos(expr), sp.sin(expr)
+
+    def trig_of(sym: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
+        if sym not in trig:
+            c, s_ = cos_sin(defs[sym])
+            cs, ss = fresh(), fresh()
+            emit([(cs, c), (ss, s_)])
+            trig[sym] = (cs, ss)
+        return trig[sym]
+
+    def untrig(expr: sp.Expr) -> sp.Expr:
+        """Replace cos/sin of already computed values by their (trig-free) symbols."""
+        mapping = {}
+        for f in expr.atoms(sp.sin, sp.cos):
+            arg = f.args[0]
+            if arg.is_Symbol and arg in defs:
+                c, s_ = trig_of(arg)
+                mapping[f] = c if isinstance(f, sp.cos) else s_
+        return expr.xreplace(mapping) if mapping else expr
+
+    prefixes: list[tuple[int, ...]] = [()]
+    for s, step in enumerate(solution.steps):
+        coef_syms: dict[tuple[tuple[int, ...], sp.Symbol], sp.Symbol] = {}
+        exprs, names = [], []
+        for prefix in prefixes:
+            subs = earlier(prefix)
+            for sym, expr in step.coefficients:
+                exprs.append(untrig(expr.xreplace(subs)))
+                names.append(fresh())
+                coef_syms[(prefix, sym)] = names[-1]
+        if exprs:
+            emit(_cse_layer(exprs, names, f"_c{s}_k_"))
+        new_prefixes = [(*p, k) for p in prefixes for k in range(len(step.branches))]
+        for position in range(len(step.branches[0])):
+            unknown = step.branches[0][position][0]
+            exprs, names = [], []
+            for prefix in new_prefixes:
+                subs = earlier(prefix)
+                subs.update({sym: coef_syms[(prefix[:-1], sym)] for sym, _ in step.coefficients})
+                exprs.append(untrig(step.branches[prefix[-1]][position][1].xreplace(subs)))
+                names.append(fresh())
+                value_symbol[(unknown, prefix)] = names[-1]
+            emit(_cse_layer(exprs, names, f"_c{s}_{position}_"))
+        prefixes = new_prefixes
+    outputs = []
+    for prefix in prefixes:
+        found = earlier(prefix)
+        outputs.append(tuple(found.get(u, sp.nan) for u in solution.unknowns))
+    defined = {sym for sym, _ in assignments}
+    free: set[sp.Symbol] = set()
+    for _, expr in assignments:
+        free |= expr.free_symbols
+    free -= defined
+    target_names = {s.name for s in solution.target.free_symbols} & set(TARGET_INDEX)
+    ordered = sorted(free, key=lambda s: s.name)
+    targets = tuple((s, TARGET_INDEX[s.name]) for s in ordered if s.name in target_names)
+    inputs = tuple(s for s in ordered if s.name not in target_names)
+    wrap = tuple(getattr(solution, "angle_unknowns", ()) or ())
+    return Program(targets, inputs, tuple(assignments), tuple(outputs), solution.unknowns, wrap)
+
+
+# --- interpretation -------------------------------------------------------------------------
+
+_UNARY = {sp.sin: np.sin, sp.cos: np.cos, sp.tan: np.tan, sp.asin: np.arcsin,
+          sp.acos: np.arccos, sp.atan: np.arctan, sp.exp: np.exp, sp.log: np.log,
+          sp.Abs: np.abs, sp.sign: np.sign}
+
+
+def _eval(expr: sp.Expr, env: Mapping[sp.Symbol, Any]) -> Any:
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Number or expr is sp.pi or expr.is_NumberSymbol:
+        return float(expr)
+    if expr.is_Add:
+        args = [_eval(a, env) for a in expr.args]
+        out = args[0]
+        for x in args[1:]:
+            out = out + x
+        return out
+    if expr.is_Mul:
+        args = [_eval(a, env) for a in expr.args]
+        out = args[0]
+        for x in args[1:]:
+            out = out * x
+        return out
+    if expr.is_Pow:
+        base, exp = expr.args
+        x = _eval(base, env)
+        if exp == sp.Rational(1, 2):
+            return np.sqrt(x)
+        if exp == sp.Rational(-1, 2):
+            return 1.0 / np.sqrt(x)
+        if exp == -1:
+            return 1.0 / x
+        if exp.is_Integer and 0 < exp <= 4:
+            out = x
+            for _ in range(int(exp) - 1):
+                out = out * x
+            return out
+        return np.power(x, _eval(exp, env))
+    if isinstance(expr, sp.atan2):
+        return np.arctan2(_eval(expr.args[0], env), _eval(expr.args[1], env))
+    func = _UNARY.get(type(expr))
+    if func is not None:
+        return func(_eval(expr.args[0], env))
+    raise TypeError(f"cannot evaluate {expr.func.__name__} numerically")
+
+
+def evaluate_program(
+    program: Program, targets: np.ndarray | None, inputs: Mapping[str, Any], chunk: int = 4096
+) -> np.ndarray:
+    """Run ``program``: targets (N, 4, 4) or None, inputs by name (scalars or (N,) arrays).
+
+    Returns (N, branches, dof) with NaN in every entry of a branch that is not real there.
+    """
+    n = 1
+    env: dict[sp.Symbol, Any] = {}
+    if targets is not None:
+        targets = np.asarray(targets, dtype=float)
+        if targets.ndim == 2:
+            targets = targets[None]
+        n = targets.shape[0]
+        for sym, (i, j) in program.targets:
+            env[sym] = targets[:, i, j]
+    elif program.targets:
+        raise ValueError("this solution needs a target matrix")
+    for sym in program.inputs:
+        if sym.name not in inputs:
+            raise KeyError(sym.name)
+        value = np.asarray(inputs[sym.name], dtype=float)
+        if value.ndim:
+            n = max(n, value.shape[0])
+        env[sym] = value
+    out = np.empty((n, len(program.outputs), len(program.unknowns)))
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        block = {s: (v[start:stop] if np.ndim(v) else v) for s, v in env.items()}
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            for sym, expr in program.assignments:
+                block[sym] = _eval(expr, block)
+        for b, row in enumerate(program.outputs):
+            for k, sym in enumerate(row):
+                out[start:stop, b, k] = np.nan if sym is sp.nan else block[sym]
+    for k, is_angle in enumerate(program.wrap):
+        if is_angle:
+            out[:, :, k] -= _TWO_PI * np.ceil((out[:, :, k] - np.pi) / _TWO_PI)
+    bad = np.isnan(out).any(axis=2)
+    out[bad] = np.nan
+    return out
+
+
+_TWO_PI = 2.0 * np.pi
+
+
+# --- emission -------------------------------------------------------------------------------
+
+
+def _identifier(name: str, taken: set[str]) -> str:
+    base = re.sub(r"\W", "_", name)
+    if not base or base[0].isdigit():
+        base = "_" + base
+    out, k = base, 1
+    while out in taken or out in {"np", "numpy", "solve", "T", "out", "n"}:
+        out = f"{base}_{k}"
+        k += 1
+    taken.add(out)
+    return out
+
+
+def emit_python(solution: IKSolution, *, name: str) -> str:
+    """A standalone module (numpy only) with ``solve(T, **inputs)`` -> (N, branches, dof)."""
+    from sympy.printing.numpy import NumPyPrinter
+
+    program = solution.program
+    taken: set[str] = set()
+    rename: dict[sp.Symbol, sp.Symbol] = {}
+    for sym, _ in program.targets:
+        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
+    for sym in program.inputs:
+        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
+    for sym, _ in program.assignments:
+        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
+    printer = NumPyPrinter({"fully_qualified_modules": True, "allow_unknown_functions": False})
+    defaults = {k: float(v) for k, v in sorted((solution.parameters or {}).items())}
+    lines = [
+        f'"""Closed-form inverse kinematics of {name}, generated by linkc (do not edit).',
+        "",
+        "solve(T, **inputs): T is one (4, 4) target or a batch (N, 4, 4); returns joint values",
+        "(N, branches, dof) with NaN where a branch is not real, angles in (-pi, pi]. BRANCHES",
+        "describes each branch.",
+        '"""',
+        "",
+        "import numpy",
+        "",
+        f"NAME = {name!r}",
+        f"UNKNOWNS = {tuple(u.name for u in solution.unknowns)!r}",
+        f"INPUTS = {tuple(s.name for s in program.inputs)!r}",
+        f"DEFAULTS = {defaults!r}",
+        "BRANCHES = [",
+    ]
+    for k, br in enumerate(solution.branches):
+        entry = {"index": k, "templates": list(br.templates), "choices": list(br.choices),
+                 "conditions": [str(c) for c in br.conditions]}
+        lines.append(f"    {entry!r},")
+    lines += [
+        "]",
+        "",
+        "",
+        "CHUNK = 4096",
+        "",
+        "",
+        "def solve(T=None, **inputs):",
+        '    """Joint values (N, branches, dof) for target(s) T; NaN where not real."""',
+        "    n = 1",
+    ]
+    if program.targets:
+        lines += [
+            "    T = numpy.asarray(T, dtype=float)",
+            "    if T.ndim == 2:",
+            "        T = T[None]",
+            "    n = T.shape[0]",
+        ]
+    else:
+        lines.append("    T = None")
+    values = []
+    for sym in program.inputs:
+        ident = rename[sym]
+        values.append(str(ident))
+        lines += [
+            f"    {ident} = numpy.asarray(inputs.get({sym.name!r}, DEFAULTS.get({sym.name!r})),"
+            " dtype=float)",
+            f"    if {ident}.ndim:",
+            f"        n = max(n, {ident}.shape[0])",
+        ]
+    nb, dof = len(program.outputs), len(program.unknowns)
+    args = ", ".join(["T", *values])
+    sliced = ", ".join(["T[a:b] if T is not None else None",
+                        *(f"{v}[a:b] if {v}.ndim else {v}" for v in values)])
+    lines += [
+        f"    out = numpy.empty((n, {nb}, {dof}))",
+        "    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):",
+        "        for a in range(0, n, CHUNK):",
+        "            b = min(n, a + CHUNK)",
+        f"            _block(out[a:b], {sliced})",
+        *(f"    out[:, :, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, :, {k}] - numpy.pi)"
+          " / (2 * numpy.pi))" for k, w in enumerate(program.wrap) if w),
+        "    out[numpy.isnan(out).any(axis=2)] = numpy.nan",
+        "    return out",
+        "",
+        "",
+        f"def _block(out, {args}):",
+        '    """Straight-line evaluation of every branch for one chunk of targets."""',
+    ]
+    for sym, (i, j) in program.targets:
+        lines.append(f"    {rename[sym]} = T[:, {i}, {j}]")
+    for sym, expr in program.assignments:
+        lines.append(f"    {rename[sym]} = {printer.doprint(expr.xreplace(rename))}")
+    for b, row in enumerate(program.outputs):
+        for k, sym in enumerate(row):
+            value = "numpy.nan" if sym is sp.nan else str(rename[sym])
+            lines.append(f"    out[:, {b}, {k}] = {value}")
+    lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,219 @@
+"""Compiler acceptance: the manual's worked examples (issue 3)."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from conftest import MODELS, ROOT, compiled
+
+import linkc
+from linkc.errors import CompileError, SolveError
+from linkc.numeric.pose import solve_pose
+
+
+def write(tmp_path, text: str, name: str = "m.yaml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text).lstrip())
+    return path
+
+
+def test_fourbar_structure():
+    lk = compiled("fourbar.yaml")
+    assert lk.mobility == 1
+    assert lk.driving_variables == ("theta1",)
+    assert len(lk.loops) == 1
+    loop = lk.loops[0]
+    assert len(loop.equations_generated) == 5
+    assert len(loop.selected) == 2
+    assert loop.loop_variables == ("theta2", "theta3")
+    assert loop.closing_variables == ("theta4",)
+
+
+def test_fourbar_pose_matches_manual_branch():
+    lk = compiled("fourbar.yaml")
+    pose = solve_pose(lk, {"theta1": math.radians(45)})
+    assert pose.variables["theta2"] == pytest.approx(0.40727, abs=5e-6)
+    assert pose.variables["theta3"] == pytest.approx(-2.21875, abs=5e-6)
+    assert pose.residual < 1e-10
+    # independent recomputation: the rocker end reaches D = (l0, 0)
+    t1, t2, t3 = (pose.variables[k] for k in ("theta1", "theta2", "theta3"))
+    bx = 5 * math.cos(t1) + 10 * math.cos(t1 + t2) + 15 * math.cos(t1 + t2 + t3)
+    by = 5 * math.sin(t1) + 10 * math.sin(t1 + t2) + 15 * math.sin(t1 + t2 + t3)
+    assert (bx, by) == pytest.approx((15.0, 0.0), abs=1e-10)
+
+
+def test_fourbar_placement_rotates_links_not_joints():
+    lk = compiled("fourbar.yaml")
+    base = solve_pose(lk, {"theta1": math.radians(45)})
+    turned = solve_pose(lk, {"theta1": math.radians(45)}, {"phi": math.radians(30)})
+    for k in ("theta1", "theta2", "theta3", "theta4"):
+        assert turned.variables[k] == pytest.approx(base.variables[k], abs=1e-10)
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+    rz = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    np.testing.assert_allclose(turned.links[0], np.eye(4))  # Ground stays
+    for i in range(1, len(lk.links)):
+        np.testing.assert_allclose(turned.links[i], rz @ base.links[i], atol=1e-10)
+
+
+def test_crank_slider_exact_root():
+    lk = compiled("crank_slider.yaml")
+    pose = solve_pose(lk, {"theta1": math.radians(30)})
+    assert pose.variables["theta2"] == pytest.approx(-0.776279, abs=5e-7)
+    assert pose.variables["theta3"] == pytest.approx(math.asin(0.25), abs=1e-9)
+    assert pose.residual < 1e-10
+
+
+def test_puma_origins_at_zero():
+    lk = compiled("puma560.yaml")
+    assert lk.mobility == 6 and not lk.loops
+    pose = solve_pose(lk, {f"q{i}": 0.0 for i in range(1, 7)})
+    origin = {n: pose.links[i][:3, 3] for i, n in enumerate(lk.links)}
+    np.testing.assert_allclose(origin["link2"], [400, 200, 500], atol=1e-9)
+    np.testing.assert_allclose(origin["link3"], [400, 175, 500], atol=1e-9)
+    np.testing.assert_allclose(origin["link4"], [400, 175, 825], atol=1e-9)
+
+
+def test_delta_robot_loops_and_mobility():
+    lk = compiled("delta_robot.yaml")
+    assert len(lk.loops) == 5
+    assert all(len(lp.selected) == 3 for lp in lk.loops)
+    assert lk.mobility == 9
+    assert set(lk.driving_variables[:3]) == {"q1", "q2", "q3"}
+    spins = {"psi1A", "psi1B", "psi2A", "psi2B", "psi3A", "psi3B"}
+    assert set(lk.driving_variables[3:]) == spins
+
+
+def test_delta_robot_frozen_spins(tmp_path):
+    text = (MODELS / "delta_robot.yaml").read_text()
+    assert "\nfreeze:" not in text
+    text += "\nfreeze: [psi1A, psi1B, psi2A, psi2B, psi3A, psi3B]\n"
+    text = text.replace("mobility: 9", "mobility: 3")
+    path = tmp_path / "delta_frozen.yaml"
+    path.write_text(text)
+    lk = linkc.compile_file(path)
+    assert lk.mobility == 3
+    assert lk.driving_variables == ("q1", "q2", "q3")
+    platform = lk.link_index["movingPlatform"]
+    p0 = solve_pose(lk, {}).links[platform][:3, 3]
+    p1 = solve_pose(lk, {"q1": 0.1, "q2": -0.05, "q3": 0.08})
+    assert p1.residual < 1e-10
+    assert np.linalg.norm(p1.links[platform][:3, 3] - p0) > 1e-2
+
+
+def test_cardan_shaft_closing_pair():
+    lk = compiled("cardan_shaft.yaml")
+    assert lk.mobility == 1
+    (loop,) = lk.loops
+    assert len(loop.equations_generated) == 5 and len(loop.selected) == 4
+
+
+TRIANGLE = """
+    linkc: 1
+    name: Triangle
+    workbench: base
+    parameters: {a: 3, b: 4, c: 5}
+    pairs:
+      - {type: rotational, variables: [q1], lower: base, upper: l1}
+      - type: rotational
+        variables: [q2]
+        lower: {link: l1, marker: {translate: [a, 0, 0]}}
+        upper: l2
+      - type: rotational
+        variables: [q3]
+        lower: {link: base, marker: {translate: [c, 0, 0]}}
+        upper: {link: l2, marker: {translate: [b, 0, 0]}}
+        {locking}
+    drive: {q1: 50deg, q2: 90deg}
+"""
+
+
+def test_lockup_is_a_located_error(tmp_path):
+    path = write(tmp_path, TRIANGLE.replace("{locking}", ""))
+    with pytest.raises(CompileError) as err:
+        linkc.compile_file(path)
+    assert "mobility 0" in err.value.message
+    assert err.value.location.line == 11  # the closing pair's mapping
+    path = write(tmp_path, TRIANGLE.replace("{locking}", "locking: true"), "locked.yaml")
+    lk = linkc.compile_file(path)
+    assert lk.mobility == 0
+    assert solve_pose(lk).residual < 1e-10
+
+
+def test_negative_mobility_is_an_error(tmp_path):
+    text = TRIANGLE.replace("{locking}", "enforce_dof: {rotation: 3, translation: 3}")
+    path = write(tmp_path, text)
+    with pytest.raises(CompileError) as err:
+        linkc.compile_file(path)
+    assert "negative mobility" in err.value.message
+    assert err.value.location.line == 11
+
+
+def test_unassemblable_is_located(tmp_path):
+    path = write(tmp_path, TRIANGLE.replace("{locking}", "locking: true").replace("c: 5", "c: 9"))
+    with pytest.raises(CompileError) as err:
+        linkc.compile_file(path)
+    assert "cannot be assembled" in err.value.message
+    assert err.value.location.line == 11
+
+
+def test_unreachable_pose_exits_1_without_traceback():
+    out = subprocess.run(
+        [sys.executable, "-m", "linkc", "pose", str(MODELS / "fourbar.yaml"),
+         "--param", "l1=12", "--set", "theta1=180deg"],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    assert out.returncode == 1, out.stderr
+    assert "Traceback" not in out.stderr
+    assert "cannot close at theta1 = 180deg" in out.stderr
+    assert "RotationalJoint-4" in out.stderr and "residual" in out.stderr
+    assert "fourbar.yaml:" in out.stderr
+
+
+def test_unreachable_pose_api():
+    lk = compiled("fourbar.yaml")
+    with pytest.raises(SolveError):
+        solve_pose(lk, {"theta1": math.pi}, {"l1": 12.0})
+
+
+def test_compile_output_is_deterministic():
+    runs = [
+        subprocess.run([sys.executable, "-m", "linkc", "compile", str(MODELS / name)],
+                       capture_output=True, cwd=ROOT, check=True).stdout
+        for name in ("fourbar.yaml", "fourbar.yaml")
+    ]
+    assert runs[0] == runs[1]
+    assert b'"mobility": 1' in runs[0]
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in MODELS.glob("*.yaml")))
+def test_symbolic_and_numeric_agree(name):
+    import sympy
+
+    from linkc.expr import symbol
+
+    lk = compiled(name)
+    rng = np.random.default_rng(5)
+    sym = lk.symbolic
+    subs_params = dict(zip((symbol(n) for n in lk.parameter_names), lk.reference.p, strict=True))
+    for _ in range(2):
+        x = lk.reference.x + rng.normal(scale=0.3, size=lk.reference.x.shape)
+        numeric = lk.link_transforms(lk.reference.with_x(x))
+        values = {symbol(n): x[i] for i, n in enumerate(lk.coordinates)}
+        values.update(subs_params)
+        values.update({k: v.xreplace(subs_params) for k, v in sym.derived_substitution.items()})
+        for i, link in enumerate(lk.links):
+            m = sym.link_transforms[link].xreplace(values)
+            got = np.array(m.evalf(), dtype=float)
+            np.testing.assert_allclose(got, numeric[i], atol=1e-12 * max(1.0, lk.length_scale))
+        es = lk.kernel.relative_poses(x[None, : lk.n_tree], lk.reference.p)
+        for li in range(len(lk.loops)):
+            eqs = sym.generated_equations(li)
+            gen = lk.loops[li].equations_generated
+            for q, e in zip(gen, eqs, strict=True):
+                got = float(sympy.N(e.xreplace(values)))
+                assert got == pytest.approx(es[li][0, q.i, q.j], abs=1e-12 * lk.length_scale)

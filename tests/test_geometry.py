@@ -1,0 +1,194 @@
+"""Geometry items resolved into shapes: primitives, transforms, colours, meshes, errors."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from linkc.errors import (
+    ExpressionError,
+    Location,
+    SchemaError,
+    SemanticError,
+    SourceError,
+)
+from linkc.geometry import build_shapes, default_shapes, marker_shape
+from linkc.geometry.numbers import evaluate_transform
+from linkc.geometry.primitives import convex_hull_2d
+from linkc.geometry.rotations import (
+    axis_angles,
+    continuous_signs,
+    quaternions_from_matrices,
+)
+
+HERE = Path(".")
+
+
+def loc(i: int) -> Location:
+    return Location("model.yaml", 20 + i, 7)
+
+
+def one(item: dict, values: dict | None = None, base: Path = HERE):
+    (shape,) = build_shapes([item], values or {}, base, loc)
+    return shape
+
+
+def test_link_shape_is_the_manuals_bar() -> None:
+    shape = one({"link_shape": {"length": 10, "r1": 1, "r2": 1, "width": 0.5}})
+    assert shape.kind == "mesh"
+    np.testing.assert_allclose(shape.mesh.bounds, [[-1, -1, -0.25], [11, 1, 0.25]], atol=1e-12)
+    # two half 32-gons of radius 1 and a 10 x 2 strip, 0.5 thick
+    area = 16 * math.sin(math.pi / 16) + 20.0
+    assert shape.mesh.volume == pytest.approx(0.5 * area, rel=1e-12)
+    assert shape.color == (0.8, 0.8, 0.8) and shape.opacity == 1.0
+    # different end radii: r2 = 2 at x = 10
+    big = one({"link_shape": {"length": 10, "r1": 1, "r2": 2, "width": 0.2}})
+    np.testing.assert_allclose(big.mesh.bounds, [[-1, -2, -0.1], [12, 2, 0.1]], atol=1e-12)
+    # caps face -z / +z, sides outward: the volume is positive
+    assert big.mesh.volume > 0
+    normals = big.mesh.face_normals
+    assert np.isclose(normals[:, 2], 1).sum() == np.isclose(normals[:, 2], -1).sum() > 0
+
+
+def test_box_cylinder_sphere_polygon_polyline() -> None:
+    box = one({"box": {"size": [2, 4, 6]}})
+    np.testing.assert_allclose(box.mesh.bounds, [[-1, -2, -3], [1, 2, 3]])
+    assert box.mesh.volume == pytest.approx(48.0)
+    cyl = one({"cylinder": {"radius": 2, "height": 3}})
+    np.testing.assert_allclose(cyl.mesh.bounds, [[-2, -2, -1.5], [2, 2, 1.5]], atol=1e-12)
+    assert cyl.mesh.volume == pytest.approx(16 * math.sin(math.pi / 16) * 4 * 3)
+    ball = one({"sphere": {"radius": 3}})
+    np.testing.assert_allclose(np.linalg.norm(ball.mesh.vertices, axis=1), 3.0)
+    # an L-shaped (non-convex) polygon of area 3
+    poly = one({"polygon": {"points": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}})
+    assert poly.mesh.area == pytest.approx(3.0)
+    np.testing.assert_allclose(poly.mesh.face_normals, [[0, 0, 1]] * 4, atol=1e-12)
+    line = one({"polyline": {"points": [[0, 0, 0], [1, 2, 3], [4, 5, 6]]}, "color": "red"})
+    assert line.kind == "polyline" and line.color == (1.0, 0.0, 0.0)
+    np.testing.assert_allclose(line.points, [[0, 0, 0], [1, 2, 3], [4, 5, 6]])
+
+
+def test_transforms_scale_and_expressions() -> None:
+    values = {"l1": 5.0, "phi": math.pi / 2}
+    # rotation then translation in one mapping
+    m = evaluate_transform({"rotate": {"axis": "z", "angle": "90deg"}, "translate": ["l1", 0, 0]},
+                           values, Location())
+    np.testing.assert_allclose(m @ [1, 0, 0, 1], [5, 1, 0, 1], atol=1e-12)
+    # a list composes left to right: T = A @ B
+    m = evaluate_transform([{"translate": [1, 0, 0]}, {"rotate": {"axis": [0, 0, 1],
+                            "angle": "phi"}}], values, Location())
+    np.testing.assert_allclose(m @ [1, 0, 0, 1], [1, 1, 0, 1], atol=1e-12)
+    # origin + z (the manual's {origin: [2,0,0], z: [1,1,0]})
+    m = evaluate_transform({"origin": [2, 0, 0], "z": [1, 1, 0]}, {}, Location())
+    s = math.sqrt(0.5)
+    np.testing.assert_allclose(m[:3, :3], [[-s, 0, s], [s, 0, s], [0, 1, 0]], atol=1e-12)
+    np.testing.assert_allclose(m[:3, 3], [2, 0, 0])
+    m = evaluate_transform({"origin": [0, 0, 0], "z": [0, 0, -2]}, {}, Location())
+    np.testing.assert_allclose(m[:3, 0], [1, 0, 0])
+    m = evaluate_transform({"matrix": [[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
+                           {}, Location())
+    assert m[0, 3] == 3.0
+    # scale first (in the shape's frame), then the transform (PlaceShape[g, mx, s])
+    box = one({"box": {"size": [1, 1, 1]}, "scale": 2, "transform": {"translate": [1, 0, 0]}})
+    np.testing.assert_allclose(box.mesh.bounds, [[0, -1, -1], [2, 1, 1]])
+    cyl = one({"cylinder": {"radius": "r", "height": "2*r"}, "scale": [1, 1, "1/2"],
+               "transform": {"rotate": {"axis": "x", "angle": "90deg"}}}, {"r": 3.0})
+    # height 6 halved along z, then z turned onto -y/+y
+    np.testing.assert_allclose(cyl.mesh.bounds, [[-3, -1.5, -3], [3, 1.5, 3]], atol=1e-9)
+    # a mirror keeps the faces pointing outward
+    mirrored = one({"box": {"size": [1, 2, 3]}, "scale": [-1, 1, 1]})
+    assert mirrored.mesh.volume == pytest.approx(6.0)
+    line = one({"polyline": {"points": [[1, 0, 0], [2, 0, 0]]},
+                "transform": {"rotate": {"axis": "z", "angle": "pi/2"}}})
+    np.testing.assert_allclose(line.points, [[0, 1, 0], [0, 2, 0]], atol=1e-12)
+
+
+def test_colors_and_opacity() -> None:
+    assert one({"sphere": {"radius": 1}, "color": "Yellow"}).color == (1.0, 1.0, 0.0)
+    assert one({"sphere": {"radius": 1}, "color": "#0080ff"}).color == pytest.approx(
+        (0.0, 128 / 255, 1.0))
+    assert one({"sphere": {"radius": 1}, "color": [0.5, "1/4", 1]}).color == (0.5, 0.25, 1.0)
+    assert one({"sphere": {"radius": 1}, "color": "grey"}).color == pytest.approx((128 / 255,) * 3)
+    assert one({"sphere": {"radius": 1}, "opacity": "1/2"}).opacity == 0.5
+
+
+def test_markers_and_defaults() -> None:
+    triad = one({"marker": {"size": 2}, "transform": {"translate": [1, 0, 0]}})
+    assert triad.kind == "marker" and triad.size == 2.0
+    np.testing.assert_allclose(triad.points, [[1, 0, 0], [3, 0, 0], [1, 2, 0], [1, 0, 2]])
+    rotated = marker_shape(1.0, evaluate_transform({"rotate": {"axis": "z", "angle": "90deg"}},
+                                                   {}, Location()))
+    np.testing.assert_allclose(rotated.points, [[0, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]],
+                               atol=1e-12)
+    text, axes = default_shapes("link1")
+    assert text.kind == "text" and text.text == "link1" and text.size == 0.0
+    assert axes.kind == "marker" and axes.size == 0.0
+    np.testing.assert_allclose(text.points, [[0, 0, 0]])
+
+
+def test_mesh_files_relative_to_the_model(tmp_path: Path) -> None:
+    import trimesh
+
+    (tmp_path / "meshes").mkdir()
+    trimesh.creation.box(extents=[2, 4, 6]).export(tmp_path / "meshes" / "part.stl")
+    trimesh.creation.box(extents=[1, 1, 1]).export(tmp_path / "meshes" / "cube.ply")
+    part = one({"mesh": "meshes/part.stl", "scale": 10, "color": "steelblue"}, base=tmp_path)
+    np.testing.assert_allclose(part.mesh.bounds, [[-10, -20, -30], [10, 20, 30]])
+    assert part.mesh.volume == pytest.approx(48000.0)
+    cube = one({"mesh": "meshes/cube.ply"}, base=tmp_path)
+    assert cube.mesh.volume == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("item", "error", "words"),
+    [
+        ({"box": {"size": [1, 1, 1]}, "sphere": {"radius": 1}}, SchemaError, "exactly one"),
+        ({"color": "red"}, SchemaError, "found none"),
+        ({"cube": {"size": 1}}, SchemaError, "unknown geometry key 'cube'"),
+        ({"sphere": {"radius": -1}}, SemanticError, "sphere radius must be positive"),
+        ({"sphere": {"diameter": 1}}, SchemaError, "sphere is missing 'radius'"),
+        ({"box": {"size": [1, 0, 1]}}, SemanticError, "box size must be positive"),
+        ({"sphere": {"radius": 1}, "color": "nocolor"}, SchemaError, "unknown colour"),
+        ({"sphere": {"radius": 1}, "color": [2, 0, 0]}, SemanticError, "0..1"),
+        ({"sphere": {"radius": 1}, "opacity": 1.5}, SemanticError, "opacity"),
+        ({"sphere": {"radius": "r2"}}, ExpressionError, "no value for 'r2'"),
+        ({"sphere": {"radius": True}}, SchemaError, "number or an expression"),
+        ({"polygon": {"points": [[0, 0], [1, 1], [2, 2]]}}, SemanticError, "no area"),
+        ({"polyline": {"points": [[0, 0, 0]]}}, SchemaError, "at least 2"),
+        ({"sphere": {"radius": 1}, "transform": {"shift": [1, 0, 0]}}, SchemaError, "'shift'"),
+        ({"sphere": {"radius": 1}, "transform": {"rotate": {"axis": "w", "angle": 1}}},
+         SchemaError, "rotation axis"),
+        ({"sphere": {"radius": 1}, "transform": {"origin": [0, 0, 0], "z": [0, 0, 0]}},
+         SemanticError, "zero vector"),
+        ({"sphere": {"radius": 1}, "scale": 0}, SemanticError, "must not be zero"),
+        ({"mesh": "nothere.stl"}, SourceError, "cannot read"),
+        ({"mesh": "part.step"}, SchemaError, "unsupported file type"),
+    ],
+)
+def test_errors_are_located_at_the_item(item: dict, error: type, words: str) -> None:
+    with pytest.raises(error) as info:
+        build_shapes([{"sphere": {"radius": 1}}, item], {"r": 1.0}, HERE, loc)
+    assert words in info.value.message
+    assert info.value.location == Location("model.yaml", 21, 7)
+
+
+def test_broken_mesh_file_is_a_source_error(tmp_path: Path) -> None:
+    (tmp_path / "bad.stl").write_bytes(b"solid nothing\nendsolid\n")
+    with pytest.raises(SourceError) as info:
+        build_shapes([{"mesh": "bad.stl"}], {}, tmp_path, loc)
+    assert info.value.location == Location("model.yaml", 20, 7)
+
+
+def test_hull_and_rotation_helpers() -> None:
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [1, 0]])
+    np.testing.assert_allclose(convex_hull_2d(square), [[0, 0], [1, 0], [1, 1], [0, 1]])
+    # Shepperd's method near a half turn (trace -1) and continuity of signs/axes
+    half = np.diag([-1.0, -1.0, 1.0])
+    np.testing.assert_allclose(quaternions_from_matrices(half[None])[0], [0, 0, 1, 0])
+    q = continuous_signs(np.array([[0, 0, 0.1, 0.995], [0, 0, -0.1, -0.995]]))
+    assert q[1] @ q[0] > 0
+    aa = axis_angles(np.array([[0, 0, 0, 1.0], [0, 0, -math.sin(0.1), math.cos(0.1)]]))
+    np.testing.assert_allclose(aa, [[0, 0, 1, 0], [0, 0, 1, -0.2]], atol=1e-12)
