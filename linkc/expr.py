@@ -49,11 +49,19 @@ _FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int | None]] = {
     "sqrt": (sympy.sqrt, 1, 1),
     "exp": (sympy.exp, 1, 1),
     "log": (sympy.log, 1, 1),
-    "abs": (sympy.Abs, 1, 1),
+    "abs": (lambda arg: _abs(arg), 1, 1),
     "min": (lambda *args: _lattice(sympy.Min, args), 2, None),
     "max": (lambda *args: _lattice(sympy.Max, args), 2, None),
 }
 MAX_LATTICE_ARGUMENTS = 8  # min/max: sympy's later work on them grows quadratically
+
+
+def _abs(arg: Any) -> Any:
+    """``Abs``; symbolic arguments stay unevaluated, because sympy's simplification of nested
+    ``Abs`` queries assumptions exponentially (48 nested levels take seconds)."""
+    if arg.is_number:
+        return sympy.Abs(arg)
+    return sympy.Abs(arg, evaluate=False)
 
 
 class _TooManyArguments(Exception):

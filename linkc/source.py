@@ -282,7 +282,6 @@ class _Collection:
     anchor: str | None
     size: int = 1
     key: str | None = None
-    key_mark: tuple[int, int] | None = None
     key_lines: dict[str, int] = field(default_factory=dict)
 
     def child_path(self) -> Path:

@@ -217,3 +217,34 @@ def test_symbolic_and_numeric_agree(name):
             for q, e in zip(gen, eqs, strict=True):
                 got = float(sympy.N(e.xreplace(values)))
                 assert got == pytest.approx(es[li][0, q.i, q.j], abs=1e-12 * lk.length_scale)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in MODELS.glob("*.yaml")))
+def test_generated_kernels_agree_with_matrix_kernel(name):
+    """The straight-line pose system and forward kinematics equal the generic 4x4 kernel;
+    the analytic Jacobian equals central differences of the residual."""
+    lk = compiled(name)
+    rng = np.random.default_rng(11)
+    x = lk.reference.x + rng.normal(scale=0.2, size=(4, lk.reference.x.size))
+    p = lk.reference.p
+    rows = [list(r) for r in lk.rows]
+    f0, j0, es0 = lk.kernel.closure(x[:, : lk.n_tree], p, rows)
+    mats, scalars = lk.kernel.constants(p)
+    for batch in (x, x[:1]):
+        f1, j1 = lk.pose_system.evaluate(batch, mats, scalars)
+        n = batch.shape[0]
+        np.testing.assert_allclose(f1, f0[:n], atol=1e-12)
+        np.testing.assert_allclose(j1, j0[:n, :, : lk.n_tree], atol=1e-12)
+        t1, es1 = lk.forward(batch, p)
+        t0, _ = lk.kernel.forward(batch[:, : lk.n_tree], p)
+        np.testing.assert_allclose(t1, t0, atol=1e-9 * max(1.0, lk.length_scale))
+        for e0, e1 in zip(es0, es1, strict=True):
+            np.testing.assert_allclose(e1, e0[:n], atol=1e-9 * max(1.0, lk.length_scale))
+    h = 1e-6
+    for k in range(lk.n_tree):
+        xp, xm = x[:1].copy(), x[:1].copy()
+        xp[0, k] += h
+        xm[0, k] -= h
+        fd = (lk.pose_system.evaluate(xp, mats, scalars)[0]
+              - lk.pose_system.evaluate(xm, mats, scalars)[0]) / (2 * h)
+        np.testing.assert_allclose(j0[0, :, k], fd[0], atol=1e-6)

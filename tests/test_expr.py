@@ -325,6 +325,37 @@ def test_powers_within_limits() -> None:
     assert parse_expression("2^pi") == sympy.Integer(2) ** sympy.pi
 
 
+def test_number_size_limit() -> None:
+    assert parse_expression("10^200*10^100") == sympy.Integer(10**300)
+    error = error_of("x + 10^200*10^200", Location("e", 1, 1))
+    assert error.message == "number too large (more than 300 digits)"
+    assert error.location.column == 11
+    assert parse_expression("(10^300*x)/10^300/10") == x / 10
+    error = error_of("x/10^200/10^200", Location("e", 1, 1))
+    assert error.message == "number too large (more than 300 digits)"
+    assert error.location.column == 2
+    error = error_of("(x+1)^600*(x+1)^600", Location("e", 1, 1))
+    assert error.message == "exponent too large (at most 1000)"
+
+
+def test_min_max_are_flattened_and_capped() -> None:
+    a, b = symbol("a"), symbol("b")
+    assert parse_expression("max(a, max(b, 2), 3, a)") == sympy.Max(a, b, 3)
+    assert parse_expression("min(2, sqrt(3), 7/4)") == sympy.sqrt(3)
+    assert parse_expression("max(a, a)") == a
+    assert parse_expression("max(a, b, a, b, a, b, a, b)") == sympy.Max(a, b)
+    error = error_of("1 + max(a, b, max(c, d, e, f, g, h, i))")
+    assert error.message == "max() takes at most 8 values (counting those of nested calls)"
+    assert error.location == Location("m.yaml", 7, 16)
+
+
+def test_abs_of_numbers_evaluates() -> None:
+    assert parse_expression("abs(-3/2)") == sympy.Rational(3, 2)
+    assert parse_expression("abs(x)") == sympy.Abs(x)
+    nested = parse_expression("abs(x - " * 48 + "x" + ")" * 48)
+    assert evaluate(nested, {"x": 0.25}) == 0.25
+
+
 # -- free names, evaluation -----------------------------------------------------------------
 
 
@@ -402,6 +433,13 @@ def test_to_text(text: str, printed: str) -> None:
     expr = parse_expression(text)
     assert to_text(expr) == printed
     assert parse_expression(to_text(expr)) == expr
+
+
+def test_to_text_writes_long_integers_within_the_digit_limit() -> None:
+    big = sympy.Integer(7) ** 48  # 41 digits
+    assert to_text(big) == "3*10^40 + 6703368217294125441230211032033660188801"
+    for value in (big, -(sympy.Integer(10) ** 130) - 3, big / 3**90, big * x, 10**40 * x):
+        assert parse_expression(to_text(value)) == value
 
 
 def test_to_text_floats_use_repr() -> None:

@@ -45,8 +45,8 @@ def test_rate_option_scales_velocities() -> None:
     assert res.exit_code == 0, res.output
     fr = json.loads(res.stdout)["frames"][0]
     assert fr["rates"]["theta1"] == 2.0
-    assert fr["angular_velocity"][2] == pytest.approx(2 * (1 - 1 - 1 / math.sqrt(5)) + 0.0,
-                                                      abs=1e-9) or True
+    # the rod turns with theta1' + theta2' = 2 (1 - 1.4472136) = -2/sqrt(5)
+    assert fr["angular_velocity"][2] == pytest.approx(-2 / math.sqrt(5), abs=1e-9)
     # the rod's far end (10, 0, 0) is the wrist pin: it moves along x only
     assert fr["linear_velocity"][1] == pytest.approx(0.0, abs=1e-9)
     assert fr["linear_velocity"][0] == pytest.approx(-2 * 3.6180340, abs=1e-6)

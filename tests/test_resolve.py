@@ -245,8 +245,9 @@ def test_mesh_paths(tmp_path: Path) -> None:
 
 
 def test_workbench_used_by_attachment_only() -> None:
-    m = model("attach: [{model: piston.yaml, as: p1}]\n")
-    assert m.pairs == ()
+    models_dir = Path(__file__).resolve().parent.parent / "models"
+    m = model("attach: [{model: piston.yaml, as: p1}]\n", models_dir)
+    assert m.pairs[0].name == "p1.Base-0"  # the attachment is glued to the workbench
     assert problems("attach: [{model: piston.yaml, as: p1, base_link: other}]\n") == [
         (1, 1, "the workbench 'Workbench' is used by no pair and no attachment")]
 

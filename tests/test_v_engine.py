@@ -96,3 +96,22 @@ def test_cli_compile_reports_the_v_engine() -> None:
     doc = json.loads(result.stdout)
     assert doc["name"] == "V-Engine" and doc["mobility"] == 1 and len(doc["loops"]) == 4
     assert list(doc["parameters"])[5:9] == [f"piston{k}.p1" for k in range(1, 5)]
+
+
+def test_animates_through_310_degrees_to_vrml_and_gltf(tmp_path) -> None:
+    out = [str(tmp_path / n) for n in ("v.wrl", "v.glb", "v.json")]
+    result = subprocess.run([sys.executable, "-m", "linkc", "animate",
+                             str(MODELS / "v_engine.yaml"), "--motion", "run", "--vrml", out[0],
+                             "--gltf", out[1], "--json", out[2]], capture_output=True, text=True,
+                            check=False)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "v.wrl").read_text().startswith("#VRML V2.0 utf8")
+    assert (tmp_path / "v.glb").read_bytes()[:4] == b"glTF"
+    frames = json.loads((tmp_path / "v.json").read_text())["frames"]
+    assert frames[0]["variables"]["theta1"] == pytest.approx(0.0, abs=1e-12)
+    assert frames[-1]["variables"]["theta1"] == pytest.approx(math.radians(310), abs=1e-12)
+    for frame in frames:
+        theta1 = frame["variables"]["theta1"]
+        for k in range(4):
+            x = slider_x(theta1 + math.radians(PHASE[k]))
+            assert frame["variables"][f"piston{k + 1}.s"] == pytest.approx(x - 15.0, abs=1e-9)

@@ -14,7 +14,7 @@ Steps (the manual's ``DefineKinematicPair`` for loop-closing pairs, done for all
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy
@@ -31,6 +31,9 @@ from linkc.errors import CompileError, Diagnostic, Location
 RANK_TOL = 1e-8  # relative singular-value tolerance for rank decisions
 CLOSE_TOL = 1e-12  # closure tolerance (scaled residual)
 N_SAMPLES = 3  # generic configurations besides the assembled one
+#: a loop-variable candidate is acceptable when its conditioning is at least this fraction
+#: of the best candidate's; among acceptable ones the latest in definition order wins
+WELL_CONDITIONED = 0.2
 
 
 def rigid_inverse_sym(m: sympy.Matrix) -> sympy.Matrix:
@@ -139,8 +142,20 @@ class _Compiler:
             motions = ([Motion("R", 2)] if pr.type == "rotational" else [Motion("T", 2)]) \
                 if pr.dh is not None else list(JOINT_MOTIONS[pr.type])
             for mo, v in zip(motions, pr.variables, strict=True):
+                if v in coords:  # a common variable of attached instances: one coordinate
+                    if kinds[coords.index(v)] != mo.kind:
+                        raise CompileError(f"the shared variable {v!r} moves a rotation in one "
+                                           "pair and a translation in another", pr.location)
+                    continue
                 coords.append(v)
                 kinds.append(mo.kind)
+        for k in closing:
+            shared = [v for v in self.pairs[k].variables if v in coords]
+            if shared:
+                raise CompileError(f"the variable {shared[0]!r} of loop-closing pair "
+                                   f"{self.pairs[k].name!r} is also a tree joint variable: "
+                                   "a shared (common) variable must belong to tree pairs",
+                                   self.pairs[k].location)
         n_tree = len(coords)
         implicit_vars = [v for blk in m.implicit for v in blk.variables]
         coords += implicit_vars
@@ -202,6 +217,10 @@ class _Compiler:
             return ms, sc
 
         kernel = Kernel(len(links), n_tree, tuple(steps), tuple(loop_kernels), constants_fn)
+        #: structural pattern of the constants: the value where it does not depend on the
+        #: parameters, NaN where it does (for the generated pose system)
+        structure = [np.array([[float(e) if not e.free_symbols else np.nan for e in row]
+                               for row in mat.tolist()]) for mat in mats]
         p0 = self._parameter_values(param_syms)
         self._check_rigid(kernel, p0, graph)
         mats_num, _ = kernel.constants(p0)
@@ -210,10 +229,11 @@ class _Compiler:
 
         implicit = self._implicit(coords, n_tree, param_syms, derived_full)
         pair_infos = self._pair_infos(closing, p0, param_syms)
-        return self._solve_structure(
+        linkage = self._solve_structure(
             graph=graph, links=links, coords=coords, kinds=kinds, n_tree=n_tree, kernel=kernel,
             implicit=implicit, p0=p0, length_scale=length_scale, pair_infos=pair_infos,
         )
+        return replace(linkage, pose_system=_pose_system(linkage, structure, len(scalars)))
 
     def _loc_of_const(self, i: int, graph) -> Location:
         return self.model.location_of("placement")
@@ -600,7 +620,8 @@ def _pick_columns(jacs, rows, unknown, cands, count, *, ordered: bool) -> list[i
     """Choose ``count`` loop-variable columns from ``cands`` so that the selected rows are
     well conditioned in ``unknown + chosen`` at every sampled pose. ``ordered``: take the
     user's candidates in order, skipping those that do not add rank; otherwise greedily
-    maximise the smallest singular value, preferring later candidates among near ties."""
+    take the latest candidate whose smallest singular value is within WELL_CONDITIONED of the
+    best one (the manual's "last first", but never an ill-conditioned or idle column)."""
     chosen: list[int] = []
 
     def score(cols: list[int]) -> float:
@@ -623,6 +644,19 @@ def _pick_columns(jacs, rows, unknown, cands, count, *, ordered: bool) -> list[i
         best = max(scores)
         if best <= 1e-6:
             break
-        pick = max(i for i, s in enumerate(scores) if s >= 0.9 * best)
+        # the manual's rule (last candidates first) among the well-conditioned choices
+        pick = max(i for i, s in enumerate(scores) if s >= WELL_CONDITIONED * best)
         chosen.append(remaining.pop(pick))
     return chosen
+
+
+def _pose_system(linkage: Linkage, structure: list[np.ndarray], n_scalars: int):
+    """The generated straight-line pose system (see :mod:`linkc.compiler.codegen`)."""
+    from linkc.compiler.codegen import Generated, PoseSystem, generate_forward, generate_pose_system
+
+    k = linkage.kernel
+    m = sum(len(r) for r in linkage.rows)
+    sf, bf = generate_pose_system(k.n_tree, k.steps, k.loops, linkage.rows, structure)
+    ff, fb = generate_forward(k.steps, k.n_links, k.loops, structure)
+    return PoseSystem(k.n_tree, m, k.n_links, len(k.loops), Generated(k.n_tree, sf, bf),
+                      Generated(k.n_tree, ff, fb))

@@ -117,6 +117,22 @@ class Kernel:
                 affects[coords, link] = True
                 stack.extend(child_of.get(link, []))
         self.affects = affects
+        # motion slots: one per elementary tree motion (a coordinate shared by several pairs,
+        # a common variable of attached instances, has several slots)
+        slots = [(si, fi) for si, s in enumerate(steps) for fi, f in enumerate(s.factors)
+                 if f.motion is not None]
+        self._slot_of = {key: m for m, key in enumerate(slots)}
+        self.slot_coord = np.array([steps[si].factors[fi].coord for si, fi in slots], dtype=int)
+        self.shared = len(set(self.slot_coord.tolist())) < len(slots)
+        affects_slot = np.zeros((len(slots), n_links), dtype=bool)
+        for si, s in enumerate(steps):
+            ms = [self._slot_of[(si, fi)] for fi, f in enumerate(s.factors) if f.motion is not None]
+            stack = [s.child]
+            while stack:
+                link = stack.pop()
+                affects_slot[ms, link] = True
+                stack.extend(child_of.get(link, []))
+        self.affects_slot = affects_slot
 
     def constants(self, p: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
         key = np.asarray(p, dtype=float).tobytes()
@@ -130,17 +146,23 @@ class Kernel:
         return hit
 
     def forward(
-        self, x: np.ndarray, p: np.ndarray, *, twists: bool = False
+        self, x: np.ndarray, p: np.ndarray, *, twists: bool = False, per_motion: bool = False
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Link transforms (N, L, 4, 4) and, if asked, tree-coordinate twists (N, n_tree, 6)."""
+        """Link transforms (N, L, 4, 4) and, if asked, tree-coordinate twists (N, n_tree, 6).
+
+        A coordinate shared by several pairs gets the twist of its last motion; with
+        ``per_motion`` the twists are per motion slot instead (N, n_slots, 6), see
+        ``slot_coord`` and ``affects_slot``."""
         mats, scalars = self.constants(p)
         n = x.shape[0]
         t = np.empty((n, self.n_links, 4, 4))
         t[:, 0] = np.eye(4)
-        xi = np.zeros((n, self.n_tree, 6)) if twists else None
-        for s in self.steps:
+        xi = None
+        if twists:
+            xi = np.zeros((n, self.slot_coord.size if per_motion else self.n_tree, 6))
+        for si, s in enumerate(self.steps):
             cur = t[:, s.parent]
-            for f in s.factors:
+            for fi, f in enumerate(s.factors):
                 if f.motion is None:
                     cur = cur @ mats[f.const]
                     continue
@@ -148,12 +170,13 @@ class Kernel:
                 if f.offset >= 0:
                     value = value + scalars[f.offset]
                 if xi is not None:
+                    col = self._slot_of[(si, fi)] if per_motion else f.coord
                     axis = cur[:, :3, f.motion.axis] * f.sign
                     if f.motion.kind == "R":
-                        xi[:, f.coord, 3:] = axis
-                        xi[:, f.coord, :3] = np.cross(cur[:, :3, 3], axis)
+                        xi[:, col, 3:] = axis
+                        xi[:, col, :3] = np.cross(cur[:, :3, 3], axis)
                     else:
-                        xi[:, f.coord, :3] = axis
+                        xi[:, col, :3] = axis
                 cur = cur @ numeric_motion(f.motion, f.sign * value)
             t[:, s.child] = cur
         return t, xi
@@ -183,7 +206,7 @@ class Kernel:
     ) -> tuple[np.ndarray, np.ndarray | None, list[np.ndarray]]:
         """Closure residuals (N, m) of the given rows per loop, their Jacobian
         (N, m, n_tree) with respect to the tree coordinates, and the E matrices."""
-        t, xi = self.forward(x, p, twists=jacobian)
+        t, xi = self.forward(x, p, twists=jacobian, per_motion=self.shared)
         n = x.shape[0]
         m = sum(len(r) for r in rows)
         f = np.empty((n, m))
@@ -200,7 +223,16 @@ class Kernel:
             sc = np.array([r.scale for r in loop_rows])
             tg = np.array([r.target for r in loop_rows])
             f[:, r0 : r0 + len(loop_rows)] = (e[:, ii, jj] - tg) * sc
-            if jac is not None and xi is not None:
+            if jac is not None and xi is not None and self.shared:
+                lp = self.loops[li]
+                sgn = self.affects_slot[:, lp.upper].astype(float) - self.affects_slot[:, lp.lower]
+                ms = np.nonzero(sgn)[0]
+                if ms.size:
+                    d = ia[:, None] @ hat(xi[:, ms]) @ b[:, None]
+                    part = np.swapaxes(d[:, :, ii, jj], 1, 2) * sgn[ms] * sc[:, None]
+                    for j, m in enumerate(ms):
+                        jac[:, r0 : r0 + len(loop_rows), self.slot_coord[m]] += part[:, :, j]
+            elif jac is not None and xi is not None:
                 lp = self.loops[li]
                 sgn = self.affects[:, lp.upper].astype(float) - self.affects[:, lp.lower]
                 ks = np.nonzero(sgn)[0]

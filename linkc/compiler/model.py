@@ -104,6 +104,8 @@ class Linkage:
     length_scale: float
     resolved: ResolvedModel
     warnings: tuple[Any, ...] = ()
+    #: generated straight-line residual/Jacobian of the pose system (codegen.PoseSystem)
+    pose_system: Any = None
 
     # ----------------------------------------------------------------- derived views
     @property
@@ -145,17 +147,41 @@ class Linkage:
         return tuple(v for p in self.pairs for v in p.variables)
 
     def parameter_values(self, state: State | None = None) -> dict[str, float]:
+        """Simple parameter values at ``state`` (default: the reference state)."""
         st = state or self.reference
         return dict(zip(self.parameter_names, map(float, st.p), strict=True))
+
+    def expression_values(self, state: State | None = None) -> dict[str, float]:
+        """Values of every name an expression of the model may use at ``state``: simple
+        and derived parameters and every joint/implicit variable."""
+        import sympy
+
+        from linkc.expr import symbol
+
+        st = state or self.reference
+        out = self.parameter_values(st)
+        subs = {symbol(k): v for k, v in out.items()}
+        for name, expr in self.derived.items():
+            value = float(sympy.sympify(expr).xreplace(subs))
+            out[name] = value
+            subs[symbol(name)] = value
+        out.update(self.variable_values(st))
+        return out
 
     # ----------------------------------------------------------------- numeric kernels
     def system(self, p: np.ndarray):
         """The square pose system at parameters ``p``: selected closure rows of every loop
         plus implicit equations, as ``fn(x) -> (F, J)`` batched over x (N, n)."""
         rows = [list(r) for r in self.rows]
+        fast = self.pose_system
+        mats, scalars = self.kernel.constants(p)
+        consts = fast.system.bind(mats, scalars) if fast is not None else None
 
         def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            f, jac, _ = self.kernel.closure(x, p, rows)
+            if fast is not None:
+                f, jac = fast.evaluate(x, consts=consts)
+            else:
+                f, jac, _ = self.kernel.closure(x, p, rows)
             jac = _pad(jac, x.shape[1])
             if self.implicit is not None:
                 fi, ji = self.implicit.fn(x, p)
@@ -165,19 +191,31 @@ class Linkage:
 
         return fn
 
+    def forward(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """``T_ground_link`` (N, L, 4, 4) and each loop's relative marker pose E (N, 4, 4)
+        for coordinates ``x`` (N, n) at parameters ``p``."""
+        mats, scalars = self.kernel.constants(p)
+        if self.pose_system is not None:
+            return self.pose_system.forward(x, mats, scalars)
+        t, _ = self.kernel.forward(x[:, : self.n_tree], p)
+        return t, [ia @ b for ia, b in self.kernel.loop_poses(t, p)]
+
     def link_transforms(self, state: State) -> np.ndarray:
         """``T_ground_link`` for every link, (L, 4, 4)."""
-        t, _ = self.kernel.forward(state.x[None, : self.n_tree], state.p)
-        return t[0]
+        return self.forward(state.x[None], state.p)[0][0]
 
     def variable_values(self, state: State) -> dict[str, float]:
         """Every joint variable (tree, closing pairs) and implicit variable at ``state``."""
         return self.variable_values_batch(state.x[None], state.p)[0]
 
-    def variable_values_batch(self, x: np.ndarray, p: np.ndarray) -> list[dict[str, float]]:
+    def variable_values_batch(
+        self, x: np.ndarray, p: np.ndarray, es: list[np.ndarray] | None = None
+    ) -> list[dict[str, float]]:
+        """Per row of ``x``: every variable's value (closing pairs' from the loop poses)."""
         from linkc.compiler.joints import joint_values_from_transform
 
-        es = self.kernel.relative_poses(x[:, : self.n_tree], p)
+        if es is None:
+            es = self.forward(x, p)[1]
         closing: dict[str, np.ndarray] = {}
         for lp, e in zip(self.loops, es, strict=True):
             vals = joint_values_from_transform(lp.joint_type, e)
@@ -201,12 +239,20 @@ class Linkage:
         positions) and implicit-equation error."""
         return float(self.residual_batch(state.x[None], state.p)[0])
 
-    def residual_batch(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        from linkc.compiler.constraints import generated_rows
+    def residual_batch(
+        self, x: np.ndarray, p: np.ndarray, es: list[np.ndarray] | None = None
+    ) -> np.ndarray:
+        from linkc.compiler.constraints import GENERATED
 
-        rows = [generated_rows(lp.joint_type, 1.0) for lp in self.loops]
-        f, _, _ = self.kernel.closure(x[:, : self.n_tree], p, rows, jacobian=False)
-        res = np.max(np.abs(f), axis=1) if f.shape[1] else np.zeros(x.shape[0])
+        if es is None:
+            es = self.forward(x, p)[1]
+        res = np.zeros(x.shape[0])
+        for lp, e in zip(self.loops, es, strict=True):
+            eqs = GENERATED[lp.joint_type]
+            if eqs:
+                ii = [q.i for q in eqs]
+                jj = [q.j for q in eqs]
+                res = np.maximum(res, np.max(np.abs(e[:, ii, jj]), axis=1))
         if self.implicit is not None:
             fi, _ = self.implicit.fn(x, p)
             if fi.shape[1]:

@@ -36,6 +36,8 @@ def newton(
     max_iter: int = 30,
     col_scale: np.ndarray | None = None,
     max_step: float = 1.0,
+    dampings: tuple[float, ...] = (0.0, 1e-3, 1e-1, 1.0),
+    line_search: int = 10,
 ) -> NewtonResult:
     """Damped Newton on a square (or overdetermined: Gauss-Newton) system in the columns
     ``unknown``; backtracking line search on ``|F|``, Levenberg-Marquardt damping when the
@@ -49,21 +51,27 @@ def newton(
     it = 0
     if u.size == 0:
         return NewtonResult(x, res, res < tol, 0)
+    if n == 1 and f.shape[1] == u.size:
+        fast = _newton_single(fn, x[0], f[0], jac[0], u, scale, tol, max_iter, max_step)
+        if fast is not None:
+            return fast
+        # fall back to the damped loop below from the start
     stuck = np.zeros(n, dtype=bool)
-    for it in range(1, max_iter + 1):
+    for iteration in range(1, max_iter + 1):
+        it = iteration
         active = (res >= tol) & ~stuck
         if not active.any():
             break
         a = jac[:, :, u] * scale
         norm0 = np.linalg.norm(f, axis=1)
         for k in np.nonzero(active)[0]:
-            for damping in (0.0, 1e-3, 1e-1, 1.0):
+            for damping in dampings:
                 step = _step(a[k], f[k], damping) * scale
                 big = np.max(np.abs(step / scale)) if step.size else 0.0
                 if big > max_step:
                     step *= max_step / big
                 alpha, done = 1.0, False
-                for _ in range(10):
+                for _ in range(line_search):
                     xt = x[k].copy()
                     xt[u] += alpha * step
                     ft, jt = fn(xt[None])
@@ -81,6 +89,41 @@ def newton(
     return NewtonResult(x, res, res < tol, it)
 
 
+def _newton_single(fn, x, f, jac, u, scale, tol, max_iter, max_step) -> NewtonResult | None:
+    """Plain Newton for one pose of a square system with a short backtracking line search;
+    ``None`` when it stalls (the caller then runs the damped, regularised loop)."""
+    x = x.copy()
+    norm = float(np.sqrt(f @ f))
+    for it in range(max_iter + 1):
+        res = float(np.max(np.abs(f)))
+        if res < tol:
+            return NewtonResult(x[None], np.array([res]), np.array([True]), it)
+        if it == max_iter:
+            return None
+        try:
+            step = np.linalg.solve(jac[:, u] * scale, -f) * scale
+        except np.linalg.LinAlgError:
+            return None
+        big = float(np.max(np.abs(step / scale)))
+        if not np.isfinite(big):
+            return None
+        if big > max_step:
+            step *= max_step / big
+        alpha = 1.0
+        for _ in range(4):
+            xt = x.copy()
+            xt[u] += alpha * step
+            ft, jt = fn(xt[None])
+            nt = float(np.sqrt(ft[0] @ ft[0]))
+            if nt < (1 - 1e-4 * alpha) * norm or float(np.max(np.abs(ft[0]))) < tol:
+                x, f, jac, norm = xt, ft[0], jt[0], nt
+                break
+            alpha *= 0.5
+        else:
+            return None
+    return None
+
+
 def _step(a: np.ndarray, f: np.ndarray, damping: float = 0.0) -> np.ndarray:
     """Newton/Gauss-Newton step ``a dx = -f`` (minimum norm for underdetermined systems);
     a truncated pseudo-inverse when ``a`` is (near) singular, Levenberg-Marquardt damping
@@ -89,7 +132,7 @@ def _step(a: np.ndarray, f: np.ndarray, damping: float = 0.0) -> np.ndarray:
     if m == n and damping == 0.0:
         try:
             s = np.linalg.solve(a, -f)
-            if np.all(np.isfinite(s)) and np.linalg.cond(a) < 1e12:
+            if np.all(np.isfinite(s)):
                 return s
         except np.linalg.LinAlgError:
             pass
@@ -128,6 +171,8 @@ def continuation(
     col_scale: np.ndarray | None = None,
     max_halvings: int = 20,
     jump: float = 0.5,
+    min_step: float = 1e-7,
+    max_h: float = 0.25,
 ) -> tuple[np.ndarray, float, float]:
     """Follow a homotopy from s = 0 to s = 1.
 
@@ -142,7 +187,7 @@ def continuation(
     scale = np.ones(x0.shape[0]) if col_scale is None else col_scale
     x_prev = None
     x = np.array(x0, dtype=float)
-    s, h, s_prev = 0.0, 0.25, 0.0
+    s, h, s_prev = 0.0, 1.0, 0.0
     halvings = 0
     residual = 0.0
     while s < 1.0:
@@ -152,16 +197,35 @@ def continuation(
         guess[u] = x[u]
         if x_prev is not None:
             guess[u] += (x[u] - x_prev[u]) * ((s_new - s) / max(s - s_prev, 1e-300))
-        res = newton(fn, guess[None], u, tol=tol, max_iter=12, col_scale=col_scale)
+        else:
+            guess[u] += _tangent(fn, x, guess, u)
+        res = newton(fn, guess[None], u, tol=tol, max_iter=10, col_scale=col_scale,
+                     dampings=(0.0, 1e-2), line_search=4)
         dist = np.max(np.abs((res.x[0, u] - guess[u]) / scale[u])) if u.size else 0.0
         if res.converged[0] and dist < jump:
             x_prev, s_prev = x, s
             x, s, residual = res.x[0], s_new, float(res.residual[0])
-            h = min(h * 2.0, 0.25)
+            h = min(h * 2.0, max_h)
             halvings = 0
             continue
         halvings += 1
-        if halvings > max_halvings:
-            return x, s, float(res.residual[0])
         h *= 0.5
+        if halvings > max_halvings or h < min_step:
+            return x, s, float(res.residual[0])
     return x, 1.0, residual
+
+
+def _tangent(fn: System, x: np.ndarray, guess: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """First-order change of the unknowns when the fixed coordinates move from ``x`` to
+    ``guess``: ``dx_u = -J_u^-1 J_fixed dx_fixed`` (zero when J_u is singular)."""
+    _, jac = fn(x[None])
+    j = jac[0]
+    d = guess - x
+    d[u] = 0.0
+    if not np.any(d) or j.shape[0] != u.size:
+        return np.zeros(u.size)
+    try:
+        out = np.linalg.solve(j[:, u], -(j @ d))
+    except np.linalg.LinAlgError:
+        return np.zeros(u.size)
+    return out if np.all(np.isfinite(out)) else np.zeros(u.size)

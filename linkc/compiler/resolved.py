@@ -96,6 +96,23 @@ class Expectations:
 
 
 @dataclass(frozen=True)
+class Instance:
+    """One attached model inlined into its host (AttachLinkage), for geometry and graphs.
+
+    ``names`` maps every name of the attached model (links, parameters, derived names,
+    variables) to its name in the host: qualified ``"<prefix>.<name>"``, the host's name for
+    common names, the base link for the attachment's ground. ``model`` is the attached
+    file's own resolved model (its geometry, source and folder), before inlining.
+    """
+
+    prefix: str  # full instance name ("piston2"; nested: "engine.piston2")
+    model: Any  # ResolvedModel of the attached file
+    names: dict[str, str]
+    base_link: str  # host link the attachment's ground is glued to
+    location: Location = Location()  # the attach: entry in the host file
+
+
+@dataclass(frozen=True)
 class ResolvedModel:
     """A model with checked names and parsed expressions, attachments inlined."""
 
@@ -118,6 +135,14 @@ class ResolvedModel:
     source: Any = None
     #: location of each named entity: "parameters.l1", "pairs.3", "drive.theta1", ...
     locations: dict[str, Location] = field(default_factory=dict)
+    #: driving velocities (``rates:``): variable -> expression of parameters (and derived)
+    rates: dict[str, sympy.Expr] = field(default_factory=dict)
+    #: time-driven variables (``drive: {q1: omega*t}``): variable -> expression of the time
+    #: symbol ``t`` and simple parameters; ``drive`` then holds its value at t = 0
+    time_drive: dict[str, sympy.Expr] = field(default_factory=dict)
+
+    #: attached instances (``attach:``, nested ones included), in attach order
+    instances: tuple[Instance, ...] = ()
 
     def location_of(self, key: str) -> Location:
         """Best known location for ``key`` (falls back to the file)."""

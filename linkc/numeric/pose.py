@@ -113,14 +113,20 @@ def solve_pose(
     else:
         x0, p0 = st0.x, st0.p
 
+        same_p = bool(np.all(p0 == p1))
+        fixed_fn = linkage.system(p1) if same_p else None
+
         def make(s: float):
-            return linkage.system(p0 + s * (p1 - p0)), x0 + s * (x_target - x0)
+            fn = fixed_fn if fixed_fn is not None else linkage.system(p0 + s * (p1 - p0))
+            return fn, x0 + s * (x_target - x0)
 
         moving = not (np.allclose(x_target, x0) and np.allclose(p1, p0))
         if moving:
             x, reached, _ = continuation(make, x0, u, tol=TOL, col_scale=linkage.col_scale)
         else:
             x, reached = x0.copy(), 1.0
+    if reached >= 1.0:
+        x = polish(linkage, x, p1)
     state = State(x, p1)
     if reached < 1.0:
         raise _failure(linkage, State(x, st0.p + reached * (p1 - st0.p)), x_target, reached,
@@ -128,21 +134,38 @@ def solve_pose(
     return finish_pose(linkage, state, strict=strict)
 
 
+def polish(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """One or two more Newton steps on a converged pose, kept only when they lower the
+    residual: the closure tolerance is relative to the model's length scale, the residual
+    reported to users is absolute."""
+    u = linkage.unknown_index
+    if u.size == 0:
+        return x
+    fn = linkage.system(p)
+    f0 = fn(x[None])[0]
+    before = float(np.max(np.abs(f0))) if f0.size else 0.0
+    if before < 1e-15:
+        return x
+    res = newton(fn, x[None], u, tol=1e-15, max_iter=2, col_scale=linkage.col_scale,
+                 dampings=(0.0,), line_search=1)
+    return res.x[0] if res.residual[0] <= before else x
+
+
 def finish_pose(linkage: Linkage, state: State, *, strict: bool = False) -> Pose:
     """Check a solved state (spurious roots, limits) and package it as a :class:`Pose`."""
-    es = linkage.kernel.relative_poses(state.x[None, : linkage.n_tree], state.p)
+    t, es = linkage.forward(state.x[None], state.p)
     for lp, e in zip(linkage.loops, es, strict=True):
         if spurious(lp.joint_type, e)[0]:
             raise SolveError(
                 f"the loop closed by pair {lp.pair!r} closed on a flipped joint axis at "
                 f"{describe_values(linkage, state.x)}; this is not a valid assembly",
                 lp.location)
-    variables = linkage.variable_values(state)
+    variables = linkage.variable_values_batch(state.x[None], state.p, es)[0]
     warnings = tuple(limit_violations(linkage, variables))
     if strict and warnings:
         raise SolveError(diagnostics=[Diagnostic(w.message, w.location) for w in warnings])
-    return Pose(state, variables, linkage.link_transforms(state), linkage.residual(state),
-                warnings)
+    residual = float(linkage.residual_batch(state.x[None], state.p, es)[0])
+    return Pose(state, variables, t[0], residual, warnings)
 
 
 def limit_violations(linkage: Linkage, variables: Mapping[str, float]) -> list[Diagnostic]:
@@ -164,8 +187,8 @@ def _failure(linkage: Linkage, state: State, x_target: np.ndarray, reached: floa
     fn = linkage.system(state.p)
     guess = x_target.copy()
     guess[linkage.unknown_index] = state.x[linkage.unknown_index]
-    res = newton(fn, guess[None], linkage.unknown_index, tol=TOL, max_iter=50,
-                 col_scale=linkage.col_scale)
+    res = newton(fn, guess[None], linkage.unknown_index, tol=TOL, max_iter=40,
+                 col_scale=linkage.col_scale, dampings=(0.0, 1e-2), line_search=6)
     f, _, _ = linkage.kernel.closure(res.x[:, : linkage.n_tree], state.p, rows, jacobian=False)
     worst, which, r0 = -1.0, None, 0
     for lp, rr in zip(linkage.loops, rows, strict=True):

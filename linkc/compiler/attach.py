@@ -1,0 +1,481 @@
+"""Composition (``attach:``, the manual's AttachLinkage): attached models inlined into one
+:class:`ResolvedModel` before compilation.
+
+Each attachment is another model file, resolved on its own (errors inside it point into
+that file, its own ``attach:`` entries are inlined first), then copied into the host:
+
+- every name of the instance (links, pairs, joint and implicit variables, simple and
+  derived parameters) is qualified by the instance name: ``piston2.Crank``, ``piston2.p1``;
+- ``common`` names are not qualified: a common simple parameter takes the host's value
+  (the host must define it); a common joint variable is one coordinate shared by every
+  pair that uses it (one crank angle drives all the pistons of the V-engine);
+- the attachment's ground is replaced by ``base_link`` (default the host's workbench); its
+  Ground -> Workbench placement becomes the fixed pair ``<as>.Base-0`` with the transform
+  ``T_base_workbench = P_attach · P_own`` (the attach ``placement`` applied in the base
+  link's frame on top of the attachment's own ``placement:``), or ``P_attach`` alone with
+  ``absolute: true`` (PlaceLinkage with AbsolutePlacement);
+- ``parameters`` overrides are expressions in the host's names: a constant keeps the
+  parameter simple (with the new value), an expression of host parameters makes it a
+  derived parameter of the host (the manual's ``phi -> phi1`` replacement).
+
+The host's own pairs come first, then each instance's pairs in attach order. A model with
+attachments lists its simple parameters sorted by their unqualified names, copies of one
+name in instance order (the manual's Out[73]: ``d, l0, ..., p1, p1$1, ...``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import sympy
+
+from linkc import expr as lexpr
+from linkc.compiler import transforms
+from linkc.compiler.resolved import (
+    DHParameters,
+    ImplicitBlock,
+    Instance,
+    ResolvedModel,
+    ResolvedPair,
+)
+from linkc.errors import Diagnostic, Location, SemanticError
+
+#: nesting limit of attachments (a model attaching a model attaching ...)
+MAX_DEPTH = 16
+BASE_PAIR = "Base-0"
+
+
+@dataclass(frozen=True)
+class LinkGeometry:
+    """The geometry items of one link of a (possibly composed) model.
+
+    ``items`` are the plain items as written in the file that defines them; their
+    expressions use that file's names, so evaluate them with :meth:`values`. Mesh paths are
+    relative to ``base_dir``.
+    """
+
+    link: str  # link name in the compiled linkage
+    items: list[Any]
+    base_dir: Path
+    names: Mapping[str, str]  # the file's names -> names in the linkage (empty: same)
+    source: Any  # linkc.source.SourceDocument of the defining file
+    local_link: str  # the link's name in that file
+
+    def values(self, values: Mapping[str, float]) -> dict[str, float]:
+        """``values`` (names of the linkage) re-keyed by the defining file's names."""
+        if not self.names:
+            return dict(values)
+        return {local: values[name] for local, name in self.names.items() if name in values}
+
+    def location_of(self, index: int) -> Location:
+        """Location of item ``index`` in the defining file."""
+        return self.source.locate(("geometry", self.local_link, index))
+
+
+def link_geometry(model: ResolvedModel) -> list[LinkGeometry]:
+    """Geometry of every link: the model's own ``geometry:`` first, then each attached
+    instance's (nested ones included); the host's entry for a link replaces an instance's."""
+    out: dict[str, LinkGeometry] = {}
+
+    def add(m: ResolvedModel, names: Mapping[str, str], own: bool) -> None:
+        data = m.source.data if m.source is not None and isinstance(m.source.data, dict) else {}
+        geometry = data.get("geometry") or {}
+        for link, items in geometry.items():
+            target = names.get(link, link) if names else link
+            if not own and target in out:
+                continue
+            out[target] = LinkGeometry(target, items, _folder(m), dict(names), m.source, link)
+
+    add(model, {}, True)
+    for inst in model.instances:
+        add(inst.model, inst.names, False)
+    return list(out.values())
+
+
+def _folder(model: ResolvedModel) -> Path:
+    path = Path(str(model.path))
+    return path.parent if path.is_file() else Path.cwd()
+
+
+# ---------------------------------------------------------------------------- inlining
+def inline_attachments(
+    host: ResolvedModel, base_dir: Path, stack: tuple[str, ...] = ()
+) -> ResolvedModel:
+    """``host`` with every ``attach:`` entry of its document inlined (see module doc).
+
+    ``base_dir`` is the folder attached paths are relative to; ``stack`` holds the real
+    paths of the models being attached around this one (cycle detection).
+    Raises :class:`SemanticError` (located in the host), or the attached file's own errors.
+    """
+    doc = host.document
+    if doc is None or not doc.attach:
+        return host
+    merger = _Merger(host, base_dir, (*stack, _real(host.path)))
+    for i, attachment in enumerate(doc.attach):
+        merger.attach(i, attachment)
+    return merger.result()
+
+
+def _real(path: str) -> str:
+    try:
+        return os.path.realpath(path) if Path(path).is_file() else path
+    except (OSError, ValueError):
+        return path
+
+
+class _Merger:
+    def __init__(self, host: ResolvedModel, base_dir: Path, stack: tuple[str, ...]) -> None:
+        self.host = host
+        self.base_dir = base_dir
+        self.stack = stack
+        self.source = host.source
+        self.parameters: dict[str, sympy.Expr] = dict(host.parameters)
+        self.owner: dict[str, int] = {name: 0 for name in host.parameters}
+        self.derived: dict[str, sympy.Expr] = dict(host.derived)
+        self.implicit: list[ImplicitBlock] = list(host.implicit)
+        self.pairs: list[ResolvedPair] = list(host.pairs)
+        self.drive: dict[str, sympy.Expr] = {}
+        self.freeze: list[str] = list(host.freeze)
+        self.rates: dict[str, sympy.Expr] = {}
+        self.time_drive: dict[str, sympy.Expr] = {}
+        self.locations: dict[str, Location] = {}
+        self.instances: list[Instance] = []
+        self.prefixes: dict[str, int] = {}
+        self.links: list[str] = [host.ground, host.workbench]
+        for pr in host.pairs:
+            for link in (pr.lower, pr.upper):
+                if link not in self.links:
+                    self.links.append(link)
+        self.variables: set[str] = {v for pr in host.pairs for v in pr.variables}
+        self.implicit_vars: set[str] = {v for b in host.implicit for v in b.variables}
+        self.pair_names: dict[str, Location] = {pr.name: pr.location for pr in host.pairs}
+
+    # -- helpers ---------------------------------------------------------------------------
+    def loc(self, path: tuple[str | int, ...], key: bool = False) -> Location:
+        return self.source.locate_key(path) if key else self.source.locate(path)
+
+    def fail(self, message: str, path: tuple[str | int, ...], key: bool = False) -> None:
+        raise SemanticError(message, self.loc(path, key))
+
+    def host_constants(self) -> set[str]:
+        return set(self.host.parameters) | set(self.host.derived)
+
+    def host_expression(self, value: Any, path: tuple[str | int, ...], what: str) -> sympy.Expr:
+        where = self.loc(path)
+        try:
+            if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
+                parsed = -lexpr.parse_expression(-value, where)
+            else:
+                parsed = lexpr.parse_expression(value, where)
+        except (RecursionError, ValueError, ArithmeticError, TypeError) as error:
+            raise SemanticError(f"cannot read expression: {error}", where) from None
+        unknown = sorted(lexpr.free_names(parsed) - self.host_constants())
+        if unknown:
+            raise SemanticError(f"undefined name {unknown[0]!r} in {what} (only parameters "
+                                "and derived names of this model)", where)
+        return parsed
+
+    # -- one attachment --------------------------------------------------------------------
+    def attach(self, i: int, att: Any) -> None:
+        base: tuple[str | int, ...] = ("attach", i)
+        prefix = att.as_
+        if prefix in self.prefixes:
+            self.fail(f"instance name {prefix!r} is used twice (first by attachment "
+                      f"{self.prefixes[prefix]})", (*base, "as"))
+        self.prefixes[prefix] = i
+        model = self.load(att.model, (*base, "model"))
+        if model.length_unit != self.host.length_unit:
+            self.fail(f"{att.model!r} measures lengths in {model.length_unit}, this model in "
+                      f"{self.host.length_unit}: the units must agree", (*base, "model"))
+        base_link = att.base_link or self.host.workbench
+        if base_link not in self.links:
+            self.fail(f"base link {base_link!r} is not a link of this model (nor of an earlier "
+                      "attachment)", (*base, "base_link"))
+        names = self.names_of(i, att, model, prefix, base_link)
+        sub = {lexpr.symbol(a): lexpr.symbol(b) for a, b in names.items() if a != b}
+
+        def ren(e: sympy.Expr) -> sympy.Expr:
+            return sympy.sympify(e).xreplace(sub)
+
+        # parameters and overrides
+        overrides: dict[str, sympy.Expr] = {}
+        for name, value in att.parameters.items():
+            path = (*base, "parameters", name)
+            if name in att.common:
+                self.fail(f"{name!r} is common: set its value in this model, not as an "
+                          "override", path, key=True)
+            if name not in model.parameters:
+                kind = "a derived parameter" if name in model.derived else "not a parameter"
+                self.fail(f"cannot override {name!r}: it is {kind} of {att.model!r} "
+                          f"(its simple parameters: {', '.join(model.parameters) or 'none'})",
+                          path, key=True)
+            overrides[name] = self.host_expression(value, path, "parameter overrides")
+        order = len(self.instances) + 1
+        derived_first: dict[str, sympy.Expr] = {}
+        for name, value in model.parameters.items():
+            if name in att.common:
+                continue
+            target = names[name]
+            value = overrides.get(name, ren(value))
+            key = f"parameters.{name}"
+            where = (self.loc((*base, "parameters", name), key=True) if name in overrides
+                     else model.location_of(key))
+            if lexpr.free_names(value):
+                derived_first[target] = value
+                self.locations[f"derived.{target}"] = where
+            else:
+                self.parameters[target] = value
+                self.owner[target] = order
+                self.locations[f"parameters.{target}"] = where
+        self.derived.update(derived_first)
+        for name, value in model.derived.items():
+            self.derived[names[name]] = ren(value)
+        for block in model.implicit:
+            self.implicit.append(ImplicitBlock(tuple(names[v] for v in block.variables),
+                                               tuple(ren(e) for e in block.equations),
+                                               block.location))
+        self.implicit_vars |= {names[v] for b in model.implicit for v in b.variables}
+
+        # placement: the attachment's Base pair, glued to the base link
+        own = sympy.Matrix(model.placement).xreplace(sub)
+        if att.placement is not None:
+            placed = transforms.transform_matrix(
+                att.placement,
+                lambda value, where: self.host_expression(value, where, "the placement"),
+                (*base, "placement"))
+            marker = sympy.Matrix(placed) if att.absolute else sympy.Matrix(placed) * own
+        else:
+            marker = sympy.eye(4) if att.absolute else own
+        entry = self.loc(base)
+        self.add_pair(ResolvedPair(
+            name=f"{prefix}.{BASE_PAIR}", type="fixed", variables=(), lower=base_link,
+            upper=names[model.workbench], lower_marker=sympy.ImmutableMatrix(marker),
+            upper_marker=sympy.ImmutableMatrix(sympy.eye(4)), location=entry,
+            instance=prefix), (*base, "as"))
+        for pr in model.pairs:
+            self.add_pair(self.rename_pair(pr, names, ren, prefix), (*base, "as"))
+        for link in names.values():
+            if link not in self.links and link in {n for p in self.pairs
+                                                   for n in (p.lower, p.upper)}:
+                self.links.append(link)
+
+        # drive, freeze, rates and the locations of the instance's names
+        for var, value in model.drive.items():
+            self.drive.setdefault(names[var], ren(value))
+        for var in model.freeze:
+            if names[var] not in self.freeze:
+                self.freeze.append(names[var])
+        for var, value in getattr(model, "rates", {}).items():
+            self.rates.setdefault(names[var], ren(value))
+        for var, value in getattr(model, "time_drive", {}).items():
+            self.time_drive.setdefault(names[var], ren(value))
+        for key, where in model.locations.items():
+            section, _, rest = key.partition(".")
+            if section in ("parameters", "derived", "variables", "drive", "rates") and \
+                    rest in names:
+                self.locations.setdefault(f"{section}.{names[rest]}", where)
+        self.instances.append(Instance(prefix, model, names, base_link, entry))
+        for inner in model.instances:
+            self.instances.append(Instance(
+                f"{prefix}.{inner.prefix}", inner.model,
+                {a: names.get(b, b) for a, b in inner.names.items()},
+                names.get(inner.base_link, inner.base_link), inner.location))
+
+    def load(self, file: str, path: tuple[str | int, ...]) -> ResolvedModel:
+        from linkc.compiler.resolve import resolve
+        from linkc.schema import validate_document
+        from linkc.source import load_source
+
+        if os.path.isabs(file) or file.startswith(("/", "\\")) or (
+                len(file) > 1 and file[1] == ":"):
+            self.fail("attached model paths must be relative to the model file", path)
+        try:
+            folder = self.base_dir.resolve()
+            target = (folder / file).resolve()
+            exists = target.is_file()
+        except (OSError, ValueError, RuntimeError):
+            self.fail(f"cannot read the attached model {file!r}", path)
+        if target != folder and folder not in target.parents:
+            self.fail(f"attached model {file!r} leaves the model's folder", path)
+        if not exists:
+            self.fail(f"attached model {file!r} does not exist (relative to {str(folder)!r})",
+                      path)
+        real = os.path.realpath(target)
+        if real in self.stack:
+            chain = [Path(p).name for p in self.stack[self.stack.index(real):]]
+            self.fail(f"attaching {file!r} makes a cycle: {' -> '.join([*chain, target.name])}",
+                      path)
+        if len(self.stack) > MAX_DEPTH:
+            self.fail(f"attachments nested more than {MAX_DEPTH} deep", path)
+        display = os.path.relpath(target) if not os.path.isabs(str(self.host.path)) else \
+            str(target)
+        source = load_source(display)
+        return resolve(validate_document(source), source, attach_stack=self.stack)
+
+    def names_of(self, i: int, att: Any, model: ResolvedModel, prefix: str,
+                 base_link: str) -> dict[str, str]:
+        """Local name -> host name for every name of the attached ``model``."""
+        variables = {v for pr in model.pairs for v in pr.variables}
+        implicit = {v for b in model.implicit for v in b.variables}
+        names: dict[str, str] = {}
+        for j, name in enumerate(att.common):
+            path = ("attach", i, "common", j)
+            if name in model.parameters:
+                if name not in self.host_constants():
+                    what = ("a joint variable" if name in self.variables else
+                            "not a parameter")
+                    self.fail(f"common parameter {name!r} of {att.model!r} is {what} of this "
+                              "model: define it under parameters:", path)
+            elif name in variables:
+                if name in self.host_constants() or name in self.implicit_vars:
+                    self.fail(f"common name {name!r} is a joint variable of {att.model!r} but "
+                              "a parameter of this model", path)
+            elif name in model.derived or name in implicit:
+                self.fail(f"common name {name!r} is a derived parameter or implicit variable "
+                          f"of {att.model!r}: only simple parameters and joint variables can "
+                          "be common", path)
+            else:
+                self.fail(f"common name {name!r} is not a parameter or joint variable of "
+                          f"{att.model!r}", path)
+            names[name] = name
+        locals_ = [*model.parameters, *model.derived, *implicit, *variables]
+        for name in locals_:
+            names.setdefault(name, f"{prefix}.{name}")
+        for pr in model.pairs:
+            for link in (pr.lower, pr.upper):
+                names.setdefault(link, base_link if link == model.ground else f"{prefix}.{link}")
+        names[model.ground] = base_link
+        names.setdefault(model.workbench, f"{prefix}.{model.workbench}")
+        self.variables |= {names[v] for v in variables}
+        return names
+
+    @staticmethod
+    def rename_pair(pr: ResolvedPair, names: dict[str, str], ren: Any,
+                    prefix: str) -> ResolvedPair:
+        def mat(m: Any) -> sympy.ImmutableMatrix:
+            return sympy.ImmutableMatrix(sympy.Matrix(m).applyfunc(ren))
+
+        dh = None
+        if pr.dh is not None:
+            dh = DHParameters(ren(pr.dh.a), ren(pr.dh.d), ren(pr.dh.alpha), ren(pr.dh.theta))
+        return replace(
+            pr,
+            name=f"{prefix}.{pr.name}",
+            variables=tuple(names[v] for v in pr.variables),
+            lower=names[pr.lower], upper=names[pr.upper],
+            lower_marker=mat(pr.lower_marker), upper_marker=mat(pr.upper_marker), dh=dh,
+            limits={names[v]: (ren(a), ren(b)) for v, (a, b) in pr.limits.items()},
+            pose={names[v]: ren(e) for v, e in pr.pose.items()},
+            loop_variables=(tuple(names[v] for v in pr.loop_variables)
+                            if pr.loop_variables is not None else None),
+            instance=f"{prefix}.{pr.instance}" if pr.instance else prefix,
+        )
+
+    def add_pair(self, pr: ResolvedPair, path: tuple[str | int, ...]) -> None:
+        if pr.name in self.pair_names:
+            self.fail(f"name clash: the attached pair {pr.name!r} has the name of pair "
+                      f"{pr.name!r} of this model ({self.pair_names[pr.name]})", path)
+        self.pair_names[pr.name] = pr.location
+        self.pairs.append(pr)
+
+    # -- the merged model ------------------------------------------------------------------
+    def result(self) -> ResolvedModel:
+        def key(name: str) -> tuple[str, str, int]:
+            local = name.rsplit(".", 1)[-1]
+            return (local.casefold(), local, self.owner.get(name, 0))
+
+        params = {n: self.parameters[n] for n in sorted(self.parameters, key=key)}
+        full: dict[sympy.Symbol, sympy.Expr] = {}
+        for name, expr in self.derived.items():
+            full[lexpr.symbol(name)] = sympy.sympify(expr).xreplace(full)
+
+        def simple(e: sympy.Expr) -> sympy.Expr:
+            return sympy.sympify(e).xreplace(full)
+
+        drive = {k: simple(v) for k, v in self.drive.items()}
+        drive.update(self.host.drive)
+        rates = {k: v for k, v in self.rates.items()}
+        rates.update(getattr(self.host, "rates", {}))
+        time_drive = {k: simple(v) for k, v in self.time_drive.items()}
+        time_drive.update(getattr(self.host, "time_drive", {}))
+        locations = {**self.locations, **self.host.locations}
+        self._check_names()
+        extra: dict[str, Any] = {}
+        if hasattr(self.host, "rates"):
+            extra["rates"] = rates
+        if hasattr(self.host, "time_drive"):
+            extra["time_drive"] = time_drive
+        return replace(
+            self.host, parameters=params, derived=dict(self.derived),
+            implicit=tuple(self.implicit), pairs=tuple(self.pairs), drive=drive,
+            freeze=tuple(self.freeze), locations=locations,
+            instances=(*self.host.instances, *self.instances), **extra,
+        )
+
+    def _check_names(self) -> None:
+        """A common variable introduced by an attachment that the host also uses as a
+        parameter name is caught in names_of; here: host expect/drive names all exist."""
+        known = {v for pr in self.pairs for v in pr.variables}
+        problems = []
+        for var in self.host.drive:
+            if var not in known:
+                problems.append(Diagnostic(f"drive: {var!r} is not a joint variable of this "
+                                           "model or of an attachment",
+                                           self.host.location_of(f"drive.{var}")))
+        if problems:
+            raise SemanticError(diagnostics=problems)
+
+
+
+# ------------------------------------------------------------- RenameLinkage, PlaceLinkage
+def rename_linkage(model: ResolvedModel, name: str) -> ResolvedModel:
+    """RenameLinkage: ``model`` under the linkage name ``name`` (a link-name-like string)."""
+    from linkc.errors import UsageError
+    from linkc.schema.types import LINK_NAME_RE
+
+    if not LINK_NAME_RE.fullmatch(name):
+        raise UsageError(f"--name: {name!r} is not a valid linkage name (letters, digits, "
+                         "_ . and -, starting with a letter or _)")
+    return replace(model, name=name)
+
+
+def place_linkage(model: ResolvedModel, text: str, *, absolute: bool = True) -> ResolvedModel:
+    """PlaceLinkage: ``model`` with its Ground -> Workbench transform set to the transform
+    written in ``text`` (YAML/JSON flow syntax of format v1, e.g. ``{rotate: {axis: z,
+    angle: 30deg}, translate: [0, 0, 10]}``; entries may use the model's parameters).
+    ``absolute=False`` applies it on top of the current placement (``T · P_model``)."""
+    from pydantic import TypeAdapter, ValidationError
+
+    from linkc.schema.models import Transform
+    from linkc.source import load_text
+
+    source = load_text(text, "<--placement>")
+    try:
+        spec = TypeAdapter(Transform).validate_python(source.data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        raise SemanticError(f"--placement is not a transform: {first['msg']} (write e.g. "
+                            "'{translate: [0, 0, 10]}')", source.locate(())) from None
+    allowed = set(model.parameters) | set(model.derived)
+
+    def parse(value: Any, path: tuple[str | int, ...]) -> sympy.Expr:
+        where = source.locate(path)
+        parsed = lexpr.parse_expression(value, where)
+        unknown = sorted(lexpr.free_names(parsed) - allowed)
+        if unknown:
+            raise SemanticError(f"undefined name {unknown[0]!r} in --placement (only "
+                                "parameters and derived names)", where)
+        return parsed
+
+    try:
+        matrix = sympy.Matrix(transforms.transform_matrix(spec, parse, ()))
+    except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
+        raise SemanticError(f"cannot build the --placement transform: {error}",
+                            source.locate(())) from None
+    if not absolute:
+        matrix = matrix * sympy.Matrix(model.placement)
+    return replace(model, placement=sympy.ImmutableMatrix(matrix))
