@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint demo schemas bench clean
+.PHONY: install validators test lint demo schemas bench clean
 
 install: $(STAMP)
 
@@ -17,17 +17,28 @@ $(STAMP): pyproject.toml
 lint: install
 	$(BIN)/ruff check linkc tests bench
 
-test: install lint
+# the real VRML/glTF/Graphviz validators used by the export tests (they skip without them)
+validators:
+	@bash tools/install-validators.sh || echo "warning: validators not installed; their tests will skip" >&2
+
+test: install lint validators
 	$(BIN)/python -m pytest
 
 demo: install
 	$(BIN)/linkc check models/
+	mkdir -p out
+	$(BIN)/linkc animate models/fourbar.yaml --motion crank --vrml out/fourbar.wrl --gltf out/fourbar.glb
+	@echo ""
+	@echo "The four-bar's full crank turn (73 frames, 10 s loop):"
+	@echo "  $(CURDIR)/out/fourbar.wrl  VRML97: view3dscene out/fourbar.wrl (or any VRML97 viewer)"
+	@echo "  $(CURDIR)/out/fourbar.glb  glTF 2.0: drop it on https://gltf-viewer.donmccurdy.com"
+	@echo "                             or open it in Blender (File > Import > glTF 2.0)"
 
 schemas: install
 	$(BIN)/linkc schema > schemas/linkc-1.schema.json
 
 bench: install
-	$(BIN)/python bench/run.py
+	$(BIN)/python bench/run.py --write
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

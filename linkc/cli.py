@@ -193,6 +193,9 @@ def compile_command(
     name: Annotated[str | None, typer.Option("--name", help="Rename the linkage.")] = None,
     placement: PlacementOpt = None,
     relative: RelativeOpt = False,
+    closed_form: Annotated[bool, typer.Option(
+        "--closed-form", help="Solve each loop in closed form (template solver) and record "
+        "its branches (loops[k].closed_form, closed_form).")] = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""
 
@@ -201,6 +204,16 @@ def compile_command(
 
         linkage = _compile(model, param, name=name, placement=placement, relative=relative)
         doc = compile_document(linkage)
+        if closed_form:  # closed form (issue 5)
+            from linkc.symbolic.closed_form import ClosedFormLinkage
+
+            cf = ClosedFormLinkage(linkage)
+            doc["closed_form"] = cf.document()
+            for k, entry in enumerate(doc["loops"]):
+                entry["closed_form"] = cf.loop_document(k)
+            if not cf.available:
+                print(f"note: {linkage.name} has no closed form ({cf.reason}); poses are "
+                      "solved numerically", file=sys.stderr)
         write_output(output, dumps(doc))
         return 0
 
@@ -307,6 +320,14 @@ def write_scene_files(scene, *, vrml: str | None = None, gltf: str | None = None
             write_text_atomic(path, content)
 
 
+BranchOpt = Annotated[
+    int | None,
+    typer.Option("--branch", help="Use closed-form branch K of the loops (see compile "
+                 "--closed-form): no Newton iteration; falls back to the numeric solve, "
+                 "with a note, when there is no closed form."),
+]
+
+
 @app.command("pose")
 def pose_command(
     model: Annotated[str, typer.Argument(help="The model file.")],
@@ -332,6 +353,7 @@ def pose_command(
     marker_size: MarkerSizeOpt = 0.0,
     trace: TraceOpt = None,
     viewpoint: ViewpointOpt = None,
+    branch: BranchOpt = None,
 ) -> None:
     """Solve the linkage at given driving values and print the pose."""
 
@@ -341,7 +363,14 @@ def pose_command(
 
         linkage = _compile(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
-        pose = solve_pose(linkage, values, from_guess=from_guess, strict=strict)
+        cf = _closed_form(linkage, branch) if branch is not None else None
+        if cf is not None:  # closed form, no Newton iteration (issue 5)
+            from linkc.numeric.pose import check_values
+
+            check_values(linkage, values)
+            pose = cf.pose(values, branch=branch, strict=strict)
+        else:
+            pose = solve_pose(linkage, values, from_guess=from_guess, strict=strict)
         for w in pose.warnings:
             print(str(w), file=sys.stderr)
         if vrml or gltf:  # export: scene options (issue 4)
@@ -352,7 +381,10 @@ def pose_command(
             write_scene_files(scene, vrml=vrml, gltf=gltf,
                               viewpoints=_viewpoints(linkage, viewpoint))
         if as_json:
-            sys.stdout.write(dumps(pose_document(linkage, pose)))
+            doc = pose_document(linkage, pose)
+            if branch is not None:
+                doc["closed_form"] = {"branch": branch, "used": cf is not None}
+            sys.stdout.write(dumps(doc))
         elif not (vrml or gltf):
             from linkc.export.tables import print_pose
 
@@ -706,7 +738,7 @@ def _kinematics_table(linkage, link: str, frame: str, records: list[dict], axis,
     from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = Console(width=max(Console().width, 100))
     if len(records) == 1:
         rec = records[0]
         table = Table(title=f"{linkage.name}: {link} (vectors in {frame})")
@@ -716,8 +748,8 @@ def _kinematics_table(linkage, link: str, frame: str, records: list[dict], axis,
         from linkc.numeric import rates as kin
 
         for q in kin.vector_quantities(order):
-            table.add_row(q.replace("_", " "), *(f"{v:.9g}" for v in rec[q]),
-                          f"{rec[q + '_magnitude']:.9g}",
+            table.add_row(q.replace("_", " "), *(f"{v:.8g}" for v in rec[q]),
+                          f"{rec[q + '_magnitude']:.8g}",
                           kin.quantity_unit(q, linkage.length_unit))
         console.print(table)
         var = Table(title="joint variables" + (f" at t = {rec['time']:.9g} s"
@@ -867,6 +899,7 @@ def animate_command(
     ] = False,
     param: ParamOpt = None,
     viewpoint: ViewpointOpt = None,
+    branch: BranchOpt = None,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -880,8 +913,14 @@ def animate_command(
         views = _viewpoints(linkage, viewpoint)
         if gltf and not gltf.lower().endswith((".glb", ".gltf")):
             raise UsageError(f"--gltf output must end in .glb or .gltf, got {gltf!r}")
+        cf = _closed_form(linkage, branch) if branch is not None else None
         started = time.perf_counter()
-        solved = _solve_with_progress(linkage, spec, allow_partial)
+        if cf is not None:  # closed form, all frames at once (issue 5)
+            from linkc.symbolic.closed_form import closed_form_motion
+
+            solved = closed_form_motion(cf, spec, branch=branch, allow_partial=allow_partial)
+        else:
+            solved = _solve_with_progress(linkage, spec, allow_partial)
         seconds = time.perf_counter() - started
         for w in solved.warnings:
             print(str(w), file=sys.stderr)
@@ -904,6 +943,199 @@ def animate_command(
                 print(f"wrote {path} ({solved.frame_count} frames)", file=sys.stderr)
         if not (vrml or gltf or json_path):
             print_motion_summary(linkage, solved, seconds)
+        return 0
+
+    run(action)
+
+
+# --- ik and closed forms (owner: closed form, issue 5) -------------------------------------
+
+
+def _names(text: str | None) -> list[str]:
+    return [n.strip() for n in (text or "").split(",") if n.strip()]
+
+
+def _closed_form(linkage, branch: int | None):
+    """The linkage's closed form, or None with a note on stderr (numeric fallback)."""
+    from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    cf = ClosedFormLinkage(linkage)
+    if not cf.available:
+        print(f"note: {linkage.name} has no closed form ({cf.reason}); solving numerically",
+              file=sys.stderr)
+        return None
+    if branch is not None:
+        cf._branch(branch)  # range check: a usage error
+    return cf
+
+
+def _print_ik(model_ik, target_rows) -> None:
+    """Rich tables: steps (template, unknowns, conditions), branches, target values."""
+    import math
+
+    import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    from linkc.symbolic.closed_form import condition_text
+
+    sol = model_ik.solution
+    console = Console()
+    steps = Table(title=f"{model_ik.linkage.name}: inverse kinematics of {model_ik.end} "
+                  f"relative to {model_ik.base} ({sol.elapsed:.2f} s)")
+    for col in ("step", "template", "unknowns", "branches", "conditions"):
+        steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
+    for k, st in enumerate(sol.steps, 1):
+        conds = "\n".join(condition_text(c) for c in st.expanded_conditions())
+        steps.add_row(str(k), st.template, ", ".join(u.name for u in st.unknowns),
+                      str(len(st.branches)), conds)
+    console.print(steps)
+    ver = sol.verification
+    if ver is not None:
+        table = Table(title=f"branches (verified on {ver.samples} random reachable targets, "
+                      f"tolerance {ver.tolerance:g}; generating values found for "
+                      f"{ver.generating_found})")
+        for col in ("branch", "choices", "real", "max error", "verified"):
+            table.add_column(col, justify="left" if col == "choices" else "right")
+        for b, br in enumerate(sol.branches):
+            table.add_row(str(b), " ".join(map(str, br.choices)), str(ver.real[b]),
+                          f"{ver.max_error[b]:.1e}",
+                          "yes" if model_ik.verified[b] else "[red]FAILED[/red]")
+        console.print(table)
+    if target_rows is not None:
+        q, errors = target_rows
+        angle = sol.angle_unknowns
+        table = Table(title="joint values for the target (angles in degrees)")
+        for col in ("branch", *(u.name for u in sol.unknowns), "FK error"):
+            table.add_column(col, justify="right")
+        for b in range(q.shape[0]):
+            if np.isnan(q[b]).any():
+                table.add_row(str(b), *(["-"] * q.shape[1]), "not real")
+                continue
+            vals = [f"{math.degrees(v):.4f}" if a else f"{v:.6g}"
+                    for v, a in zip(q[b], angle, strict=True)]
+            table.add_row(str(b), *vals, f"{errors[b]:.1e}")
+        console.print(table)
+
+
+@app.command("ik")
+def ik_command(
+    model: Annotated[str, typer.Argument(help="The model file.")],
+    end: Annotated[str, typer.Option("--end", help="The end link (e.g. the tool).")],
+    base: Annotated[str, typer.Option("--base", help="The base link the target is given in.")],
+    end_marker: Annotated[str | None, typer.Option(
+        "--end-marker", help="A frame on the end link: x,y,z[,rx,ry,rz] or 16 numbers.")] = None,
+    base_marker: Annotated[str | None, typer.Option(
+        "--base-marker", help="A frame on the base link: x,y,z[,rx,ry,rz] or 16 numbers."
+    )] = None,
+    unknowns: Annotated[str | None, typer.Option(
+        "--unknowns", help="Unknowns a,b,... (default: the chain's joint variables).")] = None,
+    exclude: Annotated[str | None, typer.Option(
+        "--exclude", help="Symbols a,b,... used only when nothing else matches.")] = None,
+    templates: Annotated[str | None, typer.Option(
+        "--templates", help="A YAML file of user templates.")] = None,
+    no_base_templates: Annotated[bool, typer.Option(
+        "--no-base-templates", help="Do not use the base templates T1-T9, T12.")] = False,
+    timeout: Annotated[float, typer.Option("--timeout", help="Time budget (s).")] = 60.0,
+    samples: Annotated[int, typer.Option(
+        "--samples", help="Random reachable targets each branch is verified on.")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the verification.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the solution as JSON.")] = False,
+    target: Annotated[str | None, typer.Option(
+        "--target", help="Evaluate every branch for one target: x,y,z,rx,ry,rz (rotation "
+        "Rz(rz) Ry(ry) Rx(rx), angles accept deg) or 16 numbers (4x4 row-major).")] = None,
+    emit: Annotated[str | None, typer.Option(
+        "--emit", help="Write generated code: 'python' (a numpy-only module; needs -o).")] = None,
+    output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
+    param: ParamOpt = None,
+) -> None:
+    """Solve the inverse kinematics of a chain in closed form (template solver)."""
+
+    def action() -> int:
+        import numpy as np
+
+        from linkc.errors import Location, SolveError
+        from linkc.export.json_out import dumps
+        from linkc.symbolic.ik import ik_document, solve_model_ik, transform_from_text
+
+        if emit is not None and emit != "python":
+            raise UsageError(f"--emit supports 'python', not {emit!r}")
+        if emit is not None and not output:
+            raise UsageError("--emit python needs -o FILE.py")
+        if output and emit is None:
+            raise UsageError("-o is the output of --emit python")
+        linkage = _compile(model, param)
+        values = linkage.expression_values()
+        markers = {}
+        for what, text in (("--base-marker", base_marker), ("--end-marker", end_marker)):
+            if text is not None:
+                markers[what] = transform_from_text(text, values, what)
+        user = None
+        if templates:
+            from linkc.symbolic.templates import load_templates
+
+            user = load_templates(templates)
+        result = solve_model_ik(
+            linkage, base, end, base_marker=markers.get("--base-marker"),
+            end_marker=markers.get("--end-marker"),
+            unknowns=_names(unknowns) if unknowns else None, templates=user,
+            use_base_templates=not no_base_templates, excluded=_names(exclude),
+            timeout=timeout, samples=samples, seed=seed)
+        sol = result.solution
+        doc = ik_document(result)
+        if sol.unsolved:
+            if as_json:
+                sys.stdout.write(dumps(doc))
+            first = next(iter(sol.unsolved))
+            solved = [u.name for s in sol.steps for u in s.unknowns]
+            raise SolveError(
+                f"cannot solve {', '.join(u.name for u in sol.unsolved)} in closed form: "
+                f"{sol.unsolved[first]}"
+                + (f" (solved: {', '.join(solved)})" if solved else ""),
+                result.locations.get(first.name, Location(linkage.path)))
+        ver = sol.verification
+        if ver is not None:
+            for b in ver.failing_branches():
+                print(f"warning: branch {b} does not reproduce {ver.failures[b]} of "
+                      f"{ver.real[b]} sampled targets (largest error {ver.max_error[b]:.2e})",
+                      file=sys.stderr)
+        target_rows = None
+        if target is not None:
+            t = transform_from_text(target, values, "--target")
+            q, errors = result.evaluate_target(t)
+            if np.isnan(q).all():
+                fails = result.failing_conditions(t)
+                from linkc.symbolic.closed_form import condition_text
+
+                seen, parts = set(), []
+                for _, step, cond, value in fails:
+                    text = condition_text(cond)
+                    if text in seen:
+                        continue
+                    seen.add(text)
+                    parts.append(f"{', '.join(u.name for u in step.unknowns)} "
+                                 f"({step.template}): {text} fails (value {value:.6g})")
+                first = fails[0][1].unknowns[0].name if fails else None
+                raise SolveError("the target is out of reach: no branch is real; "
+                                 + "; ".join(parts),
+                                 result.locations.get(first, Location(linkage.path)))
+            target_rows = (q, errors)
+            doc["target"] = {
+                "matrix": [[float(v) for v in row] for row in t],
+                "branches": [None if np.isnan(q[b]).any() else {
+                    "values": {u.name: float(q[b, k]) for k, u in enumerate(sol.unknowns)},
+                    "fk_error": float(errors[b])} for b in range(q.shape[0])],
+            }
+        if emit == "python":
+            from linkc.export.atomic import write_text_atomic
+            from linkc.symbolic.codegen import emit_python
+
+            write_text_atomic(output, emit_python(sol, name=linkage.name))
+            print(f"wrote {output}", file=sys.stderr)
+        if as_json:
+            sys.stdout.write(dumps(doc))
+        elif emit is None or target is not None:
+            _print_ik(result, target_rows)
         return 0
 
     run(action)

@@ -29,6 +29,7 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
         ["q1", "q2", "q3", "psi1A", "psi1B", "psi2A", "psi2B", "psi3A", "psi3B"],
     ),
     "cardan_shaft": (1, 1, ["q1"]),
+    "five_axis_mill": (5, 0, ["x", "y", "z", "a", "c"]),
     "rotary_test_out_of_place": (1, 0, ["q1"]),
     "rotary_test_in_place": (1, 0, ["q1"]),
     "rotary_test_dh": (1, 0, ["q1"]),

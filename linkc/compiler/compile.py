@@ -26,6 +26,7 @@ from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
 from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
+from linkc.compiler.transforms import rigid_inverse
 from linkc.errors import CompileError, Diagnostic, Location
 
 RANK_TOL = 1e-8  # relative singular-value tolerance for rank decisions
@@ -34,15 +35,6 @@ N_SAMPLES = 3  # generic configurations besides the assembled one
 #: a loop-variable candidate is acceptable when its conditioning is at least this fraction
 #: of the best candidate's; among acceptable ones the latest in definition order wins
 WELL_CONDITIONED = 0.2
-
-
-def rigid_inverse_sym(m: sympy.Matrix) -> sympy.Matrix:
-    """Inverse of a symbolic rigid transform: [R^T, -R^T p]."""
-    r = m[:3, :3].T
-    out = sympy.eye(4)
-    out[:3, :3] = r
-    out[:3, 3] = -r * m[:3, 3]
-    return out
 
 
 def _is_identity(m: sympy.Matrix) -> bool:
@@ -87,12 +79,12 @@ def pair_factors(pair: ResolvedPair, forward: bool) -> list[_SymFactor]:
         out.append(_SymFactor(matrix=sympy.Matrix(pair.lower_marker)))
         for motion, var in zip(JOINT_MOTIONS[pair.type], pair.variables, strict=True):
             out.append(_SymFactor(motion=motion, variable=var, offset=pair.pose.get(var)))
-        out.append(_SymFactor(matrix=rigid_inverse_sym(sympy.Matrix(pair.upper_marker))))
+        out.append(_SymFactor(matrix=rigid_inverse(sympy.Matrix(pair.upper_marker))))
     if not forward:
         rev: list[_SymFactor] = []
         for f in reversed(out):
             if f.matrix is not None:
-                rev.append(_SymFactor(matrix=rigid_inverse_sym(f.matrix)))
+                rev.append(_SymFactor(matrix=rigid_inverse(f.matrix)))
             else:
                 rev.append(_SymFactor(motion=f.motion, variable=f.variable, sign=-f.sign,
                                       offset=f.offset))

@@ -15,17 +15,10 @@ import sympy
 from linkc.compiler.compile import base_pair, pair_factors
 from linkc.compiler.constraints import GENERATED
 from linkc.compiler.joints import symbolic_motion
+from linkc.compiler.transforms import rigid_inverse
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage
-
-
-def _rigid_inverse(m: sympy.Matrix) -> sympy.Matrix:
-    r = m[:3, :3].T
-    out = sympy.eye(4)
-    out[:3, :3] = r
-    out[:3, 3] = -r * m[:3, 3]
-    return out
 
 
 class SymbolicLinkage:
@@ -94,7 +87,7 @@ class SymbolicLinkage:
             b = b * self.step_transform(k)
         a = a * sympy.Matrix(pair.lower_marker)
         b = b * sympy.Matrix(pair.upper_marker)
-        return _rigid_inverse(a) * b
+        return rigid_inverse(a) * b
 
     def generated_equations(self, loop: int) -> list[sympy.Expr]:
         """All generated closure equations of loop ``loop`` (each ``expr == 0``)."""

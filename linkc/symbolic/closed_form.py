@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import sympy as sp
 
+from linkc.compiler.transforms import rigid_inverse as _inv
 from linkc.errors import Location, SolveError, UsageError
 
 from .codegen import Program
@@ -44,14 +45,6 @@ RESIDUAL_TOL = 1e-9
 def wrap_angles(q: np.ndarray) -> np.ndarray:
     """Angles (radians) into (-pi, pi], elementwise; NaN stays NaN."""
     return q - TWO_PI * np.ceil((q - math.pi) / TWO_PI)
-
-
-def _rigid_inverse(m: sp.Matrix) -> sp.Matrix:
-    rot = m[:3, :3].T
-    out = sp.eye(4)
-    out[:3, :3] = rot
-    out[:3, 3] = -rot * m[:3, 3]
-    return out
 
 
 @dataclass
@@ -142,14 +135,14 @@ def loop_chain(linkage: Linkage, loop: int) -> list[sp.Matrix]:
     lp = linkage.loops[loop]
     pair = sym._pairs[lp.pair_index]
     down_lower, down_upper = linkage.graph.loop_path(lp.pair_index)
-    chain = [_rigid_inverse(sp.Matrix(pair.lower_marker))]
-    chain += [_rigid_inverse(sym.step_transform(k)) for k in reversed(down_lower)]
+    chain = [_inv(sp.Matrix(pair.lower_marker))]
+    chain += [_inv(sym.step_transform(k)) for k in reversed(down_lower)]
     chain += [sym.step_transform(k) for k in down_upper]
     chain.append(sp.Matrix(pair.upper_marker))
     return [clean_numbers(m) for m in chain if m != sp.eye(4)]
 
 
-def loop_equations(linkage: Linkage, loop: int) -> list[sp.Expr]:
+def loop_equations(linkage: Linkage, loop: int, deadline: float | None = None) -> list[sp.Expr]:
     """Equations (each ``= 0``) of loop ``loop`` free of the closing pair's own variables:
     the non-redundant closure equations, then those of Paul's levels of ``chain = J(q_c)``."""
     from linkc.compiler.joints import JOINT_MOTIONS, symbolic_joint
@@ -161,7 +154,7 @@ def loop_equations(linkage: Linkage, loop: int) -> list[sp.Expr]:
     chain = loop_chain(linkage, loop)
     out = [clean_numbers(e) for e in linkage.symbolic.equations(loop)]
     seen = {sp.expand(e) for e in out}
-    for level in starting_equations(chain, target):
+    for level in starting_equations(chain, target, deadline=deadline):
         for eq in level.equations:
             if eq.free_symbols & set(closing):
                 continue
@@ -192,7 +185,7 @@ def solve_loop(
     out = LoopClosedForm(loop, lp.pair, tuple(lp.loop_variables), lp.location,
                          angles=tuple(kinds[n] == "R" for n in lp.loop_variables))
     start = time.monotonic()
-    equations = loop_equations(linkage, loop)
+    equations = loop_equations(linkage, loop, start + timeout)
     allowed = {symbol(n) for n in (*known, *lp.loop_variables)}
     usable = [e for e in equations if e.free_symbols <= allowed]
     foreign = sorted({s.name for e in equations for s in e.free_symbols} - {s.name for s in allowed}
@@ -245,8 +238,15 @@ class ClosedFormLinkage:
             self.reason = ("the model has implicit derived parameters (implicit:), which are "
                            "solved numerically")
         known = [*linkage.parameter_names, *linkage.derived, *linkage.driving_variables]
-        for k in range(len(linkage.loops)):
-            remaining = max(0.0, timeout - (time.monotonic() - start))
+        for k, lp in enumerate(linkage.loops):
+            remaining = timeout - (time.monotonic() - start)
+            failed = any(not (c.solution and c.solution.solved) for c in self.loops)
+            if remaining <= 0 or failed:
+                why = (f"not attempted: the time budget of {timeout:g} s was spent"
+                       if remaining <= 0 else "not attempted: an earlier loop has no closed form")
+                self.loops.append(LoopClosedForm(k, lp.pair, tuple(lp.loop_variables),
+                                                 lp.location, reason=why))
+                continue
             cf = solve_loop(linkage, k, known, templates=templates,
                             use_base_templates=use_base_templates, excluded=excluded,
                             timeout=remaining)
@@ -541,3 +541,33 @@ def state_rows(x: np.ndarray, p: np.ndarray) -> list[State]:
     from linkc.compiler.model import State
 
     return [State(row, p) for row in x]
+
+
+def closed_form_motion(cf: ClosedFormLinkage, spec: Any, *, branch: int | None = None,
+                       allow_partial: bool = False):
+    """A :class:`linkc.numeric.motion.Motion` of ``spec`` evaluated in closed form on
+    ``branch`` (all frames at once). A frame where the branch is not real stops the motion:
+    :class:`SolveError` naming it, or (``allow_partial``) the frames before it, with a warning."""
+    from linkc.errors import Diagnostic
+    from linkc.numeric.motion import Motion, describe_drivers, driver_frames
+
+    lk = cf.linkage
+    drivers, _ = driver_frames(lk, spec)
+    x, p = cf.solve({n: drivers[:, k] for k, n in enumerate(lk.driving_variables)},
+                    branch=branch)
+    bad = np.nonzero(np.isnan(x).any(axis=1))[0]
+    count = int(bad[0]) if bad.size else x.shape[0]
+    warnings: list[Diagnostic] = []
+    if bad.size:
+        k = cf.reference_branch if branch is None else branch
+        message = (f"frame {count} cannot close on closed-form branch {k} at "
+                   f"{describe_drivers(lk, drivers[count])}: out of reach")
+        where = cf._failing_location(x[count])
+        if not allow_partial or count == 0:
+            raise SolveError(message, where)
+        warnings.append(Diagnostic(f"{message}; writing the {count} frames before it "
+                                   "(--allow-partial)", where, "warning"))
+    n = drivers.shape[0]
+    times = np.linspace(0.0, spec.cycle_time, n)[:count] if n > 1 else np.zeros(1)
+    return Motion(lk, spec, x[:count].copy(), p, drivers[:count].copy(), times,
+                  not bad.size, tuple(warnings))

@@ -26,7 +26,7 @@ from .normal_form import (
     polynomial_equation,
     to_polynomial_symbols,
 )
-from .pattern_solve import Branch, PatternSolution, Step, pattern_solve
+from .pattern_solve import Branch, Condition, PatternSolution, Step, pattern_solve
 from .templates import Template
 
 TARGET_NAMES = ("x1", "x2", "x3", "y1", "y2", "y3", "z1", "z2", "z3", "O1", "O2", "O3")
@@ -83,12 +83,18 @@ def starting_equations(
     paul: bool = True,
     position_only: bool = False,
     lengths: Sequence[sp.Symbol] = (),
+    deadline: float | None = None,
 ) -> list[EquationSet]:
     """Starting equations of the IK problem, level 0 and (``paul``) the premultiplied levels.
 
     Identically true equations are dropped. ``position_only`` keeps only the origin column
     (for loop closures where the end orientation is free). ``lengths``: unknown lengths.
+    ``deadline`` (``time.monotonic()``): levels not reached by then are left out.
     """
+
+    def late() -> bool:
+        return deadline is not None and time.monotonic() > deadline
+
     target = target_matrix() if target is None else sp.Matrix(target)
     chain = [sp.Matrix(m) for m in chain]
     angles = _chain_angles(chain, target)
@@ -96,12 +102,16 @@ def starting_equations(
     n = len(poly)
     suffix = [sp.eye(4)] * (n + 1)
     for k in range(n - 1, -1, -1):
+        if late():
+            return []
         suffix[k] = (poly[k] * suffix[k + 1]).applyfunc(sp.expand)
     left = to_polynomial_symbols(target, angles)
     cols = (3,) if position_only else (0, 1, 2, 3)
     levels = range(n) if paul else range(1)
     out: list[EquationSet] = []
     for k in levels:
+        if late():
+            break
         if k > 0:
             left = (rigid_inverse(poly[k - 1]) * left).applyfunc(sp.expand)
         eqs, entries, polys = [], [], []
@@ -326,3 +336,282 @@ def solve_inverse_kinematics(
     if verify_samples and not solution.unsolved:
         solution.verification = solution.verify(n_samples=verify_samples)
     return solution
+
+
+# --- inverse kinematics of a compiled linkage (``linkc ik``) --------------------------------
+
+
+def model_chain(
+    linkage,
+    base: str,
+    end: str,
+    base_marker: np.ndarray | None = None,
+    end_marker: np.ndarray | None = None,
+) -> list[sp.Matrix]:
+    """Per-step transforms from link ``base`` to link ``end`` along the spanning tree (up to
+    the common ancestor by inverse steps, then down), product ``T_base_end``; the markers
+    (4x4, in the base/end link frames) are folded into the first and last transform."""
+    from linkc.errors import UsageError
+
+    for what, name in (("--base", base), ("--end", end)):
+        if name not in linkage.link_index:
+            import difflib
+
+            close = difflib.get_close_matches(name, linkage.links, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise UsageError(f"{what} {name!r} is not a link of {linkage.name} (links: "
+                             f"{', '.join(linkage.links)}){hint}")
+    if base == end:
+        raise UsageError("--base and --end name the same link")
+    sym = linkage.symbolic
+    g = linkage.graph
+    a, b = g.path(linkage.link_index[base]), g.path(linkage.link_index[end])
+    common = 0
+    while common < min(len(a), len(b)) and a[common] == b[common]:
+        common += 1
+    chain = [rigid_inverse(sym.step_transform(k)) for k in reversed(a[common:])]
+    chain += [sym.step_transform(k) for k in b[common:]]
+    chain = [clean_numbers(m) for m in chain]
+    if base_marker is not None:
+        chain[0] = rigid_inverse(_exact_matrix(base_marker)) * chain[0]
+    if end_marker is not None:
+        chain[-1] = chain[-1] * _exact_matrix(end_marker)
+    return chain
+
+
+def _exact_matrix(m: np.ndarray) -> sp.Matrix:
+    """A numeric 4x4 as a sympy matrix (integral entries exact)."""
+    return clean_numbers(sp.Matrix(4, 4, [sp.Float(float(v)) for v in np.asarray(m).ravel()]))
+
+
+@dataclass(eq=False)
+class ModelIK:
+    """Closed-form IK of one compiled linkage between two links (``linkc ik``)."""
+
+    linkage: object
+    base: str
+    end: str
+    solution: IKSolution
+    locations: dict[str, object]  # unknown name -> Location of its pair
+
+    @property
+    def verified(self) -> list[bool]:
+        """Per branch: reproduced every sampled reachable target."""
+        v = self.solution.verification
+        if v is None:
+            return [False] * len(self.solution.branches)
+        return [f == 0 and r > 0 for f, r in zip(v.failures, v.real, strict=True)]
+
+    def evaluate_target(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint values (branches, dof) for one target (4, 4) and each branch's forward-
+        kinematics error (relative, NaN where the branch is not real)."""
+        q = self.solution.evaluate(np.asarray(target, dtype=float)[None])[0]
+        errors = np.full(q.shape[0], np.nan)
+        ok = ~np.isnan(q).any(axis=1)
+        if ok.any():
+            values: dict[str, object] = dict(self.solution.parameters)
+            for k, u in enumerate(self.solution.unknowns):
+                values[u.name] = q[ok, k]
+            got = self.solution.forward(values)
+            ref = np.repeat(np.asarray(target, dtype=float)[None], int(ok.sum()), axis=0)
+            errors[ok] = _relative_error(got, ref, False)
+        return q, errors
+
+    def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
+        """Per branch that is not real at ``target``: the first step whose condition fails,
+        the condition and its value (evaluated step by step, as the solution is built)."""
+        from .codegen import TARGET_INDEX, _eval
+
+        t = np.asarray(target, dtype=float)
+        base_env: dict[sp.Symbol, object] = {sp.Symbol(n, real=True): float(t[i, j])
+                                             for n, (i, j) in TARGET_INDEX.items()}
+        base_env.update({sp.Symbol(k, real=True): float(v)
+                         for k, v in self.solution.parameters.items()})
+        out = []
+        for b, br in enumerate(self.solution.branches):
+            env = dict(base_env)
+            for step, choice in zip(self.solution.steps, br.choices, strict=True):
+                with np.errstate(all="ignore"):
+                    for sym, expr in step.coefficients:
+                        env[sym] = float(_eval(expr, env))
+                    failed = None
+                    for cond in step.conditions:
+                        value = float(_eval(cond.expr, env))
+                        if (cond.kind == "real" and not value >= 0.0) or (
+                                cond.kind == "nonzero" and value == 0.0):
+                            failed = (cond, value)
+                            break
+                    for u, expr in step.branches[choice]:
+                        env[u] = float(_eval(expr, env))
+                if failed is not None or any(math.isnan(env[u]) for u in step.unknowns):
+                    cond, value = failed or (step.conditions[0] if step.conditions else
+                                             Condition("real", sp.nan, step.template), math.nan)
+                    expanded = Condition(cond.kind, step.expand(cond.expr), cond.template)
+                    out.append((b, step, expanded, value))
+                    break
+        return out
+
+
+def solve_model_ik(
+    linkage,
+    base: str,
+    end: str,
+    *,
+    base_marker: np.ndarray | None = None,
+    end_marker: np.ndarray | None = None,
+    unknowns: Sequence[str] | None = None,
+    templates: Sequence[Template] | None = None,
+    use_base_templates: bool = True,
+    excluded: Sequence[str] = (),
+    timeout: float = 60.0,
+    samples: int = 1000,
+    seed: int = 0,
+    rtol: float = 1e-9,
+) -> ModelIK:
+    """Closed-form IK of ``end`` relative to ``base`` of a compiled linkage, verified on
+    ``samples`` random reachable targets. Unknowns default to the chain's joint variables;
+    every other name (parameters, derived parameters, other variables) takes its value at
+    the linkage's reference state."""
+    from linkc.errors import UsageError
+    from linkc.expr import symbol
+
+    chain = model_chain(linkage, base, end, base_marker, end_marker)
+    free = {s.name for m in chain for e in m for s in e.free_symbols}
+    chain_vars = [v for v in linkage.coordinates if v in free]
+    if unknowns is None:
+        names = chain_vars
+    else:
+        names = list(unknowns)
+        for n in names:
+            if n not in free:
+                raise UsageError(f"--unknowns: {n!r} does not occur in the chain from {base!r} "
+                                 f"to {end!r} (its joint variables: {', '.join(chain_vars)})")
+    if not names:
+        raise UsageError(f"the chain from {base!r} to {end!r} has no joint variables")
+    values = linkage.expression_values()
+    parameters = {k: v for k, v in values.items() if k in free and k not in names}
+    syms = [symbol(n) for n in names]
+    solution = solve_inverse_kinematics(chain, syms, parameters=parameters, templates=templates,
+                                        use_base_templates=use_base_templates,
+                                        excluded=excluded, timeout=timeout)
+    if not solution.unsolved and samples > 0:
+        limits: dict[str, tuple[float, float]] = {}
+        for pair in linkage.pairs:
+            limits.update(pair.limits)
+        ranges = {}
+        for n in names:
+            kind = linkage.coordinate_kinds[linkage.index[n]] if n in linkage.index else "R"
+            ranges[n] = limits.get(n, (-math.pi, math.pi) if kind == "R"
+                                   else (-linkage.length_scale, linkage.length_scale))
+        solution.verification = solution.verify(n_samples=samples, seed=seed, rtol=rtol,
+                                                ranges=ranges)
+    locations = {}
+    for pair in linkage.pairs:
+        for v in pair.variables:
+            locations[v] = pair.location
+    return ModelIK(linkage, base, end, solution, locations)
+
+
+def _split_top_level(text: str) -> list[tuple[str, int]]:
+    """Comma-separated items outside parentheses, with their start columns (0-based)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            items.append((text[start:i], start))
+            start = i + 1
+    items.append((text[start:], start))
+    return items
+
+
+def rpy_matrix(x: float, y: float, z: float, rx: float, ry: float, rz: float) -> np.ndarray:
+    """``Rz(rz) Ry(ry) Rx(rx)`` with origin (x, y, z): fixed-axis roll-pitch-yaw (radians)."""
+    cx, sx, cy, sy, cz, sz = (math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry),
+                              math.cos(rz), math.sin(rz))
+    m = np.eye(4)
+    m[:3, :3] = [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+                 [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+                 [-sy, cy * sx, cy * cx]]
+    m[:3, 3] = [x, y, z]
+    return m
+
+
+def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np.ndarray:
+    """A 4x4 from ``"x,y,z"``, ``"x,y,z,rx,ry,rz"`` (angles radians unless ``deg``; rotation
+    ``Rz(rz) Ry(ry) Rx(rx)``) or 16 numbers row-major. Items are linkc expressions of the
+    model's names (``"0,0,d4+100,0,90deg,0"``). Raises :class:`UsageError` / located
+    :class:`ExpressionError` (file ``<what>``)."""
+    from linkc.errors import Location, UsageError
+    from linkc.expr import evaluate, parse_expression
+
+    items = _split_top_level(text)
+    if len(items) not in (3, 6, 16):
+        raise UsageError(f"{what} expects x,y,z[,rx,ry,rz] or 16 numbers (a 4x4 matrix, row "
+                         f"by row), got {len(items)} items")
+    numbers = []
+    for item, col in items:
+        where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
+        numbers.append(evaluate(parse_expression(item, where), values, where))
+    if len(numbers) == 16:
+        m = np.array(numbers, dtype=float).reshape(4, 4)
+        if not np.allclose(m[3], [0, 0, 0, 1]):
+            raise UsageError(f"{what}: the last row of a homogeneous matrix is 0, 0, 0, 1")
+        r = m[:3, :3]
+        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+            raise UsageError(f"{what}: the rotation part is not a proper rotation matrix")
+        return m
+    if len(numbers) == 3:
+        numbers += [0.0, 0.0, 0.0]
+    return rpy_matrix(*numbers)
+
+
+def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
+    """JSON-ready data of a solution (expressions in linkc syntax)."""
+    from linkc.expr import to_text
+
+    sol = model.solution
+    ver = sol.verification
+    verified = model.verified
+
+    def cond(c: Condition) -> str:
+        return f"{to_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+
+    steps = []
+    for s in sol.steps:
+        entry = {"template": s.template, "unknowns": [u.name for u in s.unknowns],
+                 "branches": len(s.branches),
+                 "conditions": [cond(c) for c in s.expanded_conditions()]}
+        if expressions:
+            entry["coefficients"] = {k.name: to_text(v) for k, v in s.coefficients}
+            entry["solutions"] = [{u.name: to_text(e) for u, e in br} for br in s.branches]
+        steps.append(entry)
+    branches = []
+    for b, br in enumerate(sol.branches):
+        entry = {"index": b, "templates": list(br.templates), "choices": list(br.choices),
+                 "verified": verified[b],
+                 "conditions": [cond(c) for c in br.conditions]}
+        if expressions:
+            entry["values"] = {u.name: to_text(e) for u, e in br.values.items()}
+        if ver is not None:
+            entry["verification"] = {"real": ver.real[b], "failures": ver.failures[b],
+                                     "max_error": ver.max_error[b]}
+        branches.append(entry)
+    return {
+        "name": model.linkage.name,
+        "base": model.base,
+        "end": model.end,
+        "unknowns": [u.name for u in sol.unknowns],
+        "parameters": dict(sorted(sol.parameters.items())),
+        "solved": not sol.unsolved,
+        "unsolved": {u.name: why for u, why in sol.unsolved.items()},
+        "elapsed": round(sol.elapsed, 3),
+        "steps": steps,
+        "branches": branches,
+        "verification": None if ver is None else {
+            "samples": ver.samples, "tolerance": ver.tolerance,
+            "generating_found": ver.generating_found, "ok": ver.ok,
+            "failing_branches": ver.failing_branches()},
+    }

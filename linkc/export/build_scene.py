@@ -1,0 +1,171 @@
+"""Build the exporters' :class:`~linkc.export.scene.Scene` from a compiled linkage and
+solved poses: link geometry from the model's ``geometry:`` (sizes evaluated with the
+linkage's parameter values, meshes relative to the model file), marker triads, traces.
+
+Poses are ``T_ground_link`` (F, L, 4, 4) in ``linkage.links`` order; lengths in model units.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from linkc.compiler.model import Linkage
+from linkc.errors import Location, SemanticError, UsageError
+from linkc.export.scene import LinkVisual, Scene, Shape, Trace
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.numeric.motion import Motion, TracePoint
+    from linkc.numeric.pose import Pose
+
+#: Colour of trace curves (magenta, as LinkageDesigner's default trace style).
+TRACE_COLOR = (1.0, 0.0, 1.0)
+
+
+def marker_links(linkage: Linkage, markers: str | Sequence[str] | None) -> list[str]:
+    """``"all"`` (every link but Ground), a comma list or a sequence of link names ->
+    link names; unknown names are usage errors with a did-you-mean hint."""
+    if markers is None:
+        return []
+    if isinstance(markers, str):
+        if markers.strip() == "all":
+            return [n for n in linkage.links if n != linkage.ground]
+        markers = [m.strip() for m in markers.split(",") if m.strip()]
+    out = []
+    for name in markers:
+        if name not in linkage.link_index:
+            close = difflib.get_close_matches(name, linkage.links, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise UsageError(f"--markers: {name!r} is not a link of {linkage.name}{hint}")
+        if name not in out:
+            out.append(name)
+    return out
+
+
+def link_shapes(linkage: Linkage) -> dict[str, tuple[Shape, ...]]:
+    """Shapes of every link with ``geometry:`` in the model (LLRF, model units)."""
+    from linkc.geometry import build_shapes
+
+    doc = getattr(linkage.resolved, "document", None)
+    if doc is None or not doc.geometry:
+        return {}
+    source = getattr(linkage.resolved, "source", None)
+    base_dir = Path(linkage.path).resolve().parent
+    values = linkage.expression_values()
+    out: dict[str, tuple[Shape, ...]] = {}
+    for link, items in doc.geometry.items():
+
+        def where(i: int, link: str = link) -> Location:
+            if source is None:
+                return Location(linkage.path)
+            return source.locate(("geometry", link, i))
+
+        if link not in linkage.link_index:
+            close = difflib.get_close_matches(link, linkage.links, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            loc = source.locate_key(("geometry", link)) if source is not None else where(0)
+            raise SemanticError(f"geometry for {link!r}, which is not a link of "
+                                f"{linkage.name}{hint}", loc)
+        dicts = [item.model_dump(exclude_none=True) for item in items]
+        out[link] = build_shapes(dicts, values, base_dir, where)
+    return out
+
+
+def _trace_name(trace: TracePoint) -> str:
+    from linkc.export.vrml import fmt
+
+    return f"{trace.link} ({', '.join(fmt(v) for v in trace.point)})"
+
+
+def build_scene(
+    linkage: Linkage,
+    poses: np.ndarray,
+    times: np.ndarray,
+    *,
+    cycle_time: float = 10.0,
+    markers: str | Sequence[str] | None = None,
+    marker_size: float = 0.0,
+    traces: Sequence[TracePoint] = (),
+    loop: bool = True,
+) -> Scene:
+    """The scene of ``poses`` (F, L, 4, 4) at ``times`` (F,). Links without geometry keep
+    no shapes, so each exporter draws its default (name text in VRML, a small triad in
+    glTF); Ground is left out unless it has geometry or a marker. ``markers`` adds axis
+    triads of ``marker_size`` (<= 0: automatic). With several frames each trace point is
+    drawn as its curve; with one frame, as a triad at the point."""
+    from linkc.geometry import marker_shape
+
+    poses = np.asarray(poses, dtype=float)
+    shapes = link_shapes(linkage)
+    with_marker = set(marker_links(linkage, markers))
+    single = poses.shape[0] == 1
+    extra: dict[str, list[Shape]] = {}
+    if single:
+        for tr in traces:
+            placement = np.eye(4)
+            placement[:3, 3] = tr.point
+            extra.setdefault(tr.link, []).append(marker_shape(marker_size, placement))
+    keep, visuals = [], []
+    for i, name in enumerate(linkage.links):
+        own = list(shapes.get(name, ()))
+        if name in with_marker:
+            own.append(marker_shape(marker_size))
+        own += extra.get(name, [])
+        if name == linkage.ground and not own:
+            continue
+        keep.append(i)
+        visuals.append(LinkVisual(name, tuple(own)))
+    scene_traces = []
+    if not single:
+        for tr in traces:
+            t = poses[:, linkage.link_index[tr.link]]
+            points = t[:, :3, :3] @ np.asarray(tr.point, dtype=float) + t[:, :3, 3]
+            scene_traces.append(Trace(_trace_name(tr), points, TRACE_COLOR))
+    scene = Scene(
+        name=linkage.name,
+        length_unit=linkage.length_unit,
+        links=tuple(visuals),
+        poses=poses[:, keep],
+        times=np.asarray(times, dtype=float),
+        traces=tuple(scene_traces),
+        cycle_time=float(cycle_time),
+        loop=loop,
+    )
+    scene.check()
+    return scene
+
+
+def motion_scene(
+    motion: Motion,
+    *,
+    markers: str | Sequence[str] | None = None,
+    marker_size: float = 0.0,
+    traces: Sequence[TracePoint] = (),
+) -> Scene:
+    """The scene of a solved motion: the motion's own ``trace:`` points plus ``traces``."""
+    return build_scene(
+        motion.linkage,
+        motion.link_transforms,
+        motion.times,
+        cycle_time=motion.cycle_time,
+        markers=markers,
+        marker_size=marker_size,
+        traces=tuple(motion.spec.traces) + tuple(traces),
+    )
+
+
+def pose_scene(
+    linkage: Linkage,
+    pose: Pose,
+    *,
+    markers: str | Sequence[str] | None = None,
+    marker_size: float = 0.0,
+    traces: Sequence[TracePoint] = (),
+) -> Scene:
+    """The scene of one solved pose (a static world)."""
+    return build_scene(linkage, pose.links[None], np.zeros(1), markers=markers,
+                       marker_size=marker_size, traces=traces)

@@ -1,0 +1,790 @@
+"""Motions: keyframes of driving variables, interpolated and solved frame after frame.
+
+A motion is a list of keyframes (driving variable -> value; a keyframe that omits a
+variable keeps its value from the previous keyframe, the first starts from the reference
+values), linearly interpolated with ``resolution[k]`` intervals on segment ``k`` (so a
+single segment of resolution 10 gives 11 frames, as AnimateLinkage does).
+
+Solving keeps the assembly branch:
+
+1. the first frame is reached from the reference state by continuation (``solve_pose``);
+2. a coarse sequential pass marches over every ``stride``-th frame with a tangent predictor
+   ``dx/ds = -J_x^-1 J_d dd/ds``, a Newton corrector and step halving when Newton fails or
+   the corrected point jumps away from the prediction (a branch change);
+3. finer levels are predicted by cubic Hermite interpolation between solved frames (using
+   their tangents) and corrected by a batched square Newton over all their frames at once
+   (stacked ``np.linalg.solve``);
+4. frames whose correction did not converge or moved far from the prediction are re-solved
+   sequentially from their predecessor.
+
+A frame where the loop cannot close, or a dead (toggle) point where refinement fails, stops
+the motion with a :class:`SolveError` located at the closing pair (or, with
+``allow_partial``, returns the frames up to there with a warning).
+Angles in radians, lengths in model units, times in seconds.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from linkc.compiler.constraints import generated_rows
+from linkc.compiler.model import Linkage, State
+from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, SolveError, UsageError
+
+#: Newton tolerance on the scaled selected closure rows (as pose solving).
+TOL = 1e-12
+#: Largest scaled driver change of one step of the coarse pass (radians / length scales).
+COARSE_STEP = 0.7
+#: Newton tolerance of the coarse pass (its frames are polished to TOL in the last pass).
+COARSE_TOL = 1e-8
+#: Largest scaled driver spacing of the frames a final batched level is predicted from.
+FINE_STEP = 0.03
+#: Step halvings before a step of the sequential pass is declared impossible.
+MAX_HALVINGS = 20
+#: Default cycle time of an animation (seconds) and default resolution (AnimateLinkage).
+DEFAULT_CYCLE_TIME = 10.0
+DEFAULT_RESOLUTION = 10
+#: Frames above which the command line shows a progress bar.
+PROGRESS_FRAMES = 500
+
+Progress = Callable[[int, int], None]
+
+
+# ----------------------------------------------------------------------------- specs
+
+
+@dataclass(frozen=True)
+class TracePoint:
+    """A point ``point`` (3,) in the LLRF of ``link`` whose path is traced."""
+
+    link: str
+    point: tuple[float, float, float]
+    location: Location = Location()
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    """A motion to solve: ``keyframes`` as given (partial mappings, radians / model
+    lengths), ``resolution`` intervals per segment (len(keyframes) - 1 entries)."""
+
+    name: str
+    keyframes: tuple[dict[str, float], ...]
+    resolution: tuple[int, ...]
+    traces: tuple[TracePoint, ...] = ()
+    cycle_time: float = DEFAULT_CYCLE_TIME
+    location: Location = Location()
+    #: location of each keyframe (for errors about its names)
+    keyframe_locations: tuple[Location, ...] = ()
+
+    @property
+    def frame_count(self) -> int:
+        return sum(self.resolution) + 1
+
+
+def resolutions(
+    resolution: int | Sequence[int] | None, segments: int, where: Location = Location(),
+    usage: bool = False,
+) -> tuple[int, ...]:
+    """Intervals per segment: an int for every segment, or a list with one per segment."""
+    err = UsageError if usage else SemanticError
+    if resolution is None:
+        return (DEFAULT_RESOLUTION,) * segments
+    if isinstance(resolution, int):
+        values = [resolution] * segments
+    else:
+        values = list(resolution)
+        if len(values) != segments:
+            raise err(f"resolution has {len(values)} entries but the motion has {segments} "
+                      f"segment{'s' if segments != 1 else ''}", where)
+    for v in values:
+        if v < 1:
+            raise err(f"resolution must be at least 1, got {v}", where)
+    return tuple(int(v) for v in values)
+
+
+def distribute_frames(linkage: Linkage, keyframes: Sequence[Mapping[str, float]],
+                      frames: int) -> tuple[int, ...]:
+    """Split ``frames - 1`` intervals over the segments in proportion to their scaled
+    driver distance (at least one each; largest remainders)."""
+    segments = len(keyframes) - 1
+    if frames - 1 < segments:
+        raise UsageError(f"--frames {frames} is too small for {segments} segments "
+                         f"(needs at least {segments + 1})")
+    full = full_keyframes(linkage, keyframes)
+    scale = linkage.col_scale[linkage.driving_index] if linkage.mobility else np.ones(0)
+    dist = np.array([float(np.max(np.abs((full[k + 1] - full[k]) / scale), initial=0.0))
+                     for k in range(segments)])
+    if dist.sum() <= 0:
+        dist = np.ones(segments)
+    spare = frames - 1 - segments
+    share = dist / dist.sum() * spare
+    base = np.floor(share).astype(int)
+    order = np.argsort(-(share - base), kind="stable")
+    for i in order[: spare - int(base.sum())]:
+        base[i] += 1
+    return tuple(int(b) + 1 for b in base)
+
+
+def check_keyframe_names(linkage: Linkage, keyframe: Mapping[str, float],
+                         where: Location | None) -> None:
+    """Every name must be a driving variable: a UsageError (command line) or a located
+    SemanticError (``where``, a model's motion)."""
+    from linkc.numeric.pose import check_values
+
+    try:
+        check_values(linkage, keyframe)
+    except UsageError as exc:
+        if where is None:
+            raise
+        raise SemanticError(exc.message, where) from None
+
+
+def full_keyframes(linkage: Linkage, keyframes: Sequence[Mapping[str, float]]) -> np.ndarray:
+    """(K, m) values of every driving variable at each keyframe (omitted ones carried
+    over from the previous keyframe, the first from the reference state)."""
+    current = linkage.reference.x[linkage.driving_index].astype(float).copy()
+    pos = {n: i for i, n in enumerate(linkage.driving_variables)}
+    out = []
+    for kf in keyframes:
+        current = current.copy()
+        for name, value in kf.items():
+            current[pos[name]] = float(value)
+        out.append(current)
+    return np.array(out, dtype=float).reshape(len(keyframes), linkage.mobility)
+
+
+def driver_frames(linkage: Linkage, spec: MotionSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Driving values of every frame (F, m) and the segment index of each frame's
+    interval start (F,), the last frame belonging to the last segment."""
+    keys = full_keyframes(linkage, spec.keyframes)
+    rows = [keys[:1]]
+    seg = [np.zeros(1, dtype=int)]
+    for k, res in enumerate(spec.resolution):
+        t = (np.arange(1, res + 1) / res)[:, None]
+        rows.append(keys[k] + (keys[k + 1] - keys[k]) * t)
+        seg.append(np.full(res, k))
+    # frame f's interval (f, f+1) belongs to the segment of frame f+1
+    seg_all = np.concatenate(seg)
+    seg_of_interval = np.concatenate([seg_all[1:], [len(spec.resolution) - 1]])
+    return np.concatenate(rows).reshape(-1, linkage.mobility), seg_of_interval
+
+
+def _locate(linkage: Linkage, path: tuple[Any, ...]) -> Location:
+    source = getattr(linkage.resolved, "source", None)
+    if source is None:
+        return Location(linkage.path)
+    return source.locate(path)
+
+
+def _evaluate(value: Any, values: Mapping[str, float], where: Location) -> float:
+    from linkc.expr import evaluate, parse_expression
+
+    return float(evaluate(parse_expression(value, where), values, where))
+
+
+def motion_names(linkage: Linkage) -> list[str]:
+    """Names of the model's ``motions:``, in file order."""
+    doc = getattr(linkage.resolved, "document", None)
+    return list(doc.motions) if doc is not None else []
+
+
+def motion_from_document(
+    linkage: Linkage,
+    name: str,
+    *,
+    resolution: int | None = None,
+    frames: int | None = None,
+    cycle_time: float | None = None,
+) -> MotionSpec:
+    """The model's motion ``name`` (expressions evaluated with the linkage's values).
+    ``resolution``/``frames``/``cycle_time`` override the file's. Unknown names are usage
+    errors with a did-you-mean hint."""
+    doc = getattr(linkage.resolved, "document", None)
+    motions = doc.motions if doc is not None else {}
+    if name not in motions:
+        close = difflib.get_close_matches(name, list(motions), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        known = ", ".join(motions) or "none"
+        raise UsageError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
+    m = motions[name]
+    values = linkage.expression_values()
+    where = _locate(linkage, ("motions", name))
+    keyframes = []
+    kf_locs = []
+    for i, kf in enumerate(m.keyframes):
+        kf_where = _locate(linkage, ("motions", name, "keyframes", i))
+        out = {}
+        for var, text in kf.items():
+            path = ("motions", name, "keyframes", i, var)
+            out[var] = _evaluate(text, values, _locate(linkage, path))
+            source = getattr(linkage.resolved, "source", None)
+            key_where = source.locate_key(path) if source is not None else kf_where
+            check_keyframe_names(linkage, {var: out[var]}, key_where)
+        keyframes.append(out)
+        kf_locs.append(kf_where)
+    segments = len(keyframes) - 1
+    if frames is not None:
+        res = distribute_frames(linkage, keyframes, frames)
+    elif resolution is not None:
+        res = resolutions(resolution, segments, usage=True)
+    else:
+        res = resolutions(m.resolution, segments, _locate(linkage, ("motions", name,
+                                                                      "resolution")))
+    traces = []
+    for i, tr in enumerate(m.trace):
+        tw = _locate(linkage, ("motions", name, "trace", i))
+        if tr.link not in linkage.link_index:
+            raise SemanticError(_unknown_link(linkage, tr.link), tw)
+        point = tuple(_evaluate(v, values, tw) for v in tr.point)
+        traces.append(TracePoint(tr.link, point, tw))  # type: ignore[arg-type]
+    if cycle_time is None:
+        cycle_time = DEFAULT_CYCLE_TIME
+        if m.cycle_time is not None:
+            cw = _locate(linkage, ("motions", name, "cycle_time"))
+            cycle_time = _evaluate(m.cycle_time, values, cw)
+            if not cycle_time > 0:
+                raise SemanticError(f"cycle_time must be positive, got {cycle_time:g}", cw)
+    return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time), where,
+                      tuple(kf_locs))
+
+
+def motion_from_keyframes(
+    linkage: Linkage,
+    keyframes: Sequence[Mapping[str, float]],
+    *,
+    resolution: int | Sequence[int] | None = None,
+    frames: int | None = None,
+    cycle_time: float | None = None,
+    traces: Sequence[TracePoint] = (),
+    name: str = "motion",
+) -> MotionSpec:
+    """A motion from keyframes given on the command line or by a caller (usage errors)."""
+    if len(keyframes) < 2:
+        raise UsageError("a motion needs at least 2 keyframes")
+    for kf in keyframes:
+        check_keyframe_names(linkage, kf, None)
+    segments = len(keyframes) - 1
+    if frames is not None:
+        if frames < 2:
+            raise UsageError(f"--frames must be at least 2, got {frames}")
+        res = distribute_frames(linkage, keyframes, frames)
+    else:
+        res = resolutions(resolution, segments, usage=True)
+    ct = DEFAULT_CYCLE_TIME if cycle_time is None else float(cycle_time)
+    if not ct > 0:
+        raise UsageError(f"--cycle-time must be positive, got {ct:g}")
+    return MotionSpec(name, tuple(dict(k) for k in keyframes), res, tuple(traces), ct,
+                      Location(linkage.path))
+
+
+def _unknown_link(linkage: Linkage, link: str) -> str:
+    close = difflib.get_close_matches(link, linkage.links, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"{link!r} is not a link of {linkage.name}{hint}"
+
+
+# ----------------------------------------------------------------------------- result
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A solved motion: coordinates ``x`` (F, n) at parameters ``p`` (P,), driving values
+    ``drivers`` (F, m) in ``linkage.driving_variables`` order, ``times`` (F,) from 0 to
+    ``cycle_time`` seconds. ``complete`` is False when ``allow_partial`` cut it short."""
+
+    linkage: Linkage
+    spec: MotionSpec
+    x: np.ndarray
+    p: np.ndarray
+    drivers: np.ndarray
+    times: np.ndarray
+    complete: bool = True
+    warnings: tuple[Diagnostic, ...] = field(default_factory=tuple)
+
+    @property
+    def frame_count(self) -> int:
+        return int(self.x.shape[0])
+
+    @property
+    def cycle_time(self) -> float:
+        return self.spec.cycle_time
+
+    @cached_property
+    def frames(self) -> list[State]:
+        """One :class:`State` per frame."""
+        return [State(row.copy(), self.p) for row in self.x]
+
+    @cached_property
+    def residuals(self) -> np.ndarray:
+        """Max abs loop-closure error of every frame (F,), model length units / radians."""
+        return self.linkage.residual_batch(self.x, self.p)
+
+    @cached_property
+    def link_transforms(self) -> np.ndarray:
+        """``T_ground_link`` of every frame (F, L, 4, 4)."""
+        t, _ = self.linkage.kernel.forward(self.x[:, : self.linkage.n_tree], self.p)
+        return t
+
+    @cached_property
+    def variables(self) -> list[dict[str, float]]:
+        """Every joint variable's value per frame."""
+        return self.linkage.variable_values_batch(self.x, self.p)
+
+    def pose(self, f: int):
+        """Frame ``f`` as a :class:`linkc.numeric.pose.Pose`."""
+        from linkc.numeric.pose import Pose
+
+        return Pose(self.frames[f], self.variables[f], self.link_transforms[f],
+                    float(self.residuals[f]))
+
+    def trace_points(self, trace: TracePoint) -> np.ndarray:
+        """(F, 3) Ground positions of a link-attached point over the frames."""
+        t = self.link_transforms[:, self.linkage.link_index[trace.link]]
+        return t[:, :3, :3] @ np.asarray(trace.point, dtype=float) + t[:, :3, 3]
+
+
+# ----------------------------------------------------------------------------- Newton
+
+
+def _maxabs(f: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(f), axis=1) if f.shape[1] else np.zeros(f.shape[0])
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Stacked solves ``a x = b`` (N, k, k), (N, k); pseudo-inverse where singular."""
+    try:
+        out = np.linalg.solve(a, b[..., None])[..., 0]
+        if np.all(np.isfinite(out)):
+            return out
+    except np.linalg.LinAlgError:
+        pass
+    return (np.linalg.pinv(a, rcond=1e-12) @ b[..., None])[..., 0]
+
+
+def batch_newton(
+    fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    x0: np.ndarray,
+    unknown: np.ndarray,
+    scale: np.ndarray,
+    *,
+    tol: float = TOL,
+    max_iter: int = 8,
+    max_step: float = 0.5,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Square Newton on every row of ``x0`` (N, n) at once, in the columns ``unknown``
+    (scaled by ``scale`` (n,)); steps longer than ``max_step`` (scaled) are shortened.
+    Returns ``(x, residual (N,), J (N, m, n) at x)``."""
+    x = np.array(x0, dtype=float, copy=True)
+    su = scale[unknown]
+    f, jac = fn(x)
+    res = _maxabs(f)
+    for _ in range(max_iter):
+        act = np.nonzero((res >= tol) & np.isfinite(res))[0]
+        if act.size == 0:
+            break
+        a = jac[act][:, :, unknown] * su
+        dx = _solve(a, -f[act])
+        big = np.max(np.abs(dx), axis=1)
+        dx *= np.minimum(1.0, max_step / np.maximum(big, 1e-300))[:, None]
+        xa = x[act]
+        xa[:, unknown] += dx * su
+        fa, ja = fn(xa)
+        x[act], f[act], jac[act] = xa, fa, ja
+        res[act] = _maxabs(fa)
+    res = np.where(np.isfinite(res), res, np.inf)
+    return x, res, jac
+
+
+def tangent_gains(jac: np.ndarray, unknown: np.ndarray, driving: np.ndarray) -> np.ndarray:
+    """``G = J_x^-1 J_d`` per row (N, k, m): the tangent is ``dx/ds = -G dd/ds``."""
+    ju = jac[:, :, unknown]
+    jd = jac[:, :, driving]
+    if jd.shape[2] == 0 or ju.shape[2] == 0:
+        return np.zeros((jac.shape[0], ju.shape[2], jd.shape[2]))
+    try:
+        out = np.linalg.solve(ju, jd)
+        if np.all(np.isfinite(out)):
+            return out
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.pinv(ju, rcond=1e-12) @ jd
+
+
+def sigma_min(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> float:
+    """Smallest singular value of the scaled loop Jacobian at one point ``x`` (n,)."""
+    u = linkage.unknown_index
+    if u.size == 0:
+        return math.inf
+    _, jac = linkage.system(p)(x[None])
+    sv = np.linalg.svd(jac[0][:, u] * linkage.col_scale[u], compute_uv=False)
+    return float(sv[-1]) if sv.size else math.inf
+
+
+# ----------------------------------------------------------------------------- solver
+
+
+class _Stuck(Exception):
+    """The sequential march could not reach a frame."""
+
+    def __init__(self, frame: int, reached: float, x: np.ndarray, d: np.ndarray) -> None:
+        super().__init__(frame)
+        self.frame, self.reached, self.x, self.d = frame, reached, x, d
+
+
+class _Solver:
+    """State of one motion solve (the linkage, its system and the frame targets)."""
+
+    def __init__(self, linkage: Linkage, drivers: np.ndarray, seg: np.ndarray) -> None:
+        self.lk = linkage
+        self.p = linkage.reference.p
+        self.fn = linkage.system(self.p)
+        self.u = linkage.unknown_index
+        self.di = linkage.driving_index
+        self.scale = linkage.col_scale
+        self.drivers = drivers
+        self.seg = seg
+        n_frames = drivers.shape[0]
+        self.x = np.tile(linkage.reference.x, (n_frames, 1))
+        self.x[:, self.di] = drivers
+        self.solved = np.zeros(n_frames, dtype=bool)
+        self.polished = np.zeros(n_frames, dtype=bool)
+        self.gain = np.zeros((n_frames, self.u.size, self.di.size))
+
+    def dd(self, f: int) -> np.ndarray:
+        """Driver change per frame on the interval starting at frame ``f``."""
+        g = min(f, self.drivers.shape[0] - 2)
+        return self.drivers[g + 1] - self.drivers[g]
+
+    def speed(self, f: int) -> float:
+        """Largest scaled change per frame of a driver or (predicted) loop variable on
+        the interval starting at frame ``f``."""
+        return float(self.speeds(np.array([f]))[0])
+
+    def speeds(self, frames: np.ndarray) -> np.ndarray:
+        g = np.minimum(frames, self.drivers.shape[0] - 2)
+        dd = self.drivers[g + 1] - self.drivers[g] if self.drivers.shape[0] > 1 else (
+            np.zeros((frames.size, self.di.size)))
+        dx = np.einsum("fkm,fm->fk", self.gain[frames], dd)
+        out = np.max(np.abs(dd / self.scale[self.di]), axis=1, initial=0.0)
+        out = np.maximum(out, np.max(np.abs(dx / self.scale[self.u]), axis=1, initial=0.0))
+        return np.maximum(out, 1e-12)
+
+    def accept(self, frames: np.ndarray, x: np.ndarray, jac: np.ndarray,
+               polished: bool = True) -> None:
+        self.x[frames] = x
+        self.solved[frames] = True
+        self.polished[frames] = polished
+        self.gain[frames] = tangent_gains(jac, self.u, self.di)
+
+    # -- sequential march from frame a (solved) to frame b on the same segment
+    def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:
+        """Continue from solved frame ``a`` to frame ``b`` (same segment) by tangent
+        prediction, Newton correction and step halving; ``prev`` (a solved frame before
+        ``a`` on the same segment) adds a curvature term to the first prediction."""
+        u, scale = self.u, self.scale[self.u]
+        x = self.x[a].copy()
+        d0, d1 = self.drivers[a], self.drivers[b]
+        delta = d1 - d0
+        dscale = float(np.max(np.abs(delta / self.scale[self.di]), initial=0.0))
+        tangent = -self.gain[a] @ delta  # dx_u / ds over the whole step
+        curve = np.zeros_like(tangent)  # d2x_u / ds2 estimate
+        if prev is not None and prev < a:
+            back = -self.gain[prev] @ delta
+            curve = (tangent - back) * ((b - a) / (a - prev))
+        s, h, halvings = 0.0, 1.0, 0
+        jac_last = None
+        while s < 1.0:
+            s_new = min(1.0, s + h)
+            guess = x.copy()
+            guess[self.di] = d0 + s_new * delta
+            hs = s_new - s
+            pred_step = tangent * hs + 0.5 * curve * hs * hs
+            guess[u] += pred_step
+            xn, res, jac = batch_newton(self.fn, guess[None], u, self.scale, tol=tol,
+                                        max_iter=10)
+            dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
+            size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
+                       dscale * (s_new - s))
+            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9):
+                x, s, jac_last = xn[0], s_new, jac
+                new_tangent = -tangent_gains(jac, u, self.di)[0] @ delta
+                curve = (new_tangent - tangent) / hs if hs > 0 else curve
+                tangent = new_tangent
+                h = min(2.0 * h, 1.0)
+                halvings = 0
+                continue
+            halvings += 1
+            h *= 0.5
+            if halvings > MAX_HALVINGS or h < 0.5**MAX_HALVINGS:
+                raise _Stuck(b, s, x, d0 + s * delta)
+        if jac_last is None:  # a == b or nothing to move
+            _, jac_last = self.fn(x[None])
+        self.accept(np.array([b]), x[None], jac_last, tol <= TOL)
+
+    # -- batched level: predict frames by Hermite interpolation between solved nodes
+    def predict(self, targets: np.ndarray) -> np.ndarray:
+        """Cubic Hermite prediction of the unknowns (T, k) at unsolved ``targets`` from
+        the nearest solved frames on both sides (tangent extrapolation past the last)."""
+        u = self.u
+        solved = np.nonzero(self.solved)[0]
+        pos = np.searchsorted(solved, targets)
+        a = solved[np.maximum(pos - 1, 0)]
+        has_b = pos < solved.size
+        b = np.where(has_b, solved[np.minimum(pos, solved.size - 1)], a)
+        last = self.drivers.shape[0] - 2
+        step_a = self.drivers[np.minimum(a, last) + 1] - self.drivers[np.minimum(a, last)]
+        step_b = self.drivers[np.maximum(b, 1)] - self.drivers[np.maximum(b, 1) - 1]
+        h = np.maximum(b - a, 1).astype(float)
+        ta = -np.einsum("fkm,fm->fk", self.gain[a], step_a) * h[:, None]
+        tb = -np.einsum("fkm,fm->fk", self.gain[b], step_b) * h[:, None]
+        s = ((targets - a) / h)[:, None]
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        pred = h00 * self.x[a][:, u] + h10 * ta + h01 * self.x[b][:, u] + h11 * tb
+        ext = ~has_b
+        pred[ext] = self.x[a[ext]][:, u] + ta[ext] * s[ext]
+        return pred
+
+    def refine(self, nodes: np.ndarray, spacing: float, jump: float,
+               polish: bool = False, rounds: int = 3) -> np.ndarray:
+        """Solve frames between consecutive ``nodes`` (spaced so that nothing moves more
+        than ``spacing`` (scaled) between them; 0: every frame), all at once; frames that
+        do not converge or move more than ``jump`` (scaled) from their prediction are
+        predicted again from their solved neighbours (``rounds`` times), then marched to
+        from their predecessor. ``polish`` corrects coarse-pass frames to TOL. Returns
+        the solved frames."""
+        u = self.u
+        gaps = np.diff(nodes)
+        mask = gaps > 1
+        a_n, b_n = nodes[:-1][mask], nodes[1:][mask]
+        if spacing > 0:
+            speed = np.maximum(self.speeds(a_n), self.speeds(np.maximum(b_n - 1, a_n)))
+            stride = np.maximum(1, (spacing / speed).astype(int))
+        else:
+            stride = np.ones(a_n.size, dtype=int)
+        counts = (b_n - a_n - 1) // stride
+        keep = counts > 0
+        a_n, counts, stride = a_n[keep], counts[keep], stride[keep]
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        targets = np.repeat(a_n, counts) + np.repeat(stride, counts) * (
+            np.arange(int(counts.sum())) - first + 1)
+        rough = nodes[~self.polished[nodes]] if polish else np.zeros(0, dtype=int)
+        for _ in range(rounds):
+            if targets.size == 0 and rough.size == 0:
+                break
+            pred = self.predict(targets) if targets.size else np.zeros((0, u.size))
+            idx = np.concatenate([targets, rough]).astype(int)
+            guess = self.x[idx].copy()
+            guess[:, u] = np.concatenate([pred, self.x[rough][:, u]])
+            x, res, jac = batch_newton(self.fn, guess, u, self.scale, max_iter=6)
+            moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
+                           initial=0.0)
+            ok = (res < TOL) & (moved < jump)
+            self.accept(idx[ok], x[ok], jac[ok])
+            rough = np.zeros(0, dtype=int)
+            progress = bool(ok.any())
+            targets = idx[~ok]
+            if not progress:
+                break
+        # what is left: march from the previous solved frame, in order
+        for f in np.sort(targets):
+            prev = int(np.max(np.nonzero(self.solved[:f])[0]))
+            self.march(prev, int(f))
+        return np.nonzero(self.solved)[0]
+
+
+def solve_motion(
+    linkage: Linkage,
+    spec: MotionSpec,
+    *,
+    allow_partial: bool = False,
+    progress: Progress | None = None,
+) -> Motion:
+    """Solve every frame of ``spec`` on the model's assembly branch (see the module
+    docstring). Raises :class:`SolveError` at a frame that cannot close or a dead point,
+    unless ``allow_partial`` (then the frames before it are returned, with a warning)."""
+    from linkc.numeric.pose import solve_pose
+
+    drivers, seg = driver_frames(linkage, spec)
+    n_frames = drivers.shape[0]
+    solver = _Solver(linkage, drivers, seg)
+    first = dict(zip(linkage.driving_variables, map(float, drivers[0]), strict=True))
+    pose0 = solve_pose(linkage, first)
+    x0 = pose0.state.x.copy()
+    x0[solver.di] = drivers[0]
+    _, jac0 = solver.fn(x0[None])
+    solver.accept(np.array([0]), x0[None], jac0)
+    report = progress or (lambda done, total: None)
+
+    # coarse pass: from frame to frame on each segment, the next frame chosen so that the
+    # drivers and the predicted loop variables move at most COARSE_STEP (scaled)
+    failure: _Stuck | None = None
+    start = 0
+    prev: int | None = None
+    for res in spec.resolution:
+        end = start + res
+        a = start
+        while a < end and failure is None:
+            b = min(end, a + max(1, int(COARSE_STEP / solver.speed(a))))
+            try:
+                solver.march(a, b, prev, COARSE_TOL)
+                prev, a = a, b
+            except _Stuck:
+                # locate the exact frame: march frame by frame from a
+                try:
+                    for g in range(a + 1, b + 1):
+                        solver.march(g - 1, g, tol=COARSE_TOL)
+                except _Stuck as stuck:
+                    failure = stuck
+                break
+            report(a, n_frames)
+        if failure is not None:
+            break
+        start, prev = end, None
+    node_arr = np.nonzero(solver.solved)[0]
+    levels = [(FINE_STEP, 0.25 * COARSE_STEP), (0.0, 0.02)]
+    for stride, jump in levels:
+        try:
+            node_arr = solver.refine(node_arr, stride, jump, polish=stride == 0.0)
+        except _Stuck as stuck:
+            if failure is None or stuck.frame < failure.frame:
+                failure = stuck
+            solver.solved[stuck.frame:] = False
+            node_arr = np.nonzero(solver.solved)[0]
+            if stride == 0.0:  # every frame before the failure is solved
+                break
+    unsolved = np.nonzero(~solver.solved)[0]
+    count = int(unsolved[0]) if unsolved.size else n_frames
+    report(count, n_frames)
+    warnings: list[Diagnostic] = list(pose0.warnings)
+    if failure is not None:
+        error = _failure(linkage, solver, failure, n_frames)
+        if not allow_partial:
+            raise error
+        warnings.append(Diagnostic(
+            f"{error.message}; writing the {count} frames before it (--allow-partial)",
+            error.location, "warning"))
+    times = np.linspace(0.0, spec.cycle_time, n_frames)[:count] if n_frames > 1 else np.zeros(1)
+    return Motion(linkage, spec, solver.x[:count].copy(), solver.p, drivers[:count].copy(),
+                  times, failure is None, tuple(warnings))
+
+
+def describe_drivers(linkage: Linkage, d: np.ndarray, changing: np.ndarray | None = None) -> str:
+    """"theta1 = 123.4deg" for the driving variables (only the ``changing`` ones if given)."""
+    parts = []
+    for k, name in enumerate(linkage.driving_variables):
+        if changing is not None and not changing[k]:
+            continue
+        v = float(d[k])
+        if linkage.coordinate_kinds[linkage.index[name]] == "R":
+            parts.append(f"{name} = {math.degrees(v):.6g}deg")
+        else:
+            parts.append(f"{name} = {v:.6g} {linkage.length_unit}")
+    return ", ".join(parts) or "(no driving variables)"
+
+
+def _failure(linkage: Linkage, solver: _Solver, stuck: _Stuck, n_frames: int) -> SolveError:
+    """The error of a frame that cannot be reached: driver values, residual, closing pair."""
+    f = stuck.frame
+    target = solver.drivers[f]
+    changing = np.ptp(solver.drivers, axis=0) > 0 if n_frames > 1 else None
+    guess = stuck.x.copy()
+    guess[solver.di] = target
+    xn, _, _ = batch_newton(solver.fn, guess[None], solver.u, solver.scale, max_iter=30)
+    rows = [generated_rows(lp.joint_type, 1.0) for lp in linkage.loops]
+    fr, _, _ = linkage.kernel.closure(xn[:, : linkage.n_tree], solver.p, rows, jacobian=False)
+    worst, which, r0 = -1.0, None, 0
+    for lp, rr in zip(linkage.loops, rows, strict=True):
+        v = float(np.max(np.abs(fr[0, r0: r0 + len(rr)]), initial=0.0))
+        r0 += len(rr)
+        if v > worst:
+            worst, which = v, lp
+    smin = sigma_min(linkage, stuck.x, solver.p)
+    kind = ("a dead (toggle) point: the loop Jacobian is singular there"
+            if smin < 1e-3 else "the edge of the reachable range")
+    text = (f"cannot close at {describe_drivers(linkage, target, changing)} (frame {f + 1} of "
+            f"{n_frames}): residual {worst:.3g}; the motion locks at "
+            f"{describe_drivers(linkage, stuck.d, changing)} ({kind}, sigma_min {smin:.2g})")
+    if which is None:
+        return SolveError(f"the implicit equations {text}", Location(linkage.path))
+    return SolveError(f"the loop closed by pair {which.pair!r} {text}", which.location)
+
+
+def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
+                   ) -> dict[str, float]:
+    """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
+    belong to the expression. Usage errors for bad syntax."""
+    from linkc.expr import evaluate, parse_expression
+
+    parts, depth, cur = [], 0, []
+    for ch in text:
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append("".join(cur))
+            cur = []
+        else:
+            cur.append(ch)
+    parts.append("".join(cur))
+    out: dict[str, float] = {}
+    for part in parts:
+        name, sep, expr = part.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier() or not expr.strip():
+            raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
+        where = Location(f"<{what} {name}>", 1, len(name) + 2)
+        try:
+            out[name] = float(evaluate(parse_expression(expr, where), values, where))
+        except LinkcError as exc:
+            raise UsageError(diagnostics=exc.diagnostics) from None
+    return out
+
+
+def parse_drive(text: str, values: Mapping[str, float]) -> tuple[str, float, float]:
+    """``"theta1=0..360deg"`` -> ("theta1", 0.0, 6.2832). Usage errors for bad syntax."""
+    from linkc.expr import evaluate, parse_expression
+
+    name, sep, rng = text.partition("=")
+    name = name.strip()
+    lo, dots, hi = rng.partition("..")
+    if not sep or not name.isidentifier() or not dots or not lo.strip() or not hi.strip():
+        raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
+                         f"got {text!r}")
+    out = []
+    for part, offset in ((lo, len(name) + 2), (hi, len(name) + len(lo) + 4)):
+        where = Location(f"<--drive {name}>", 1, offset)
+        try:
+            out.append(float(evaluate(parse_expression(part, where), values, where)))
+        except LinkcError as exc:
+            raise UsageError(diagnostics=exc.diagnostics) from None
+    return name, out[0], out[1]
+
+
+def parse_trace(text: str, linkage: Linkage, values: Mapping[str, float]) -> TracePoint:
+    """``"link2:0,5,0"`` -> TracePoint("link2", (0, 5, 0)). Usage errors for bad syntax."""
+    from linkc.expr import evaluate, parse_expression
+
+    link, sep, rest = text.partition(":")
+    link = link.strip()
+    comps = [c.strip() for c in rest.split(",")]
+    if not sep or not link or len(comps) != 3 or not all(comps):
+        raise UsageError(f"--trace expects LINK:x,y,z, got {text!r}")
+    if link not in linkage.link_index:
+        raise UsageError(_unknown_link(linkage, link))
+    point = []
+    for c in comps:
+        where = Location(f"<--trace {link}>", 1, 1)
+        try:
+            point.append(float(evaluate(parse_expression(c, where), values, where)))
+        except LinkcError as exc:
+            raise UsageError(diagnostics=exc.diagnostics) from None
+    return TracePoint(link, (point[0], point[1], point[2]), Location(f"<--trace {link}>"))

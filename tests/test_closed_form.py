@@ -1,0 +1,176 @@
+"""Resolved linkages: loop closures in closed form (four-bar via T7, crank-slider of manual
+2.4), batched evaluation, branch selection, the numeric fallback and the CLI options."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import MODELS, compiled
+
+from linkc.errors import SolveError, UsageError
+from linkc.expr import evaluate, parse_expression
+from linkc.numeric.pose import solve_pose
+from linkc.symbolic.closed_form import ClosedFormLinkage, wrap_angles
+
+
+@pytest.fixture(scope="module")
+def fourbar():
+    return ClosedFormLinkage(compiled("fourbar.yaml"))
+
+
+@pytest.fixture(scope="module")
+def crank_slider():
+    return ClosedFormLinkage(compiled("crank_slider.yaml"))
+
+
+def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
+                          text=True, timeout=600, check=False)
+
+
+def test_fourbar_closed_form_gives_the_manual_two_branches(fourbar):
+    assert fourbar.available and fourbar.reason is None
+    (loop,) = fourbar.loops
+    assert [s.template for s in loop.solution.steps] == ["T7"]
+    assert len(fourbar.branches) == 2
+    values = []
+    for b in range(2):
+        x, _ = fourbar.solve({"theta1": math.radians(45)}, branch=b)
+        values.append(tuple(round(float(v), 5) for v in x[0, 1:3]))
+    assert sorted(values) == [(-2.57634, 2.21875), (0.40727, -2.21875)]
+    # the model's drive: pose is on the (0.40727, -2.21875) branch
+    x, _ = fourbar.solve({"theta1": math.radians(45)})
+    assert fourbar.reference_branch == values.index((0.40727, -2.21875))
+    assert x[0, 1] == pytest.approx(0.40727, abs=5e-6)
+
+
+def test_fourbar_closed_form_matches_the_numeric_pose(fourbar):
+    lk = fourbar.linkage
+    for deg in (45.0, 100.0, 250.0):
+        numeric = solve_pose(lk, {"theta1": math.radians(deg)})
+        x, p = fourbar.solve({"theta1": math.radians(deg)})
+        diff = wrap_angles(x[0] - numeric.state.x)
+        assert np.abs(diff).max() < 1e-9
+        pose = fourbar.pose({"theta1": math.radians(deg)})
+        assert pose.residual < 1e-12
+        assert pose.variables["theta4"] == pytest.approx(numeric.variables["theta4"], abs=1e-9)
+
+
+def test_fourbar_whole_turn_is_evaluated_at_once(fourbar):
+    theta1 = np.linspace(0.0, 2 * math.pi, 3600)
+    x, p = fourbar.solve({"theta1": theta1})
+    assert x.shape == (3600, 3)
+    assert not np.isnan(x).any()  # a Grashof crank-rocker assembles at every crank angle
+    assert fourbar.residuals(x, p).max() < 1e-10
+    t = fourbar.link_transforms(x, p)
+    assert t.shape == (3600, 5, 4, 4)
+    # frame 900 (theta1 = 90.025 deg) agrees with the numeric solve
+    numeric = solve_pose(fourbar.linkage, {"theta1": float(theta1[900])})
+    assert np.abs(wrap_angles(x[900] - numeric.state.x)).max() < 1e-9
+
+
+def test_crank_slider_reproduces_section_2_4(crank_slider):
+    assert crank_slider.available
+    x, _ = crank_slider.solve({"theta1": math.radians(30)})
+    assert x[0, 2] == pytest.approx(math.asin(0.25), abs=1e-12)
+    assert x[0, 1] == pytest.approx(-0.776279, abs=5e-7)
+
+
+def test_crank_slider_branches_are_the_manual_formula(crank_slider):
+    """theta3 = ArcTan[+-sqrt(1 - K^2), K] (= atan2(K, +-sqrt(1 - K^2))), theta2 = -p1 -
+    theta1 - theta3, K = (l1 sin(p1 + theta1) - loffs) / l2, for random crank angles and
+    parameters."""
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        params = {"p1": rng.uniform(-1, 1), "l1": rng.uniform(3, 6), "l2": rng.uniform(8, 12),
+                  "loffs": rng.uniform(-1, 1), "l0": 15.0}
+        theta1 = rng.uniform(-math.pi, math.pi, 50)
+        k = (params["l1"] * np.sin(params["p1"] + theta1) - params["loffs"]) / params["l2"]
+        manual = []
+        for sign in (1, -1):
+            t3 = np.arctan2(k, sign * np.sqrt(1 - k**2))
+            manual.append(np.stack([-params["p1"] - theta1 - t3, t3], axis=1))
+        got = [crank_slider.solve({"theta1": theta1}, branch=b, parameters=params)[0][:, 1:]
+               for b in range(len(crank_slider.branches))]
+        assert len(got) == 2
+        for m in manual:
+            assert any(np.abs(wrap_angles(g - m)).max() < 1e-9 for g in got)
+
+
+def test_branch_out_of_range_and_unreachable_frames():
+    cf = ClosedFormLinkage(compiled("crank_slider.yaml"))
+    with pytest.raises(UsageError, match="out of range"):
+        cf.solve({"theta1": 0.1}, branch=2)
+    # l1 > l2 + |loffs|: the rod cannot reach the guide at theta1 = 90deg
+    x, _ = cf.solve({"theta1": np.array([0.0, math.pi / 2])},
+                    parameters={"l1": 12.0, "l2": 10.0})
+    assert not np.isnan(x[0]).any() and np.isnan(x[1, 1:]).all()
+    with pytest.raises(SolveError, match="cannot close") as err:
+        cf.pose({"theta1": math.pi / 2}, parameters={"l1": 12.0, "l2": 10.0})
+    assert err.value.location.file.endswith("crank_slider.yaml")
+    assert err.value.location.line > 0
+
+
+def test_without_a_closed_form_it_says_why():
+    cf = ClosedFormLinkage(compiled("cardan_shaft.yaml"), timeout=20)
+    assert not cf.available
+    assert "not solved in closed form" in cf.reason
+    assert cf.branches == [] and cf.document()["fallback"] == "numeric"
+    with pytest.raises(SolveError, match="no closed form"):
+        cf.solve({"q1": 0.2})
+
+
+def test_compile_closed_form_json_records_explicit_branches(fourbar):
+    proc = _linkc("compile", str(MODELS / "fourbar.yaml"), "--closed-form")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    top = doc["closed_form"]
+    assert top["available"] and top["fallback"] is None
+    assert top["reference_branch"] == fourbar.reference_branch
+    loop = doc["loops"][0]["closed_form"]
+    assert loop["solved"] and [s["template"] for s in loop["steps"]] == ["T7"]
+    assert [b["reference"] for b in loop["branches"]].count(True) == 1
+    ref = next(b for b in loop["branches"] if b["reference"])
+    assert ref["valid"] and ref["verification"]["failures"] == 0
+    # the expressions are linkc syntax: parse them back and evaluate at theta1 = 45deg
+    values = {**doc["parameters"], "theta1": math.radians(45)}
+    for name, text in ref["values"].items():
+        values[name] = evaluate(parse_expression(text), values)
+    assert values["theta2"] == pytest.approx(0.40727, abs=5e-6)
+    assert float(wrap_angles(np.array(values["theta3"]))) == pytest.approx(-2.21875, abs=5e-6)
+
+
+def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
+    proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
+                  "--branch", "1", "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["closed_form"] == {"branch": 1, "used": True}
+    other = json.loads(_linkc("pose", str(MODELS / "crank_slider.yaml"), "--set",
+                              "theta1=30deg", "--branch", "0", "--json").stdout)
+    pair = sorted([(round(doc["variables"]["theta3"], 6)),
+                   round(other["variables"]["theta3"], 6)])
+    assert round(math.asin(0.25), 6) in pair
+    fallback = _linkc("pose", str(MODELS / "cardan_shaft.yaml"), "--branch", "0", "--json")
+    assert fallback.returncode == 0, fallback.stderr
+    assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
+    assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}
+    bad = _linkc("pose", str(MODELS / "fourbar.yaml"), "--branch", "7")
+    assert bad.returncode == 2 and "out of range" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_animate_branch_evaluates_every_frame_in_closed_form(tmp_path):
+    out = tmp_path / "frames.json"
+    proc = _linkc("animate", str(MODELS / "fourbar.yaml"), "--motion", "crank", "--branch",
+                  "1", "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    frames = json.loads(out.read_text())["frames"]
+    assert len(frames) == 73
+    assert max(f["residual"] for f in frames) < 1e-10
+    assert frames[0]["variables"]["theta1"] == 0.0
