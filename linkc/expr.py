@@ -150,6 +150,19 @@ _TOKEN_WORDS = {
 }
 
 
+def as_expr(value: Any) -> sympy.Expr:
+    """A sympy object as an expression; ints and floats become exact numbers.
+
+    The one conversion linkc uses internally instead of ``sympy.sympify``, which would parse
+    a string: text is refused here (user text goes through :func:`parse_expression`).
+    """
+    if isinstance(value, sympy.Basic | sympy.MatrixBase):
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"as_expr takes sympy objects or numbers, not {type(value).__name__}")
+    return sympy.Integer(value) if isinstance(value, int) else sympy.Float(value)
+
+
 @cache
 def symbol(name: str) -> sympy.Symbol:
     """The real sympy symbol of a linkc name (cached, so equal names give the same object)."""
@@ -351,7 +364,7 @@ def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
     if coefficient != 1:
         if isinstance(coefficient, sympy.Rational) and coefficient.q != 1:
             if coefficient.p != 1:
-                numerator.append(str(int(coefficient.p)))
+                numerator.append(_wrap(sympy.Integer(coefficient.p), _MUL))
             denominator.append(sympy.Integer(coefficient.q))
         else:
             numerator.append(_wrap(coefficient, _MUL))

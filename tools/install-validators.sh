@@ -7,34 +7,26 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if ! command -v tovrmlx3d >/dev/null 2>&1; then
-    SUDO=""
+# apt_install COMMAND PACKAGE: install PACKAGE with apt-get unless COMMAND is on the PATH
+apt_install() {
+    if command -v "$1" >/dev/null 2>&1; then
+        echo "$1 already installed: $(command -v "$1")"
+        return
+    fi
+    local sudo=""
     if [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1; then
-        SUDO="sudo"
+        sudo="sudo"
     fi
     export DEBIAN_FRONTEND=noninteractive
     # Refresh the package lists only when apt does not know the package yet.
-    if ! apt-cache show view3dscene >/dev/null 2>&1; then
-        $SUDO apt-get update
+    if ! apt-cache show "$2" >/dev/null 2>&1; then
+        $sudo apt-get update
     fi
-    $SUDO apt-get install -y --no-install-recommends view3dscene
-else
-    echo "tovrmlx3d already installed: $(command -v tovrmlx3d)"
-fi
+    $sudo apt-get install -y --no-install-recommends "$2"
+}
 
-if ! command -v dot >/dev/null 2>&1; then
-    SUDO=""
-    if [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1; then
-        SUDO="sudo"
-    fi
-    export DEBIAN_FRONTEND=noninteractive
-    if ! apt-cache show graphviz >/dev/null 2>&1; then
-        $SUDO apt-get update
-    fi
-    $SUDO apt-get install -y --no-install-recommends graphviz
-else
-    echo "graphviz already installed: $(command -v dot)"
-fi
+apt_install tovrmlx3d view3dscene
+apt_install dot graphviz
 
 if [ ! -f .validators/node_modules/gltf-validator/package.json ]; then
     mkdir -p .validators

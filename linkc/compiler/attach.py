@@ -43,6 +43,7 @@ from linkc.compiler.resolved import (
     ResolvedPair,
 )
 from linkc.errors import Diagnostic, Location, SemanticError
+from linkc.expr import as_expr
 
 #: nesting limit of attachments (a model attaching a model attaching ...)
 MAX_DEPTH = 16
@@ -199,7 +200,7 @@ class _Merger:
         sub = {lexpr.symbol(a): lexpr.symbol(b) for a, b in names.items() if a != b}
 
         def ren(e: sympy.Expr) -> sympy.Expr:
-            return sympy.sympify(e).xreplace(sub)
+            return as_expr(e).xreplace(sub)
 
         # parameters and overrides
         overrides: dict[str, sympy.Expr] = {}
@@ -391,10 +392,10 @@ class _Merger:
         params = {n: self.parameters[n] for n in sorted(self.parameters, key=key)}
         full: dict[sympy.Symbol, sympy.Expr] = {}
         for name, expr in self.derived.items():
-            full[lexpr.symbol(name)] = sympy.sympify(expr).xreplace(full)
+            full[lexpr.symbol(name)] = as_expr(expr).xreplace(full)
 
         def simple(e: sympy.Expr) -> sympy.Expr:
-            return sympy.sympify(e).xreplace(full)
+            return as_expr(e).xreplace(full)
 
         drive = {k: simple(v) for k, v in self.drive.items()}
         drive.update(self.host.drive)

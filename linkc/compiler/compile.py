@@ -28,6 +28,7 @@ from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
 from linkc.errors import CompileError, Diagnostic, Location
+from linkc.expr import as_expr
 
 RANK_TOL = 1e-8  # relative singular-value tolerance for rank decisions
 CLOSE_TOL = 1e-12  # closure tolerance (scaled residual)
@@ -158,7 +159,7 @@ class _Compiler:
         param_syms = [symbol(n) for n in m.parameters]
         derived_full: dict[sympy.Symbol, sympy.Expr] = {}
         for name, expr in m.derived.items():
-            derived_full[symbol(name)] = sympy.sympify(expr).xreplace(derived_full)
+            derived_full[symbol(name)] = as_expr(expr).xreplace(derived_full)
         mats: list[sympy.Matrix] = []
         scalars: list[sympy.Expr] = []
 
@@ -169,7 +170,7 @@ class _Compiler:
         def scalar(e: sympy.Expr | None) -> int:
             if e is None or e == 0:
                 return -1
-            scalars.append(sympy.sympify(e).xreplace(derived_full))
+            scalars.append(as_expr(e).xreplace(derived_full))
             return len(scalars) - 1
 
         steps = []
@@ -233,7 +234,7 @@ class _Compiler:
     def _parameter_values(self, syms: list[sympy.Symbol]) -> np.ndarray:
         vals: dict[sympy.Symbol, float] = {}
         for s, (name, expr) in zip(syms, self.model.parameters.items(), strict=True):
-            e = sympy.sympify(expr).xreplace(vals)
+            e = as_expr(expr).xreplace(vals)
             if e.free_symbols:
                 raise CompileError(f"parameter {name!r} must have a numeric value",
                                    self.model.location_of(f"parameters.{name}"))
@@ -258,11 +259,11 @@ class _Compiler:
         if not m.implicit:
             return None
         xs = [symbol(c) for c in coords]
-        eqs = [sympy.sympify(e).xreplace(derived_full) for blk in m.implicit for e in blk.equations]
+        eqs = [as_expr(e).xreplace(derived_full) for blk in m.implicit for e in blk.equations]
         allowed = set(xs) | set(param_syms)
         for blk in m.implicit:
             for e in blk.equations:
-                extra = {s for s in sympy.sympify(e).xreplace(derived_full).free_symbols
+                extra = {s for s in as_expr(e).xreplace(derived_full).free_symbols
                          if s not in allowed}
                 if extra:
                     names = ", ".join(sorted(map(str, extra)))
@@ -295,10 +296,10 @@ class _Compiler:
         from linkc.expr import symbol
 
         for name, expr in self.model.derived.items():
-            derived_full[symbol(name)] = sympy.sympify(expr).xreplace(derived_full)
+            derived_full[symbol(name)] = as_expr(expr).xreplace(derived_full)
 
         def num(e: sympy.Expr) -> float:
-            return float(sympy.sympify(e).xreplace(derived_full).xreplace(vals))
+            return float(as_expr(e).xreplace(derived_full).xreplace(vals))
 
         out = []
         for k, pr in enumerate(self.pairs):
@@ -344,7 +345,7 @@ class _Compiler:
         psub = {symbol(k): v for k, v in pvals.items()}
         for name, expr in m.drive.items():
             if name in cindex:
-                guess[cindex[name]] = float(sympy.sympify(expr).xreplace(psub))
+                guess[cindex[name]] = float(as_expr(expr).xreplace(psub))
         frozen = [v for v in m.freeze if v in cindex]
         for v in m.freeze:
             if v not in cindex:

@@ -17,6 +17,7 @@ from linkc.compiler.constraints import Equation
 from linkc.compiler.graph import KinematicGraph
 from linkc.compiler.kinematics import ClosureRow, Kernel
 from linkc.errors import Location
+from linkc.expr import as_expr
 
 if TYPE_CHECKING:
     import sympy
@@ -154,7 +155,6 @@ class Linkage:
     def expression_values(self, state: State | None = None) -> dict[str, float]:
         """Values of every name an expression of the model may use at ``state``: simple
         and derived parameters and every joint/implicit variable."""
-        import sympy
 
         from linkc.expr import symbol
 
@@ -162,7 +162,7 @@ class Linkage:
         out = self.parameter_values(st)
         subs = {symbol(k): v for k, v in out.items()}
         for name, expr in self.derived.items():
-            value = float(sympy.sympify(expr).xreplace(subs))
+            value = float(as_expr(expr).xreplace(subs))
             out[name] = value
             subs[symbol(name)] = value
         out.update(self.variable_values(st))

@@ -16,6 +16,7 @@ from linkc.compiler.compile import base_pair, pair_factors
 from linkc.compiler.constraints import GENERATED
 from linkc.compiler.joints import symbolic_motion
 from linkc.compiler.transforms import rigid_inverse
+from linkc.expr import as_expr
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage
@@ -36,7 +37,7 @@ class SymbolicLinkage:
 
         out: dict[sympy.Symbol, sympy.Expr] = {}
         for name, expr in self.linkage.derived.items():
-            out[symbol(name)] = sympy.sympify(expr).xreplace(out)
+            out[symbol(name)] = as_expr(expr).xreplace(out)
         return out
 
     def step_transform(self, step: int) -> sympy.Matrix:

@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
+from linkc.expr import as_expr
+
 if TYPE_CHECKING:
     import sympy
 
@@ -32,7 +34,7 @@ def homogeneous(rotation3: Any, offset: Sequence[Any]) -> sympy.ImmutableMatrix:
     m = sympy.eye(4)
     m[:3, :3] = sympy.Matrix(rotation3)
     for i in range(3):
-        m[i, 3] = sympy.sympify(offset[i]) if isinstance(offset[i], int | float) else offset[i]
+        m[i, 3] = as_expr(offset[i]) if isinstance(offset[i], int | float) else offset[i]
     return sympy.ImmutableMatrix(m)
 
 

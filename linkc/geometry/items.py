@@ -16,21 +16,12 @@ from linkc.geometry.numbers import (
     evaluate_transform,
     evaluate_vector,
 )
+from linkc.schema.models import PRIMITIVE_KEYS  # the one list of primitive kinds
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import trimesh
     from numpy import ndarray
 
-PRIMITIVE_KEYS = (
-    "link_shape",
-    "box",
-    "cylinder",
-    "sphere",
-    "polygon",
-    "polyline",
-    "mesh",
-    "marker",
-)
 OPTION_KEYS = ("transform", "scale", "color", "opacity")
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
 MAX_MESH_BYTES = 256 * 1024 * 1024

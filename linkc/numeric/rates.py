@@ -28,6 +28,7 @@ import numpy as np
 from linkc.compiler.joints import JOINT_MOTIONS, Motion, joint_values_from_transform
 from linkc.compiler.model import Linkage, State
 from linkc.errors import Location, SolveError, UsageError
+from linkc.expr import as_expr
 
 #: names of the derivative orders, as used in JSON keys (``linear_<name>``)
 ORDER_NAMES = {1: "velocity", 2: "acceleration", 3: "jerk", 4: "snap"}
@@ -397,7 +398,7 @@ def driver_law(linkage: Linkage, overrides: Mapping[str, float] | None = None,
         else:
             rates[name] = 0.0 if timed else 1.0
     subs = {symbol(k): sympy.Float(v) for k, v in linkage.parameter_values(state).items()}
-    functions = {v: sympy.sympify(e).xreplace(subs) for v, e in timed.items()}
+    functions = {v: as_expr(e).xreplace(subs) for v, e in timed.items()}
     return DriverLaw(rates, functions)
 
 

@@ -27,6 +27,7 @@ import sympy as sp
 
 from linkc.compiler.transforms import rigid_inverse as _inv
 from linkc.errors import Location, SolveError, UsageError
+from linkc.expr import as_expr
 
 from .codegen import Program
 from .ik import IKSolution, clean_numbers, starting_equations
@@ -318,7 +319,7 @@ class ClosedFormLinkage:
         values = dict(zip(self.linkage.parameter_names, map(float, p), strict=True))
         subs = {symbol(k): v for k, v in values.items()}
         for name, expr in self.linkage.derived.items():
-            v = float(sp.sympify(expr).xreplace(subs))
+            v = float(as_expr(expr).xreplace(subs))
             values[name] = v
             subs[symbol(name)] = v
         return values

@@ -18,6 +18,7 @@ import numpy as np
 import sympy as sp
 
 from linkc.errors import SolveError
+from linkc.expr import as_expr
 
 from .codegen import Program, build_program, evaluate_program
 from .normal_form import (
@@ -37,7 +38,7 @@ def clean_numbers(expr):
     the normal form sees integer multiples of angles."""
     if isinstance(expr, sp.MatrixBase):
         return sp.Matrix(expr).applyfunc(clean_numbers)
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     floats = {f: sp.Integer(int(f)) for f in expr.atoms(sp.Float) if float(f).is_integer()}
     return expr.xreplace(floats) if floats else expr
 

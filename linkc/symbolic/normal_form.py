@@ -17,6 +17,8 @@ from functools import lru_cache
 
 import sympy as sp
 
+from linkc.expr import as_expr
+
 Monomial = tuple[tuple[sp.Symbol, int], ...]
 """A monomial as sorted ``(generator, exponent)`` pairs; ``()`` is the constant term."""
 
@@ -34,7 +36,7 @@ def detect_angles(exprs: Iterable[sp.Expr]) -> tuple[sp.Symbol, ...]:
     """Symbols occurring inside ``sin``/``cos`` arguments, sorted by name."""
     found: set[sp.Symbol] = set()
     for expr in exprs:
-        for f in sp.sympify(expr).atoms(sp.sin, sp.cos):
+        for f in as_expr(expr).atoms(sp.sin, sp.cos):
             found |= {s for s in f.args[0].free_symbols if isinstance(s, sp.Symbol)}
     return tuple(sorted(found, key=lambda s: s.name))
 
@@ -80,7 +82,7 @@ def _expand_trig_call(func: sp.Function, angles: frozenset[sp.Symbol]) -> sp.Exp
 def to_polynomial_symbols(expr: sp.Expr, angles: Sequence[sp.Symbol]) -> sp.Expr:
     """Replace trig functions of (sums of) angles by the cos/sin symbols; not expanded."""
     angle_set = frozenset(angles)
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     calls = [f for f in expr.atoms(sp.sin, sp.cos) if f.args[0].free_symbols & angle_set]
     if not calls:
         return expr
@@ -94,7 +96,7 @@ def to_trig(expr: sp.Expr, angles: Iterable[sp.Symbol]) -> sp.Expr:
         c, s = trig_pair(q)
         mapping[c] = sp.cos(q)
         mapping[s] = sp.sin(q)
-    return sp.sympify(expr).xreplace(mapping)
+    return as_expr(expr).xreplace(mapping)
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,7 +170,7 @@ def polynomial_equation(
         names = ", ".join(sorted(s.name for s in leftover))
         raise NotPolynomial(f"angle(s) {names} occur outside sin/cos")
     if not gens:
-        return PolyEquation(sp.sympify(expr), (), {(): poly_expr} if poly_expr != 0 else {},
+        return PolyEquation(as_expr(expr), (), {(): poly_expr} if poly_expr != 0 else {},
                             angles, lengths)
     try:
         poly = sp.Poly(poly_expr, *gens)
@@ -178,7 +180,7 @@ def polynomial_equation(
     pairs = [(2 * i, 2 * i + 1) for i in range(len(angles))]
     if any(m[si] >= 2 for m in terms for _, si in pairs):
         terms = _reduce_unit_circle(terms, pairs)
-    return PolyEquation(sp.sympify(expr), tuple(gens), terms, angles, lengths)
+    return PolyEquation(as_expr(expr), tuple(gens), terms, angles, lengths)
 
 
 @dataclass(frozen=True, eq=False)
