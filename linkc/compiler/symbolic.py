@@ -51,7 +51,7 @@ class SymbolicLinkage:
                 m = m * f.matrix
             else:
                 value = symbol(f.variable) + (f.offset if f.offset is not None else 0)
-                m = m * symbolic_motion(f.motion, f.sign * value)
+                m = m * symbolic_motion(f.motion, value if f.sign > 0 else -value)
         return m
 
     @cached_property
