@@ -531,7 +531,7 @@ class _Compiler:
                 raise CompileError(
                     f"enforce_dof asks for {count} {group} equations but a {pr.type} pair "
                     f"generates {len(grp)}", pr.locations.get("enforce_dof", pr.location))
-            out += _pick_rows(jac, rows_sel + out, grp, cols, count, allow_dependent=True)
+            out += _pick_rows(jac, rows_sel + out, grp, cols, count)
         return out
 
     def _check_redundancy(self, loops, samples, square, kernel, p0, gen_rows, n_tree, unknown,
@@ -592,21 +592,26 @@ def _rank(a: np.ndarray) -> int:
     return int(np.sum(sv > RANK_TOL * max(sv[0], 1.0)))
 
 
-def _pick_rows(jac, prev: list[int], cand: list[int], cols, count: int,
-               allow_dependent: bool = False) -> list[int]:
-    """``count`` rows of ``cand`` independent of each other and of ``prev`` (pivoted QR on
-    the candidate rows projected onto the complement of the previous rows' span)."""
-    import scipy.linalg
-
+def _pick_rows(jac, prev: list[int], cand: list[int], cols, count: int) -> list[int]:
+    """``count`` rows of ``cand`` independent of each other and of ``prev``: greedy pivoting
+    (the row with the largest component outside the span of the rows taken so far, as in
+    column-pivoted QR of the transposed candidate rows)."""
     if count <= 0:
         return []
-    a = jac[np.ix_(cand, cols)]
+    a = jac[np.ix_(cand, cols)].astype(float)
     if prev:
-        b = jac[np.ix_(prev, cols)]
-        q, _ = np.linalg.qr(b.T)
+        q, _ = np.linalg.qr(jac[np.ix_(prev, cols)].T)
         a = a - (a @ q) @ q.T
-    _, _, piv = scipy.linalg.qr(a.T, pivoting=True, mode="economic")
-    return sorted(cand[i] for i in piv[:count])
+    chosen: list[int] = []
+    for _ in range(min(count, len(cand))):
+        norms = np.linalg.norm(a, axis=1)
+        norms[chosen] = -1.0
+        k = int(np.argmax(norms))
+        chosen.append(k)
+        if norms[k] > 0:
+            v = a[k] / norms[k]
+            a = a - np.outer(a @ v, v)
+    return sorted(cand[i] for i in chosen)
 
 
 def _pick_columns(jacs, rows, unknown, cands, count, *, ordered: bool) -> list[int]:

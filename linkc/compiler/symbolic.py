@@ -29,6 +29,7 @@ class SymbolicLinkage:
         self.linkage = linkage
         model = linkage.resolved
         self._pairs = [base_pair(model), *model.pairs]
+        self._steps: dict[int, sympy.Matrix] = {}
 
     @cached_property
     def derived_substitution(self) -> dict[sympy.Symbol, sympy.Expr]:
@@ -41,7 +42,12 @@ class SymbolicLinkage:
         return out
 
     def step_transform(self, step: int) -> sympy.Matrix:
-        """``T_parent_child`` of tree step ``step`` (4x4)."""
+        """``T_parent_child`` of tree step ``step`` (4x4, cached; callers must not mutate)."""
+        if step not in self._steps:
+            self._steps[step] = self._step_transform(step)
+        return self._steps[step]
+
+    def _step_transform(self, step: int) -> sympy.Matrix:
         from linkc.expr import symbol
 
         st = self.linkage.graph.tree[step]
@@ -73,9 +79,9 @@ class SymbolicLinkage:
             raise ValueError(f"{base!r} is not on the tree path from the ground to {end!r}")
         return [self.step_transform(k) for k in b[len(a):]]
 
-    def relative_pose(self, loop: int) -> sympy.Matrix:
-        """``E = inv(T_c_lower · M_lower) · T_c_upper · M_upper`` of loop ``loop``, with c the
-        common ancestor of the two links (so only the loop's own pairs appear)."""
+    def _marker_frames(self, loop: int) -> tuple[sympy.Matrix, sympy.Matrix]:
+        """``(T_c_lower · M_lower, T_c_upper · M_upper)`` with c the common ancestor of the
+        loop's two links (so only the loop's own pairs appear)."""
         lk = self.linkage
         lp = lk.loops[loop]
         pair = self._pairs[lp.pair_index]
@@ -86,14 +92,23 @@ class SymbolicLinkage:
         b = sympy.eye(4)
         for k in down_upper:
             b = b * self.step_transform(k)
-        a = a * sympy.Matrix(pair.lower_marker)
-        b = b * sympy.Matrix(pair.upper_marker)
+        return a * sympy.Matrix(pair.lower_marker), b * sympy.Matrix(pair.upper_marker)
+
+    def relative_pose(self, loop: int) -> sympy.Matrix:
+        """``E = inv(T_c_lower · M_lower) · T_c_upper · M_upper`` of loop ``loop``."""
+        a, b = self._marker_frames(loop)
         return rigid_inverse(a) * b
 
     def generated_equations(self, loop: int) -> list[sympy.Expr]:
-        """All generated closure equations of loop ``loop`` (each ``expr == 0``)."""
-        e = self.relative_pose(loop)
-        return [e[q.i, q.j] for q in GENERATED[self.linkage.loops[loop].joint_type]]
+        """All generated closure equations of loop ``loop`` (each ``expr == 0``): the
+        entries ``E[i, j]``, computed one by one (``RA[:, i] · RB[:, j]``, or
+        ``RA[:, i] · (pB - pA)`` for positions) rather than as a full matrix product."""
+        a, b = self._marker_frames(loop)
+        out = []
+        for q in GENERATED[self.linkage.loops[loop].joint_type]:
+            other = b[:3, q.j] if q.j < 3 else b[:3, 3] - a[:3, 3]
+            out.append(sum((a[k, q.i] * other[k] for k in range(3)), sympy.Integer(0)))
+        return out
 
     def equations(self, loop: int) -> list[sympy.Expr]:
         """The non-redundant closure equations of loop ``loop``."""

@@ -110,6 +110,7 @@ def solve_pose(
         fn = linkage.system(p1)
         res = newton(fn, x_target[None], u, tol=TOL, max_iter=100, col_scale=linkage.col_scale)
         x, reached = res.x[0], 1.0 if res.converged[0] else 0.0
+        last = float(res.residual[0])
     else:
         x0, p0 = st0.x, st0.p
 
@@ -122,10 +123,10 @@ def solve_pose(
 
         moving = not (np.allclose(x_target, x0) and np.allclose(p1, p0))
         if moving:
-            x, reached, _ = continuation(make, x0, u, tol=TOL, col_scale=linkage.col_scale)
+            x, reached, last = continuation(make, x0, u, tol=TOL, col_scale=linkage.col_scale)
         else:
-            x, reached = x0.copy(), 1.0
-    if reached >= 1.0:
+            x, reached, last = x0.copy(), 1.0, np.inf
+    if reached >= 1.0 and last * max(1.0, linkage.length_scale) > 1e-13:
         x = polish(linkage, x, p1)
     state = State(x, p1)
     if reached < 1.0:
