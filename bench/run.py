@@ -20,6 +20,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 LINKC = [sys.executable, "-m", "linkc"]
 HEADING = "## Start-up, compile and pose (issues 2 and 3)"
+NOTE = """
+Goals (issue 3): the Delta robot's `linkc compile` under 3 s including start-up
+(LinkageDesigner took 4-14 s per loop-closing pair of it) and one Delta pose solve under 1 ms
+after compilation (compile: met; pose: missed narrowly, about 7 kernel evaluations of 0.13 ms
+each plus Newton bookkeeping). `linkc compile` wall time is mostly start-up (Python, sympy,
+pydantic and numpy imports: about 1.1 s, see the crank-slider row) and, for the Delta, building
+and printing its 15 symbolic closure equations (about 100 KB of text); the compilation itself
+(assembly, ranks at sampled poses, loop-variable choice, redundancy check, kernel generation)
+is the in-process column. A pose solve is continuation from the model's pose with the
+generated straight-line kernel (`linkc/compiler/codegen.py`).
+"""
 
 
 def wall(cmd: list[str], repeat: int = 3) -> float:
@@ -68,16 +79,7 @@ def main() -> None:
         w = wall(LINKC + ["compile", f"models/{name}", "-o", os.devnull], 2)
         c, p, mob = pose_time(name)
         lines.append(f"| {name} | {w:.2f} s | {c:.2f} s | {p * 1e3:.2f} ms | {mob} |")
-    lines += ["", f"Load average at end {os.getloadavg()[0]:.1f}.", "",
-              "Goals (issue 3): the Delta robot's `linkc compile` under 3 s including start-up "
-              "(LinkageDesigner took 4-14 s per loop-closing pair of it) and one Delta pose "
-              "solve under 1 ms after compilation. `linkc compile` wall time is mostly start-up "
-              "(Python, sympy, pydantic and numpy imports: about 1.7 s, see the crank-slider "
-              "row) and, for the Delta, building and printing its 15 symbolic closure equations "
-              "(about 100 KB of text, roughly 1 s); the compilation itself (assembly, ranks at "
-              "sampled poses, loop-variable choice, redundancy check, kernel generation) is the "
-              "in-process column. A pose solve is continuation from the model's pose with the "
-              "generated straight-line kernel (`linkc/compiler/codegen.py`).", ""]
+    lines += ["", f"Load average at end {os.getloadavg()[0]:.1f}.", "", " ".join(NOTE.split()), ""]
     text = "\n".join(lines)
     print(text)
     if "--write" in sys.argv:
