@@ -248,3 +248,20 @@ def test_generated_kernels_agree_with_matrix_kernel(name):
         fd = (lk.pose_system.evaluate(xp, mats, scalars)[0]
               - lk.pose_system.evaluate(xm, mats, scalars)[0]) / (2 * h)
         np.testing.assert_allclose(j0[0, :, k], fd[0], atol=1e-6)
+
+
+def test_non_rigid_marker_is_located_at_its_pair(tmp_path):
+    path = write(tmp_path, """
+        linkc: 1
+        name: Bad
+        pairs:
+          - {type: rotational, variables: [q0], lower: Workbench, upper: l0}
+          - type: rotational
+            variables: [q1]
+            lower: l0
+            upper: {link: l1, marker: {matrix: [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}}
+    """)
+    with pytest.raises(CompileError) as err:
+        linkc.compile_file(path)
+    assert "pair 'RotationalJoint-2' is not a rigid transform" in err.value.message
+    assert (err.value.location.line, err.value.location.column) == (5, 5)

@@ -27,7 +27,7 @@ from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
-from linkc.errors import CompileError, Diagnostic, Location
+from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr
 
 RANK_TOL = 1e-8  # relative singular-value tolerance for rank decisions
@@ -162,15 +162,20 @@ class _Compiler:
             derived_full[symbol(name)] = as_expr(expr).xreplace(derived_full)
         mats: list[sympy.Matrix] = []
         scalars: list[sympy.Expr] = []
+        # the pair each constant comes from, for located errors
+        const_pairs: list[int] = []
+        scalar_pairs: list[int] = []
 
-        def const(mat: sympy.Matrix) -> int:
+        def const(mat: sympy.Matrix, pair: int) -> int:
             mats.append(sympy.Matrix(mat).xreplace(derived_full))
+            const_pairs.append(pair)
             return len(mats) - 1
 
-        def scalar(e: sympy.Expr | None) -> int:
+        def scalar(e: sympy.Expr | None, pair: int) -> int:
             if e is None or e == 0:
                 return -1
             scalars.append(as_expr(e).xreplace(derived_full))
+            scalar_pairs.append(pair)
             return len(scalars) - 1
 
         steps = []
@@ -178,10 +183,10 @@ class _Compiler:
             facs = []
             for f in pair_factors(self.pairs[st.pair], st.forward):
                 if f.matrix is not None:
-                    facs.append(Factor(const=const(f.matrix)))
+                    facs.append(Factor(const=const(f.matrix, st.pair)))
                 else:
                     facs.append(Factor(motion=f.motion, coord=cindex[f.variable], sign=f.sign,
-                                       offset=scalar(f.offset)))
+                                       offset=scalar(f.offset, st.pair)))
             steps.append(StepKernel(st.parent, st.child, tuple(facs)))
         loop_kernels = []
         for k in graph.closing:
@@ -191,15 +196,17 @@ class _Compiler:
                     f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
                     "open (tree) pairs: give it joint markers instead", pr.location)
             loop_kernels.append(LoopKernel(graph.edges[k].lower, graph.edges[k].upper,
-                                           const(pr.lower_marker), const(pr.upper_marker)))
+                                           const(pr.lower_marker, k), const(pr.upper_marker, k)))
 
         allowed = set(param_syms)
         for i, mat in enumerate(mats + [sympy.Matrix([s]) for s in scalars]):
             extra = {s for s in mat.free_symbols if s not in allowed}
             if extra:
                 names = ", ".join(sorted(str(s) for s in extra))
-                raise CompileError(f"marker or offset uses {names}, which is not a simple or "
-                                   "derived parameter", self._loc_of_const(i, graph))
+                pair = (const_pairs + scalar_pairs)[i]
+                raise CompileError(f"a marker or offset of pair {self.pairs[pair].name!r} uses "
+                                   f"{names}, which is not a simple or derived parameter",
+                                   self.pairs[pair].location)
         fn = sympy.lambdify(param_syms, [*mats, sympy.Matrix(scalars or [0])], modules="numpy",
                             cse=True)
 
@@ -215,7 +222,7 @@ class _Compiler:
         structure = [np.array([[float(e) if not e.free_symbols else np.nan for e in row]
                                for row in mat.tolist()]) for mat in mats]
         p0 = self._parameter_values(param_syms)
-        self._check_rigid(kernel, p0, graph)
+        self._check_rigid(kernel, p0, const_pairs)
         mats_num, _ = kernel.constants(p0)
         scale = max([float(np.linalg.norm(a[:3, 3])) for a in mats_num] + [0.0])
         length_scale = scale if scale > 0 else 1.0
@@ -228,9 +235,6 @@ class _Compiler:
         )
         return replace(linkage, pose_system=_pose_system(linkage, structure, len(scalars)))
 
-    def _loc_of_const(self, i: int, graph) -> Location:
-        return self.model.location_of("placement")
-
     def _parameter_values(self, syms: list[sympy.Symbol]) -> np.ndarray:
         vals: dict[sympy.Symbol, float] = {}
         for s, (name, expr) in zip(syms, self.model.parameters.items(), strict=True):
@@ -241,16 +245,16 @@ class _Compiler:
             vals[s] = float(e)
         return np.array([vals[s] for s in syms], dtype=float)
 
-    def _check_rigid(self, kernel: Kernel, p0: np.ndarray, graph) -> None:
+    def _check_rigid(self, kernel: Kernel, p0: np.ndarray, const_pairs: list[int]) -> None:
         mats, _ = kernel.constants(p0)
-        for a in mats:
+        for a, pair in zip(mats, const_pairs, strict=True):
             r = a[:3, :3]
             if not (np.allclose(r.T @ r, np.eye(3), atol=1e-9) and np.allclose(a[3], [0, 0, 0, 1])
                     and np.linalg.det(r) > 0):
-                # find which pair uses it, for the location
-                raise CompileError("a joint marker or placement is not a rigid transform "
-                                   "(its rotation part must be orthonormal, det +1)",
-                                   self.model.location_of("pairs"))
+                pr = self.pairs[pair]
+                what = "the placement" if pair == 0 else f"a joint marker of pair {pr.name!r}"
+                raise CompileError(f"{what} is not a rigid transform (its rotation part must be "
+                                   "orthonormal with determinant +1)", pr.location)
 
     def _implicit(self, coords, n_tree, param_syms, derived_full) -> ImplicitSystem | None:
         from linkc.expr import symbol

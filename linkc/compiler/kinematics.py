@@ -104,19 +104,9 @@ class Kernel:
         self.loops = loops
         self._constants_fn = constants_fn
         self._cache: dict[bytes, tuple[list[np.ndarray], np.ndarray]] = {}
-        # affects[k, L]: tree coordinate k moves link L
-        affects = np.zeros((n_tree, n_links), dtype=bool)
         child_of: dict[int, list[int]] = {}
         for s in steps:
             child_of.setdefault(s.parent, []).append(s.child)
-        for s in steps:
-            coords = [f.coord for f in s.factors if f.motion is not None]
-            stack = [s.child]
-            while stack:
-                link = stack.pop()
-                affects[coords, link] = True
-                stack.extend(child_of.get(link, []))
-        self.affects = affects
         # motion slots: one per elementary tree motion (a coordinate shared by several pairs,
         # a common variable of attached instances, has several slots)
         slots = [(si, fi) for si, s in enumerate(steps) for fi, f in enumerate(s.factors)
@@ -124,6 +114,7 @@ class Kernel:
         self._slot_of = {key: m for m, key in enumerate(slots)}
         self.slot_coord = np.array([steps[si].factors[fi].coord for si, fi in slots], dtype=int)
         self.shared = len(set(self.slot_coord.tolist())) < len(slots)
+        # affects_slot[m, L]: motion slot m moves link L (the links below its step)
         affects_slot = np.zeros((len(slots), n_links), dtype=bool)
         for si, s in enumerate(steps):
             ms = [self._slot_of[(si, fi)] for fi, f in enumerate(s.factors) if f.motion is not None]
@@ -133,6 +124,11 @@ class Kernel:
                 affects_slot[ms, link] = True
                 stack.extend(child_of.get(link, []))
         self.affects_slot = affects_slot
+        # affects[k, L]: tree coordinate k moves link L (through any of its slots)
+        affects = np.zeros((n_tree, n_links), dtype=bool)
+        for m, k in enumerate(self.slot_coord):
+            affects[k] |= affects_slot[m]
+        self.affects = affects
 
     def constants(self, p: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
         key = np.asarray(p, dtype=float).tobytes()

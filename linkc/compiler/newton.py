@@ -197,7 +197,9 @@ def continuation(
         guess[u] = x[u]
         if x_prev is not None:
             guess[u] += (x[u] - x_prev[u]) * ((s_new - s) / max(s - s_prev, 1e-300))
-        else:
+        elif halvings > 0 or s_new < 1.0:
+            # a first step that does not go all the way (or was refused): predict along the
+            # tangent; a single full step is left to Newton (its first iterate is the same)
             guess[u] += _tangent(fn, x, guess, u)
         res = newton(fn, guess[None], u, tol=tol, max_iter=10, col_scale=col_scale,
                      dampings=(0.0, 1e-2), line_search=4)

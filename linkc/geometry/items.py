@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from linkc.errors import Location, SchemaError, SemanticError, SourceError
-from linkc.export.scene import Shape
 from linkc.geometry import primitives
 from linkc.geometry.colors import parse_color
 from linkc.geometry.numbers import (
@@ -16,6 +15,7 @@ from linkc.geometry.numbers import (
     evaluate_transform,
     evaluate_vector,
 )
+from linkc.geometry.shapes import Shape
 from linkc.schema.models import PRIMITIVE_KEYS  # the one list of primitive kinds
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
