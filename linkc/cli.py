@@ -43,9 +43,13 @@ def _root(
 
 
 def report(error: LinkcError) -> None:
-    """Print every diagnostic of ``error`` as ``file:line:column: error: message``."""
+    """Print every diagnostic of ``error`` as ``file:line:column: error: message``
+    (``linkc: error: message`` when it is about the command line, not a file)."""
     for diag in error.diagnostics:
-        print(str(diag), file=sys.stderr)
+        if diag.location.file == "<input>" and diag.location.line <= 0:
+            print(f"linkc: {diag.severity}: {diag.message}", file=sys.stderr)
+        else:
+            print(str(diag), file=sys.stderr)
 
 
 def run(action: Callable[[], int | None]) -> None:
@@ -134,8 +138,11 @@ def parse_assignments(
         if not sep or not name or not text.strip():
             raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
         where = Location(f"<{what} {name}>", 1, len(name) + 2)
-        expr = parse_expression(text, where)
-        out[name] = evaluate(expr, {**(values or {}), **out})
+        try:
+            expr = parse_expression(text, where)
+            out[name] = evaluate(expr, {**(values or {}), **out}, where)
+        except LinkcError as error:  # a bad option value is a usage error (exit 2)
+            raise UsageError(diagnostics=error.diagnostics) from None
     return out
 
 

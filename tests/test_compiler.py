@@ -265,3 +265,21 @@ def test_non_rigid_marker_is_located_at_its_pair(tmp_path):
         linkc.compile_file(path)
     assert "pair 'RotationalJoint-2' is not a rigid transform" in err.value.message
     assert (err.value.location.line, err.value.location.column) == (5, 5)
+
+
+@pytest.mark.parametrize(
+    ("option", "expected"),
+    [
+        ("theta1=1+", "<--set theta1>:1:10: error: unexpected end of expression"),
+        ("theta2=1", "linkc: error: 'theta2' is a loop variable"),
+        ("thta1=1", "did you mean 'theta1'?"),
+    ],
+)
+def test_bad_pose_options_are_usage_errors(option, expected):
+    out = subprocess.run(
+        [sys.executable, "-m", "linkc", "pose", str(MODELS / "fourbar.yaml"), "--set", option],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    assert out.returncode == 2
+    assert expected in out.stderr
+    assert "Traceback" not in out.stderr
