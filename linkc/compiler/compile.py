@@ -93,6 +93,17 @@ def pair_factors(pair: ResolvedPair, forward: bool) -> list[_SymFactor]:
     return [f for f in out if f.matrix is None or not _is_identity(f.matrix)]
 
 
+def expand_derived(derived: dict[str, sympy.Expr]) -> dict[sympy.Symbol, sympy.Expr]:
+    """Derived parameter symbol -> its expression in simple parameters only (``derived`` is
+    in dependency order, so each may use the ones before it)."""
+    from linkc.expr import symbol
+
+    out: dict[sympy.Symbol, sympy.Expr] = {}
+    for name, expr in derived.items():
+        out[symbol(name)] = as_expr(expr).xreplace(out)
+    return out
+
+
 def base_pair(model: ResolvedModel) -> ResolvedPair:
     """The Base pair Ground -> Workbench carrying the placement (PlaceLinkage)."""
     return ResolvedPair(
@@ -157,9 +168,7 @@ class _Compiler:
 
         # constants (parameter dependent), with derived parameters substituted
         param_syms = [symbol(n) for n in m.parameters]
-        derived_full: dict[sympy.Symbol, sympy.Expr] = {}
-        for name, expr in m.derived.items():
-            derived_full[symbol(name)] = as_expr(expr).xreplace(derived_full)
+        derived_full = expand_derived(m.derived)
         mats: list[sympy.Matrix] = []
         scalars: list[sympy.Expr] = []
         # the pair each constant comes from, for located errors
@@ -228,7 +237,7 @@ class _Compiler:
         length_scale = scale if scale > 0 else 1.0
 
         implicit = self._implicit(coords, n_tree, param_syms, derived_full)
-        pair_infos = self._pair_infos(closing, p0, param_syms)
+        pair_infos = self._pair_infos(closing, p0, param_syms, derived_full)
         linkage = self._solve_structure(
             graph=graph, links=links, coords=coords, kinds=kinds, n_tree=n_tree, kernel=kernel,
             implicit=implicit, p0=p0, length_scale=length_scale, pair_infos=pair_infos,
@@ -294,13 +303,8 @@ class _Compiler:
         return ImplicitSystem(tuple(v for blk in m.implicit for v in blk.variables), tuple(eqs),
                               fn)
 
-    def _pair_infos(self, closing, p0, param_syms) -> list[PairInfo]:
+    def _pair_infos(self, closing, p0, param_syms, derived_full) -> list[PairInfo]:
         vals = dict(zip(param_syms, p0, strict=True))
-        derived_full: dict[sympy.Symbol, sympy.Expr] = {}
-        from linkc.expr import symbol
-
-        for name, expr in self.model.derived.items():
-            derived_full[symbol(name)] = as_expr(expr).xreplace(derived_full)
 
         def num(e: sympy.Expr) -> float:
             return float(as_expr(e).xreplace(derived_full).xreplace(vals))

@@ -12,11 +12,10 @@ from typing import TYPE_CHECKING
 
 import sympy
 
-from linkc.compiler.compile import base_pair, pair_factors
+from linkc.compiler.compile import base_pair, expand_derived, pair_factors
 from linkc.compiler.constraints import GENERATED
 from linkc.compiler.joints import symbolic_motion
 from linkc.compiler.transforms import rigid_inverse
-from linkc.expr import as_expr
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage
@@ -34,12 +33,7 @@ class SymbolicLinkage:
     @cached_property
     def derived_substitution(self) -> dict[sympy.Symbol, sympy.Expr]:
         """Derived parameter symbol -> expression in simple parameters."""
-        from linkc.expr import symbol
-
-        out: dict[sympy.Symbol, sympy.Expr] = {}
-        for name, expr in self.linkage.derived.items():
-            out[symbol(name)] = as_expr(expr).xreplace(out)
-        return out
+        return expand_derived(self.linkage.derived)
 
     def step_transform(self, step: int) -> sympy.Matrix:
         """``T_parent_child`` of tree step ``step`` (4x4, cached; callers must not mutate)."""
