@@ -21,3 +21,14 @@ def compiled(name: str):
 @pytest.fixture
 def models_dir() -> Path:
     return MODELS
+
+
+def run_cli(args: list[str], env: dict[str, str] | None = None):
+    """Run the ``linkc`` command line in this process (typer's CliRunner); the result has
+    ``exit_code``, ``stdout`` and ``stderr``. Subprocess tests are kept for start-up and
+    exit-status behaviour only."""
+    from typer.testing import CliRunner
+
+    from linkc.cli import app
+
+    return CliRunner(env=env).invoke(app, [str(a) for a in args], catch_exceptions=False)
