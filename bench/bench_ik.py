@@ -47,7 +47,7 @@ def puma_targets(solution, n: int, seed: int = 9) -> np.ndarray:
 
 def bench_puma() -> dict:
     from linkc.api import compile_file
-    from linkc.symbolic.codegen import emit_python
+    from linkc.export.python_module import emit_python
     from linkc.symbolic.ik import solve_model_ik
 
     linkage = compile_file(ROOT / "models" / "puma560.yaml")

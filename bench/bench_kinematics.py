@@ -16,6 +16,7 @@ import numpy as np
 from linkc.api import compile_file
 from linkc.numeric import rates as R
 from linkc.numeric.motion import motion_from_keyframes, solve_motion
+from linkc.symbolic.derivatives import closed_form_rates
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -48,7 +49,7 @@ def main() -> None:
         kin.link("link3", frame="link3")
 
     def symbolic_rates() -> None:
-        R.analyse(lk, states, 1, method="symbolic")
+        R.analyse(lk, states, 1, method=closed_form_rates)
 
     print(f"compile (with the 1 deg misalignment): {compile_s:.3f} s")
     for name, fn, rep in (("velocities + accelerations, 50 given poses", rates_only, 7),

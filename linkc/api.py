@@ -20,13 +20,9 @@ __all__ = ["Linkage", "Pose", "compile_file", "compile_linkage", "load", "solve_
 
 def load(path: str | os.PathLike[str]) -> ResolvedModel:
     """Read, validate and resolve a model file (YAML or JSON). Raises LinkcError."""
-    from linkc.compiler.resolve import resolve
-    from linkc.schema import validate_document
-    from linkc.source import load_source
+    from linkc.compiler.load import load_model
 
-    source = load_source(path)
-    document = validate_document(source)
-    return resolve(document, source)
+    return load_model(path)
 
 
 def compile_linkage(model: ResolvedModel) -> Linkage:

@@ -82,8 +82,7 @@ def check_file(
     path: str | os.PathLike[str], compile_step: CompileStep | None = None
 ) -> list[Diagnostic]:
     """Diagnostics of the model file at ``path`` (empty when it is valid)."""
-    from linkc.compiler.resolve import resolve
-    from linkc.schema import validate_document
+    from linkc.compiler.load import resolve_source
     from linkc.source import load_source
 
     name = os.fspath(path)
@@ -92,7 +91,7 @@ def check_file(
         if isinstance(source.data, dict) and "linkc" not in source.data:
             return [Diagnostic("not a linkc model: no top-level 'linkc: 1' key",
                                source.locate(()))]
-        model = resolve(validate_document(source), source)
+        model = resolve_source(source)
         if compile_step is not None:
             return list(compile_step(model))
     except LinkcError as error:

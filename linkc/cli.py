@@ -527,7 +527,10 @@ def kinematics_command(
         law = kin.driver_law(linkage, overrides)
         states, times, axis = _kinematics_frames(linkage, law, set_, drive, motion, time,
                                                  frames, values)
-        result = kin.analyse(linkage, states, order, law=law, time=times, method=method)
+        provider = None
+        if method == "symbolic":
+            from linkc.symbolic.derivatives import closed_form_rates as provider
+        result = kin.analyse(linkage, states, order, law=law, time=times, method=provider)
         where = _kinematics_point(linkage, link, point, values)
         derivs = result.link(link, where, frame)
         records = kin.frame_records(result, derivs)
@@ -1079,9 +1082,10 @@ def ik_command(
                 markers[what] = transform_from_text(text, values, what)
         user = None
         if templates:
+            from linkc.source import load_source
             from linkc.symbolic.templates import load_templates
 
-            user = load_templates(templates)
+            user = load_templates(load_source(templates))
         result = solve_model_ik(
             linkage, base, end, base_marker=markers.get("--base-marker"),
             end_marker=markers.get("--end-marker"),
@@ -1135,7 +1139,7 @@ def ik_command(
             }
         if emit == "python":
             from linkc.export.atomic import write_text_atomic
-            from linkc.symbolic.codegen import emit_python
+            from linkc.export.python_module import emit_python
 
             write_text_atomic(output, emit_python(sol, name=linkage.name))
             print(f"wrote {output}", file=sys.stderr)

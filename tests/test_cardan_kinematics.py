@@ -10,6 +10,7 @@ import pytest
 
 from linkc.api import compile_file
 from linkc.numeric import rates as R
+from linkc.symbolic.derivatives import closed_form_rates
 from tests.conftest import MODELS, compiled
 
 MISALIGNED = {"phi2": math.radians(30), "psi1": math.radians(-31)}
@@ -75,6 +76,6 @@ def test_symbolic_angular_velocity_at_the_manuals_pose(tmp_path: Path) -> None:
     law = R.driver_law(lk)
     ts = np.array([1.0 / 12.0])
     states = R.solve_time_frames(lk, law, ts)
-    for method in ("numeric", "symbolic"):
+    for method in (None, closed_form_rates):
         kin = R.analyse(lk, states, 1, law=law, time=ts, method=method)
         assert kin.link("link3").angular[0, 0] == pytest.approx([2 * math.pi, 0, 0], abs=1e-9)

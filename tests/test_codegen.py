@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 from test_ik_puma import PARAMS, Q, puma_chain
 
-from linkc.symbolic.codegen import emit_python
+from linkc.export.python_module import emit_python
 from linkc.symbolic.ik import solve_inverse_kinematics
 
 

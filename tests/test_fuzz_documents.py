@@ -10,9 +10,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from linkc.compiler.resolve import resolve
+from linkc.compiler.load import resolve_source
 from linkc.errors import LinkcError
-from linkc.schema import validate_document
 from linkc.source import load_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,7 +45,7 @@ def run(data: Any) -> None:
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     try:
         source = load_text(text, "fuzz.yaml")
-        resolve(validate_document(source), source)
+        resolve_source(source)
     except LinkcError:
         pass
 
@@ -111,4 +110,4 @@ def test_seeds_are_valid() -> None:
     for seed in SEEDS:
         text = yaml.safe_dump(seed, sort_keys=False)
         source = load_text(text, "seed.yaml")
-        assert resolve(validate_document(source), source, base_dir=ROOT / "models").name
+        assert resolve_source(source, base_dir=ROOT / "models").name

@@ -13,6 +13,7 @@ from linkc.api import compile_file
 from linkc.errors import SemanticError, UsageError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
+from linkc.symbolic.derivatives import closed_form_rates
 from tests.conftest import MODELS, compiled
 
 L1, L2 = 5.0, 10.0  # crank and rod of models/crank_slider.yaml (p1 = loffs = 0)
@@ -34,7 +35,7 @@ def test_crank_slider_rates_match_the_closed_form_solution() -> None:
     theta1 = math.radians(30)
     pose = solve_pose(lk, {"theta1": theta1})
     exact = _crank_slider_closed_form(theta1)
-    for method in ("numeric", "symbolic"):
+    for method in (None, closed_form_rates):
         kin = R.analyse(lk, [pose.state], 3, method=method)
         for name in ("theta2", "theta3"):
             assert kin.variables[name][1:, 0] == pytest.approx(exact[name][1:], abs=1e-9)
@@ -71,7 +72,7 @@ def test_numeric_and_symbolic_agree_on_the_cardan_shaft() -> None:
                                                      "psi1": math.radians(-31)})
     states = R.solve_frames(lk, [{"q1": a} for a in (0.3, 1.2, 2.5)])
     num = R.analyse(lk, states, 1)
-    sym = R.analyse(lk, states, 1, method="symbolic")
+    sym = R.analyse(lk, states, 1, method=closed_form_rates)
     assert np.max(np.abs(num.xd - sym.xd)) < 1e-10
     assert np.max(np.abs(num.xd[1, :, 1:])) > 0.1  # the loop variables do move
 
@@ -98,7 +99,7 @@ def test_implicit_parameters_have_rates_too() -> None:
     lk = compiled("piston.yaml")
     state = lk.reference
     num = R.analyse(lk, [state], 2)
-    sym = R.analyse(lk, [state], 2, method="symbolic")
+    sym = R.analyse(lk, [state], 2, method=closed_form_rates)
     assert np.max(np.abs(num.xd - sym.xd)) < 1e-9
     assert np.max(np.abs(num.xd[1])) > 0.1
 

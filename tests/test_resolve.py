@@ -8,10 +8,9 @@ import pytest
 import sympy
 
 from linkc.compiler import transforms
-from linkc.compiler.resolve import resolve
+from linkc.compiler.load import resolve_source
 from linkc.errors import SemanticError
 from linkc.expr import symbol
-from linkc.schema import validate_document
 from linkc.source import load_text
 
 HEAD = "linkc: 1\nname: T\n"
@@ -19,7 +18,7 @@ HEAD = "linkc: 1\nname: T\n"
 
 def model(text: str, base_dir: Path | None = None):
     source = load_text(HEAD + text, "m.yaml")
-    return resolve(validate_document(source), source, base_dir=base_dir)
+    return resolve_source(source, base_dir=base_dir)
 
 
 def problems(text: str, base_dir: Path | None = None) -> list[tuple[int, int, str]]:
@@ -253,7 +252,7 @@ def test_workbench_used_by_attachment_only() -> None:
 
 
 def test_bundled_models_resolve() -> None:
-    from linkc.compiler.resolve import load_model
+    from linkc.compiler.load import load_model
 
     root = Path(__file__).resolve().parent.parent / "models"
     files = sorted(root.glob("*.yaml"))

@@ -9,6 +9,7 @@ import pytest
 import sympy as sp
 
 from linkc.errors import ExpressionError, SchemaError
+from linkc.source import load_source
 from linkc.symbolic.pattern_solve import pattern_solve
 from linkc.symbolic.templates import (
     BASE_TEMPLATE_NAMES,
@@ -133,7 +134,7 @@ def test_user_template_from_yaml_and_no_base_templates(tmp_path):
         "    solutions: [{x: '-a/b'}]\n"
         "    conditions: ['b != 0']\n"
     )
-    (tpl,) = load_templates(path)
+    (tpl,) = load_templates(load_source(path))
     assert tpl.name == "MyTemplateEq"
     u = R("u")
     eq = sp.cos(p) * u - sp.sin(r) - 2  # cos(p) u = sin(r) + 2, solved for u
@@ -157,14 +158,14 @@ def test_user_template_errors_are_located(tmp_path):
         "    solutions: [{x: '-a/b'}]\n"
     )
     with pytest.raises(ExpressionError) as info:
-        load_templates(path)
+        load_templates(load_source(path))
     loc = info.value.location
     assert (loc.line, loc.column) == (3, 24)  # the "f" of foo
     assert "unknown function 'foo'" in info.value.message
     path.write_text("templates:\n  - name: Bad\n    equations: ['a*b*x = 0']\n"
                     "    variables: [x]\n    solutions: [{x: '0'}]\n")
     with pytest.raises(SchemaError) as info:
-        load_templates(path)
+        load_templates(load_source(path))
     assert info.value.location.line == 2
     assert "one parameter" in info.value.message
 

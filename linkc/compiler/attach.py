@@ -26,7 +26,7 @@ name in instance order (the manual's Out[73]: ``d, l0, ..., p1, p1$1, ...``).
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -103,20 +103,26 @@ def _folder(model: ResolvedModel) -> Path:
 
 
 # ---------------------------------------------------------------------------- inlining
-def inline_attachments(
-    host: ResolvedModel, base_dir: Path, stack: tuple[str, ...] = ()
-) -> ResolvedModel:
-    """``host`` with every ``attach:`` entry of its document inlined (see module doc).
+#: ``load(display_path, stack) -> ResolvedModel``: loads an attached file (its own
+#: attachments inlined); ``stack`` holds the real paths of the files attaching it
+Loader = Callable[[str, tuple[str, ...]], ResolvedModel]
 
-    ``base_dir`` is the folder attached paths are relative to; ``stack`` holds the real
-    paths of the models being attached around this one (cycle detection).
+
+def inline_attachments(
+    host: ResolvedModel, document: Any, source: Any, base_dir: Path, stack: tuple[str, ...],
+    load: Loader,
+) -> ResolvedModel:
+    """``host`` with every ``attach:`` entry of its ``document`` inlined (see module doc).
+
+    ``source`` is the host's loaded file (for locations), ``base_dir`` the folder attached
+    paths are relative to; ``stack`` holds the real paths of the models being attached
+    around this one (cycle detection); ``load`` loads each attached file.
     Raises :class:`SemanticError` (located in the host), or the attached file's own errors.
     """
-    doc = host.document
-    if doc is None or not doc.attach:
+    if not document.attach:
         return host
-    merger = _Merger(host, base_dir, (*stack, _real(host.path)))
-    for i, attachment in enumerate(doc.attach):
+    merger = _Merger(host, source, base_dir, (*stack, _real(host.path)), load)
+    for i, attachment in enumerate(document.attach):
         merger.attach(i, attachment)
     return merger.result()
 
@@ -129,11 +135,13 @@ def _real(path: str) -> str:
 
 
 class _Merger:
-    def __init__(self, host: ResolvedModel, base_dir: Path, stack: tuple[str, ...]) -> None:
+    def __init__(self, host: ResolvedModel, source: Any, base_dir: Path,
+                 stack: tuple[str, ...], load: Loader) -> None:
         self.host = host
         self.base_dir = base_dir
         self.stack = stack
-        self.source = host.source
+        self.source = source
+        self._load = load
         self.parameters: dict[str, sympy.Expr] = dict(host.parameters)
         self.owner: dict[str, int] = {name: 0 for name in host.parameters}
         self.derived: dict[str, sympy.Expr] = dict(host.derived)
@@ -287,10 +295,6 @@ class _Merger:
                 names.get(inner.base_link, inner.base_link), inner.location))
 
     def load(self, file: str, path: tuple[str | int, ...]) -> ResolvedModel:
-        from linkc.compiler.resolve import resolve
-        from linkc.schema import validate_document
-        from linkc.source import load_source
-
         if os.path.isabs(file) or file.startswith(("/", "\\")) or (
                 len(file) > 1 and file[1] == ":"):
             self.fail("attached model paths must be relative to the model file", path)
@@ -314,8 +318,7 @@ class _Merger:
             self.fail(f"attachments nested more than {MAX_DEPTH} deep", path)
         display = os.path.relpath(target) if not os.path.isabs(str(self.host.path)) else \
             str(target)
-        source = load_source(display)
-        return resolve(validate_document(source), source, attach_stack=self.stack)
+        return self._load(display, self.stack)
 
     def names_of(self, i: int, att: Any, model: ResolvedModel, prefix: str,
                  base_link: str) -> dict[str, str]:

@@ -14,19 +14,20 @@ Steps (the manual's ``DefineKinematicPair`` for loop-closing pairs, done for all
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import sympy
 
 from linkc.compiler import constraints as cons
 from linkc.compiler.graph import build_graph
-from linkc.compiler.joints import JOINT_MOTIONS, Motion, symbolic_motion
+from linkc.compiler.implicit import implicit_system
+from linkc.compiler.joints import JOINT_MOTIONS, Motion
 from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
-from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
+from linkc.compiler.model import Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
+from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
-from linkc.compiler.transforms import rigid_inverse
 from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr
 
@@ -36,81 +37,6 @@ N_SAMPLES = 3  # generic configurations besides the assembled one
 #: a loop-variable candidate is acceptable when its conditioning is at least this fraction
 #: of the best candidate's; among acceptable ones the latest in definition order wins
 WELL_CONDITIONED = 0.2
-
-
-def _is_identity(m: sympy.Matrix) -> bool:
-    return all((m[i, j] - (1 if i == j else 0)) == 0 for i in range(4) for j in range(4))
-
-
-@dataclass
-class _SymFactor:
-    """A tree-step factor before numbering: constant matrix or motion."""
-
-    matrix: sympy.Matrix | None = None
-    motion: Motion | None = None
-    variable: str = ""
-    sign: float = 1.0
-    offset: sympy.Expr | None = None
-
-
-def pair_factors(pair: ResolvedPair, forward: bool) -> list[_SymFactor]:
-    """Factors of ``T_parent_child`` for a tree pair traversed forward (lower -> upper)
-    or backward. Forward: ``M_lower · J(q + pose) · inv(M_upper)``."""
-    from linkc.expr import symbol
-
-    out: list[_SymFactor] = []
-    if pair.dh is not None:
-        var = pair.variables[0]
-        q = symbol(var)
-        pose = pair.pose.get(var, sympy.Integer(0))
-        dh = pair.dh
-        tail = (symbolic_motion(Motion("T", 0), dh.a) * symbolic_motion(Motion("R", 0), dh.alpha))
-        if pair.type == "rotational":
-            out = [
-                _SymFactor(motion=Motion("R", 2), variable=var, offset=dh.theta - q + pose),
-                _SymFactor(matrix=symbolic_motion(Motion("T", 2), dh.d) * tail),
-            ]
-        else:
-            out = [
-                _SymFactor(matrix=symbolic_motion(Motion("R", 2), dh.theta)),
-                _SymFactor(motion=Motion("T", 2), variable=var, offset=dh.d - q + pose),
-                _SymFactor(matrix=tail),
-            ]
-    else:
-        out.append(_SymFactor(matrix=sympy.Matrix(pair.lower_marker)))
-        for motion, var in zip(JOINT_MOTIONS[pair.type], pair.variables, strict=True):
-            out.append(_SymFactor(motion=motion, variable=var, offset=pair.pose.get(var)))
-        out.append(_SymFactor(matrix=rigid_inverse(sympy.Matrix(pair.upper_marker))))
-    if not forward:
-        rev: list[_SymFactor] = []
-        for f in reversed(out):
-            if f.matrix is not None:
-                rev.append(_SymFactor(matrix=rigid_inverse(f.matrix)))
-            else:
-                rev.append(_SymFactor(motion=f.motion, variable=f.variable, sign=-f.sign,
-                                      offset=f.offset))
-        out = rev
-    return [f for f in out if f.matrix is None or not _is_identity(f.matrix)]
-
-
-def expand_derived(derived: dict[str, sympy.Expr]) -> dict[sympy.Symbol, sympy.Expr]:
-    """Derived parameter symbol -> its expression in simple parameters only (``derived`` is
-    in dependency order, so each may use the ones before it)."""
-    from linkc.expr import symbol
-
-    out: dict[sympy.Symbol, sympy.Expr] = {}
-    for name, expr in derived.items():
-        out[symbol(name)] = as_expr(expr).xreplace(out)
-    return out
-
-
-def base_pair(model: ResolvedModel) -> ResolvedPair:
-    """The Base pair Ground -> Workbench carrying the placement (PlaceLinkage)."""
-    return ResolvedPair(
-        name="Base-0", type="fixed", variables=(), lower=model.ground, upper=model.workbench,
-        lower_marker=model.placement, upper_marker=sympy.ImmutableMatrix(sympy.eye(4)),
-        location=model.location_of("placement"),
-    )
 
 
 def compile_linkage(model: ResolvedModel) -> Linkage:
@@ -236,7 +162,7 @@ class _Compiler:
         scale = max([float(np.linalg.norm(a[:3, 3])) for a in mats_num] + [0.0])
         length_scale = scale if scale > 0 else 1.0
 
-        implicit = self._implicit(coords, n_tree, param_syms, derived_full)
+        implicit = implicit_system(m.implicit, coords, tuple(m.parameters), derived_full)
         pair_infos = self._pair_infos(closing, p0, param_syms, derived_full)
         linkage = self._solve_structure(
             graph=graph, links=links, coords=coords, kinds=kinds, n_tree=n_tree, kernel=kernel,
@@ -264,44 +190,6 @@ class _Compiler:
                 what = "the placement" if pair == 0 else f"a joint marker of pair {pr.name!r}"
                 raise CompileError(f"{what} is not a rigid transform (its rotation part must be "
                                    "orthonormal with determinant +1)", pr.location)
-
-    def _implicit(self, coords, n_tree, param_syms, derived_full) -> ImplicitSystem | None:
-        from linkc.expr import symbol
-
-        m = self.model
-        if not m.implicit:
-            return None
-        xs = [symbol(c) for c in coords]
-        eqs = [as_expr(e).xreplace(derived_full) for blk in m.implicit for e in blk.equations]
-        allowed = set(xs) | set(param_syms)
-        for blk in m.implicit:
-            for e in blk.equations:
-                extra = {s for s in as_expr(e).xreplace(derived_full).free_symbols
-                         if s not in allowed}
-                if extra:
-                    names = ", ".join(sorted(map(str, extra)))
-                    raise CompileError(f"implicit equation uses {names}: only parameters, tree "
-                                       "joint variables and implicit variables may appear "
-                                       "(not the variables of loop-closing pairs)", blk.location)
-        jac = sympy.Matrix(eqs).jacobian(xs)
-        f_fn = sympy.lambdify([*xs, *param_syms], eqs, modules="numpy", cse=True)
-        j_fn = sympy.lambdify([*xs, *param_syms], jac.tolist(), modules="numpy", cse=True)
-        n, m_eq = len(coords), len(eqs)
-
-        def fn(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            cols = [x[:, i] for i in range(n)]
-            shape = x.shape[:1]
-            f = np.stack([np.broadcast_to(np.asarray(v, float), shape)
-                          for v in f_fn(*cols, *p)], axis=1)
-            jv = j_fn(*cols, *p)
-            out = np.empty((x.shape[0], m_eq, n))
-            for i in range(m_eq):
-                for j in range(n):
-                    out[:, i, j] = np.broadcast_to(np.asarray(jv[i][j], float), shape)
-            return f, out
-
-        return ImplicitSystem(tuple(v for blk in m.implicit for v in blk.variables), tuple(eqs),
-                              fn)
 
     def _pair_infos(self, closing, p0, param_syms, derived_full) -> list[PairInfo]:
         vals = dict(zip(param_syms, p0, strict=True))

@@ -15,6 +15,7 @@ import numpy as np
 
 from linkc.compiler.constraints import Equation
 from linkc.compiler.graph import KinematicGraph
+from linkc.compiler.implicit import ImplicitSystem
 from linkc.compiler.kinematics import ClosureRow, Kernel
 from linkc.errors import Location
 from linkc.expr import as_expr
@@ -54,15 +55,6 @@ class Loop:
     loop_variables: tuple[str, ...]
     closing_variables: tuple[str, ...]  # the closing pair's own joint variables
     location: Location
-
-
-@dataclass(frozen=True)
-class ImplicitSystem:
-    """Implicit derived parameters: ``fn(x, p) -> (F (N, m), J (N, m, n))``."""
-
-    variables: tuple[str, ...]
-    equations: tuple[Any, ...]  # sympy expressions (== 0)
-    fn: Any
 
 
 @dataclass(frozen=True)

@@ -630,13 +630,12 @@ def _base_dir(source: Any) -> Path:
     return Path.cwd()
 
 
-def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None,
-            attach_stack: tuple[str, ...] = ()) -> ResolvedModel:
-    """Resolve a validated ``doc`` loaded from ``source`` (a ``linkc.source.SourceDocument``).
-
-    ``base_dir`` is the folder that mesh paths and attached models are relative to (default:
-    the model file's folder); ``attach:`` entries are inlined (:mod:`linkc.compiler.attach`;
-    ``attach_stack``: the files attaching this one, for cycle detection). Raises
+def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None
+            ) -> ResolvedModel:
+    """Resolve a validated ``doc`` loaded from ``source`` (a ``linkc.source.SourceDocument``),
+    its own content only: ``attach:`` entries are checked here and inlined by
+    :mod:`linkc.compiler.load`. ``base_dir`` is the folder that mesh paths and attached
+    models are relative to (default: the model file's folder). Raises
     :class:`SemanticError` with every problem found.
     """
     r = _Resolver(doc, source, Path(base_dir) if base_dir is not None else _base_dir(source))
@@ -682,17 +681,4 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
         rates=rates,
         time_drive=dict(r.time_drive),
     )
-    if not doc.attach:
-        return model
-    from linkc.compiler.attach import inline_attachments
-
-    return inline_attachments(model, r.base_dir, attach_stack)
-
-
-def load_model(path: str | os.PathLike[str]) -> ResolvedModel:
-    """Load, validate and resolve the model file at ``path``."""
-    from linkc.schema import validate_document
-    from linkc.source import load_source
-
-    source = load_source(path)
-    return resolve(validate_document(source), source)
+    return model

@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 
 import sympy
 
-from linkc.compiler.compile import base_pair, expand_derived, pair_factors
 from linkc.compiler.constraints import GENERATED
 from linkc.compiler.joints import symbolic_motion
+from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
 from linkc.compiler.transforms import rigid_inverse
 
 if TYPE_CHECKING:

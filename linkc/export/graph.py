@@ -52,8 +52,8 @@ class LinkageGraph:
 def linkage_graph(model: ResolvedModel) -> LinkageGraph:
     """The kinematic graph of a resolved model (attachments inlined). Raises CompileError
     when a link is not connected to the ground."""
-    from linkc.compiler.compile import base_pair
     from linkc.compiler.graph import build_graph
+    from linkc.compiler.pairs import base_pair
 
     pairs = [base_pair(model), *model.pairs]
     links = [model.ground, model.workbench]

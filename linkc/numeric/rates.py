@@ -18,8 +18,7 @@ Angles in radians, lengths in model units, time in seconds (rates per second).
 from __future__ import annotations
 
 import math
-import weakref
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +28,12 @@ from linkc.compiler.joints import JOINT_MOTIONS, Motion, joint_values_from_trans
 from linkc.compiler.model import Linkage, State
 from linkc.errors import Location, SolveError, UsageError
 from linkc.expr import as_expr
+
+#: a closed-form derivative provider: ``provider(linkage, order)`` returns an object whose
+#: ``evaluate(xd, p)`` fills in the loop variables' derivatives (for instance
+#: :func:`linkc.symbolic.derivatives.closed_form_rates`); injected by the caller, so this
+#: module never imports the symbolic package
+DerivativeProvider = Callable[[Linkage, int], Any]
 
 #: names of the derivative orders, as used in JSON keys (``linear_<name>``)
 ORDER_NAMES = {1: "velocity", 2: "acceleration", 3: "jerk", 4: "snap"}
@@ -128,31 +133,12 @@ def relative_pose_jets(linkage: Linkage, t: np.ndarray, p: np.ndarray) -> list[n
 
 
 # ----------------------------------------------------------------------------- implicit rows
-_IMPLICIT_CACHE: weakref.WeakKeyDictionary[Linkage, dict[int, Any]] = weakref.WeakKeyDictionary()
-
-
 def _implicit_coefficient(linkage: Linkage, order: int, c: np.ndarray, p: np.ndarray
                           ) -> np.ndarray:
     """Series coefficient ``order`` of the implicit equations (N, m_implicit), from the
     symbolic total time derivative of the equations (built once, lambdified)."""
     assert linkage.implicit is not None
-    cache = _IMPLICIT_CACHE.setdefault(linkage, {})
-    fn = cache.get(order)
-    if fn is None:
-        import sympy
-
-        from linkc.compiler.model import sympy_symbols
-        from linkc.symbolic.derivatives import derivative_symbols, total_derivative
-
-        xs = sympy_symbols(linkage.coordinates)
-        ds = derivative_symbols(linkage.coordinates, order)
-        params = sympy_symbols(linkage.parameter_names)
-        exprs = list(linkage.implicit.equations)
-        for _ in range(order):
-            exprs = [total_derivative(e, xs, ds) for e in exprs]
-        args = [*xs, *[s for level in ds for s in level], *params]
-        fn = sympy.lambdify(args, exprs, modules="numpy", cse=True)
-        cache[order] = fn
+    fn = linkage.implicit.derivative_function(order)
     n_x = c.shape[2]
     cols = []
     for k in range(order + 1):
@@ -179,24 +165,21 @@ def _closure_coefficient(linkage: Linkage, c: np.ndarray, p: np.ndarray) -> np.n
 
 
 def coordinate_derivatives(linkage: Linkage, xd: np.ndarray, p: np.ndarray, *,
-                           method: str = "numeric") -> np.ndarray:
+                           method: DerivativeProvider | None = None) -> np.ndarray:
     """Fill in the loop (and implicit) variables' time derivatives.
 
     ``xd`` (order+1, N, n): ``xd[0]`` solved poses, ``xd[k]`` the k-th time derivatives of
     the driving (and frozen: 0) coordinates; the unknown columns are ignored. Returns a new
-    array with every column filled. ``method``: ``"numeric"`` (jets, the default) or
-    ``"symbolic"`` (closed form, :mod:`linkc.symbolic.derivatives`).
+    array with every column filled. ``method``: ``None`` for the numeric jets (the
+    default), or a closed-form provider such as
+    :func:`linkc.symbolic.derivatives.closed_form_rates`.
     """
     xd = np.array(xd, dtype=float)
     order = xd.shape[0] - 1
     if order < 1:
         return xd
-    if method == "symbolic":
-        from linkc.symbolic.derivatives import closed_form_rates
-
-        return closed_form_rates(linkage, order).evaluate(xd, p)
-    if method != "numeric":
-        raise UsageError(f"unknown derivative method {method!r} (numeric or symbolic)")
+    if method is not None:
+        return method(linkage, order).evaluate(xd, p)
     u = linkage.unknown_index
     c = np.empty_like(xd)
     for k in range(order + 1):
@@ -507,7 +490,7 @@ class Kinematics:
 
 def analyse(linkage: Linkage, states: Sequence[State], order: int, *,
             law: DriverLaw | None = None, time: np.ndarray | None = None,
-            method: str = "numeric") -> Kinematics:
+            method: DerivativeProvider | None = None) -> Kinematics:
     """Derivatives up to ``order`` at solved ``states`` (one parameter vector)."""
     if not 1 <= order <= MAX_ORDER:
         raise UsageError(f"--order must be between 1 and {MAX_ORDER}, got {order}")

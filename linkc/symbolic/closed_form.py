@@ -29,10 +29,10 @@ from linkc.compiler.transforms import rigid_inverse as _inv
 from linkc.errors import Location, SolveError, UsageError
 from linkc.expr import as_expr
 
-from .codegen import Program
 from .ik import IKSolution, clean_numbers, starting_equations
 from .normal_form import detect_angles
 from .pattern_solve import Branch, Condition, PatternSolution, pattern_solve
+from .program import Program
 from .templates import Template
 
 if TYPE_CHECKING:
@@ -101,7 +101,7 @@ class LoopClosedForm:
 
     @cached_property
     def ik(self) -> IKSolution:
-        """The solution wrapped for :mod:`linkc.symbolic.codegen` (no target matrix)."""
+        """The solution wrapped for :mod:`linkc.symbolic.program` (no target matrix)."""
         assert self.solution is not None
         syms = tuple(sp.Symbol(n, real=True) for n in self.unknowns)
         angles = tuple(s for s, a in zip(syms, self.angles, strict=True) if a)

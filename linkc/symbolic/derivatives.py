@@ -18,38 +18,19 @@ with model names. Derived parameters stay symbols (their values are inputs).
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import sympy
 
+from linkc.compiler.implicit import derivative_symbols, total_derivative
 from linkc.expr import symbol
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage
 
 MAX_CRAMER = 4
-
-
-def derivative_symbols(names: Sequence[str], order: int) -> list[list[sympy.Symbol]]:
-    """``out[k-1][i]``: the symbol of the k-th time derivative of ``names[i]``."""
-    return [[sympy.Symbol(n + "'" * k, real=True) for n in names] for k in range(1, order + 1)]
-
-
-def total_derivative(expr: sympy.Expr, xs: Sequence[sympy.Symbol],
-                     ds: Sequence[Sequence[sympy.Symbol]]) -> sympy.Expr:
-    """Time derivative of ``expr`` whose coordinates ``xs`` and their derivative symbols
-    ``ds`` (as from :func:`derivative_symbols`) depend on time; other symbols are constant."""
-    levels = [list(xs), *[list(d) for d in ds]]
-    free = expr.free_symbols
-    out = sympy.S.Zero
-    for k in range(len(levels) - 1):
-        for s, nxt in zip(levels[k], levels[k + 1], strict=True):
-            if s in free:
-                out += sympy.diff(expr, s) * nxt
-    return out
 
 
 _CACHE: weakref.WeakKeyDictionary[Any, dict[int, ClosedFormRates]] = weakref.WeakKeyDictionary()

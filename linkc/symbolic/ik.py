@@ -20,7 +20,6 @@ import sympy as sp
 from linkc.errors import SolveError
 from linkc.expr import as_expr
 
-from .codegen import Program, build_program, evaluate_program
 from .normal_form import (
     PolyEquation,
     detect_angles,
@@ -28,6 +27,7 @@ from .normal_form import (
     to_polynomial_symbols,
 )
 from .pattern_solve import Branch, Condition, PatternSolution, Step, pattern_solve
+from .program import Program, build_program, evaluate_program
 from .templates import Template
 
 TARGET_NAMES = ("x1", "x2", "x3", "y1", "y2", "y3", "z1", "z2", "z3", "O1", "O2", "O3")
@@ -213,7 +213,7 @@ class IKSolution:
 
     def forward(self, values: Mapping[str, object]) -> np.ndarray:
         """Forward kinematics ``A1..An`` (N, 4, 4) for joint/parameter values by name."""
-        from .codegen import _eval
+        from .program import evaluate_expression as _eval
 
         free, repl, reduced = self._fk_program
         env = {s: np.asarray(values[s.name], dtype=float) for s in free}
@@ -283,7 +283,7 @@ class IKSolution:
 
 def _numeric_matrix(m: sp.Matrix, values: Mapping[str, object], n: int) -> np.ndarray:
     """A constant or parameter-dependent 4x4 matrix evaluated to (n, 4, 4)."""
-    from .codegen import _eval
+    from .program import evaluate_expression as _eval
 
     env = {s: np.asarray(values[s.name], dtype=float) for s in m.free_symbols}
     out = np.empty((n, 4, 4))
@@ -421,7 +421,8 @@ class ModelIK:
     def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
         """Per branch that is not real at ``target``: the first step whose condition fails,
         the condition and its value (evaluated step by step, as the solution is built)."""
-        from .codegen import TARGET_INDEX, _eval
+        from .program import TARGET_INDEX
+        from .program import evaluate_expression as _eval
 
         t = np.asarray(target, dtype=float)
         base_env: dict[sp.Symbol, object] = {sp.Symbol(n, real=True): float(t[i, j])

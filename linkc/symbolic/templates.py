@@ -14,11 +14,11 @@ The base templates T1-T9 and T12 follow the manual's table; solutions use ``atan
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import sympy as sp
 
@@ -424,11 +424,10 @@ def _name_list(value, key: str, name: str, loc: Location) -> list[str]:
     return list(value)
 
 
-def load_templates(path: str | os.PathLike[str]) -> list[Template]:
-    """Read user templates from a YAML/JSON file: ``templates: [...]`` (or a bare list)."""
-    from linkc.source import load_source
-
-    doc = load_source(path)
+def load_templates(doc: Any) -> list[Template]:
+    """User templates from a loaded YAML/JSON file (``doc``: a
+    ``linkc.source.SourceDocument``, with ``data`` and ``locate(path)``): ``templates: [...]``
+    (or a bare list)."""
     data = doc.data
     prefix: tuple = ()
     if isinstance(data, Mapping):

@@ -1,6 +1,7 @@
-"""Numeric programs for closed-form IK solutions: a layered, CSE'd assignment list that is either
+"""Numeric programs of closed-form solutions: a layered, CSE'd assignment list that is
 interpreted with numpy (:func:`evaluate_program`) or printed as a standalone module
-(:func:`emit_python`, numpy only).
+(:mod:`linkc.export.python_module`). It knows nothing of inverse kinematics: a solution is
+anything with ordered steps of coefficients and branches (:class:`SteppedSolution`).
 
 Layers follow the solution's steps: the values of one unknown for every distinct choice of the
 earlier steps' branches are computed together, after ``sympy.cse`` over that layer.
@@ -8,16 +9,12 @@ earlier steps' branches are computed together, after ``sympy.cse`` over that lay
 
 from __future__ import annotations
 
-import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import sympy as sp
-
-if TYPE_CHECKING:
-    from .ik import IKSolution
 
 TARGET_INDEX = {
     "x1": (0, 0), "x2": (1, 0), "x3": (2, 0),
@@ -44,6 +41,20 @@ class Program:
     wrap: tuple[bool, ...] = ()  # per unknown: an angle, wrapped into (-pi, pi] on output
 
 
+class SteppedSolution(Protocol):
+    """A solution in steps (:class:`linkc.symbolic.pattern_solve.Step`): each step's
+    ``coefficients`` [(symbol, expr)] and ``branches`` [[(unknown, expr), ...], ...];
+    ``unknowns`` in output order; ``target`` the symbolic target matrix (its entries named
+    as :data:`TARGET_INDEX`); ``angle_unknowns`` which unknowns are angles."""
+
+    steps: Sequence[Any]
+    unknowns: tuple[sp.Symbol, ...]
+    target: Any
+
+    @property
+    def angle_unknowns(self) -> tuple[bool, ...]: ...
+
+
 def _cse_layer(
     exprs: list[sp.Expr], names: list[sp.Symbol], tag: str
 ) -> list[tuple[sp.Symbol, sp.Expr]]:
@@ -52,7 +63,7 @@ def _cse_layer(
     return [*repl, *zip(names, reduced, strict=True)]
 
 
-def build_program(solution: IKSolution) -> Program:
+def build_program(solution: SteppedSolution) -> Program:
     """Layered CSE program of a solution's branches (targets read by their matrix position).
 
     For every step and every distinct choice of the earlier steps' branches (a *prefix*), the
@@ -165,26 +176,27 @@ _UNARY = {sp.sin: np.sin, sp.cos: np.cos, sp.tan: np.tan, sp.asin: np.arcsin,
           sp.Abs: np.abs, sp.sign: np.sign}
 
 
-def _eval(expr: sp.Expr, env: Mapping[sp.Symbol, Any]) -> Any:
+def evaluate_expression(expr: sp.Expr, env: Mapping[sp.Symbol, Any]) -> Any:
+    """Evaluate a sympy expression with numpy over ``env`` (symbol -> scalar or array)."""
     if expr.is_Symbol:
         return env[expr]
     if expr.is_Number or expr is sp.pi or expr.is_NumberSymbol:
         return float(expr)
     if expr.is_Add:
-        args = [_eval(a, env) for a in expr.args]
+        args = [evaluate_expression(a, env) for a in expr.args]
         out = args[0]
         for x in args[1:]:
             out = out + x
         return out
     if expr.is_Mul:
-        args = [_eval(a, env) for a in expr.args]
+        args = [evaluate_expression(a, env) for a in expr.args]
         out = args[0]
         for x in args[1:]:
             out = out * x
         return out
     if expr.is_Pow:
         base, exp = expr.args
-        x = _eval(base, env)
+        x = evaluate_expression(base, env)
         if exp == sp.Rational(1, 2):
             return np.sqrt(x)
         if exp == sp.Rational(-1, 2):
@@ -196,12 +208,13 @@ def _eval(expr: sp.Expr, env: Mapping[sp.Symbol, Any]) -> Any:
             for _ in range(int(exp) - 1):
                 out = out * x
             return out
-        return np.power(x, _eval(exp, env))
+        return np.power(x, evaluate_expression(exp, env))
     if isinstance(expr, sp.atan2):
-        return np.arctan2(_eval(expr.args[0], env), _eval(expr.args[1], env))
+        y, x = (evaluate_expression(a, env) for a in expr.args)
+        return np.arctan2(y, x)
     func = _UNARY.get(type(expr))
     if func is not None:
-        return func(_eval(expr.args[0], env))
+        return func(evaluate_expression(expr.args[0], env))
     raise TypeError(f"cannot evaluate {expr.func.__name__} numerically")
 
 
@@ -236,7 +249,7 @@ def evaluate_program(
         block = {s: (v[start:stop] if np.ndim(v) else v) for s, v in env.items()}
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for sym, expr in program.assignments:
-                block[sym] = _eval(expr, block)
+                block[sym] = evaluate_expression(expr, block)
         for b, row in enumerate(program.outputs):
             for k, sym in enumerate(row):
                 out[start:stop, b, k] = np.nan if sym is sp.nan else block[sym]
@@ -249,114 +262,3 @@ def evaluate_program(
 
 
 _TWO_PI = 2.0 * np.pi
-
-
-# --- emission -------------------------------------------------------------------------------
-
-
-def _identifier(name: str, taken: set[str]) -> str:
-    base = re.sub(r"\W", "_", name)
-    if not base or base[0].isdigit():
-        base = "_" + base
-    out, k = base, 1
-    while out in taken or out in {"np", "numpy", "solve", "T", "out", "n"}:
-        out = f"{base}_{k}"
-        k += 1
-    taken.add(out)
-    return out
-
-
-def emit_python(solution: IKSolution, *, name: str) -> str:
-    """A standalone module (numpy only) with ``solve(T, **inputs)`` -> (N, branches, dof)."""
-    from sympy.printing.numpy import NumPyPrinter
-
-    program = solution.program
-    taken: set[str] = set()
-    rename: dict[sp.Symbol, sp.Symbol] = {}
-    for sym, _ in program.targets:
-        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
-    for sym in program.inputs:
-        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
-    for sym, _ in program.assignments:
-        rename[sym] = sp.Symbol(_identifier(sym.name, taken))
-    printer = NumPyPrinter({"fully_qualified_modules": True, "allow_unknown_functions": False})
-    defaults = {k: float(v) for k, v in sorted((solution.parameters or {}).items())}
-    lines = [
-        f'"""Closed-form inverse kinematics of {name}, generated by linkc (do not edit).',
-        "",
-        "solve(T, **inputs): T is one (4, 4) target or a batch (N, 4, 4); returns joint values",
-        "(N, branches, dof) with NaN where a branch is not real, angles in (-pi, pi]. BRANCHES",
-        "describes each branch.",
-        '"""',
-        "",
-        "import numpy",
-        "",
-        f"NAME = {name!r}",
-        f"UNKNOWNS = {tuple(u.name for u in solution.unknowns)!r}",
-        f"INPUTS = {tuple(s.name for s in program.inputs)!r}",
-        f"DEFAULTS = {defaults!r}",
-        "BRANCHES = [",
-    ]
-    for k, br in enumerate(solution.branches):
-        entry = {"index": k, "templates": list(br.templates), "choices": list(br.choices),
-                 "conditions": [str(c) for c in br.conditions]}
-        lines.append(f"    {entry!r},")
-    lines += [
-        "]",
-        "",
-        "",
-        "CHUNK = 4096",
-        "",
-        "",
-        "def solve(T=None, **inputs):",
-        '    """Joint values (N, branches, dof) for target(s) T; NaN where not real."""',
-        "    n = 1",
-    ]
-    if program.targets:
-        lines += [
-            "    T = numpy.asarray(T, dtype=float)",
-            "    if T.ndim == 2:",
-            "        T = T[None]",
-            "    n = T.shape[0]",
-        ]
-    else:
-        lines.append("    T = None")
-    values = []
-    for sym in program.inputs:
-        ident = rename[sym]
-        values.append(str(ident))
-        lines += [
-            f"    {ident} = numpy.asarray(inputs.get({sym.name!r}, DEFAULTS.get({sym.name!r})),"
-            " dtype=float)",
-            f"    if {ident}.ndim:",
-            f"        n = max(n, {ident}.shape[0])",
-        ]
-    nb, dof = len(program.outputs), len(program.unknowns)
-    args = ", ".join(["T", *values])
-    sliced = ", ".join(["T[a:b] if T is not None else None",
-                        *(f"{v}[a:b] if {v}.ndim else {v}" for v in values)])
-    lines += [
-        f"    out = numpy.empty((n, {nb}, {dof}))",
-        "    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):",
-        "        for a in range(0, n, CHUNK):",
-        "            b = min(n, a + CHUNK)",
-        f"            _block(out[a:b], {sliced})",
-        *(f"    out[:, :, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, :, {k}] - numpy.pi)"
-          " / (2 * numpy.pi))" for k, w in enumerate(program.wrap) if w),
-        "    out[numpy.isnan(out).any(axis=2)] = numpy.nan",
-        "    return out",
-        "",
-        "",
-        f"def _block(out, {args}):",
-        '    """Straight-line evaluation of every branch for one chunk of targets."""',
-    ]
-    for sym, (i, j) in program.targets:
-        lines.append(f"    {rename[sym]} = T[:, {i}, {j}]")
-    for sym, expr in program.assignments:
-        lines.append(f"    {rename[sym]} = {printer.doprint(expr.xreplace(rename))}")
-    for b, row in enumerate(program.outputs):
-        for k, sym in enumerate(row):
-            value = "numpy.nan" if sym is sp.nan else str(rename[sym])
-            lines.append(f"    out[:, {b}, {k}] = {value}")
-    lines.append("")
-    return "\n".join(lines)
