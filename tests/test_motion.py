@@ -11,8 +11,8 @@ from conftest import MODELS, compiled
 
 import linkc
 from linkc.errors import SemanticError, SolveError, UsageError
+from linkc.numeric.core import newton
 from linkc.numeric.motion import (
-    batch_newton,
     driver_frames,
     motion_from_document,
     motion_from_keyframes,
@@ -145,7 +145,8 @@ def test_batch_newton_solves_stacked_systems() -> None:
         return f, jac
 
     x0 = np.array([[1.5, 4.0, 0.0], [0.9, 1.0, 3.0], [2.5, 9.0, 1.0]])
-    x, res, _ = batch_newton(fn, x0, np.array([0, 2]), np.ones(3))
-    assert x[:, 0] == pytest.approx([2.0, 1.0, 3.0])
-    assert x[:, 2] == pytest.approx([1.0, 1.0, 1.0])
-    assert float(res.max()) < 1e-12
+    for line_search in (0, 10):  # batched full steps, and the damped per-row solver
+        r = newton(fn, x0, np.array([0, 2]), line_search=line_search, max_step=0.5)
+        assert r.x[:, 0] == pytest.approx([2.0, 1.0, 3.0])
+        assert r.x[:, 2] == pytest.approx([1.0, 1.0, 1.0])
+        assert float(r.residual.max()) < 1e-12 and r.converged.all()

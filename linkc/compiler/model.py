@@ -164,24 +164,8 @@ class Linkage:
     def system(self, p: np.ndarray):
         """The square pose system at parameters ``p``: selected closure rows of every loop
         plus implicit equations, as ``fn(x) -> (F, J)`` batched over x (N, n)."""
-        rows = [list(r) for r in self.rows]
-        fast = self.pose_system
-        mats, scalars = self.kernel.constants(p)
-        consts = fast.system.bind(mats, scalars) if fast is not None else None
-
-        def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            if fast is not None:
-                f, jac = fast.evaluate(x, consts=consts)
-            else:
-                f, jac, _ = self.kernel.closure(x, p, rows)
-            jac = _pad(jac, x.shape[1])
-            if self.implicit is not None:
-                fi, ji = self.implicit.fn(x, p)
-                f = np.concatenate([f, fi], axis=1)
-                jac = np.concatenate([jac, ji], axis=1)
-            return f, jac
-
-        return fn
+        return closure_system(self.kernel, [list(r) for r in self.rows], p, self.implicit,
+                              len(self.coordinates), fast=self.pose_system)
 
     def forward(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """``T_ground_link`` (N, L, 4, 4) and each loop's relative marker pose E (N, 4, 4)
@@ -260,13 +244,33 @@ class Linkage:
         return SymbolicLinkage(self)
 
 
-def _pad(jac: np.ndarray, n: int) -> np.ndarray:
-    """Pad a tree-coordinate Jacobian (N, m, n_tree) with zero implicit columns."""
-    if jac.shape[2] == n:
-        return jac
-    out = np.zeros(jac.shape[:2] + (n,))
-    out[:, :, : jac.shape[2]] = jac
-    return out
+def closure_system(kernel: Kernel, rows: list[list[ClosureRow]], p: np.ndarray,
+                   implicit: ImplicitSystem | None, n: int, *, fast: Any = None):
+    """The system ``fn(x (N, n)) -> (F (N, m), J (N, m, n))`` of the given closure rows per
+    loop (scaled entries of the relative marker poses), then the implicit equations, at
+    parameters ``p``. ``fast``: the generated straight-line kernel of exactly these rows
+    (:class:`linkc.compiler.codegen.PoseSystem`), else the matrix kernel is used."""
+    consts = None
+    if fast is not None:
+        mats, scalars = kernel.constants(p)
+        consts = fast.system.bind(mats, scalars)
+
+    def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if consts is not None:
+            f, jac = fast.evaluate(x, consts=consts)
+        else:
+            f, jac, _ = kernel.closure(x[:, : kernel.n_tree], p, rows)
+        if jac.shape[2] != n:
+            pad = np.zeros(jac.shape[:2] + (n,))
+            pad[:, :, : jac.shape[2]] = jac
+            jac = pad
+        if implicit is not None:
+            fi, ji = implicit.fn(x, p)
+            f = np.concatenate([f, fi], axis=1)
+            jac = np.concatenate([jac, ji], axis=1)
+        return f, jac
+
+    return fn
 
 
 def sympy_symbols(names: tuple[str, ...]) -> list[sympy.Symbol]:

@@ -37,6 +37,7 @@ import numpy as np
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
 from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, SolveError, UsageError
+from linkc.numeric.core import newton, single_threaded_blas, tangent_gains
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
 TOL = 1e-12
@@ -353,68 +354,13 @@ class Motion:
 # ----------------------------------------------------------------------------- Newton
 
 
-def _maxabs(f: np.ndarray) -> np.ndarray:
-    return np.max(np.abs(f), axis=1) if f.shape[1] else np.zeros(f.shape[0])
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Stacked solves ``a x = b`` (N, k, k), (N, k); pseudo-inverse where singular."""
-    try:
-        out = np.linalg.solve(a, b[..., None])[..., 0]
-        if np.all(np.isfinite(out)):
-            return out
-    except np.linalg.LinAlgError:
-        pass
-    return (np.linalg.pinv(a, rcond=1e-12) @ b[..., None])[..., 0]
-
-
-def batch_newton(
-    fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
-    x0: np.ndarray,
-    unknown: np.ndarray,
-    scale: np.ndarray,
-    *,
-    tol: float = TOL,
-    max_iter: int = 8,
-    max_step: float = 0.5,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Square Newton on every row of ``x0`` (N, n) at once, in the columns ``unknown``
-    (scaled by ``scale`` (n,)); steps longer than ``max_step`` (scaled) are shortened.
-    Returns ``(x, residual (N,), J (N, m, n) at x)``."""
-    x = np.array(x0, dtype=float, copy=True)
-    su = scale[unknown]
-    f, jac = fn(x)
-    res = _maxabs(f)
-    for _ in range(max_iter):
-        act = np.nonzero((res >= tol) & np.isfinite(res))[0]
-        if act.size == 0:
-            break
-        a = jac[act][:, :, unknown] * su
-        dx = _solve(a, -f[act])
-        big = np.max(np.abs(dx), axis=1)
-        dx *= np.minimum(1.0, max_step / np.maximum(big, 1e-300))[:, None]
-        xa = x[act]
-        xa[:, unknown] += dx * su
-        fa, ja = fn(xa)
-        x[act], f[act], jac[act] = xa, fa, ja
-        res[act] = _maxabs(fa)
-    res = np.where(np.isfinite(res), res, np.inf)
-    return x, res, jac
-
-
-def tangent_gains(jac: np.ndarray, unknown: np.ndarray, driving: np.ndarray) -> np.ndarray:
-    """``G = J_x^-1 J_d`` per row (N, k, m): the tangent is ``dx/ds = -G dd/ds``."""
-    ju = jac[:, :, unknown]
-    jd = jac[:, :, driving]
-    if jd.shape[2] == 0 or ju.shape[2] == 0:
-        return np.zeros((jac.shape[0], ju.shape[2], jd.shape[2]))
-    try:
-        out = np.linalg.solve(ju, jd)
-        if np.all(np.isfinite(out)):
-            return out
-    except np.linalg.LinAlgError:
-        pass
-    return np.linalg.pinv(ju, rcond=1e-12) @ jd
+def _batch_newton(fn, x0: np.ndarray, unknown: np.ndarray, scale: np.ndarray, *,
+                  tol: float = TOL, max_iter: int = 8):
+    """Plain batched Newton of the core (each step accepted, at most 0.5 scaled):
+    ``(x, residual, J at x)``."""
+    r = newton(fn, x0, unknown, tol=tol, max_iter=max_iter, scale=scale, max_step=0.5,
+               line_search=0)
+    return r.x, r.residual, r.jacobian
 
 
 def sigma_min(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> float:
@@ -507,8 +453,8 @@ class _Solver:
             hs = s_new - s
             pred_step = tangent * hs + 0.5 * curve * hs * hs
             guess[u] += pred_step
-            xn, res, jac = batch_newton(self.fn, guess[None], u, self.scale, tol=tol,
-                                        max_iter=10)
+            xn, res, jac = _batch_newton(self.fn, guess[None], u, self.scale, tol=tol,
+                                         max_iter=10)
             dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
             size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
                        dscale * (s_new - s))
@@ -583,7 +529,7 @@ class _Solver:
             idx = np.concatenate([targets, rough]).astype(int)
             guess = self.x[idx].copy()
             guess[:, u] = np.concatenate([pred, self.x[rough][:, u]])
-            x, res, jac = batch_newton(self.fn, guess, u, self.scale, max_iter=6)
+            x, res, jac = _batch_newton(self.fn, guess, u, self.scale, max_iter=6)
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
             ok = (res < TOL) & (moved < jump)
@@ -610,6 +556,12 @@ def solve_motion(
     """Solve every frame of ``spec`` on the model's assembly branch (see the module
     docstring). Raises :class:`SolveError` at a frame that cannot close or a dead point,
     unless ``allow_partial`` (then the frames before it are returned, with a warning)."""
+    with single_threaded_blas():
+        return _solve_motion(linkage, spec, allow_partial, progress)
+
+
+def _solve_motion(linkage: Linkage, spec: MotionSpec, allow_partial: bool,
+                  progress: Progress | None) -> Motion:
     from linkc.numeric.pose import solve_pose
 
     drivers, seg = driver_frames(linkage, spec)
@@ -697,7 +649,7 @@ def _failure(linkage: Linkage, solver: _Solver, stuck: _Stuck, n_frames: int) ->
     changing = np.ptp(solver.drivers, axis=0) > 0 if n_frames > 1 else None
     guess = stuck.x.copy()
     guess[solver.di] = target
-    xn, _, _ = batch_newton(solver.fn, guess[None], solver.u, solver.scale, max_iter=30)
+    xn, _, _ = _batch_newton(solver.fn, guess[None], solver.u, solver.scale, max_iter=30)
     rows = [generated_rows(lp.joint_type, 1.0) for lp in linkage.loops]
     fr, _, _ = linkage.kernel.closure(xn[:, : linkage.n_tree], solver.p, rows, jacobian=False)
     worst, which, r0 = -1.0, None, 0

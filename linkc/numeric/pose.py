@@ -16,8 +16,8 @@ import numpy as np
 
 from linkc.compiler.constraints import generated_rows, spurious
 from linkc.compiler.model import Linkage, State
-from linkc.compiler.newton import continuation, newton
 from linkc.errors import Diagnostic, Location, SolveError, UsageError
+from linkc.numeric.core import continuation, newton
 
 TOL = 1e-12
 
@@ -108,7 +108,7 @@ def solve_pose(
     u = linkage.unknown_index
     if from_guess:
         fn = linkage.system(p1)
-        res = newton(fn, x_target[None], u, tol=TOL, max_iter=100, col_scale=linkage.col_scale)
+        res = newton(fn, x_target[None], u, tol=TOL, max_iter=100, scale=linkage.col_scale)
         x, reached = res.x[0], 1.0 if res.converged[0] else 0.0
         last = float(res.residual[0])
     else:
@@ -123,7 +123,7 @@ def solve_pose(
 
         moving = not (np.allclose(x_target, x0) and np.allclose(p1, p0))
         if moving:
-            x, reached, last = continuation(make, x0, u, tol=TOL, col_scale=linkage.col_scale)
+            x, reached, last = continuation(make, x0, u, tol=TOL, scale=linkage.col_scale)
         else:
             x, reached, last = x0.copy(), 1.0, np.inf
     if reached >= 1.0 and last * max(1.0, linkage.length_scale) > 1e-13:
@@ -147,7 +147,7 @@ def polish(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> np.ndarray:
     before = float(np.max(np.abs(f0))) if f0.size else 0.0
     if before < 1e-15:
         return x
-    res = newton(fn, x[None], u, tol=1e-15, max_iter=2, col_scale=linkage.col_scale,
+    res = newton(fn, x[None], u, tol=1e-15, max_iter=2, scale=linkage.col_scale,
                  dampings=(0.0,), line_search=1)
     return res.x[0] if res.residual[0] <= before else x
 
@@ -189,7 +189,7 @@ def _failure(linkage: Linkage, state: State, x_target: np.ndarray, reached: floa
     guess = x_target.copy()
     guess[linkage.unknown_index] = state.x[linkage.unknown_index]
     res = newton(fn, guess[None], linkage.unknown_index, tol=TOL, max_iter=40,
-                 col_scale=linkage.col_scale, dampings=(0.0, 1e-2), line_search=6)
+                 scale=linkage.col_scale, dampings=(0.0, 1e-2), line_search=6)
     f, _, _ = linkage.kernel.closure(res.x[:, : linkage.n_tree], state.p, rows, jacobian=False)
     worst, which, r0 = -1.0, None, 0
     for lp, rr in zip(linkage.loops, rows, strict=True):
