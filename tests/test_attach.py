@@ -136,12 +136,15 @@ attach:
     assert list(m.parameters) == ["left.first.k", "left.second.k", "left.l"]
     lk = linkc.compile_linkage(m)
     assert lk.driving_variables == ("left.first.q", "left.second.q")
-    from linkc.compiler.attach import link_geometry
+    from linkc.compiler.attach import attached_geometry
+    from linkc.expr import evaluate
 
-    geo = {g.link: g for g in link_geometry(m)}
+    geo = attached_geometry(m)
     assert sorted(geo) == ["left.first.Link", "left.second.Link"]
-    assert geo["left.second.Link"].values(lk.expression_values())["k"] == 1.0
-    assert geo["left.second.Link"].location_of(0).line == 11
+    (box,) = geo["left.second.Link"]
+    assert box.kind == "box" and str(box.data["box"]["size"][0]) == "left.second.k"
+    assert evaluate(box.data["box"]["size"][0], lk.expression_values()) == 1.0
+    assert box.location.line == 11 and box.location.file.endswith("arm.yaml")
 
 
 def test_missing_file_is_located(tmp_path: Path) -> None:

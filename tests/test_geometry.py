@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import geometry_items, parsed
 
 from linkc.errors import (
     ExpressionError,
@@ -32,7 +33,7 @@ def loc(i: int) -> Location:
 
 
 def one(item: dict, values: dict | None = None, base: Path = HERE):
-    (shape,) = build_shapes([item], values or {}, base, loc)
+    (shape,) = build_shapes(geometry_items([item], base, loc), values or {})
     return shape
 
 
@@ -74,22 +75,22 @@ def test_box_cylinder_sphere_polygon_polyline() -> None:
 def test_transforms_scale_and_expressions() -> None:
     values = {"l1": 5.0, "phi": math.pi / 2}
     # rotation then translation in one mapping
-    m = evaluate_transform({"rotate": {"axis": "z", "angle": "90deg"}, "translate": ["l1", 0, 0]},
-                           values, Location())
+    m = evaluate_transform(parsed({"rotate": {"axis": "z", "angle": "90deg"},
+                                   "translate": ["l1", 0, 0]}), values, Location())
     np.testing.assert_allclose(m @ [1, 0, 0, 1], [5, 1, 0, 1], atol=1e-12)
     # a list composes left to right: T = A @ B
-    m = evaluate_transform([{"translate": [1, 0, 0]}, {"rotate": {"axis": [0, 0, 1],
-                            "angle": "phi"}}], values, Location())
+    m = evaluate_transform(parsed([{"translate": [1, 0, 0]}, {"rotate": {"axis": [0, 0, 1],
+                            "angle": "phi"}}]), values, Location())
     np.testing.assert_allclose(m @ [1, 0, 0, 1], [1, 1, 0, 1], atol=1e-12)
     # origin + z (the manual's {origin: [2,0,0], z: [1,1,0]})
-    m = evaluate_transform({"origin": [2, 0, 0], "z": [1, 1, 0]}, {}, Location())
+    m = evaluate_transform(parsed({"origin": [2, 0, 0], "z": [1, 1, 0]}), {}, Location())
     s = math.sqrt(0.5)
     np.testing.assert_allclose(m[:3, :3], [[-s, 0, s], [s, 0, s], [0, 1, 0]], atol=1e-12)
     np.testing.assert_allclose(m[:3, 3], [2, 0, 0])
-    m = evaluate_transform({"origin": [0, 0, 0], "z": [0, 0, -2]}, {}, Location())
+    m = evaluate_transform(parsed({"origin": [0, 0, 0], "z": [0, 0, -2]}), {}, Location())
     np.testing.assert_allclose(m[:3, 0], [1, 0, 0])
-    m = evaluate_transform({"matrix": [[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
-                           {}, Location())
+    m = evaluate_transform(parsed({"matrix": [[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0],
+                                              [0, 0, 0, 1]]}), {}, Location())
     assert m[0, 3] == 3.0
     # scale first (in the shape's frame), then the transform (PlaceShape[g, mx, s])
     box = one({"box": {"size": [1, 1, 1]}, "scale": 2, "transform": {"translate": [1, 0, 0]}})
@@ -119,8 +120,8 @@ def test_markers_and_defaults() -> None:
     triad = one({"marker": {"size": 2}, "transform": {"translate": [1, 0, 0]}})
     assert triad.kind == "marker" and triad.size == 2.0
     np.testing.assert_allclose(triad.points, [[1, 0, 0], [3, 0, 0], [1, 2, 0], [1, 0, 2]])
-    rotated = marker_shape(1.0, evaluate_transform({"rotate": {"axis": "z", "angle": "90deg"}},
-                                                   {}, Location()))
+    rotated = marker_shape(1.0, evaluate_transform(
+        parsed({"rotate": {"axis": "z", "angle": "90deg"}}), {}, Location()))
     np.testing.assert_allclose(rotated.points, [[0, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]],
                                atol=1e-12)
     text, axes = default_shapes("link1")
@@ -145,9 +146,6 @@ def test_mesh_files_relative_to_the_model(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("item", "error", "words"),
     [
-        ({"box": {"size": [1, 1, 1]}, "sphere": {"radius": 1}}, SchemaError, "exactly one"),
-        ({"color": "red"}, SchemaError, "found none"),
-        ({"cube": {"size": 1}}, SchemaError, "unknown geometry key 'cube'"),
         ({"sphere": {"radius": -1}}, SemanticError, "sphere radius must be positive"),
         ({"sphere": {"diameter": 1}}, SchemaError, "sphere is missing 'radius'"),
         ({"box": {"size": [1, 0, 1]}}, SemanticError, "box size must be positive"),
@@ -170,7 +168,7 @@ def test_mesh_files_relative_to_the_model(tmp_path: Path) -> None:
 )
 def test_errors_are_located_at_the_item(item: dict, error: type, words: str) -> None:
     with pytest.raises(error) as info:
-        build_shapes([{"sphere": {"radius": 1}}, item], {"r": 1.0}, HERE, loc)
+        build_shapes(geometry_items([{"sphere": {"radius": 1}}, item], HERE, loc), {"r": 1.0})
     assert words in info.value.message
     assert info.value.location == Location("model.yaml", 21, 7)
 
@@ -178,7 +176,7 @@ def test_errors_are_located_at_the_item(item: dict, error: type, words: str) -> 
 def test_broken_mesh_file_is_a_source_error(tmp_path: Path) -> None:
     (tmp_path / "bad.stl").write_bytes(b"solid nothing\nendsolid\n")
     with pytest.raises(SourceError) as info:
-        build_shapes([{"mesh": "bad.stl"}], {}, tmp_path, loc)
+        build_shapes(geometry_items([{"mesh": "bad.stl"}], tmp_path, loc), {})
     assert info.value.location == Location("model.yaml", 20, 7)
 
 

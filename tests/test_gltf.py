@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pygltflib
 import pytest
+from conftest import geometry_items
 from test_vrml import crank_scene, four_link_scene
 from validators import gltf_problems, requires_gltf_validator
 
@@ -204,7 +205,8 @@ def test_mesh_file_geometry_is_exported(tmp_path: Path) -> None:
     import trimesh
 
     trimesh.creation.box(extents=[2, 4, 6]).export(tmp_path / "part.stl")
-    shapes = build_shapes([{"mesh": "part.stl", "color": "tomato"}], {}, tmp_path)
+    shapes = build_shapes(
+        geometry_items([{"mesh": "part.stl", "color": "tomato"}], tmp_path), {})
     scene = Scene("Part", "cm", (LinkVisual("part", shapes),), np.eye(4)[None, None],
                   np.zeros(1), (), 10.0)
     write_gltf(scene, tmp_path / "part.glb")

@@ -17,6 +17,7 @@ LAYERS: dict[str, int] = {
     "errors": 0,
     "source": 1,
     "expr": 1,
+    "colors": 1,
     "schema": 2,
     "interop": 3,
     "compiler": 3,

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import geometry_items
 from validators import requires_tovrmlx3d, vrml_problems
 
 from linkc.errors import LinkcError
@@ -39,7 +40,7 @@ def crank_scene(frames: int = 73, cycle_time: float = 10.0, small: bool = False)
             {"marker": {"size": 2}},
             {"polyline": {"points": [[0, 0, 0], [5, 0, 1]]}, "color": "#ff0000"},
         ]
-    crank = LinkVisual("crank", build_shapes(items, {}, Path(".")))
+    crank = LinkVisual("crank", build_shapes(geometry_items(items), {}))
     theta = np.linspace(0.0, 2.0 * math.pi, frames)
     poses = np.tile(np.eye(4), (frames, 2, 1, 1))
     for k, t in enumerate(theta):
@@ -62,12 +63,12 @@ def four_link_scene(frames: int = 73) -> Scene:
     names = ["Ground", "link1", "link2", "link3"]
     shapes = [
         (),
-        build_shapes([{"link_shape": {"length": 5, "r1": 1, "r2": 1, "width": 0.1},
-                       "color": "yellow"}], {}, Path(".")),
-        build_shapes([{"link_shape": {"length": 10, "r1": 1, "r2": 1, "width": 0.1},
-                       "color": [0.5, 0.5, 1]}], {}, Path(".")),
-        build_shapes([{"cylinder": {"radius": 1, "height": 15}, "opacity": 0.4},
-                      {"sphere": {"radius": 1}}], {}, Path(".")),
+        build_shapes(geometry_items([{"link_shape": {"length": 5, "r1": 1, "r2": 1,
+                                                     "width": 0.1}, "color": "yellow"}]), {}),
+        build_shapes(geometry_items([{"link_shape": {"length": 10, "r1": 1, "r2": 1,
+                                                     "width": 0.1}, "color": [0.5, 0.5, 1]}]), {}),
+        build_shapes(geometry_items([{"cylinder": {"radius": 1, "height": 15}, "opacity": 0.4},
+                                     {"sphere": {"radius": 1}}]), {}),
     ]
     t = np.linspace(0.0, 2.0 * math.pi, frames)
     poses = np.tile(np.eye(4), (frames, 4, 1, 1))

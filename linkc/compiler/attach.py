@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import sympy
@@ -37,6 +38,7 @@ from linkc import expr as lexpr
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
     DHParameters,
+    GeometryItem,
     ImplicitBlock,
     Instance,
     ResolvedModel,
@@ -50,56 +52,30 @@ MAX_DEPTH = 16
 BASE_PAIR = "Base-0"
 
 
-@dataclass(frozen=True)
-class LinkGeometry:
-    """The geometry items of one link of a (possibly composed) model.
-
-    ``items`` are the plain items as written in the file that defines them; their
-    expressions use that file's names, so evaluate them with :meth:`values`. Mesh paths are
-    relative to ``base_dir``.
-    """
-
-    link: str  # link name in the compiled linkage
-    items: list[Any]
-    base_dir: Path
-    names: Mapping[str, str]  # the file's names -> names in the linkage (empty: same)
-    source: Any  # linkc.source.SourceDocument of the defining file
-    local_link: str  # the link's name in that file
-
-    def values(self, values: Mapping[str, float]) -> dict[str, float]:
-        """``values`` (names of the linkage) re-keyed by the defining file's names."""
-        if not self.names:
-            return dict(values)
-        return {local: values[name] for local, name in self.names.items() if name in values}
-
-    def location_of(self, index: int) -> Location:
-        """Location of item ``index`` in the defining file."""
-        return self.source.locate(("geometry", self.local_link, index))
-
-
-def link_geometry(model: ResolvedModel) -> list[LinkGeometry]:
-    """Geometry of every link: the model's own ``geometry:`` first, then each attached
-    instance's (nested ones included); the host's entry for a link replaces an instance's."""
-    out: dict[str, LinkGeometry] = {}
-
-    def add(m: ResolvedModel, names: Mapping[str, str], own: bool) -> None:
-        data = m.source.data if m.source is not None and isinstance(m.source.data, dict) else {}
-        geometry = data.get("geometry") or {}
-        for link, items in geometry.items():
-            target = names.get(link, link) if names else link
-            if not own and target in out:
-                continue
-            out[target] = LinkGeometry(target, items, _folder(m), dict(names), m.source, link)
-
-    add(model, {}, True)
+# ---------------------------------------------------------------------------- geometry
+def attached_geometry(model: ResolvedModel) -> dict[str, tuple[GeometryItem, ...]]:
+    """Geometry of every link of a composed model: the model's own ``geometry:`` first, then
+    each attached instance's (nested ones included), its expressions renamed into the
+    model's names; the model's own entry for a link replaces an instance's."""
+    out: dict[str, tuple[GeometryItem, ...]] = dict(model.geometry)
     for inst in model.instances:
-        add(inst.model, inst.names, False)
-    return list(out.values())
+        sub = {lexpr.symbol(a): lexpr.symbol(b) for a, b in inst.names.items() if a != b}
+        for link, items in inst.model.geometry.items():
+            target = inst.names.get(link, link)
+            if target not in out:
+                out[target] = tuple(replace(item, data=_renamed(item.data, sub))
+                                    for item in items)
+    return out
 
 
-def _folder(model: ResolvedModel) -> Path:
-    path = Path(str(model.path))
-    return path.parent if path.is_file() else Path.cwd()
+def _renamed(value: Any, sub: Mapping[sympy.Symbol, sympy.Symbol]) -> Any:
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: _renamed(v, sub) for k, v in value.items()})
+    if isinstance(value, tuple):
+        return tuple(_renamed(v, sub) for v in value)
+    if isinstance(value, sympy.Basic):
+        return value.xreplace(sub)
+    return value
 
 
 # ---------------------------------------------------------------------------- inlining

@@ -7,6 +7,7 @@ by the implicit derived parameters. Angles in radians, lengths in model units.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -23,7 +24,7 @@ from linkc.expr import as_expr
 if TYPE_CHECKING:
     import sympy
 
-    from linkc.compiler.resolved import ResolvedModel
+    from linkc.compiler.resolved import GeometryItem, ResolvedModel, ResolvedMotion
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,26 @@ class Linkage:
     pose_system: Any = None
 
     # ----------------------------------------------------------------- derived views
+    @property
+    def geometry(self) -> Mapping[str, tuple[GeometryItem, ...]]:
+        """The model's resolved geometry items per link."""
+        return self.resolved.geometry
+
+    @property
+    def motions(self) -> Mapping[str, ResolvedMotion]:
+        """The model's resolved ``motions:``, in file order."""
+        return self.resolved.motions
+
+    @property
+    def locations(self) -> Mapping[str, Location]:
+        """Where each named entity is in the source: ``"parameters.l1"``, ``"pairs.3"``,
+        ``"drive.theta1"``, ``"geometry.link1"``, ``"motions.crank"``, ..."""
+        return self.resolved.locations
+
+    def location_of(self, key: str) -> Location:
+        """Best known location of ``key`` (falls back to the model file)."""
+        return self.resolved.location_of(key)
+
     @property
     def mobility(self) -> int:
         return len(self.driving_variables)

@@ -23,15 +23,20 @@ from typing import Any
 import sympy
 
 from linkc import expr as lexpr
+from linkc.colors import color_rgb
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
     JOINT_ALIASES,
     JOINT_FREEDOMS,
     DHParameters,
     Expectations,
+    GeometryItem,
     ImplicitBlock,
     ResolvedModel,
+    ResolvedMotion,
     ResolvedPair,
+    TracePoint,
+    frozen,
 )
 from linkc.errors import Diagnostic, LinkcError, Location, SemanticError
 from linkc.schema.models import Document, LinkMarker, TransformStep
@@ -495,9 +500,11 @@ class _Resolver:
             self.error(f"the workbench {doc.workbench!r} is used by no pair and no attachment",
                        path, key=bool(path))
 
-    def check_geometry(self) -> None:
+    def resolve_geometry(self) -> dict[str, tuple[GeometryItem, ...]]:
+        """Every link's geometry items with their expressions parsed (names checked)."""
         constants = self.constants()
         what = "geometry (only parameters and derived names)"
+        out: dict[str, tuple[GeometryItem, ...]] = {}
         for link, items in self.doc.geometry.items():
             self.remember(("geometry", link), key=True)
             if link not in self.links:
@@ -505,38 +512,40 @@ class _Resolver:
                 hint = f"; did you mean {match[0]!r}?" if match else ""
                 self.error(f"geometry for unknown link {link!r}{hint}", ("geometry", link),
                            key=True)
-            for i, item in enumerate(items):
-                path: DocPath = ("geometry", link, i)
-                self._check_item(item, path, constants, what)
+            out[link] = tuple(self._geometry_item(item, ("geometry", link, i), constants, what)
+                              for i, item in enumerate(items))
+        return out
 
-    def _check_item(self, item: Any, path: DocPath, constants: set[str], what: str) -> None:
-        def ex(value: Any, where: DocPath) -> None:
-            self.expression(value, where, constants, what)
-
-        def vec(values: list[Any], where: DocPath) -> None:
-            for k, v in enumerate(values):
-                ex(v, (*where, k))
-
+    def _geometry_item(self, item: Any, path: DocPath, constants: set[str],
+                       what: str) -> GeometryItem:
         prim = item.primitive
-        shape = getattr(item, prim)
-        base = (*path, prim)
         if prim == "mesh":
-            self._check_mesh(shape, base)
-        elif prim in ("polygon", "polyline"):
-            for k, point in enumerate(shape.points):
-                vec(point, (*base, "points", k))
-        elif prim == "box":
-            vec(shape.size, (*base, "size"))
-        else:
-            for key, value in shape:
-                ex(value, (*base, key))
+            self._check_mesh(item.mesh, (*path, prim))
         if item.transform is not None:
             self.transform(item.transform, (*path, "transform"), constants, what)
-        if item.scale is not None:
-            if isinstance(item.scale, list):
-                vec(item.scale, (*path, "scale"))
+        data: dict[str, Any] = {}
+        for key, value in item.model_dump(exclude_none=True).items():
+            where = (*path, key)
+            if key == "mesh":
+                data[key] = value
+            elif key == "color":
+                data[key] = color_rgb(value)
             else:
-                ex(item.scale, (*path, "scale"))
+                data[key] = self._parsed_leaves(value, where, constants, what)
+        return GeometryItem(prim, frozen(data), self.loc(path), str(self.base_dir))
+
+    def _parsed_leaves(self, value: Any, path: DocPath, constants: set[str], what: str) -> Any:
+        """``value`` with every expression leaf parsed (rotation axis names kept)."""
+        if isinstance(value, dict):
+            return {k: (v if k == "axis" and isinstance(v, str) else
+                        self._parsed_leaves(v, (*path, k), constants, what))
+                    for k, v in value.items()}
+        if isinstance(value, list):
+            return [self._parsed_leaves(v, (*path, i), constants, what)
+                    for i, v in enumerate(value)]
+        if isinstance(value, str):
+            return self.expression(value, path, constants, what)
+        return value
 
     def _check_mesh(self, mesh: str, path: DocPath) -> None:
         if os.path.isabs(mesh) or mesh.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", mesh):
@@ -549,36 +558,65 @@ class _Resolver:
         elif not target.is_file():
             self.error(f"mesh file {mesh!r} does not exist (relative to {str(base)!r})", path)
 
-    def check_motions(self) -> None:
-        params = set(self.parameters)
+    def resolve_motions(self) -> dict[str, ResolvedMotion]:
+        """Every motion with its expressions parsed (names checked) and located."""
+        out: dict[str, ResolvedMotion] = {}
         for name, motion in self.doc.motions.items():
             base: DocPath = ("motions", name)
             self.remember(base, key=True)
+            keyframes, key_locs, value_locs = [], [], []
             for k, frame in enumerate(motion.keyframes):
+                values, keys, locs = {}, {}, {}
                 for var, value in frame.items():
                     path = (*base, "keyframes", k, var)
+                    keys[var], locs[var] = self.key_loc(path), self.loc(path)
                     if var not in self.joint_vars:
                         self.error(self._not_a_variable(var, "keyframe variable"), path, key=True)
-                    else:
-                        self.expression(value, path, params,
-                                        "keyframe values (only simple parameters)")
-            segments = len(motion.keyframes) - 1
-            if isinstance(motion.resolution, list) and len(motion.resolution) != segments:
-                self.error(f"resolution lists {len(motion.resolution)} counts for {segments}"
-                           f" keyframe segment{'' if segments == 1 else 's'}",
-                           (*base, "resolution"))
-            for t, trace in enumerate(motion.trace):
-                if trace.link not in self.links:
-                    self.error(f"trace of unknown link {trace.link!r}",
-                               (*base, "trace", t, "link"))
-                for k, v in enumerate(trace.point):
-                    self.expression(v, (*base, "trace", t, "point", k), self.constants(),
-                                    "trace points")
-            if motion.cycle_time is not None:
-                ct = self.expression(motion.cycle_time, (*base, "cycle_time"), params,
-                                     "cycle_time")
-                if ct.is_number and ct.is_real and bool(ct <= 0):
-                    self.error("cycle_time must be positive (seconds)", (*base, "cycle_time"))
+                    values[var] = self.expression(value, path, set(self.parameters),
+                                                  "keyframe values (only simple parameters)")
+                keyframes.append(frozen(values))
+                key_locs.append(frozen(keys))
+                value_locs.append(frozen(locs))
+            self._check_resolution(motion, base)
+            out[name] = ResolvedMotion(
+                name=name, keyframes=tuple(keyframes),
+                resolution=tuple(motion.resolution) if isinstance(motion.resolution, list)
+                else motion.resolution,
+                trace=self._traces(motion, base), cycle_time=self._cycle_time(motion, base),
+                location=self.loc(base),
+                keyframe_locations=tuple(self.loc((*base, "keyframes", k))
+                                         for k in range(len(motion.keyframes))),
+                key_locations=tuple(key_locs), value_locations=tuple(value_locs),
+                resolution_location=self.loc((*base, "resolution")),
+                cycle_time_location=self.loc((*base, "cycle_time")),
+            )
+        return out
+
+    def _check_resolution(self, motion: Any, base: DocPath) -> None:
+        segments = len(motion.keyframes) - 1
+        if isinstance(motion.resolution, list) and len(motion.resolution) != segments:
+            self.error(f"resolution lists {len(motion.resolution)} counts for {segments}"
+                       f" keyframe segment{'' if segments == 1 else 's'}",
+                       (*base, "resolution"))
+
+    def _traces(self, motion: Any, base: DocPath) -> tuple[TracePoint, ...]:
+        out = []
+        for t, trace in enumerate(motion.trace):
+            if trace.link not in self.links:
+                self.error(f"trace of unknown link {trace.link!r}", (*base, "trace", t, "link"))
+            point = tuple(self.expression(v, (*base, "trace", t, "point", k), self.constants(),
+                                          "trace points") for k, v in enumerate(trace.point))
+            out.append(TracePoint(trace.link, point, self.loc((*base, "trace", t))))
+        return tuple(out)
+
+    def _cycle_time(self, motion: Any, base: DocPath) -> sympy.Expr | None:
+        if motion.cycle_time is None:
+            return None
+        ct = self.expression(motion.cycle_time, (*base, "cycle_time"), set(self.parameters),
+                             "cycle_time")
+        if ct.is_number and ct.is_real and bool(ct <= 0):
+            self.error("cycle_time must be positive (seconds)", (*base, "cycle_time"))
+        return ct
 
     def declare_common_variables(self) -> None:
         """Common names of attachments that are not parameters here are joint variables
@@ -653,8 +691,8 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
     freeze = r.resolve_freeze()
     rates = r.resolve_rates()
     r.check_workbench()
-    r.check_geometry()
-    r.check_motions()
+    geometry = r.resolve_geometry()
+    motions = r.resolve_motions()
     r.check_attach()
     expect = r.resolve_expect()
     if r.diagnostics:
@@ -675,8 +713,8 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
         drive=drive,
         freeze=freeze,
         expect=expect,
-        document=doc,
-        source=source,
+        geometry=frozen(geometry),
+        motions=frozen(motions),
         locations=r.locations,
         rates=rates,
         time_drive=dict(r.time_drive),

@@ -16,7 +16,9 @@ Conventions
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import sympy
@@ -112,6 +114,56 @@ class Instance:
     location: Location = Location()  # the attach: entry in the host file
 
 
+def frozen(value: Any) -> Any:
+    """A deep read-only copy: dicts become ``MappingProxyType``s, lists tuples."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: frozen(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(frozen(v) for v in value)
+    return value
+
+
+@dataclass(frozen=True)
+class GeometryItem:
+    """One geometry item of a link, resolved: ``kind`` is its primitive (``link_shape``,
+    ``box``, ``cylinder``, ``sphere``, ``polygon``, ``polyline``, ``mesh``, ``marker``);
+    ``data`` the item as written with every expression parsed (sympy; plain numbers kept),
+    colours as (r, g, b) in 0..1 and mesh paths as written, relative to ``base_dir``."""
+
+    kind: str
+    data: Mapping[str, Any]
+    location: Location
+    base_dir: str = "."
+
+
+@dataclass(frozen=True)
+class TracePoint:
+    """A traced point of a motion: ``point`` (3 expressions) in the LLRF of ``link``."""
+
+    link: str
+    point: tuple[sympy.Expr, sympy.Expr, sympy.Expr]
+    location: Location
+
+
+@dataclass(frozen=True)
+class ResolvedMotion:
+    """A motion of ``motions:``: keyframes (joint variable -> expression of simple
+    parameters), the resolution as written, traces and the cycle time (seconds), each
+    with its location (``key_locations[k][var]``: where keyframe k names var)."""
+
+    name: str
+    keyframes: tuple[Mapping[str, sympy.Expr], ...]
+    resolution: int | tuple[int, ...] | None
+    trace: tuple[TracePoint, ...]
+    cycle_time: sympy.Expr | None
+    location: Location
+    keyframe_locations: tuple[Location, ...]
+    key_locations: tuple[Mapping[str, Location], ...]
+    value_locations: tuple[Mapping[str, Location], ...]
+    resolution_location: Location
+    cycle_time_location: Location
+
+
 @dataclass(frozen=True)
 class ResolvedModel:
     """A model with checked names and parsed expressions, attachments inlined."""
@@ -129,10 +181,10 @@ class ResolvedModel:
     drive: dict[str, sympy.Expr]  # initial values of joint variables (assembly guess)
     freeze: tuple[str, ...]
     expect: Expectations | None
-    #: the validated document (pydantic), for geometry and motions consumers
-    document: Any = None
-    #: the loaded source (linkc.source.SourceDocument), for locating later errors
-    source: Any = None
+    #: geometry items per link (the model's own ``geometry:``), in file order
+    geometry: Mapping[str, tuple[GeometryItem, ...]] = field(default_factory=dict)
+    #: the model's ``motions:``, in file order
+    motions: Mapping[str, ResolvedMotion] = field(default_factory=dict)
     #: location of each named entity: "parameters.l1", "pairs.3", "drive.theta1", ...
     locations: dict[str, Location] = field(default_factory=dict)
     #: driving velocities (``rates:``): variable -> expression of parameters (and derived)

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from linkc.compiler.model import Linkage
-from linkc.errors import Location, SemanticError, UsageError
+from linkc.errors import SemanticError, UsageError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -50,28 +49,17 @@ def link_shapes(linkage: Linkage) -> dict[str, tuple[Shape, ...]]:
     """Shapes of every link with ``geometry:`` in the model (LLRF, model units)."""
     from linkc.geometry import build_shapes
 
-    doc = getattr(linkage.resolved, "document", None)
-    if doc is None or not doc.geometry:
+    if not linkage.geometry:
         return {}
-    source = getattr(linkage.resolved, "source", None)
-    base_dir = Path(linkage.path).resolve().parent
     values = linkage.expression_values()
     out: dict[str, tuple[Shape, ...]] = {}
-    for link, items in doc.geometry.items():
-
-        def where(i: int, link: str = link) -> Location:
-            if source is None:
-                return Location(linkage.path)
-            return source.locate(("geometry", link, i))
-
+    for link, items in linkage.geometry.items():
         if link not in linkage.link_index:
             close = difflib.get_close_matches(link, linkage.links, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            loc = source.locate_key(("geometry", link)) if source is not None else where(0)
             raise SemanticError(f"geometry for {link!r}, which is not a link of "
-                                f"{linkage.name}{hint}", loc)
-        dicts = [item.model_dump(exclude_none=True) for item in items]
-        out[link] = build_shapes(dicts, values, base_dir, where)
+                                f"{linkage.name}{hint}", linkage.location_of(f"geometry.{link}"))
+        out[link] = build_shapes(items, values)
     return out
 
 

@@ -1,11 +1,12 @@
-"""Geometry items of a link (plain dicts as in the YAML) resolved into exporter shapes."""
+"""Resolved geometry items of a link turned into exporter shapes (LLRF, model units)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from linkc.compiler.resolved import GeometryItem
 from linkc.errors import Location, SchemaError, SemanticError, SourceError
 from linkc.geometry import primitives
 from linkc.geometry.colors import parse_color
@@ -16,13 +17,11 @@ from linkc.geometry.numbers import (
     evaluate_vector,
 )
 from linkc.geometry.shapes import Shape
-from linkc.schema.models import PRIMITIVE_KEYS  # the one list of primitive kinds
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import trimesh
     from numpy import ndarray
 
-OPTION_KEYS = ("transform", "scale", "color", "opacity")
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
 MAX_MESH_BYTES = 256 * 1024 * 1024
 
@@ -62,61 +61,26 @@ def default_shapes(link_name: str) -> tuple[Shape, ...]:
     return (text, marker_shape(0.0))
 
 
-def build_shapes(
-    items: list[dict[str, Any]],
-    values: Values,
-    base_dir: Path,
-    location_of: Callable[[int], Location] | None = None,
-) -> tuple[Shape, ...]:
-    """Resolve the geometry items of one link into shapes in its LLRF.
-
-    ``values`` gives the numbers of parameters used in expressions; ``base_dir`` is the
-    folder of the model file (mesh paths are relative to it); ``location_of(i)`` locates
-    item ``i`` for error messages.
-    """
-    if not isinstance(items, list | tuple):
-        where = location_of(0) if location_of else Location()
-        raise SchemaError("geometry must be a list of items", where)
-    shapes = []
-    for index, item in enumerate(items):
-        location = location_of(index) if location_of else Location()
-        shapes.append(build_shape(item, values, base_dir, location))
-    return tuple(shapes)
+def build_shapes(items: Sequence[GeometryItem], values: Values) -> tuple[Shape, ...]:
+    """Shapes of a link's resolved geometry items, in its LLRF; ``values`` gives the numbers
+    of the parameters their expressions use."""
+    return tuple(build_shape(item, values) for item in items)
 
 
-def build_shape(item: Any, values: Values, base_dir: Path, location: Location) -> Shape:
-    """Resolve one geometry item (exactly one primitive key plus options) into a shape."""
-
-    if not isinstance(item, Mapping):
-        raise SchemaError(f"a geometry item must be a mapping, got {item!r}", location)
-    keys = [str(k) for k in item]
-    unknown = [k for k in keys if k not in PRIMITIVE_KEYS and k not in OPTION_KEYS]
-    if unknown:
-        raise SchemaError(
-            f"unknown geometry key {unknown[0]!r} (expected one of "
-            f"{', '.join(PRIMITIVE_KEYS)} with {', '.join(OPTION_KEYS)})",
-            location,
-        )
-    kinds = [k for k in keys if k in PRIMITIVE_KEYS]
-    if len(kinds) != 1:
-        found = ", ".join(kinds) if kinds else "none"
-        raise SchemaError(
-            f"a geometry item needs exactly one primitive ({', '.join(PRIMITIVE_KEYS)}); "
-            f"found {found}",
-            location,
-        )
-    kind = kinds[0]
-    placement = evaluate_transform(item.get("transform", []), values, location)
-    placement = placement @ _scale_matrix(item.get("scale", 1), values, location)
+def build_shape(item: GeometryItem, values: Values) -> Shape:
+    """The shape of one resolved geometry item (its primitive plus options)."""
+    location, kind, data = item.location, item.kind, item.data
+    placement = evaluate_transform(data.get("transform", []), values, location)
+    placement = placement @ _scale_matrix(data.get("scale", 1), values, location)
     opacity = 1.0
-    if "opacity" in item:
-        opacity = evaluate_number(item["opacity"], values, location, "opacity")
+    if "opacity" in data:
+        opacity = evaluate_number(data["opacity"], values, location, "opacity")
         if not 0.0 <= opacity <= 1.0:
             raise SemanticError(f"opacity must lie in 0..1, got {opacity:g}", location)
     line_like = kind in ("polyline", "marker")
     default = DEFAULT_LINE_COLOR if line_like else DEFAULT_SURFACE_COLOR
-    color = parse_color(item["color"], values, location) if "color" in item else default
-    spec = item[kind]
+    color = parse_color(data["color"], values, location) if "color" in data else default
+    spec = data[kind]
 
     if kind == "marker":
         size = _sized(spec, ("size",), values, location, kind)["size"]
@@ -126,7 +90,7 @@ def build_shape(item: Any, values: Values, base_dir: Path, location: Location) -
         return Shape(
             kind="polyline", points=_apply(placement, points), color=color, opacity=opacity
         )
-    mesh = _mesh_of(kind, spec, values, base_dir, location)
+    mesh = _mesh_of(kind, spec, values, Path(item.base_dir), location)
     mesh.apply_transform(placement)  # trimesh re-orients the faces of a mirror
     return Shape(kind="mesh", mesh=mesh, color=color, opacity=opacity)
 

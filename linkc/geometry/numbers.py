@@ -1,7 +1,8 @@
 """Numbers, vectors and transforms of geometry items, evaluated from parameter values.
 
-Strings are parsed by :mod:`linkc.expr` (never ``eval``); plain numbers are taken as they
-are. Every failure is a located :class:`~linkc.errors.LinkcError`.
+Expressions arrive parsed (sympy, from the resolver) and are evaluated by
+:func:`linkc.expr.evaluate`; plain numbers are taken as they are. Every failure is a
+located :class:`~linkc.errors.LinkcError`.
 """
 
 from __future__ import annotations
@@ -19,24 +20,25 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 def evaluate_number(
     value: Any, values: Mapping[str, float], location: Location, what: str = "value"
 ) -> float:
-    """The finite float of ``value``: a number or an expression string of ``values``."""
-    if isinstance(value, bool) or value is None:
+    """The finite float of ``value``: a number or a parsed (sympy) expression of
+    ``values``. Text is never parsed here: the resolver parses every expression."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
         raise SchemaError(f"{what} must be a number or an expression, got {value!r}", location)
     if isinstance(value, int | float):
         result = float(value)
-    elif isinstance(value, str):
-        from linkc.expr import evaluate, parse_expression
+    elif getattr(value, "is_Atom", None) is not None:  # a sympy expression
+        from linkc.expr import evaluate
 
         try:
-            result = float(evaluate(parse_expression(value, location), values, location))
+            result = float(evaluate(value, values, location))
         except LinkcError:
             raise
         except (TypeError, ValueError, ArithmeticError) as exc:
-            raise ExpressionError(f"cannot evaluate {what} {value!r}: {exc}", location) from exc
+            raise ExpressionError(f"cannot evaluate {what}: {exc}", location) from exc
     else:
         raise SchemaError(f"{what} must be a number or an expression, got {value!r}", location)
     if not math.isfinite(result):
-        raise ExpressionError(f"{what} {value!r} is not a finite number", location)
+        raise ExpressionError(f"{what} is not a finite number", location)
     return result
 
 

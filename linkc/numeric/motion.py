@@ -30,7 +30,6 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 
@@ -177,23 +176,9 @@ def driver_frames(linkage: Linkage, spec: MotionSpec) -> tuple[np.ndarray, np.nd
     return np.concatenate(rows).reshape(-1, linkage.mobility), seg_of_interval
 
 
-def _locate(linkage: Linkage, path: tuple[Any, ...]) -> Location:
-    source = getattr(linkage.resolved, "source", None)
-    if source is None:
-        return Location(linkage.path)
-    return source.locate(path)
-
-
-def _evaluate(value: Any, values: Mapping[str, float], where: Location) -> float:
-    from linkc.expr import evaluate, parse_expression
-
-    return float(evaluate(parse_expression(value, where), values, where))
-
-
 def motion_names(linkage: Linkage) -> list[str]:
     """Names of the model's ``motions:``, in file order."""
-    doc = getattr(linkage.resolved, "document", None)
-    return list(doc.motions) if doc is not None else []
+    return list(linkage.motions)
 
 
 def motion_from_document(
@@ -207,8 +192,9 @@ def motion_from_document(
     """The model's motion ``name`` (expressions evaluated with the linkage's values).
     ``resolution``/``frames``/``cycle_time`` override the file's. Unknown names are usage
     errors with a did-you-mean hint."""
-    doc = getattr(linkage.resolved, "document", None)
-    motions = doc.motions if doc is not None else {}
+    from linkc.expr import evaluate
+
+    motions = linkage.motions
     if name not in motions:
         close = difflib.get_close_matches(name, list(motions), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
@@ -216,44 +202,35 @@ def motion_from_document(
         raise UsageError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
     m = motions[name]
     values = linkage.expression_values()
-    where = _locate(linkage, ("motions", name))
     keyframes = []
-    kf_locs = []
-    for i, kf in enumerate(m.keyframes):
-        kf_where = _locate(linkage, ("motions", name, "keyframes", i))
+    for kf, keys, locs in zip(m.keyframes, m.key_locations, m.value_locations, strict=True):
         out = {}
-        for var, text in kf.items():
-            path = ("motions", name, "keyframes", i, var)
-            out[var] = _evaluate(text, values, _locate(linkage, path))
-            source = getattr(linkage.resolved, "source", None)
-            key_where = source.locate_key(path) if source is not None else kf_where
-            check_keyframe_names(linkage, {var: out[var]}, key_where)
+        for var, expr in kf.items():
+            out[var] = float(evaluate(expr, values, locs[var]))
+            check_keyframe_names(linkage, {var: out[var]}, keys[var])
         keyframes.append(out)
-        kf_locs.append(kf_where)
     segments = len(keyframes) - 1
     if frames is not None:
         res = distribute_frames(linkage, keyframes, frames)
     elif resolution is not None:
         res = resolutions(resolution, segments, usage=True)
     else:
-        res = resolutions(m.resolution, segments, _locate(linkage, ("motions", name,
-                                                                      "resolution")))
+        res = resolutions(m.resolution, segments, m.resolution_location)
     traces = []
-    for i, tr in enumerate(m.trace):
-        tw = _locate(linkage, ("motions", name, "trace", i))
+    for tr in m.trace:
         if tr.link not in linkage.link_index:
-            raise SemanticError(_unknown_link(linkage, tr.link), tw)
-        point = tuple(_evaluate(v, values, tw) for v in tr.point)
-        traces.append(TracePoint(tr.link, point, tw))  # type: ignore[arg-type]
+            raise SemanticError(_unknown_link(linkage, tr.link), tr.location)
+        point = tuple(float(evaluate(v, values, tr.location)) for v in tr.point)
+        traces.append(TracePoint(tr.link, point, tr.location))  # type: ignore[arg-type]
     if cycle_time is None:
         cycle_time = DEFAULT_CYCLE_TIME
         if m.cycle_time is not None:
-            cw = _locate(linkage, ("motions", name, "cycle_time"))
-            cycle_time = _evaluate(m.cycle_time, values, cw)
+            cycle_time = float(evaluate(m.cycle_time, values, m.cycle_time_location))
             if not cycle_time > 0:
-                raise SemanticError(f"cycle_time must be positive, got {cycle_time:g}", cw)
-    return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time), where,
-                      tuple(kf_locs))
+                raise SemanticError(f"cycle_time must be positive, got {cycle_time:g}",
+                                    m.cycle_time_location)
+    return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time),
+                      m.location, tuple(m.keyframe_locations))
 
 
 def motion_from_keyframes(

@@ -78,7 +78,7 @@ def _check_color_name(value: Any) -> str:
     """Accept a CSS/X11 colour name (any case) or ``#rrggbb``."""
     import difflib
 
-    from linkc.schema.colors import CSS_COLORS, HEX_COLOR_RE
+    from linkc.colors import CSS_COLORS, HEX_COLOR_RE
 
     if not isinstance(value, str):
         raise PydanticCustomError("color", "expected a colour name, #rrggbb or [r, g, b]")

@@ -165,3 +165,26 @@ def color_rgb(color: str | list[float]) -> tuple[float, float, float]:
         return r, g, b
     text = CSS_COLORS.get(color.lower(), color)
     return tuple(int(text[i : i + 2], 16) / 255 for i in (1, 3, 5))  # type: ignore[return-value]
+
+
+RGB = tuple[float, float, float]
+
+
+def rgb_of_text(text: str) -> RGB | None:
+    """(r, g, b) in 0..1 of a colour name (case, spaces, ``_`` and ``-`` ignored) or of
+    ``#rrggbb``/``#rgb``; ``None`` when it is neither."""
+    text = text.strip()
+    if not text.startswith("#"):
+        key = text.lower().replace(" ", "").replace("_", "").replace("-", "")
+        named = CSS_COLORS.get(key)
+        if named is None:
+            return None
+        text = named
+    digits = text[1:]
+    if len(digits) == 3:
+        digits = "".join(c * 2 for c in digits)
+    if len(digits) != 6 or any(c not in "0123456789abcdefABCDEF" for c in digits):
+        return None
+    r, g, b = (int(digits[i : i + 2], 16) / 255.0 for i in (0, 2, 4))
+    return (r, g, b)
+
