@@ -17,6 +17,7 @@ LAYERS: dict[str, int] = {
     "errors": 0,
     "source": 1,
     "expr": 1,
+    "joint_types": 1,  # the joint-type registry: errors only (numpy/sympy lazily)
     "schema": 2,
     "interop": 3,
     "compiler": 3,

@@ -9,7 +9,7 @@ the joint offsets ``s[k]``. The same source runs on floats (``math``, one pose) 
 arrays (a batch of poses).
 
 The residual rows and the analytic Jacobian are the kernel's (twists of each elementary
-motion in Ground):
+motion in Ground, scaled by the motion's coefficient):
 
 - orientation entry ``E[i, j] = RA[:, i] · RB[:, j]``: ``dE = s · w · (RB[:, j] x RA[:, i])``
 - position entry ``E[i, 3] = RA[:, i] · (pB - pA)``: ``dE = s · RA[:, i] · (v + w x pB)``
@@ -139,10 +139,12 @@ def _forward(em: _Emitter, steps: Sequence[StepKernel], structure: Sequence[np.n
             if f.motion is None:
                 cur = _mul(em, cur, _const(structure[f.const], f.const))
                 continue
-            value = em.lin([(f"x[{f.coord}]", f.sign)] + ([(f"s[{f.offset}]", f.sign)]
-                                                          if f.offset >= 0 else []))
+            # the motion by coefficient * sign * (x + offset); its twist scales alike
+            gain = f.sign * f.motion.coefficient
+            value = em.lin([(f"x[{f.coord}]", gain)] + ([(f"s[{f.offset}]", gain)]
+                                                        if f.offset >= 0 else []))
             r, p = cur
-            axis = [em.lin([(r[i][f.motion.axis], f.sign)]) for i in range(3)]
+            axis = [em.lin([(r[i][f.motion.axis], gain)]) for i in range(3)]
             if f.motion.kind == "R":
                 w = axis
                 v = _cross(em, p, w)

@@ -19,10 +19,10 @@ from dataclasses import replace
 import numpy as np
 import sympy
 
+from linkc import joint_types
 from linkc.compiler import constraints as cons
 from linkc.compiler.graph import build_graph
 from linkc.compiler.implicit import implicit_system
-from linkc.compiler.joints import JOINT_MOTIONS, Motion
 from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
 from linkc.compiler.model import Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
@@ -69,16 +69,15 @@ class _Compiler:
         for k, pr in enumerate(self.pairs):
             if k in closing:
                 continue
-            motions = ([Motion("R", 2)] if pr.type == "rotational" else [Motion("T", 2)]) \
-                if pr.dh is not None else list(JOINT_MOTIONS[pr.type])
-            for mo, v in zip(motions, pr.variables, strict=True):
+            freedoms = joint_types.get(pr.type, pr.location).freedoms
+            for kind, v in zip(freedoms, pr.variables, strict=True):
                 if v in coords:  # a common variable of attached instances: one coordinate
-                    if kinds[coords.index(v)] != mo.kind:
+                    if kinds[coords.index(v)] != kind:
                         raise CompileError(f"the shared variable {v!r} moves a rotation in one "
                                            "pair and a translation in another", pr.location)
                     continue
                 coords.append(v)
-                kinds.append(mo.kind)
+                kinds.append(kind)
         for k in closing:
             shared = [v for v in self.pairs[k].variables if v in coords]
             if shared:
@@ -130,6 +129,11 @@ class _Compiler:
                 raise CompileError(
                     f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
                     "open (tree) pairs: give it joint markers instead", pr.location)
+            if not joint_types.get(pr.type, pr.location).closes_loops:
+                raise CompileError(
+                    f"pair {pr.name!r} closes a loop, but a {pr.type} pair has no loop-closure "
+                    "equations: it can only be an open (tree) pair; list it before another "
+                    "pair of the loop so that one closes it", pr.location)
             loop_kernels.append(LoopKernel(graph.edges[k].lower, graph.edges[k].upper,
                                            const(pr.lower_marker, k), const(pr.upper_marker, k)))
 
@@ -287,7 +291,7 @@ class _Compiler:
         for li, pr in enumerate(loops_pairs):
             g = list(range(offset, offset + len(gen_rows[li])))
             offset += len(g)
-            eqs = cons.GENERATED[pr.type]
+            eqs = cons.generated_equations(pr.type)
             base_rank = len(rows_sel)
             active_cols = free
             ranks = [_rank(j[np.ix_(rows_sel + g, active_cols)]) for j in jacs]
@@ -414,12 +418,10 @@ class _Compiler:
         return out
 
     def _enforced_rows(self, pr, jac, rows_sel, g, cols) -> list[int]:
-        from linkc.compiler.joints import JOINT_DOF
-
         rot, trans = pr.enforce_dof
-        jr, jt = JOINT_DOF[pr.type]
+        jr, jt = joint_types.get(pr.type, pr.location).dof
         want = {"rotation": max(0, rot - jr), "translation": max(0, trans - jt)}
-        eqs = cons.GENERATED[pr.type]
+        eqs = cons.generated_equations(pr.type)
         out: list[int] = []
         for group, count in want.items():
             grp = [r for r, e in zip(g, eqs, strict=True) if e.group == group]

@@ -5,9 +5,11 @@ definition order, followed by the implicit derived parameters. ``p`` (shape (P,)
 simple parameter values. Link transforms ``T_ground_link`` have shape (N, L, 4, 4).
 
 Jacobians are analytic: the twist of each elementary tree motion, in the Ground frame, is
-``(v, w)`` with ``w`` the unit axis and ``v = p x w`` for a rotation through point ``p``,
-``(0, axis)`` for a translation. For a loop-closing pair with ``A = T_g_lower · M_lower`` and
-``B = T_g_upper · M_upper`` the relative marker pose is ``E = inv(A) · B`` and
+``(v, w)`` with ``w`` the axis and ``v = p x w`` for a rotation through point ``p``,
+``(0, axis)`` for a translation, the axis scaled by the motion's coefficient (a helical
+joint's one variable drives a rotation and a translation by ``pitch`` per radian).
+For a loop-closing pair with ``A = T_g_lower · M_lower`` and ``B = T_g_upper · M_upper``
+the relative marker pose is ``E = inv(A) · B`` and
 ``dE/dx_k = s_k · inv(A) · hat(xi_k) · B`` with ``s_k = [k on upper path] - [k on lower path]``.
 """
 
@@ -18,15 +20,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linkc.compiler.joints import Motion, numeric_motion
+from linkc.joint_types import Motion, numeric_motion
 
 
 @dataclass(frozen=True)
 class Factor:
     """One factor of a tree step's transform: a constant matrix or an elementary motion.
 
-    A motion moves by ``sign * (x[coord] + offset)``; ``offset`` indexes the scalar
-    constants (``-1``: none). ``const`` indexes the matrix constants.
+    A motion moves by ``motion.coefficient * sign * (x[coord] + offset)``; ``offset``
+    indexes the scalar constants (``-1``: none). ``const`` indexes the matrix constants.
     """
 
     const: int = -1
@@ -167,7 +169,7 @@ class Kernel:
                     value = value + scalars[f.offset]
                 if xi is not None:
                     col = self._slot_of[(si, fi)] if per_motion else f.coord
-                    axis = cur[:, :3, f.motion.axis] * f.sign
+                    axis = cur[:, :3, f.motion.axis] * (f.sign * f.motion.coefficient)
                     if f.motion.kind == "R":
                         xi[:, col, 3:] = axis
                         xi[:, col, :3] = np.cross(cur[:, :3, 3], axis)

@@ -13,12 +13,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from linkc.compiler.constraints import Equation
 from linkc.compiler.graph import KinematicGraph
 from linkc.compiler.implicit import ImplicitSystem
 from linkc.compiler.kinematics import ClosureRow, Kernel
 from linkc.errors import Location
 from linkc.expr import as_expr
+from linkc.joint_types import Equation
 
 if TYPE_CHECKING:
     import sympy
@@ -234,13 +234,13 @@ class Linkage:
     def residual_batch(
         self, x: np.ndarray, p: np.ndarray, es: list[np.ndarray] | None = None
     ) -> np.ndarray:
-        from linkc.compiler.constraints import GENERATED
+        from linkc.compiler.constraints import generated_equations
 
         if es is None:
             es = self.forward(x, p)[1]
         res = np.zeros(x.shape[0])
         for lp, e in zip(self.loops, es, strict=True):
-            eqs = GENERATED[lp.joint_type]
+            eqs = generated_equations(lp.joint_type)
             if eqs:
                 ii = [q.i for q in eqs]
                 jj = [q.j for q in eqs]

@@ -11,10 +11,12 @@ from dataclasses import dataclass
 
 import sympy
 
-from linkc.compiler.joints import JOINT_MOTIONS, Motion, symbolic_motion
+from linkc import joint_types
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
+from linkc.errors import CompileError
 from linkc.expr import as_expr
+from linkc.joint_types import DH_FACTORS, Motion, symbolic_motion
 
 
 def _is_identity(m: sympy.Matrix) -> bool:
@@ -35,29 +37,14 @@ class _SymFactor:
 def pair_factors(pair: ResolvedPair, forward: bool) -> list[_SymFactor]:
     """Factors of ``T_parent_child`` for a tree pair traversed forward (lower -> upper)
     or backward. Forward: ``M_lower · J(q + pose) · inv(M_upper)``."""
-    from linkc.expr import symbol
-
+    joint = joint_types.get(pair.type, pair.location)
     out: list[_SymFactor] = []
     if pair.dh is not None:
-        var = pair.variables[0]
-        q = symbol(var)
-        pose = pair.pose.get(var, sympy.Integer(0))
-        dh = pair.dh
-        tail = (symbolic_motion(Motion("T", 0), dh.a) * symbolic_motion(Motion("R", 0), dh.alpha))
-        if pair.type == "rotational":
-            out = [
-                _SymFactor(motion=Motion("R", 2), variable=var, offset=dh.theta - q + pose),
-                _SymFactor(matrix=symbolic_motion(Motion("T", 2), dh.d) * tail),
-            ]
-        else:
-            out = [
-                _SymFactor(matrix=symbolic_motion(Motion("R", 2), dh.theta)),
-                _SymFactor(motion=Motion("T", 2), variable=var, offset=dh.d - q + pose),
-                _SymFactor(matrix=tail),
-            ]
+        out = _dh_factors(pair, joint)
     else:
         out.append(_SymFactor(matrix=sympy.Matrix(pair.lower_marker)))
-        for motion, var in zip(JOINT_MOTIONS[pair.type], pair.variables, strict=True):
+        for k, motion in joint.motions:
+            var = pair.variables[k]
             out.append(_SymFactor(motion=motion, variable=var, offset=pair.pose.get(var)))
         out.append(_SymFactor(matrix=rigid_inverse(sympy.Matrix(pair.upper_marker))))
     if not forward:
@@ -70,6 +57,36 @@ def pair_factors(pair: ResolvedPair, forward: bool) -> list[_SymFactor]:
                                       offset=f.offset))
         out = rev
     return [f for f in out if f.matrix is None or not _is_identity(f.matrix)]
+
+
+def _product(mats: list[sympy.Matrix]) -> sympy.Matrix:
+    """``mats[0] · (mats[1] · (...))`` (right to left)."""
+    out = mats[-1]
+    for m in reversed(mats[:-1]):
+        out = m * out
+    return out
+
+
+def _dh_factors(pair: ResolvedPair, joint: joint_types.JointType) -> list[_SymFactor]:
+    """Factors of a DH pair ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``: the parameter that carries
+    the joint variable (the type's ``dh_parameter``) becomes the motion, offset by the rest
+    of its expression and the JointPose; the others are constant matrices."""
+    from linkc.expr import symbol
+
+    moving = joint.dh_parameter
+    if moving is None:
+        raise CompileError(f"pair {pair.name!r}: a {joint.name} pair has no "
+                           "Denavit-Hartenberg form", pair.location)
+    var = pair.variables[0]
+    k = [name for name, _ in DH_FACTORS].index(moving)
+    before = [symbolic_motion(m, getattr(pair.dh, n)) for n, m in DH_FACTORS[:k]]
+    after = [symbolic_motion(m, getattr(pair.dh, n)) for n, m in DH_FACTORS[k + 1:]]
+    offset = getattr(pair.dh, moving) - symbol(var) + pair.pose.get(var, sympy.Integer(0))
+    out = [_SymFactor(matrix=_product(before))] if before else []
+    out.append(_SymFactor(motion=joint.motions[0][1], variable=var, offset=offset))
+    if after:
+        out.append(_SymFactor(matrix=_product(after)))
+    return out
 
 
 def expand_derived(derived: dict[str, sympy.Expr]) -> dict[sympy.Symbol, sympy.Expr]:

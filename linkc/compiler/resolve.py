@@ -23,10 +23,9 @@ from typing import Any
 import sympy
 
 from linkc import expr as lexpr
+from linkc import joint_types
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
-    JOINT_ALIASES,
-    JOINT_FREEDOMS,
     DHParameters,
     Expectations,
     ImplicitBlock,
@@ -288,7 +287,8 @@ class _Resolver:
 
     def resolve_pair(self, p: int, pair: Any) -> ResolvedPair:
         base: DocPath = ("pairs", p)
-        kind = JOINT_ALIASES.get(pair.type, pair.type)
+        joint = joint_types.get(pair.type, self.loc((*base, "type")))
+        kind = joint.name
         name = pair.name or _pair_default_name(kind, p)
         pair_loc = self.remember(base)
         keys = ("type", "name", "variables", "lower", "upper", "in_place", "dh", "limits",
@@ -299,7 +299,7 @@ class _Resolver:
             if key in data:
                 locations[key] = self.remember((*base, key))
         variables = tuple(pair.variables)
-        freedoms = JOINT_FREEDOMS[kind]
+        freedoms = len(joint.freedoms)
         if len(variables) != freedoms:
             where: DocPath = (*base, "variables") if "variables" in data else (*base, "type")
             self.error(f"a {kind} pair takes {freedoms} joint variable"
@@ -321,7 +321,7 @@ class _Resolver:
                     self.error(f"with {form}, {side!r} must be a plain link name (no marker)",
                                (*base, side))
         if pair.dh is not None:
-            dh = self._resolve_dh(base, kind, pair, variables, constants)
+            dh = self._resolve_dh(base, joint, pair, variables, constants)
         elif pair.in_place is not None:
             path = (*base, "in_place")
             frame_l = self.transform(pair.in_place.lower_frame, (*path, "lower_frame"),
@@ -370,15 +370,17 @@ class _Resolver:
         return transforms.identity()
 
     def _resolve_dh(
-        self, base: DocPath, kind: str, pair: Any, variables: tuple[str, ...],
-        constants: set[str],
+        self, base: DocPath, joint: joint_types.JointType, pair: Any,
+        variables: tuple[str, ...], constants: set[str],
     ) -> DHParameters | None:
         path = (*base, "dh")
-        if kind not in ("rotational", "translational"):
-            self.error(f"dh takes a rotational or translational pair, not {kind}", path, key=True)
+        kind = joint.name
+        moving = joint.dh_parameter
+        if moving is None:
+            self.error(f"dh takes a {' or '.join(joint_types.dh_types())} pair, not {kind}",
+                       path, key=True)
             return None
         var = variables[0] if len(variables) == 1 else None
-        moving = "theta" if kind == "rotational" else "d"
         values: dict[str, sympy.Expr] = {}
         for key in ("a", "d", "alpha", "theta"):
             given = getattr(pair.dh, key)

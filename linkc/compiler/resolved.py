@@ -23,25 +23,14 @@ import sympy
 
 from linkc.errors import Location
 
-#: canonical joint types and the number of joint variables each takes
-JOINT_FREEDOMS: dict[str, int] = {
-    "rotational": 1,
-    "translational": 1,
-    "cylindrical": 2,
-    "universal": 2,
-    "spherical": 3,
-    "planar": 3,
-    "fixed": 0,
-}
-JOINT_ALIASES: dict[str, str] = {"revolute": "rotational", "prismatic": "translational"}
-
 
 @dataclass(frozen=True)
 class DHParameters:
     """Denavit-Hartenberg pair ``Rz(theta) Tz(d) Tx(a) Rx(alpha)`` from lower to upper LLRF.
 
-    ``theta`` (rotational pair) or ``d`` (translational pair) contains the joint variable
-    symbol, possibly plus a constant offset (``theta: q1 + pi/2``).
+    The parameter named by the joint type's ``dh_parameter`` (``theta`` for a rotational
+    pair, ``d`` for a translational one; :mod:`linkc.joint_types`) contains the joint
+    variable symbol, possibly plus a constant offset (``theta: q1 + pi/2``).
     """
 
     a: sympy.Expr
@@ -55,7 +44,7 @@ class ResolvedPair:
     """One kinematic pair, in definition order."""
 
     name: str
-    type: str  # canonical type, a key of JOINT_FREEDOMS
+    type: str  # canonical joint type name (linkc.joint_types)
     variables: tuple[str, ...]
     lower: str  # lower link name
     upper: str  # upper link name

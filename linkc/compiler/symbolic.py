@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 
 import sympy
 
-from linkc.compiler.constraints import GENERATED
-from linkc.compiler.joints import symbolic_motion
+from linkc.compiler.constraints import generated_equations
 from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
 from linkc.compiler.transforms import rigid_inverse
+from linkc.joint_types import symbolic_motion
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage
@@ -99,7 +99,7 @@ class SymbolicLinkage:
         ``RA[:, i] · (pB - pA)`` for positions) rather than as a full matrix product."""
         a, b = self._marker_frames(loop)
         out = []
-        for q in GENERATED[self.linkage.loops[loop].joint_type]:
+        for q in generated_equations(self.linkage.loops[loop].joint_type):
             other = b[:3, q.j] if q.j < 3 else b[:3, 3] - a[:3, 3]
             out.append(sum((a[k, q.i] * other[k] for k in range(3)), sympy.Integer(0)))
         return out

@@ -42,11 +42,11 @@ def print_pose(linkage: Linkage, pose: Pose) -> None:
 
 
 def _angular_variables(linkage: Linkage) -> set[str]:
-    from linkc.compiler.joints import JOINT_MOTIONS
+    from linkc import joint_types
 
     out = set()
     for p in linkage.pairs:
-        for motion, v in zip(JOINT_MOTIONS.get(p.type, ()), p.variables, strict=False):
-            if motion.kind == "R":
+        for kind, v in zip(joint_types.get(p.type).freedoms, p.variables, strict=True):
+            if kind == "R":
                 out.add(v)
     return out

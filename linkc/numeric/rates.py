@@ -24,10 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from linkc.compiler.joints import JOINT_MOTIONS, Motion, joint_values_from_transform
+from linkc import joint_types
 from linkc.compiler.model import Linkage, State
 from linkc.errors import Location, SolveError, UsageError
 from linkc.expr import as_expr
+from linkc.joint_types import Motion
 
 #: a closed-form derivative provider: ``provider(linkage, order)`` returns an object whose
 #: ``evaluate(xd, p)`` fills in the loop variables' derivatives (for instance
@@ -71,7 +72,10 @@ def jet_sincos(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def motion_jet(motion: Motion, u: np.ndarray) -> np.ndarray:
-    """Series of an elementary motion's 4x4 matrix by the series ``u`` (K+1, N)."""
+    """Series of an elementary motion's 4x4 matrix by ``coefficient`` times the series
+    ``u`` (K+1, N)."""
+    if motion.coefficient != 1.0:
+        u = motion.coefficient * u
     out = np.zeros(u.shape + (4, 4))
     out[0, :, 0, 0] = out[0, :, 1, 1] = out[0, :, 2, 2] = out[0, :, 3, 3] = 1.0
     if motion.kind == "T":
@@ -224,8 +228,9 @@ def closing_derivatives(linkage: Linkage, xd: np.ndarray, p: np.ndarray
     t = forward_jet(linkage, c[:, :, : linkage.n_tree], p)
     out: dict[str, np.ndarray] = {}
     for lp, e in zip(linkage.loops, relative_pose_jets(linkage, t, p), strict=True):
-        motions = JOINT_MOTIONS[lp.joint_type]
-        q0 = joint_values_from_transform(lp.joint_type, e[0])  # (N, m)
+        joint = joint_types.get(lp.joint_type, lp.location)
+        motions = joint.motions
+        q0 = joint.values_from_transform(e[0])  # (N, m)
         m = q0.shape[1]
         qc = np.zeros((order + 1, q0.shape[0], m))
         qc[0] = q0
@@ -250,12 +255,13 @@ def closing_derivatives(linkage: Linkage, xd: np.ndarray, p: np.ndarray
     return out
 
 
-def _joint_jet(motions: Sequence[Motion], q: np.ndarray) -> np.ndarray:
-    """Series of the joint transform J(q) (K+1, N, 4, 4) from joint-value series (K+1, N, m)."""
+def _joint_jet(motions: Sequence[tuple[int, Motion]], q: np.ndarray) -> np.ndarray:
+    """Series of the joint transform J(q) (K+1, N, 4, 4) from joint-value series (K+1, N, m);
+    ``motions`` are the joint type's ``(freedom, Motion)``."""
     k1, n = q.shape[:2]
     out = np.zeros((k1, n, 4, 4))
     out[0] = np.eye(4)
-    for j, mo in enumerate(motions):
+    for j, mo in motions:
         out = jet_matmul(out, motion_jet(mo, q[:, :, j]))
     return out
 

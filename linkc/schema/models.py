@@ -22,19 +22,17 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
-from linkc.schema.types import ColorName, Expr, Identifier, Limit, LinkName, Matrix4, Vector3
-
-JOINT_TYPES = (
-    "rotational",
-    "translational",
-    "universal",
-    "planar",
-    "cylindrical",
-    "spherical",
-    "fixed",
-    "revolute",
-    "prismatic",
+from linkc.schema.types import (
+    ColorName,
+    Expr,
+    Identifier,
+    JointTypeName,
+    Limit,
+    LinkName,
+    Matrix4,
+    Vector3,
 )
+
 LENGTH_UNITS = ("mm", "cm", "m", "in", "ft")
 PRIMITIVE_KEYS = (
     "link_shape",
@@ -207,9 +205,8 @@ class EnforceDOF(Strict):
 class Pair(Strict):
     """A kinematic pair between a lower and an upper link."""
 
-    type: Literal[JOINT_TYPES] = Field(  # type: ignore[valid-type]
-        description="Joint type (revolute = rotational, prismatic = translational)."
-    )
+    #: a registered joint type or alias (linkc.joint_types); the JSON Schema lists them
+    type: JointTypeName
     name: LinkName | None = Field(None, description="Pair name; default <Type>Joint-<n>.")
     variables: list[Identifier] = Field(
         default_factory=list, description="Joint variables, as many as the joint's freedoms."

@@ -89,6 +89,28 @@ def _check_color_name(value: Any) -> str:
     raise PydanticCustomError("color", "unknown colour {name}" + hint, {"name": repr(value[:40])})
 
 
+def _check_joint_type(value: Any) -> str:
+    """Accept the name of a registered joint type or alias (:mod:`linkc.joint_types`)."""
+    from linkc import joint_types
+
+    choices = joint_types.names()
+    if isinstance(value, str) and value in choices:
+        return value
+    raise PydanticCustomError("literal_error", "Input should be {expected}",
+                              {"expected": " or ".join(repr(c) for c in choices)})
+
+
+class _JointTypeJsonSchema:
+    """The JSON Schema of a joint type name, read from the registry when the schema is
+    generated (so it lists exactly the registered types)."""
+
+    def __get_pydantic_json_schema__(self, core: Any, handler: Any) -> dict[str, Any]:
+        from linkc import joint_types
+
+        return {"type": "string", "enum": list(joint_types.names()),
+                "description": f"Joint type ({joint_types.alias_note()})."}
+
+
 def _check_vector3(value: Any) -> Any:
     if not isinstance(value, list) or len(value) != 3:
         raise PydanticCustomError("vector3", "expected a list of 3 numbers or expressions")
@@ -122,6 +144,7 @@ COLOR_NAME_SCHEMA: dict[str, Any] = {
     "anyOf": [{"pattern": "^#[0-9A-Fa-f]{6}$"}, {"pattern": "^[A-Za-z]+$"}],
 }
 ColorName = Annotated[str, PlainValidator(_check_color_name), WithJsonSchema(COLOR_NAME_SCHEMA)]
+JointTypeName = Annotated[str, PlainValidator(_check_joint_type), _JointTypeJsonSchema()]
 Vector3 = Annotated[
     list[Expr],
     BeforeValidator(_check_vector3),

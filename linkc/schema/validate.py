@@ -7,8 +7,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from linkc import joint_types
 from linkc.errors import Diagnostic, Location, SchemaError
-from linkc.schema.models import JOINT_TYPES, LENGTH_UNITS, Document
+from linkc.schema.models import LENGTH_UNITS, Document
 
 _TYPE_MESSAGES: dict[str, str] = {
     "string_type": "expected a string",
@@ -36,7 +37,6 @@ _TAG_MESSAGES: dict[str, str] = {
 }
 
 _CHOICES: dict[str, tuple[str, ...]] = {
-    "type": JOINT_TYPES,
     "length": LENGTH_UNITS,
     "axis": ("x", "y", "z", "a vector [x, y, z]"),
 }
@@ -91,7 +91,7 @@ def _message(err: dict[str, Any], tags: list[str]) -> str:
         field = _field_name(loc)
         if field == "linkc":
             return "'linkc' must be 1 (the format version)"
-        choices = _CHOICES.get(field or "")
+        choices = joint_types.names() if field == "type" else _CHOICES.get(field or "")
         if choices:
             return f"{field!r} must be one of {', '.join(choices[:-1])} or {choices[-1]}"
         return "value not allowed: " + err["msg"].replace("Input should be ", "expected ")

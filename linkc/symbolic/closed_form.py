@@ -146,12 +146,12 @@ def loop_chain(linkage: Linkage, loop: int) -> list[sp.Matrix]:
 def loop_equations(linkage: Linkage, loop: int, deadline: float | None = None) -> list[sp.Expr]:
     """Equations (each ``= 0``) of loop ``loop`` free of the closing pair's own variables:
     the non-redundant closure equations, then those of Paul's levels of ``chain = J(q_c)``."""
-    from linkc.compiler.joints import JOINT_MOTIONS, symbolic_joint
+    from linkc.joint_types import get
 
     lp = linkage.loops[loop]
-    closing = [sp.Symbol(f"_closing{i}", real=True)
-               for i in range(len(JOINT_MOTIONS[lp.joint_type]))]
-    target = symbolic_joint(lp.joint_type, closing)
+    joint = get(lp.joint_type)
+    closing = [sp.Symbol(f"_closing{i}", real=True) for i in range(len(joint.freedoms))]
+    target = joint.transform(closing)
     chain = loop_chain(linkage, loop)
     out = [clean_numbers(e) for e in linkage.symbolic.equations(loop)]
     seen = {sp.expand(e) for e in out}
