@@ -124,16 +124,7 @@ class _Compiler:
             steps.append(StepKernel(st.parent, st.child, tuple(facs)))
         loop_kernels = []
         for k in graph.closing:
-            pr = self.pairs[k]
-            if pr.dh is not None:
-                raise CompileError(
-                    f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
-                    "open (tree) pairs: give it joint markers instead", pr.location)
-            if not joint_types.get(pr.type, pr.location).closes_loops:
-                raise CompileError(
-                    f"pair {pr.name!r} closes a loop, but a {pr.type} pair has no loop-closure "
-                    "equations: it can only be an open (tree) pair; list it before another "
-                    "pair of the loop so that one closes it", pr.location)
+            pr = _closing_pair(self.pairs[k])
             loop_kernels.append(LoopKernel(graph.edges[k].lower, graph.edges[k].upper,
                                            const(pr.lower_marker, k), const(pr.upper_marker, k)))
 
@@ -481,6 +472,20 @@ class _Compiler:
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
             f"close (residual {worst * 1.0:.3g} after least squares from the drive: guess); "
             "check the parameters, the markers or the drive: values", pr.location)
+
+
+def _closing_pair(pr: ResolvedPair) -> ResolvedPair:
+    """``pr``, checked to be able to close a loop (joint markers and closure rows)."""
+    if pr.dh is not None:
+        raise CompileError(
+            f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
+            "open (tree) pairs: give it joint markers instead", pr.location)
+    if not joint_types.get(pr.type, pr.location).closes_loops:
+        raise CompileError(
+            f"pair {pr.name!r} closes a loop, but a {pr.type} pair has no loop-closure "
+            "equations: it can only be an open (tree) pair; list it before another "
+            "pair of the loop so that one closes it", pr.location)
+    return pr
 
 
 def _rank(a: np.ndarray) -> int:
