@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from linkc import joint_types
 from linkc.compiler import constraints as cons
 from linkc.compiler.model import Loop, State, closure_system
 from linkc.compiler.resolved import ResolvedPair
@@ -187,7 +188,7 @@ class _Analysis:
                 driving.remove(st.coordinates[c])
             sel_local = tuple(sorted(r - g[0] for r in chosen_rows))
             selected.append(sel_local)
-            eqs = cons.GENERATED[pr.type]
+            eqs = cons.generated_equations(pr.type)
             loops.append(Loop(
                 pair=pr.name, pair_index=st.graph.closing[li], joint_type=pr.type,
                 equations_generated=tuple(eqs), selected=sel_local,
@@ -216,12 +217,10 @@ class _Analysis:
         return pick_rows(jacs[best], rows_sel, g, cols, ranks[best] - len(rows_sel))
 
     def enforced_rows(self, pr: ResolvedPair, jac, rows_sel, g, cols) -> list[int]:
-        from linkc.compiler.joints import JOINT_DOF
-
         rot, trans = pr.enforce_dof
-        jr, jt = JOINT_DOF[pr.type]
+        jr, jt = joint_types.get(pr.type, pr.location).dof
         want = {"rotation": max(0, rot - jr), "translation": max(0, trans - jt)}
-        eqs = cons.GENERATED[pr.type]
+        eqs = cons.generated_equations(pr.type)
         out: list[int] = []
         for group, count in want.items():
             grp = [r for r, e in zip(g, eqs, strict=True) if e.group == group]

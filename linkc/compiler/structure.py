@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from linkc import joint_types
 from linkc.compiler.graph import KinematicGraph, build_graph
 from linkc.compiler.implicit import ImplicitSystem, implicit_system
-from linkc.compiler.joints import JOINT_MOTIONS, Motion
 from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
 from linkc.compiler.model import PairInfo
 from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
@@ -104,16 +104,15 @@ def _coordinates(model: ResolvedModel, pairs: tuple[ResolvedPair, ...],
     for k, pr in enumerate(pairs):
         if k in closing:
             continue
-        motions = ([Motion("R", 2)] if pr.type == "rotational" else [Motion("T", 2)]) \
-            if pr.dh is not None else list(JOINT_MOTIONS[pr.type])
-        for mo, v in zip(motions, pr.variables, strict=True):
+        freedoms = joint_types.get(pr.type, pr.location).freedoms
+        for kind, v in zip(freedoms, pr.variables, strict=True):
             if v in coords:
-                if kinds[coords.index(v)] != mo.kind:
+                if kinds[coords.index(v)] != kind:
                     raise CompileError(f"the shared variable {v!r} moves a rotation in one "
                                        "pair and a translation in another", pr.location)
                 continue
             coords.append(v)
-            kinds.append(mo.kind)
+            kinds.append(kind)
     for k in closing:
         shared = [v for v in pairs[k].variables if v in coords]
         if shared:
@@ -205,16 +204,26 @@ def _kernel(model: ResolvedModel, pairs: tuple[ResolvedPair, ...], graph: Kinema
         steps.append(StepKernel(st.parent, st.child, tuple(facs)))
     loop_kernels = []
     for k in graph.closing:
-        pr = pairs[k]
-        if pr.dh is not None:
-            raise CompileError(
-                f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
-                "open (tree) pairs: give it joint markers instead", pr.location)
+        pr = _closing_pair(pairs[k])
         loop_kernels.append(LoopKernel(graph.edges[k].lower, graph.edges[k].upper,
                                        table.matrix(pr.lower_marker, k),
                                        table.matrix(pr.upper_marker, k)))
     return Kernel(len(links), n_tree, tuple(steps), tuple(loop_kernels),
                   table.constants_fn(model, pairs))
+
+
+def _closing_pair(pr: ResolvedPair) -> ResolvedPair:
+    """``pr``, checked to be able to close a loop (joint markers and closure rows)."""
+    if pr.dh is not None:
+        raise CompileError(
+            f"pair {pr.name!r} closes a loop; Denavit-Hartenberg pairs can only be "
+            "open (tree) pairs: give it joint markers instead", pr.location)
+    if not joint_types.get(pr.type, pr.location).closes_loops:
+        raise CompileError(
+            f"pair {pr.name!r} closes a loop, but a {pr.type} pair has no loop-closure "
+            "equations: it can only be an open (tree) pair; list it before another "
+            "pair of the loop so that one closes it", pr.location)
+    return pr
 
 
 def _parameter_values(model: ResolvedModel) -> np.ndarray:
