@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from linkc.compiler import immutable
 from linkc.compiler.graph import KinematicGraph
 from linkc.compiler.implicit import ImplicitSystem
 from linkc.compiler.kinematics import ClosureRow, Kernel
@@ -38,8 +39,12 @@ class PairInfo:
     variables: tuple[str, ...]
     loop_closing: bool
     location: Location
-    limits: dict[str, tuple[float, float]] = field(default_factory=dict)
-    pose: dict[str, float] = field(default_factory=dict)  # JointPose offsets (radians/lengths)
+    limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    pose: Mapping[str, float] = field(default_factory=dict)  # JointPose offsets (rad/lengths)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "limits", immutable.frozen(self.limits))
+        object.__setattr__(self, "pose", immutable.frozen(self.pose))
 
 
 @dataclass(frozen=True)
@@ -65,8 +70,12 @@ class State:
     x: np.ndarray
     p: np.ndarray
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x", immutable.readonly(self.x))
+        object.__setattr__(self, "p", immutable.readonly(self.p))
+
     def with_x(self, x: np.ndarray) -> State:
-        return replace(self, x=np.asarray(x, dtype=float))
+        return replace(self, x=x)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +93,7 @@ class Linkage:
     pairs: tuple[PairInfo, ...]
     graph: KinematicGraph
     parameter_names: tuple[str, ...]
-    derived: dict[str, Any]  # name -> sympy expression in simple parameters
+    derived: Mapping[str, Any]  # name -> sympy expression in simple parameters
     coordinates: tuple[str, ...]
     coordinate_kinds: tuple[str, ...]  # "R" / "T" per tree coordinate, "I" implicit
     n_tree: int
@@ -100,6 +109,9 @@ class Linkage:
     warnings: tuple[Any, ...] = ()
     #: generated straight-line residual/Jacobian of the pose system (codegen.PoseSystem)
     pose_system: Any = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "derived", immutable.frozen(self.derived))
 
     # ----------------------------------------------------------------- derived views
     @property
@@ -127,17 +139,17 @@ class Linkage:
         return len(self.driving_variables)
 
     @cached_property
-    def index(self) -> dict[str, int]:
+    def index(self) -> Mapping[str, int]:
         """Coordinate name -> index into ``State.x``."""
-        return {n: i for i, n in enumerate(self.coordinates)}
+        return immutable.frozen({n: i for i, n in enumerate(self.coordinates)})
 
     @cached_property
-    def link_index(self) -> dict[str, int]:
-        return {n: i for i, n in enumerate(self.links)}
+    def link_index(self) -> Mapping[str, int]:
+        return immutable.frozen({n: i for i, n in enumerate(self.links)})
 
     @cached_property
     def driving_index(self) -> np.ndarray:
-        return np.array([self.index[n] for n in self.driving_variables], dtype=int)
+        return immutable.readonly([self.index[n] for n in self.driving_variables], int)
 
     @cached_property
     def unknown_index(self) -> np.ndarray:
@@ -145,11 +157,12 @@ class Linkage:
         names = [v for lp in self.loops for v in lp.loop_variables]
         if self.implicit is not None:
             names += list(self.implicit.variables)
-        return np.array([self.index[n] for n in names], dtype=int)
+        return immutable.readonly([self.index[n] for n in names], int)
 
     @cached_property
     def col_scale(self) -> np.ndarray:
-        return np.array([self.length_scale if k == "T" else 1.0 for k in self.coordinate_kinds])
+        return immutable.readonly([self.length_scale if k == "T" else 1.0
+                                   for k in self.coordinate_kinds])
 
     @cached_property
     def closing_variables(self) -> tuple[str, ...]:

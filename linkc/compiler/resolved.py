@@ -18,12 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import sympy
 
+from linkc.compiler.immutable import frozen
 from linkc.errors import Location
+
+__all__ = ["frozen"]  # re-exported for the resolver
 
 
 @dataclass(frozen=True)
@@ -101,15 +103,6 @@ class Instance:
     names: dict[str, str]
     base_link: str  # host link the attachment's ground is glued to
     location: Location = Location()  # the attach: entry in the host file
-
-
-def frozen(value: Any) -> Any:
-    """A deep read-only copy: dicts become ``MappingProxyType``s, lists tuples."""
-    if isinstance(value, Mapping):
-        return MappingProxyType({k: frozen(v) for k, v in value.items()})
-    if isinstance(value, list | tuple):
-        return tuple(frozen(v) for v in value)
-    return value
 
 
 @dataclass(frozen=True)
