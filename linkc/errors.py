@@ -96,5 +96,12 @@ class SolveError(LinkcError):
     """A pose or motion cannot be solved (loop does not close, dead point, ...)."""
 
 
-class UsageError(LinkcError):
+class ArgumentError(LinkcError):
+    """A value passed to a library function is outside what it accepts (an unknown link
+    name, fewer than 2 frames, ...): the caller's mistake, not the model's. Parameters are
+    named in backquotes (``"`frames` must be at least 2, got 1"``) so that a command line
+    can name its own option instead; it reports the error as a usage error (exit 2)."""
+
+
+class UsageError(ArgumentError):
     """Wrong command-line usage (exit status 2)."""

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import MODELS, compiled
 
-from linkc.errors import SolveError, UsageError
+from linkc.errors import ArgumentError, SolveError
 from linkc.expr import evaluate, parse_expression
 from linkc.numeric.pose import solve_pose
 from linkc.symbolic.closed_form import ClosedFormLinkage, wrap_angles
@@ -104,7 +104,7 @@ def test_crank_slider_branches_are_the_manual_formula(crank_slider):
 
 def test_branch_out_of_range_and_unreachable_frames():
     cf = ClosedFormLinkage(compiled("crank_slider.yaml"))
-    with pytest.raises(UsageError, match="out of range"):
+    with pytest.raises(ArgumentError, match="out of range"):
         cf.solve({"theta1": 0.1}, branch=2)
     # l1 > l2 + |loffs|: the rod cannot reach the guide at theta1 = 90deg
     x, _ = cf.solve({"theta1": np.array([0.0, math.pi / 2])},

@@ -12,7 +12,7 @@ import pytest
 from test_vrml import crank_scene, four_link_scene
 from validators import gltf_problems, requires_gltf_validator
 
-from linkc.errors import UsageError
+from linkc.errors import ArgumentError
 from linkc.export.gltf import gltf_bytes, srgb_to_linear, write_gltf
 from linkc.export.scene import LinkVisual, Scene
 from linkc.geometry import build_shapes
@@ -179,7 +179,7 @@ def test_byte_identical_output_and_golden(tmp_path: Path) -> None:
 
 
 def test_bad_suffix_and_failing_writer_leave_no_file(tmp_path: Path, monkeypatch) -> None:
-    with pytest.raises(UsageError) as info:
+    with pytest.raises(ArgumentError) as info:
         write_gltf(crank_scene(2), tmp_path / "x.obj")
     assert info.value.location.file == str(tmp_path / "x.obj")
     target = tmp_path / "x.glb"

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from conftest import MODELS, compiled
 
+from linkc.cli.options import transform_from_text
 from linkc.errors import ExpressionError, UsageError
 from linkc.expr import evaluate, parse_expression
 from linkc.symbolic.closed_form import wrap_angles
-from linkc.symbolic.ik import rpy_matrix, transform_from_text
+from linkc.symbolic.ik import rpy_matrix
 
 PUMA = str(MODELS / "puma560.yaml")
 MILL = str(MODELS / "five_axis_mill.yaml")

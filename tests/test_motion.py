@@ -10,14 +10,13 @@ import pytest
 from conftest import MODELS, compiled
 
 import linkc
-from linkc.errors import SemanticError, SolveError, UsageError
+from linkc.cli.options import parse_drive, parse_keyframe
+from linkc.errors import ArgumentError, SemanticError, SolveError, UsageError
 from linkc.numeric.motion import (
     batch_newton,
     driver_frames,
     motion_from_document,
     motion_from_keyframes,
-    parse_drive,
-    parse_keyframe,
     solve_motion,
 )
 from linkc.numeric.pose import solve_pose
@@ -35,7 +34,7 @@ def test_resolution_counts_intervals_per_segment() -> None:
     assert drivers[:4, 0] == pytest.approx([0.0, math.pi / 2, math.pi, math.pi + math.pi / 8])
     assert motion_from_keyframes(lk, TURN).frame_count == 11  # default Resolution -> 10
     assert motion_from_keyframes(lk, TURN, frames=360).frame_count == 360
-    with pytest.raises(UsageError, match="2 entries but the motion has 1 segment"):
+    with pytest.raises(ArgumentError, match="2 entries but the motion has 1 segment"):
         motion_from_keyframes(lk, TURN, resolution=[2, 8])
 
 
@@ -117,7 +116,7 @@ def test_model_motion_naming_a_loop_variable_is_located(tmp_path: Path) -> None:
     line = text.splitlines().index(
         "    keyframes: [{theta1: 0deg}, {theta2: 1}]") + 1
     assert (info.value.location.line, info.value.location.column) == (line, 34)
-    with pytest.raises(UsageError, match="did you mean 'crank'"):
+    with pytest.raises(ArgumentError, match="did you mean 'crank'"):
         motion_from_document(lk, "crnk")
 
 
@@ -132,7 +131,7 @@ def test_command_line_keyframes_and_drives() -> None:
             parse_drive(bad, values)
     with pytest.raises(UsageError, match="VAR=EXPR"):
         parse_keyframe("q1", values)
-    with pytest.raises(UsageError, match="'theta2' is a loop variable"):
+    with pytest.raises(ArgumentError, match="'theta2' is a loop variable"):
         motion_from_keyframes(compiled("fourbar.yaml"), [{"theta1": 0.0}, {"theta2": 1.0}])
 
 

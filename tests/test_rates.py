@@ -10,7 +10,7 @@ import pytest
 import sympy
 
 from linkc.api import compile_file
-from linkc.errors import SemanticError, UsageError
+from linkc.errors import ArgumentError, SemanticError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
 from linkc.symbolic.derivatives import closed_form_rates
@@ -132,7 +132,7 @@ def test_rates_section_and_overrides(tmp_path: Path) -> None:
     assert R.driver_law(lk, {"theta1": -1.0}).rates == {"theta1": -1.0}
     kin = R.analyse(lk, [lk.reference], 1)
     assert kin.variables["theta3"][1, 0] == pytest.approx(2.5 / math.sqrt(5), abs=1e-12)
-    with pytest.raises(UsageError, match="not a driving variable"):
+    with pytest.raises(ArgumentError, match="not a driving variable"):
         R.driver_law(lk, {"theta2": 1.0})
 
 

@@ -438,12 +438,12 @@ class _Merger:
 # ------------------------------------------------------------- RenameLinkage, PlaceLinkage
 def rename_linkage(model: ResolvedModel, name: str) -> ResolvedModel:
     """RenameLinkage: ``model`` under the linkage name ``name`` (a link-name-like string)."""
-    from linkc.errors import UsageError
+    from linkc.errors import ArgumentError
     from linkc.schema.types import LINK_NAME_RE
 
     if not LINK_NAME_RE.fullmatch(name):
-        raise UsageError(f"--name: {name!r} is not a valid linkage name (letters, digits, "
-                         "_ . and -, starting with a letter or _)")
+        raise ArgumentError(f"`name`: {name!r} is not a valid linkage name (letters, digits, "
+                            "_ . and -, starting with a letter or _)")
     return replace(model, name=name)
 
 

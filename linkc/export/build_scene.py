@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from linkc.compiler.model import Linkage
-from linkc.errors import Location, SemanticError, UsageError
+from linkc.errors import ArgumentError, Location, SemanticError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -27,20 +27,20 @@ TRACE_COLOR = (1.0, 0.0, 1.0)
 
 
 def marker_links(linkage: Linkage, markers: str | Sequence[str] | None) -> list[str]:
-    """``"all"`` (every link but Ground), a comma list or a sequence of link names ->
-    link names; unknown names are usage errors with a did-you-mean hint."""
+    """``"all"`` (every link but Ground), one link name or a sequence of link names ->
+    link names; unknown names are ArgumentErrors with a did-you-mean hint."""
     if markers is None:
         return []
     if isinstance(markers, str):
-        if markers.strip() == "all":
+        if markers == "all":
             return [n for n in linkage.links if n != linkage.ground]
-        markers = [m.strip() for m in markers.split(",") if m.strip()]
+        markers = [markers]
     out = []
     for name in markers:
         if name not in linkage.link_index:
             close = difflib.get_close_matches(name, linkage.links, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise UsageError(f"--markers: {name!r} is not a link of {linkage.name}{hint}")
+            raise ArgumentError(f"`markers`: {name!r} is not a link of {linkage.name}{hint}")
         if name not in out:
             out.append(name)
     return out

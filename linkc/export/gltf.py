@@ -16,13 +16,15 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from linkc.errors import Location, UsageError
+from linkc.errors import ArgumentError, Location
 from linkc.export.atomic import write_bytes_atomic, write_text_atomic
 from linkc.export.scene import AXIS_COLORS, Scene, Shape
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pygltflib
     from numpy import ndarray
+
+    from linkc.export.registry import ExportRequest
 
 #: Rotation of the root node: Ground z-up to glTF y-up (-90 deg about x), xyzw.
 Z_UP_TO_Y_UP = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))
@@ -282,6 +284,16 @@ def write_gltf(scene: Scene, path: str | Path) -> None:
     elif suffix == ".gltf":
         write_text_atomic(target, gltf_bytes(scene, binary=False).decode("utf-8"))
     else:
-        raise UsageError(
+        raise ArgumentError(
             f"glTF output must end in .glb or .gltf, got {target.name!r}", Location(str(target))
         )
+
+
+def render(request: ExportRequest, path: Path) -> str | bytes:
+    """The registry's glTF renderer: binary for ``.glb``, JSON text for ``.gltf``."""
+    suffix = path.suffix.lower()
+    if suffix not in (".glb", ".gltf"):
+        raise ArgumentError(f"glTF output must end in .glb or .gltf, got {path.name!r}",
+                            Location(str(path)))
+    data = gltf_bytes(request.scene, binary=suffix == ".glb")
+    return data if suffix == ".glb" else data.decode("utf-8")

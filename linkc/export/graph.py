@@ -11,8 +11,14 @@ Output is deterministic: links and pairs in definition order.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from linkc.compiler.resolved import ResolvedModel
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from pathlib import Path
+
+    from linkc.export.registry import ExportRequest
 
 FORMATS = ("mermaid", "dot")
 
@@ -153,3 +159,13 @@ def to_dot(graph: LinkageGraph) -> str:
                      f"{_dot_string(graph.links[e.upper])} [label={_dot_string(e.label)}{style}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def render_dot(request: ExportRequest, path: Path) -> str:
+    """The registry's Graphviz DOT renderer of the request's resolved model."""
+    return graph_text(request.model, "dot")
+
+
+def render_mermaid(request: ExportRequest, path: Path) -> str:
+    """The registry's Mermaid renderer of the request's resolved model."""
+    return graph_text(request.model, "mermaid")

@@ -8,12 +8,17 @@ definition order, floats by ``repr`` with -0.0 written as 0.0.
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from linkc.compiler.model import Linkage
 from linkc.numeric.pose import Pose
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from pathlib import Path
+
+    from linkc.export.registry import ExportRequest
 
 
 def _f(v: float) -> float:
@@ -92,3 +97,16 @@ def pose_document(linkage: Linkage, pose: Pose) -> dict[str, Any]:
 def dumps(doc: Any) -> str:
     """Deterministic JSON text with a trailing newline."""
     return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def render(request: ExportRequest, path: Path) -> str:
+    """The registry's JSON renderer: ``{"frames": [pose, ...]}`` of a motion, else the pose
+    document; ``request.extra`` adds top-level entries."""
+    if request.motion is not None:
+        motion = request.motion
+        doc = {"frames": [pose_document(motion.linkage, motion.pose(f))
+                          for f in range(motion.frame_count)]}
+    else:
+        doc = pose_document(request.linkage, request.pose)
+    doc.update(request.extra)
+    return dumps(doc)

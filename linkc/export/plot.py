@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from linkc.errors import UsageError
+from linkc.errors import ArgumentError
 
 FORMATS = {".png": "png", ".svg": "svg"}
 #: same-unit curves whose largest absolute values differ by more than this share no axis
@@ -32,10 +32,10 @@ class Series:
 
 
 def plot_format(path: str | Path) -> str:
-    """``"png"`` or ``"svg"`` from the suffix of ``path``; a usage error otherwise."""
+    """``"png"`` or ``"svg"`` from the suffix of ``path``; an ArgumentError otherwise."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
-        raise UsageError(f"--plot {str(path)!r}: the file must end in .png or .svg")
+        raise ArgumentError(f"`path` {str(path)!r}: the file must end in .png or .svg")
     return FORMATS[suffix]
 
 
@@ -78,7 +78,7 @@ def plot_series(path: str | Path, x: np.ndarray, x_label: str, series: Sequence[
     """Draw ``series`` against ``x`` (N,) and write the figure to ``path`` atomically."""
     fmt = plot_format(path)
     if not series:
-        raise UsageError("--plot: no quantity to draw")
+        raise ArgumentError("`path`: no quantity to draw")
     import matplotlib
 
     matplotlib.use("Agg", force=True)

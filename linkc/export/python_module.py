@@ -8,9 +8,14 @@ straight-line :class:`~linkc.symbolic.program.Program` for one target (4, 4) or 
 from __future__ import annotations
 
 import re
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import sympy as sp
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from pathlib import Path
+
+    from linkc.export.registry import ExportRequest
 
 
 def _identifier(name: str, taken: set[str]) -> str:
@@ -119,3 +124,8 @@ def emit_python(solution: Any, *, name: str) -> str:
             lines.append(f"    out[:, {b}, {k}] = {value}")
     lines.append("")
     return "\n".join(lines)
+
+
+def render(request: ExportRequest, path: Path) -> str:
+    """The registry's renderer of the IK module, named after the linkage."""
+    return emit_python(request.ik, name=request.linkage.name)

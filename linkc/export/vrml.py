@@ -23,6 +23,8 @@ from linkc.export.scene import AXIS_COLORS, Scene, Shape, has_geometry
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from numpy import ndarray
 
+    from linkc.export.registry import ExportRequest
+
 #: Largest rotation between consecutive orientation keys (radians); below pi.
 MAX_ORIENTATION_STEP = math.pi / 2
 #: Default vertical field of view of viewpoints (radians).
@@ -365,3 +367,8 @@ def write_vrml(
 ) -> None:
     """Write ``scene`` as a VRML97 file at ``path`` (atomically)."""
     write_text_atomic(path, vrml_text(scene, viewpoint=viewpoint))
+
+
+def render(request: ExportRequest, path: Path) -> str:
+    """The registry's VRML97 renderer: the request's scene with its viewpoints."""
+    return vrml_text(request.scene, viewpoint=list(request.viewpoints) or None)

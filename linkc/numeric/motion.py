@@ -36,7 +36,7 @@ import numpy as np
 
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
-from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, SolveError, UsageError
+from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
 TOL = 1e-12
@@ -92,8 +92,10 @@ def resolutions(
     resolution: int | Sequence[int] | None, segments: int, where: Location = Location(),
     usage: bool = False,
 ) -> tuple[int, ...]:
-    """Intervals per segment: an int for every segment, or a list with one per segment."""
-    err = UsageError if usage else SemanticError
+    """Intervals per segment: an int for every segment, or a list with one per segment
+    (``usage``: a caller's value, an :class:`ArgumentError`; else a model's, located)."""
+    err = ArgumentError if usage else SemanticError
+    what = "`resolution`" if usage else "resolution"
     if resolution is None:
         return (DEFAULT_RESOLUTION,) * segments
     if isinstance(resolution, int):
@@ -101,11 +103,11 @@ def resolutions(
     else:
         values = list(resolution)
         if len(values) != segments:
-            raise err(f"resolution has {len(values)} entries but the motion has {segments} "
+            raise err(f"{what} has {len(values)} entries but the motion has {segments} "
                       f"segment{'s' if segments != 1 else ''}", where)
     for v in values:
         if v < 1:
-            raise err(f"resolution must be at least 1, got {v}", where)
+            raise err(f"{what} must be at least 1, got {v}", where)
     return tuple(int(v) for v in values)
 
 
@@ -115,7 +117,7 @@ def distribute_frames(linkage: Linkage, keyframes: Sequence[Mapping[str, float]]
     driver distance (at least one each; largest remainders)."""
     segments = len(keyframes) - 1
     if frames - 1 < segments:
-        raise UsageError(f"--frames {frames} is too small for {segments} segments "
+        raise ArgumentError(f"`frames` {frames} is too small for {segments} segments "
                          f"(needs at least {segments + 1})")
     full = full_keyframes(linkage, keyframes)
     scale = linkage.col_scale[linkage.driving_index] if linkage.mobility else np.ones(0)
@@ -134,13 +136,13 @@ def distribute_frames(linkage: Linkage, keyframes: Sequence[Mapping[str, float]]
 
 def check_keyframe_names(linkage: Linkage, keyframe: Mapping[str, float],
                          where: Location | None) -> None:
-    """Every name must be a driving variable: a UsageError (command line) or a located
-    SemanticError (``where``, a model's motion)."""
+    """Every name must be a driving variable: an ArgumentError (a caller's keyframe) or a
+    located SemanticError (``where``, a model's motion)."""
     from linkc.numeric.pose import check_values
 
     try:
         check_values(linkage, keyframe)
-    except UsageError as exc:
+    except ArgumentError as exc:
         if where is None:
             raise
         raise SemanticError(exc.message, where) from None
@@ -205,14 +207,14 @@ def motion_from_document(
 ) -> MotionSpec:
     """The model's motion ``name`` (expressions evaluated with the linkage's values).
     ``resolution``/``frames``/``cycle_time`` override the file's. Unknown names are usage
-    errors with a did-you-mean hint."""
+    errors (:class:`ArgumentError`) with a did-you-mean hint."""
     doc = getattr(linkage.resolved, "document", None)
     motions = doc.motions if doc is not None else {}
     if name not in motions:
         close = difflib.get_close_matches(name, list(motions), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         known = ", ".join(motions) or "none"
-        raise UsageError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
+        raise ArgumentError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
     m = motions[name]
     values = linkage.expression_values()
     where = _locate(linkage, ("motions", name))
@@ -241,7 +243,7 @@ def motion_from_document(
     for i, tr in enumerate(m.trace):
         tw = _locate(linkage, ("motions", name, "trace", i))
         if tr.link not in linkage.link_index:
-            raise SemanticError(_unknown_link(linkage, tr.link), tw)
+            raise SemanticError(unknown_link(linkage, tr.link), tw)
         point = tuple(_evaluate(v, values, tw) for v in tr.point)
         traces.append(TracePoint(tr.link, point, tw))  # type: ignore[arg-type]
     if cycle_time is None:
@@ -265,26 +267,27 @@ def motion_from_keyframes(
     traces: Sequence[TracePoint] = (),
     name: str = "motion",
 ) -> MotionSpec:
-    """A motion from keyframes given on the command line or by a caller (usage errors)."""
+    """A motion from keyframes given by a caller (bad values are ArgumentErrors)."""
     if len(keyframes) < 2:
-        raise UsageError("a motion needs at least 2 keyframes")
+        raise ArgumentError("a motion needs at least 2 keyframes")
     for kf in keyframes:
         check_keyframe_names(linkage, kf, None)
     segments = len(keyframes) - 1
     if frames is not None:
         if frames < 2:
-            raise UsageError(f"--frames must be at least 2, got {frames}")
+            raise ArgumentError(f"`frames` must be at least 2, got {frames}")
         res = distribute_frames(linkage, keyframes, frames)
     else:
         res = resolutions(resolution, segments, usage=True)
     ct = DEFAULT_CYCLE_TIME if cycle_time is None else float(cycle_time)
     if not ct > 0:
-        raise UsageError(f"--cycle-time must be positive, got {ct:g}")
+        raise ArgumentError(f"`cycle_time` must be positive, got {ct:g}")
     return MotionSpec(name, tuple(dict(k) for k in keyframes), res, tuple(traces), ct,
                       Location(linkage.path))
 
 
-def _unknown_link(linkage: Linkage, link: str) -> str:
+def unknown_link(linkage: Linkage, link: str) -> str:
+    """The message about a name that is not a link of ``linkage`` (did-you-mean hint)."""
     close = difflib.get_close_matches(link, linkage.links, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return f"{link!r} is not a link of {linkage.name}{hint}"
@@ -715,76 +718,3 @@ def _failure(linkage: Linkage, solver: _Solver, stuck: _Stuck, n_frames: int) ->
     if which is None:
         return SolveError(f"the implicit equations {text}", Location(linkage.path))
     return SolveError(f"the loop closed by pair {which.pair!r} {text}", which.location)
-
-
-def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
-                   ) -> dict[str, float]:
-    """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
-    belong to the expression. Usage errors for bad syntax."""
-    from linkc.expr import evaluate, parse_expression
-
-    parts, depth, cur = [], 0, []
-    for ch in text:
-        if ch == "(":
-            depth += 1
-        elif ch == ")":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    parts.append("".join(cur))
-    out: dict[str, float] = {}
-    for part in parts:
-        name, sep, expr = part.partition("=")
-        name = name.strip()
-        if not sep or not name.isidentifier() or not expr.strip():
-            raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
-        where = Location(f"<{what} {name}>", 1, len(name) + 2)
-        try:
-            out[name] = float(evaluate(parse_expression(expr, where), values, where))
-        except LinkcError as exc:
-            raise UsageError(diagnostics=exc.diagnostics) from None
-    return out
-
-
-def parse_drive(text: str, values: Mapping[str, float]) -> tuple[str, float, float]:
-    """``"theta1=0..360deg"`` -> ("theta1", 0.0, 6.2832). Usage errors for bad syntax."""
-    from linkc.expr import evaluate, parse_expression
-
-    name, sep, rng = text.partition("=")
-    name = name.strip()
-    lo, dots, hi = rng.partition("..")
-    if not sep or not name.isidentifier() or not dots or not lo.strip() or not hi.strip():
-        raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
-                         f"got {text!r}")
-    out = []
-    for part, offset in ((lo, len(name) + 2), (hi, len(name) + len(lo) + 4)):
-        where = Location(f"<--drive {name}>", 1, offset)
-        try:
-            out.append(float(evaluate(parse_expression(part, where), values, where)))
-        except LinkcError as exc:
-            raise UsageError(diagnostics=exc.diagnostics) from None
-    return name, out[0], out[1]
-
-
-def parse_trace(text: str, linkage: Linkage, values: Mapping[str, float]) -> TracePoint:
-    """``"link2:0,5,0"`` -> TracePoint("link2", (0, 5, 0)). Usage errors for bad syntax."""
-    from linkc.expr import evaluate, parse_expression
-
-    link, sep, rest = text.partition(":")
-    link = link.strip()
-    comps = [c.strip() for c in rest.split(",")]
-    if not sep or not link or len(comps) != 3 or not all(comps):
-        raise UsageError(f"--trace expects LINK:x,y,z, got {text!r}")
-    if link not in linkage.link_index:
-        raise UsageError(_unknown_link(linkage, link))
-    point = []
-    for c in comps:
-        where = Location(f"<--trace {link}>", 1, 1)
-        try:
-            point.append(float(evaluate(parse_expression(c, where), values, where)))
-        except LinkcError as exc:
-            raise UsageError(diagnostics=exc.diagnostics) from None
-    return TracePoint(link, (point[0], point[1], point[2]), Location(f"<--trace {link}>"))

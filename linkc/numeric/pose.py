@@ -17,7 +17,7 @@ import numpy as np
 from linkc.compiler.constraints import generated_rows, spurious
 from linkc.compiler.model import Linkage, State
 from linkc.compiler.newton import continuation, newton
-from linkc.errors import Diagnostic, Location, SolveError, UsageError
+from linkc.errors import ArgumentError, Diagnostic, Location, SolveError
 
 TOL = 1e-12
 
@@ -69,7 +69,7 @@ def check_values(linkage: Linkage, values: Mapping[str, float]) -> None:
             hint = f"; did you mean {close[0]!r}?" if close else ""
             why = (f"{name!r} is not a driving variable (driving variables: "
                    f"{', '.join(linkage.driving_variables) or 'none'}){hint}")
-        raise UsageError(why)
+        raise ArgumentError(why)
 
 
 def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.ndarray:
@@ -78,7 +78,7 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
         if name not in linkage.parameter_names:
             close = difflib.get_close_matches(name, linkage.parameter_names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise UsageError(f"{name!r} is not a simple parameter of {linkage.name}{hint}")
+            raise ArgumentError(f"{name!r} is not a simple parameter of {linkage.name}{hint}")
         p[linkage.parameter_names.index(name)] = float(value)
     return p
 

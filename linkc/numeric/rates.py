@@ -26,7 +26,7 @@ import numpy as np
 
 from linkc.compiler.joints import JOINT_MOTIONS, Motion, joint_values_from_transform
 from linkc.compiler.model import Linkage, State
-from linkc.errors import Location, SolveError, UsageError
+from linkc.errors import ArgumentError, Location, SolveError
 from linkc.expr import as_expr
 
 #: a closed-form derivative provider: ``provider(linkage, order)`` returns an object whose
@@ -281,7 +281,7 @@ def link_derivatives(linkage: Linkage, xd: np.ndarray, p: np.ndarray, link: str,
     """Linear derivatives of ``point`` (in ``link``'s LLRF) and angular velocity and its
     derivatives of ``link``, from the coordinates' derivative stack ``xd`` (order+1, N, n)
     (see :func:`coordinate_derivatives`)."""
-    li = _link(linkage, link)
+    li = link_number(linkage, link)
     order = xd.shape[0] - 1
     c = np.stack([xd[k] / math.factorial(k) for k in range(order + 1)])
     t = forward_jet(linkage, c[:, :, : linkage.n_tree], p)
@@ -296,22 +296,28 @@ def link_derivatives(linkage: Linkage, xd: np.ndarray, p: np.ndarray, link: str,
     angular = np.stack([w[k] * math.factorial(k) for k in range(order)])
     name = linkage.ground
     if frame is not None and frame != linkage.ground:
-        rf = t[0, :, _link(linkage, frame), :3, :3]  # (N, 3, 3)
+        rf = t[0, :, link_number(linkage, frame), :3, :3]  # (N, 3, 3)
         linear = np.einsum("nji,knj->kni", rf, linear)
         angular = np.einsum("nji,knj->kni", rf, angular)
         name = frame
     return LinkDerivatives(link, pt, name, linear, angular)
 
 
-def _link(linkage: Linkage, name: str) -> int:
+def link_number(linkage: Linkage, name: str) -> int:
+    """Index of link ``name`` in ``linkage.links`` (an unknown name is an ArgumentError)."""
     import difflib
 
     if name not in linkage.link_index:
         close = difflib.get_close_matches(name, linkage.links, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise UsageError(f"{name!r} is not a link of {linkage.name} (links: "
-                         f"{', '.join(linkage.links)}){hint}")
+        raise ArgumentError(f"{name!r} is not a link of {linkage.name} (links: "
+                            f"{', '.join(linkage.links)}){hint}")
     return linkage.link_index[name]
+
+
+def pairs_of_link(linkage: Linkage, link: str) -> list[str]:
+    """Names of the pairs that join ``link`` to another link, in definition order."""
+    return [p.name for p in linkage.resolved.pairs if link in (p.lower, p.upper)]
 
 
 def marker_point(linkage: Linkage, link: str, pair_name: str, state: State | None = None
@@ -322,9 +328,8 @@ def marker_point(linkage: Linkage, link: str, pair_name: str, state: State | Non
     pairs = {p.name: p for p in linkage.resolved.pairs}
     pr = pairs.get(pair_name)
     if pr is None or link not in (pr.lower, pr.upper):
-        on = [p.name for p in linkage.resolved.pairs if link in (p.lower, p.upper)]
-        raise UsageError(f"--point {pair_name!r} is neither x,y,z nor a pair of link {link!r} "
-                         f"(its pairs: {', '.join(on) or 'none'})")
+        raise ArgumentError(f"`pair_name` {pair_name!r} is not a pair of link {link!r} "
+                            f"(its pairs: {', '.join(pairs_of_link(linkage, link)) or 'none'})")
     marker = pr.lower_marker if pr.lower == link else pr.upper_marker
     values = linkage.expression_values(state)
     return np.array([evaluate(marker[i, 3], values) for i in range(3)])
@@ -365,11 +370,12 @@ def driver_law(linkage: Linkage, overrides: Mapping[str, float] | None = None,
     overrides = dict(overrides or {})
     for name in overrides:
         if name in timed:
-            raise UsageError(f"--rate {name}: {name!r} is driven by a function of t; its rate "
-                             "is that function's derivative")
+            raise ArgumentError(f"`overrides` {name}: {name!r} is driven by a function of t; "
+                                "its rate is that function's derivative")
         if name not in linkage.driving_variables:
-            raise UsageError(f"--rate {name}: {name!r} is not a driving variable (driving "
-                             f"variables: {', '.join(linkage.driving_variables) or 'none'})")
+            raise ArgumentError(f"`overrides` {name}: {name!r} is not a driving variable "
+                                "(driving variables: "
+                                f"{', '.join(linkage.driving_variables) or 'none'})")
     rates: dict[str, float] = {}
     for name in linkage.driving_variables:
         if name in timed:
@@ -402,7 +408,7 @@ def driver_derivatives(linkage: Linkage, law: DriverLaw, x: np.ndarray, order: i
             xd[1, :, linkage.index[name]] = rate
     if law.time_functions:
         if time is None:
-            raise UsageError("this model is driven by the time t: give --time or --set t=...")
+            raise ArgumentError("`time` is needed: this model is driven by the time t")
         ts = symbol("t")
         for name, f in law.time_functions.items():
             expr = f
@@ -493,9 +499,9 @@ def analyse(linkage: Linkage, states: Sequence[State], order: int, *,
             method: DerivativeProvider | None = None) -> Kinematics:
     """Derivatives up to ``order`` at solved ``states`` (one parameter vector)."""
     if not 1 <= order <= MAX_ORDER:
-        raise UsageError(f"--order must be between 1 and {MAX_ORDER}, got {order}")
+        raise ArgumentError(f"`order` must be between 1 and {MAX_ORDER}, got {order}")
     if not states:
-        raise UsageError("no frames to analyse")
+        raise ArgumentError("no frames to analyse")
     law = law or driver_law(linkage, state=states[0])
     x = np.stack([s.x for s in states])
     p = states[0].p

@@ -26,7 +26,7 @@ import numpy as np
 import sympy as sp
 
 from linkc.compiler.transforms import rigid_inverse as _inv
-from linkc.errors import Location, SolveError, UsageError
+from linkc.errors import ArgumentError, Location, SolveError
 from linkc.expr import as_expr
 
 from .ik import IKSolution, clean_numbers, starting_equations
@@ -359,9 +359,9 @@ class ClosedFormLinkage:
         if branch is None:
             branch = self.reference_branch if self.reference_branch is not None else 0
         if not 0 <= branch < len(self.branches):
-            raise UsageError(f"--branch {branch} is out of range: {self.linkage.name} has "
-                             f"{len(self.branches)} closed-form branches (0..."
-                             f"{len(self.branches) - 1})")
+            raise ArgumentError(f"`branch` {branch} is out of range: {self.linkage.name} has "
+                                f"{len(self.branches)} closed-form branches (0..."
+                                f"{len(self.branches) - 1})")
         return self.branches[branch]
 
     def pose(self, values: Mapping[str, float] | None = None, *, branch: int | None = None,

@@ -352,18 +352,18 @@ def model_chain(
     """Per-step transforms from link ``base`` to link ``end`` along the spanning tree (up to
     the common ancestor by inverse steps, then down), product ``T_base_end``; the markers
     (4x4, in the base/end link frames) are folded into the first and last transform."""
-    from linkc.errors import UsageError
+    from linkc.errors import ArgumentError
 
-    for what, name in (("--base", base), ("--end", end)):
+    for what, name in (("`base`", base), ("`end`", end)):
         if name not in linkage.link_index:
             import difflib
 
             close = difflib.get_close_matches(name, linkage.links, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise UsageError(f"{what} {name!r} is not a link of {linkage.name} (links: "
-                             f"{', '.join(linkage.links)}){hint}")
+            raise ArgumentError(f"{what} {name!r} is not a link of {linkage.name} (links: "
+                                f"{', '.join(linkage.links)}){hint}")
     if base == end:
-        raise UsageError("--base and --end name the same link")
+        raise ArgumentError("`base` and `end` name the same link")
     sym = linkage.symbolic
     g = linkage.graph
     a, b = g.path(linkage.link_index[base]), g.path(linkage.link_index[end])
@@ -474,7 +474,7 @@ def solve_model_ik(
     ``samples`` random reachable targets. Unknowns default to the chain's joint variables;
     every other name (parameters, derived parameters, other variables) takes its value at
     the linkage's reference state."""
-    from linkc.errors import UsageError
+    from linkc.errors import ArgumentError
     from linkc.expr import symbol
 
     chain = model_chain(linkage, base, end, base_marker, end_marker)
@@ -486,10 +486,11 @@ def solve_model_ik(
         names = list(unknowns)
         for n in names:
             if n not in free:
-                raise UsageError(f"--unknowns: {n!r} does not occur in the chain from {base!r} "
-                                 f"to {end!r} (its joint variables: {', '.join(chain_vars)})")
+                raise ArgumentError(f"`unknowns`: {n!r} does not occur in the chain from "
+                                    f"{base!r} to {end!r} (its joint variables: "
+                                    f"{', '.join(chain_vars)})")
     if not names:
-        raise UsageError(f"the chain from {base!r} to {end!r} has no joint variables")
+        raise ArgumentError(f"the chain from {base!r} to {end!r} has no joint variables")
     values = linkage.expression_values()
     parameters = {k: v for k, v in values.items() if k in free and k not in names}
     syms = [symbol(n) for n in names]
@@ -514,21 +515,6 @@ def solve_model_ik(
     return ModelIK(linkage, base, end, solution, locations)
 
 
-def _split_top_level(text: str) -> list[tuple[str, int]]:
-    """Comma-separated items outside parentheses, with their start columns (0-based)."""
-    items, depth, start = [], 0, 0
-    for i, ch in enumerate(text):
-        if ch == "(":
-            depth += 1
-        elif ch == ")":
-            depth -= 1
-        elif ch == "," and depth == 0:
-            items.append((text[start:i], start))
-            start = i + 1
-    items.append((text[start:], start))
-    return items
-
-
 def rpy_matrix(x: float, y: float, z: float, rx: float, ry: float, rz: float) -> np.ndarray:
     """``Rz(rz) Ry(ry) Rx(rx)`` with origin (x, y, z): fixed-axis roll-pitch-yaw (radians)."""
     cx, sx, cy, sy, cz, sz = (math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry),
@@ -539,35 +525,6 @@ def rpy_matrix(x: float, y: float, z: float, rx: float, ry: float, rz: float) ->
                  [-sy, cy * sx, cy * cx]]
     m[:3, 3] = [x, y, z]
     return m
-
-
-def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np.ndarray:
-    """A 4x4 from ``"x,y,z"``, ``"x,y,z,rx,ry,rz"`` (angles radians unless ``deg``; rotation
-    ``Rz(rz) Ry(ry) Rx(rx)``) or 16 numbers row-major. Items are linkc expressions of the
-    model's names (``"0,0,d4+100,0,90deg,0"``). Raises :class:`UsageError` / located
-    :class:`ExpressionError` (file ``<what>``)."""
-    from linkc.errors import Location, UsageError
-    from linkc.expr import evaluate, parse_expression
-
-    items = _split_top_level(text)
-    if len(items) not in (3, 6, 16):
-        raise UsageError(f"{what} expects x,y,z[,rx,ry,rz] or 16 numbers (a 4x4 matrix, row "
-                         f"by row), got {len(items)} items")
-    numbers = []
-    for item, col in items:
-        where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
-        numbers.append(evaluate(parse_expression(item, where), values, where))
-    if len(numbers) == 16:
-        m = np.array(numbers, dtype=float).reshape(4, 4)
-        if not np.allclose(m[3], [0, 0, 0, 1]):
-            raise UsageError(f"{what}: the last row of a homogeneous matrix is 0, 0, 0, 1")
-        r = m[:3, :3]
-        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
-            raise UsageError(f"{what}: the rotation part is not a proper rotation matrix")
-        return m
-    if len(numbers) == 3:
-        numbers += [0.0, 0.0, 0.0]
-    return rpy_matrix(*numbers)
 
 
 def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:

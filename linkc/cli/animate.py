@@ -1,0 +1,184 @@
+"""``linkc animate``: solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from linkc.cli.app import app
+from linkc.cli.linkage import closed_form, compile_model
+from linkc.cli.options import (
+    BranchOpt,
+    GltfOpt,
+    MarkerSizeOpt,
+    MarkersOpt,
+    ModelArg,
+    ParamOpt,
+    TraceOpt,
+    ViewpointOpt,
+    VrmlOpt,
+    parse_drive,
+    parse_keyframe,
+    parse_markers,
+    parse_trace,
+    parse_viewpoint,
+)
+from linkc.cli.run import check_gltf_path, run, warn, write_exports
+from linkc.errors import UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
+    from linkc.numeric.motion import Motion, MotionSpec
+
+#: the option of each library parameter an error may name
+OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
+           "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
+           "markers": "--markers", "branch": "--branch"}
+
+
+def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
+                keyframe: list[str] | None, frames: int | None, resolution: int | None,
+                cycle_time: float | None) -> MotionSpec:
+    """The motion chosen on the command line (exactly one of --motion, --drive,
+    --keyframe); usage errors otherwise."""
+    from linkc.numeric import frames as fr
+    from linkc.numeric.motion import motion_names
+
+    chosen = [n for n, v in (("--motion", motion), ("--drive", drive),
+                             ("--keyframe", keyframe)) if v]
+    if not chosen:
+        names = motion_names(linkage)
+        known = f" (the model's motions: {', '.join(names)})" if names else ""
+        raise UsageError(f"choose a motion: --motion NAME, --drive VAR=A..B or --keyframe "
+                         f"\"VAR=EXPR,...\" (repeated){known}")
+    if len(chosen) > 1:
+        raise UsageError(f"{' and '.join(chosen)} cannot be combined; choose one")
+    fr.check_timing(frames=frames, resolution=resolution, cycle_time=cycle_time)
+    values = linkage.expression_values() if not motion else {}
+    return fr.motion_spec(linkage, motion=motion,
+                          drives=[parse_drive(d, values) for d in drive or []],
+                          keyframes=[parse_keyframe(k, values) for k in keyframe or []],
+                          frames=frames, resolution=resolution, cycle_time=cycle_time)
+
+
+def _solve_with_progress(linkage: Linkage, spec: MotionSpec, allow_partial: bool) -> Motion:
+    from linkc.numeric.motion import PROGRESS_FRAMES, solve_motion
+
+    if not (sys.stderr.isatty() and spec.frame_count >= PROGRESS_FRAMES):
+        return solve_motion(linkage, spec, allow_partial=allow_partial)
+    from rich.console import Console
+    from rich.progress import Progress
+
+    with Progress(console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(f"solving {spec.frame_count} frames", total=spec.frame_count)
+        return solve_motion(linkage, spec, allow_partial=allow_partial,
+                            progress=lambda done, total: bar.update(task, completed=done))
+
+
+def print_motion_summary(linkage: Linkage, motion: Motion, seconds: float) -> None:
+    """Frames, driver ranges, max residual and solve time as a rich table."""
+    import math
+
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{linkage.name}: motion {motion.spec.name!r} "
+                  f"({motion.frame_count} frames, {seconds * 1000:.1f} ms)")
+    for col in ("driving variable", "first", "last", "min", "max"):
+        table.add_column(col, justify="left" if col == "driving variable" else "right")
+    for k, name in enumerate(linkage.driving_variables):
+        col = motion.drivers[:, k]
+        if float(col.max() - col.min()) == 0.0 and motion.frame_count > 1:
+            continue
+        angle = linkage.coordinate_kinds[linkage.index[name]] == "R"
+        show = (lambda v: f"{math.degrees(v):.6g}deg") if angle else (
+            lambda v: f"{v:.6g} {linkage.length_unit}")
+        table.add_row(name, *(show(float(v)) for v in (col[0], col[-1], col.min(),
+                                                        col.max())))
+    console = Console()
+    console.print(table)
+    console.print(f"max residual {float(motion.residuals.max()):.2e}; cycle time "
+                  f"{motion.cycle_time:g} s")
+
+
+@app.command("animate")
+def animate_command(
+    model: ModelArg,
+    motion: Annotated[
+        str | None, typer.Option("--motion", help="A motion of the model's motions:.")
+    ] = None,
+    drive: Annotated[
+        list[str] | None,
+        typer.Option("--drive", help="Drive VAR from A to B: VAR=A..B (repeatable: several "
+                     "variables together)."),
+    ] = None,
+    keyframe: Annotated[
+        list[str] | None,
+        typer.Option("--keyframe", help="A keyframe \"VAR=EXPR,...\" (repeat, at least 2; "
+                     "omitted variables keep their previous values)."),
+    ] = None,
+    frames: Annotated[
+        int | None, typer.Option("--frames", help="Total number of frames.")
+    ] = None,
+    resolution: Annotated[
+        int | None, typer.Option("--resolution", help="Intervals per keyframe segment.")
+    ] = None,
+    cycle_time: Annotated[
+        float | None, typer.Option("--cycle-time", help="Animation duration in seconds "
+                                   "(default: the motion's, else 10).")
+    ] = None,
+    vrml: VrmlOpt = None,
+    gltf: GltfOpt = None,
+    json_path: Annotated[
+        str | None, typer.Option("--json", help="Write every frame's pose as JSON "
+                                 "({\"frames\": [...]}; '-' for standard output).")
+    ] = None,
+    trace: TraceOpt = None,
+    markers: MarkersOpt = None,
+    marker_size: MarkerSizeOpt = 0.0,
+    allow_partial: Annotated[
+        bool, typer.Option("--allow-partial", help="When the motion locks, write the frames "
+                           "before it (with a warning) instead of failing.")
+    ] = False,
+    param: ParamOpt = None,
+    viewpoint: ViewpointOpt = None,
+    branch: BranchOpt = None,
+) -> None:
+    """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
+
+    def action() -> int:
+        import time
+
+        from linkc.export.registry import ExportRequest
+
+        linkage = compile_model(model, param)
+        spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe,
+                           frames=frames, resolution=resolution, cycle_time=cycle_time)
+        known = linkage.expression_values()
+        traces = [parse_trace(t, linkage, known) for t in trace or []]
+        views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
+        if gltf:
+            check_gltf_path(gltf, located=False)
+        cf = closed_form(linkage, branch) if branch is not None else None
+        started = time.perf_counter()
+        if cf is not None:  # closed form, all frames at once (issue 5)
+            from linkc.symbolic.closed_form import closed_form_motion
+
+            solved = closed_form_motion(cf, spec, branch=branch, allow_partial=allow_partial)
+        else:
+            solved = _solve_with_progress(linkage, spec, allow_partial)
+        seconds = time.perf_counter() - started
+        warn(solved.warnings)
+        request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
+                                marker_size=marker_size, traces=traces, viewpoints=views)
+        write_exports(request, [("vrml", vrml), ("gltf", gltf), ("json", json_path)])
+        for path in (vrml, gltf, json_path):
+            if path and path != "-":
+                print(f"wrote {path} ({solved.frame_count} frames)", file=sys.stderr)
+        if not (vrml or gltf or json_path):
+            print_motion_summary(linkage, solved, seconds)
+        return 0
+
+    run(action, OPTIONS)

@@ -1,0 +1,157 @@
+"""``linkc ik``: closed-form inverse kinematics of a chain (template solver), verified on
+random reachable targets; joint values at one target; the generated Python module."""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from linkc.cli.app import app
+from linkc.cli.linkage import compile_model
+from linkc.cli.options import ModelArg, ParamOpt, parse_names, transform_from_text
+from linkc.cli.run import run
+from linkc.errors import UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.symbolic.ik import ModelIK
+    from linkc.symbolic.ik_report import TargetValues
+
+#: the option of each library parameter an error may name
+OPTIONS = {"base": "--base", "end": "--end", "unknowns": "--unknowns"}
+
+
+def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
+    """Rich tables: steps (template, unknowns, conditions), branches, target values."""
+    import math
+
+    import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    from linkc.symbolic.closed_form import condition_text
+
+    sol = model_ik.solution
+    console = Console()
+    steps = Table(title=f"{model_ik.linkage.name}: inverse kinematics of {model_ik.end} "
+                  f"relative to {model_ik.base} ({sol.elapsed:.2f} s)")
+    for col in ("step", "template", "unknowns", "branches", "conditions"):
+        steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
+    for k, st in enumerate(sol.steps, 1):
+        conds = "\n".join(condition_text(c) for c in st.expanded_conditions())
+        steps.add_row(str(k), st.template, ", ".join(u.name for u in st.unknowns),
+                      str(len(st.branches)), conds)
+    console.print(steps)
+    ver = sol.verification
+    if ver is not None:
+        table = Table(title=f"branches (verified on {ver.samples} random reachable targets, "
+                      f"tolerance {ver.tolerance:g}; generating values found for "
+                      f"{ver.generating_found})")
+        for col in ("branch", "choices", "real", "max error", "verified"):
+            table.add_column(col, justify="left" if col == "choices" else "right")
+        for b, br in enumerate(sol.branches):
+            table.add_row(str(b), " ".join(map(str, br.choices)), str(ver.real[b]),
+                          f"{ver.max_error[b]:.1e}",
+                          "yes" if model_ik.verified[b] else "[red]FAILED[/red]")
+        console.print(table)
+    if target is not None:
+        q, errors = target.q, target.errors
+        table = Table(title="joint values for the target (angles in degrees)")
+        for col in ("branch", *(u.name for u in sol.unknowns), "FK error"):
+            table.add_column(col, justify="right")
+        for b in range(q.shape[0]):
+            if np.isnan(q[b]).any():
+                table.add_row(str(b), *(["-"] * q.shape[1]), "not real")
+                continue
+            vals = [f"{math.degrees(v):.4f}" if a else f"{v:.6g}"
+                    for v, a in zip(q[b], sol.angle_unknowns, strict=True)]
+            table.add_row(str(b), *vals, f"{errors[b]:.1e}")
+        console.print(table)
+
+
+@app.command("ik")
+def ik_command(
+    model: ModelArg,
+    end: Annotated[str, typer.Option("--end", help="The end link (e.g. the tool).")],
+    base: Annotated[str, typer.Option("--base", help="The base link the target is given in.")],
+    end_marker: Annotated[str | None, typer.Option(
+        "--end-marker", help="A frame on the end link: x,y,z[,rx,ry,rz] or 16 numbers.")] = None,
+    base_marker: Annotated[str | None, typer.Option(
+        "--base-marker", help="A frame on the base link: x,y,z[,rx,ry,rz] or 16 numbers."
+    )] = None,
+    unknowns: Annotated[str | None, typer.Option(
+        "--unknowns", help="Unknowns a,b,... (default: the chain's joint variables).")] = None,
+    exclude: Annotated[str | None, typer.Option(
+        "--exclude", help="Symbols a,b,... used only when nothing else matches.")] = None,
+    templates: Annotated[str | None, typer.Option(
+        "--templates", help="A YAML file of user templates.")] = None,
+    no_base_templates: Annotated[bool, typer.Option(
+        "--no-base-templates", help="Do not use the base templates T1-T9, T12.")] = False,
+    timeout: Annotated[float, typer.Option("--timeout", help="Time budget (s).")] = 60.0,
+    samples: Annotated[int, typer.Option(
+        "--samples", help="Random reachable targets each branch is verified on.")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the verification.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the solution as JSON.")] = False,
+    target: Annotated[str | None, typer.Option(
+        "--target", help="Evaluate every branch for one target: x,y,z,rx,ry,rz (rotation "
+        "Rz(rz) Ry(ry) Rx(rx), angles accept deg) or 16 numbers (4x4 row-major).")] = None,
+    emit: Annotated[str | None, typer.Option(
+        "--emit", help="Write generated code: 'python' (a numpy-only module; needs -o).")] = None,
+    output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
+    param: ParamOpt = None,
+) -> None:
+    """Solve the inverse kinematics of a chain in closed form (template solver)."""
+
+    def action() -> int:
+        from linkc.export.json_out import dumps
+        from linkc.export.registry import ExportRequest, exporter_for
+        from linkc.symbolic import ik_report
+        from linkc.symbolic.ik import ik_document, solve_model_ik
+
+        if emit is not None and emit != "python":
+            raise UsageError(f"--emit supports 'python', not {emit!r}")
+        if emit is not None and not output:
+            raise UsageError("--emit python needs -o FILE.py")
+        if output and emit is None:
+            raise UsageError("-o is the output of --emit python")
+        linkage = compile_model(model, param)
+        values = linkage.expression_values()
+        markers = {what: transform_from_text(text, values, what) for what, text in (
+            ("--base-marker", base_marker), ("--end-marker", end_marker)) if text is not None}
+        user = None
+        if templates:
+            from linkc.source import load_source
+            from linkc.symbolic.templates import load_templates
+
+            user = load_templates(load_source(templates))
+        result = solve_model_ik(
+            linkage, base, end, base_marker=markers.get("--base-marker"),
+            end_marker=markers.get("--end-marker"),
+            unknowns=parse_names(unknowns) if unknowns else None, templates=user,
+            use_base_templates=not no_base_templates, excluded=parse_names(exclude),
+            timeout=timeout, samples=samples, seed=seed)
+        doc = ik_document(result)
+        unsolved = ik_report.unsolved_error(result)
+        if unsolved is not None:
+            if as_json:
+                sys.stdout.write(dumps(doc))
+            raise unsolved
+        for message in ik_report.verification_warnings(result):
+            print(f"warning: {message}", file=sys.stderr)
+        at_target = None
+        if target is not None:
+            at_target = ik_report.target_values(
+                result, transform_from_text(target, values, "--target"))
+            doc["target"] = at_target.document(result)
+        if emit == "python":
+            exporter_for(output, "python").write(ExportRequest(linkage, ik=result.solution),
+                                                 output)
+            print(f"wrote {output}", file=sys.stderr)
+        if as_json:
+            sys.stdout.write(dumps(doc))
+        elif emit is None or target is not None:
+            print_ik(result, at_target)
+        return 0
+
+    run(action, OPTIONS)

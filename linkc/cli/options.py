@@ -1,0 +1,274 @@
+"""Shared options of the commands (typer ``Annotated`` aliases) and every argument grammar:
+the text of an option becomes the typed value the library takes. Bad text is a
+:class:`UsageError` (exit 2); expressions inside it are located in ``<--option ...>``.
+
+Heavy modules (sympy through ``linkc.expr``, numpy) are imported inside the parsers so that
+``linkc --help`` stays instant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from linkc.errors import LinkcError, Location, UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import numpy as np
+
+    from linkc.compiler.model import Linkage
+    from linkc.export.vrml import Viewpoint
+    from linkc.numeric.frames import Drive
+    from linkc.numeric.motion import TracePoint
+    from linkc.numeric.quantities import Quantity
+
+ModelArg = Annotated[str, typer.Argument(help="The model file.")]
+ParamOpt = Annotated[
+    list[str] | None,
+    typer.Option("--param", help="Override a simple parameter: NAME=EXPR (repeatable)."),
+]
+PlacementOpt = Annotated[
+    str | None,
+    typer.Option("--placement", help="Place the linkage (PlaceLinkage): the Ground -> Workbench "
+                 "transform, as YAML, e.g. '{rotate: {axis: z, angle: 30deg}, translate: "
+                 "[0, 0, 10]}'."),
+]
+RelativeOpt = Annotated[
+    bool,
+    typer.Option("--relative-placement", help="Apply --placement on top of the model's "
+                 "placement instead of replacing it."),
+]
+VrmlOpt = Annotated[str | None, typer.Option("--vrml", help="Write a VRML97 world (.wrl).")]
+GltfOpt = Annotated[
+    str | None, typer.Option("--gltf", help="Write glTF 2.0: binary .glb or JSON .gltf.")
+]
+MarkersOpt = Annotated[
+    str | None,
+    typer.Option("--markers", help="Draw LLRF axis triads: 'all' or LINK,LINK,..."),
+]
+MarkerSizeOpt = Annotated[
+    float, typer.Option("--marker-size", help="Axis length of marker triads (model units; "
+                        "0: automatic).")
+]
+TraceOpt = Annotated[
+    list[str] | None,
+    typer.Option("--trace", help="Trace a point of a link: LINK:x,y,z (repeatable)."),
+]
+ViewpointOpt = Annotated[
+    list[str] | None,
+    typer.Option("--viewpoint", help="A VRML viewpoint: x,y,z[:tx,ty,tz[:ux,uy,uz]] "
+                 "(position, target, up; repeatable; the first is bound at start)."),
+]
+BranchOpt = Annotated[
+    int | None,
+    typer.Option("--branch", help="Use closed-form branch K of the loops (see compile "
+                 "--closed-form): no Newton iteration; falls back to the numeric solve, "
+                 "with a note, when there is no closed form."),
+]
+
+
+def evaluate_text(text: str, values: Mapping[str, float], where: Location) -> float:
+    """A linkc expression of an option, evaluated with ``values``; its errors (located at
+    ``where``) become usage errors."""
+    from linkc.expr import evaluate, parse_expression
+
+    try:
+        return float(evaluate(parse_expression(text, where), values, where))
+    except LinkcError as error:  # a bad option value is a usage error (exit 2)
+        raise UsageError(diagnostics=error.diagnostics) from None
+
+
+def split_top_level(text: str) -> list[tuple[str, int]]:
+    """Comma-separated items outside parentheses, with their start columns (0-based)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            items.append((text[start:i], start))
+            start = i + 1
+    items.append((text[start:], start))
+    return items
+
+
+def parse_names(text: str | None) -> list[str]:
+    """``"a, b,,c"`` -> ["a", "b", "c"]."""
+    return [n.strip() for n in (text or "").split(",") if n.strip()]
+
+
+def parse_markers(text: str | None) -> str | list[str] | None:
+    """``--markers``: ``"all"`` (every link but Ground) or ``LINK,LINK,...``."""
+    if text is None:
+        return None
+    return "all" if text.strip() == "all" else parse_names(text)
+
+
+def parse_assignments(
+    items: list[str] | None, what: str, values: Mapping[str, float] | None = None
+) -> dict[str, float]:
+    """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...}; expressions may use ``values``
+    and the names assigned before them."""
+    out: dict[str, float] = {}
+    for item in items or []:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not text.strip():
+            raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
+        where = Location(f"<{what} {name}>", 1, len(name) + 2)
+        out[name] = evaluate_text(text, {**(values or {}), **out}, where)
+    return out
+
+
+def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
+                   ) -> dict[str, float]:
+    """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
+    belong to the expression."""
+    out: dict[str, float] = {}
+    for part, _ in split_top_level(text):
+        name, sep, expr = part.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier() or not expr.strip():
+            raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
+        out[name] = evaluate_text(expr, values, Location(f"<{what} {name}>", 1, len(name) + 2))
+    return out
+
+
+def _range(text: str, offset: int, file: str, values: Mapping[str, float]
+           ) -> tuple[float, float] | None:
+    """``"A..B"`` -> (A, B) (None when it is not A..B); ``offset``: column of A - 1."""
+    lo, dots, hi = text.partition("..")
+    if not dots or not lo.strip() or not hi.strip():
+        return None
+    return (evaluate_text(lo, values, Location(file, 1, offset + 1)),
+            evaluate_text(hi, values, Location(file, 1, offset + len(lo) + 3)))
+
+
+def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
+    """``"theta1=0..360deg"`` -> Drive("theta1", 0.0, 6.2832)."""
+    from linkc.numeric.frames import Drive
+
+    name, sep, rng = text.partition("=")
+    name = name.strip()
+    lo, dots, hi = rng.partition("..")
+    if not sep or not name.isidentifier() or not dots or not lo.strip() or not hi.strip():
+        raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
+                         f"got {text!r}")
+    start, end = _range(rng, len(name) + 1, f"<--drive {name}>", values)  # type: ignore[misc]
+    return Drive(name, start, end)
+
+
+def parse_time_range(text: str, values: Mapping[str, float]) -> tuple[float, float]:
+    """``--time "0..1"`` -> (0.0, 1.0) seconds."""
+    got = _range(text, 0, "<--time>", values)
+    if got is None:
+        raise UsageError(f"--time expects A..B (seconds, for example 0..1), got {text!r}")
+    return got
+
+
+def parse_trace(text: str, linkage: Linkage, values: Mapping[str, float]) -> TracePoint:
+    """``"link2:0,5,0"`` -> TracePoint("link2", (0, 5, 0))."""
+    from linkc.numeric.motion import TracePoint, unknown_link
+
+    link, sep, rest = text.partition(":")
+    link = link.strip()
+    comps = [c.strip() for c in rest.split(",")]
+    if not sep or not link or len(comps) != 3 or not all(comps):
+        raise UsageError(f"--trace expects LINK:x,y,z, got {text!r}")
+    if link not in linkage.link_index:
+        raise UsageError(unknown_link(linkage, link))
+    where = Location(f"<--trace {link}>", 1, 1)
+    x, y, z = (evaluate_text(c, values, where) for c in comps)
+    return TracePoint(link, (x, y, z), Location(f"<--trace {link}>"))
+
+
+def parse_viewpoint(text: str, values: Mapping[str, float], k: int = 0) -> Viewpoint:
+    """``x,y,z[:tx,ty,tz[:ux,uy,uz]]`` (position, target, up) -> the ``k``-th user
+    viewpoint (described ``"User {k+1}"``)."""
+    from linkc.export.vrml import Viewpoint
+
+    groups = text.split(":")
+    vectors = []
+    for group in groups:
+        comps = [c.strip() for c in group.split(",")]
+        if len(groups) > 3 or len(comps) != 3 or not all(comps):
+            raise UsageError(f"--viewpoint expects x,y,z[:tx,ty,tz[:ux,uy,uz]], got {text!r}")
+        where = Location("<--viewpoint>", 1, 1)
+        vectors.append(tuple(evaluate_text(c, values, where) for c in comps))
+    kwargs: dict[str, Any] = {"description": f"User {k + 1}"}
+    if len(vectors) > 1:
+        kwargs["target"] = vectors[1]
+    if len(vectors) > 2:
+        kwargs["up"] = vectors[2]
+    return Viewpoint(vectors[0], **kwargs)
+
+
+def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np.ndarray:
+    """A 4x4 from ``"x,y,z"``, ``"x,y,z,rx,ry,rz"`` (angles radians unless ``deg``; rotation
+    ``Rz(rz) Ry(ry) Rx(rx)``) or 16 numbers row-major. Items are linkc expressions of the
+    model's names (``"0,0,d4+100,0,90deg,0"``), located in ``<what>``."""
+    import numpy as np
+
+    from linkc.expr import evaluate, parse_expression
+    from linkc.symbolic.ik import rpy_matrix
+
+    items = split_top_level(text)
+    if len(items) not in (3, 6, 16):
+        raise UsageError(f"{what} expects x,y,z[,rx,ry,rz] or 16 numbers (a 4x4 matrix, row "
+                         f"by row), got {len(items)} items")
+    numbers = []
+    for item, col in items:
+        where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
+        numbers.append(evaluate(parse_expression(item, where), values, where))
+    if len(numbers) == 16:
+        m = np.array(numbers, dtype=float).reshape(4, 4)
+        if not np.allclose(m[3], [0, 0, 0, 1]):
+            raise UsageError(f"{what}: the last row of a homogeneous matrix is 0, 0, 0, 1")
+        r = m[:3, :3]
+        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+            raise UsageError(f"{what}: the rotation part is not a proper rotation matrix")
+        return m
+    if len(numbers) == 3:
+        numbers += [0.0, 0.0, 0.0]
+    return rpy_matrix(*numbers)
+
+
+def parse_point(text: str | None, linkage: Linkage, link: str, values: Mapping[str, float]
+                ) -> np.ndarray:
+    """``--point``: ``x,y,z`` in the LLRF of ``link``, or the name of a pair whose joint
+    marker origin on ``link`` is the point; the origin when not given. (3,)"""
+    import numpy as np
+
+    from linkc.numeric import rates
+
+    if text is None:
+        return np.zeros(3)
+    parts = text.split(",")
+    name = parts[0].strip()
+    if len(parts) == 1 and name and not name[0].isdigit() and name not in values:
+        if name not in rates.pairs_of_link(linkage, link):
+            on = rates.pairs_of_link(linkage, link)
+            raise UsageError(f"--point {name!r} is neither x,y,z nor a pair of link {link!r} "
+                             f"(its pairs: {', '.join(on) or 'none'})")
+        return rates.marker_point(linkage, link, name)
+    if len(parts) != 3:
+        raise UsageError(f"--point expects x,y,z or a pair name, got {text!r}")
+    return np.array(list(parse_assignments([f"{a}={t}" for a, t in zip("xyz", parts,
+                                            strict=True)], "--point", values).values()))
+
+
+def parse_quantity(text: str) -> Quantity:
+    """``--quantity``: ``NAME[:x|y|z|magnitude]`` (a vector quantity, magnitude by default)
+    or ``VAR'`` / ``VAR''`` ... (a time derivative of a joint variable)."""
+    from linkc.numeric.quantities import Quantity
+
+    base, _, comp = text.partition(":")
+    base = base.strip()
+    name = base.rstrip("'")
+    primes = len(base) - len(name)
+    if primes:
+        return Quantity(name, derivative=primes, text=text)
+    return Quantity(base, comp.strip() or "magnitude", text=text)
