@@ -186,7 +186,22 @@ class _Merger:
         def ren(e: sympy.Expr) -> sympy.Expr:
             return as_expr(e).xreplace(sub)
 
-        # parameters and overrides
+        self.merge_parameters(att, model, names, ren, base)
+        entry = self.loc(base)
+        self.merge_pairs(att, model, names, sub, ren, prefix, base_link, entry, base)
+        self.merge_drives(model, names, ren)
+        self.instances.append(Instance(prefix, model, names, base_link, entry))
+        for inner in model.instances:
+            self.instances.append(Instance(
+                f"{prefix}.{inner.prefix}", inner.model,
+                {a: names.get(b, b) for a, b in inner.names.items()},
+                names.get(inner.base_link, inner.base_link), inner.location))
+
+    def merge_parameters(self, att: Any, model: ResolvedModel, names: dict[str, str],
+                         ren: Callable[[sympy.Expr], sympy.Expr],
+                         base: tuple[str | int, ...]) -> None:
+        """The instance's simple, derived and implicit parameters, overrides applied: an
+        override that is an expression of host names makes the parameter derived."""
         overrides: dict[str, sympy.Expr] = {}
         for name, value in att.parameters.items():
             path = (*base, "parameters", name)
@@ -225,7 +240,11 @@ class _Merger:
                                                block.location))
         self.implicit_vars |= {names[v] for b in model.implicit for v in b.variables}
 
-        # placement: the attachment's Base pair, glued to the base link
+    def merge_pairs(self, att: Any, model: ResolvedModel, names: dict[str, str],
+                    sub: dict[sympy.Symbol, sympy.Symbol],
+                    ren: Callable[[sympy.Expr], sympy.Expr], prefix: str, base_link: str,
+                    entry: Location, base: tuple[str | int, ...]) -> None:
+        """The instance's Base pair (its placement, glued to the base link) and pairs."""
         own = sympy.Matrix(model.placement).xreplace(sub)
         if att.placement is not None:
             placed = transforms.transform_matrix(
@@ -235,7 +254,6 @@ class _Merger:
             marker = sympy.Matrix(placed) if att.absolute else sympy.Matrix(placed) * own
         else:
             marker = sympy.eye(4) if att.absolute else own
-        entry = self.loc(base)
         self.add_pair(ResolvedPair(
             name=f"{prefix}.{BASE_PAIR}", type="fixed", variables=(), lower=base_link,
             upper=names[model.workbench], lower_marker=sympy.ImmutableMatrix(marker),
@@ -248,7 +266,9 @@ class _Merger:
                                                    for n in (p.lower, p.upper)}:
                 self.links.append(link)
 
-        # drive, freeze, rates and the locations of the instance's names
+    def merge_drives(self, model: ResolvedModel, names: dict[str, str],
+                     ren: Callable[[sympy.Expr], sympy.Expr]) -> None:
+        """The instance's drive, freeze and rates, and the locations of its names."""
         for var, value in model.drive.items():
             self.drive.setdefault(names[var], ren(value))
         for var in model.freeze:
@@ -263,12 +283,6 @@ class _Merger:
             if section in ("parameters", "derived", "variables", "drive", "rates") and \
                     rest in names:
                 self.locations.setdefault(f"{section}.{names[rest]}", where)
-        self.instances.append(Instance(prefix, model, names, base_link, entry))
-        for inner in model.instances:
-            self.instances.append(Instance(
-                f"{prefix}.{inner.prefix}", inner.model,
-                {a: names.get(b, b) for a, b in inner.names.items()},
-                names.get(inner.base_link, inner.base_link), inner.location))
 
     def load(self, file: str, path: tuple[str | int, ...]) -> ResolvedModel:
         if os.path.isabs(file) or file.startswith(("/", "\\")) or (

@@ -184,7 +184,7 @@ def build_gltf(scene: Scene) -> pygltflib.GLTF2:
 
     from linkc.export.vrml import scene_bounds
     from linkc.geometry import default_shapes
-    from linkc.geometry.rotations import continuous_signs, quaternions_from_matrices
+    from linkc.geometry.rotations import quaternions_from_matrices
 
     scene.check()
     metres = scene.metres_per_unit
@@ -222,29 +222,7 @@ def build_gltf(scene: Scene) -> pygltflib.GLTF2:
         nodes.append(g.Node(name=f"trace {trace.name}", mesh=len(meshes) - 1))
     nodes[0].children = list(range(1, len(nodes)))
 
-    animations = []
-    moving = scene.moving_links()
-    if scene.frame_count > 1 and moving:
-        keep = _strictly_increasing(scene.times)
-        times = np.asarray(scene.times, dtype=float)[keep]
-        time_acc = b.accessor(times, "SCALAR", minmax=True)
-        samplers: list[g.AnimationSampler] = []
-        channels: list[g.AnimationChannel] = []
-        for i in moving:
-            translations = poses[keep, i, :3, 3] * metres
-            quats = continuous_signs(quaternions_from_matrices(poses[keep, i, :3, :3]))
-            for path, values in (("translation", translations), ("rotation", quats)):
-                out = b.accessor(values, "VEC3" if path == "translation" else "VEC4")
-                samplers.append(
-                    g.AnimationSampler(input=time_acc, output=out, interpolation="LINEAR")
-                )
-                channels.append(
-                    g.AnimationChannel(
-                        sampler=len(samplers) - 1,
-                        target=g.AnimationChannelTarget(node=link_nodes[i], path=path),
-                    )
-                )
-        animations.append(g.Animation(name="motion", samplers=samplers, channels=channels))
+    animations = _animations(b, scene, poses, link_nodes, metres)
 
     asset = g.GLTF2(
         asset=g.Asset(version="2.0", generator="linkc"),
@@ -260,6 +238,36 @@ def build_gltf(scene: Scene) -> pygltflib.GLTF2:
     )
     asset.set_binary_blob(bytes(b.blob))
     return asset
+
+
+def _animations(b: _Builder, scene: Scene, poses, link_nodes: list[int], metres: float
+                ) -> list[pygltflib.Animation]:
+    """One linear animation of the moving links' translations and rotations (none for a
+    single frame)."""
+    import numpy as np
+    import pygltflib as g
+
+    from linkc.geometry.rotations import continuous_signs, quaternions_from_matrices
+
+    moving = scene.moving_links()
+    if scene.frame_count <= 1 or not moving:
+        return []
+    keep = _strictly_increasing(scene.times)
+    times = np.asarray(scene.times, dtype=float)[keep]
+    time_acc = b.accessor(times, "SCALAR", minmax=True)
+    samplers: list[g.AnimationSampler] = []
+    channels: list[g.AnimationChannel] = []
+    for i in moving:
+        translations = poses[keep, i, :3, 3] * metres
+        quats = continuous_signs(quaternions_from_matrices(poses[keep, i, :3, :3]))
+        for path, values in (("translation", translations), ("rotation", quats)):
+            out = b.accessor(values, "VEC3" if path == "translation" else "VEC4")
+            samplers.append(g.AnimationSampler(input=time_acc, output=out,
+                                               interpolation="LINEAR"))
+            channels.append(g.AnimationChannel(
+                sampler=len(samplers) - 1,
+                target=g.AnimationChannelTarget(node=link_nodes[i], path=path)))
+    return [g.Animation(name="motion", samplers=samplers, channels=channels)]
 
 
 def gltf_bytes(scene: Scene, binary: bool = True) -> bytes:

@@ -269,17 +269,48 @@ def orientation_keys(
     return np.asarray(keys), continuous_signs(np.asarray(values))
 
 
+def _interpolators(scene: Scene, poses, ids: list[str], moving: list[int]) -> list[str]:
+    """The clock, a position and an orientation interpolator per moving link, and the
+    routes between them."""
+    import numpy as np
+
+    from linkc.geometry.rotations import axis_angles, continuous_signs, quaternions_from_matrices
+
+    fractions = np.clip(np.asarray(scene.times, float) / scene.cycle_time, 0.0, 1.0)
+    out = [f"DEF Clock TimeSensor {{ cycleInterval {fmt(scene.cycle_time)} "
+           f"loop {'TRUE' if scene.loop else 'FALSE'} }}"]
+    routes = []
+    for i in moving:
+        name = ids[i]
+        translations = poses[:, i, :3, 3]
+        out.append(
+            f"DEF {name}_Position PositionInterpolator {{\n"
+            f"  key [ {_numbers(fractions)} ]\n"
+            f"  keyValue [\n    {_rows(translations, 4, '    ')}\n  ]\n}}"
+        )
+        quats = continuous_signs(quaternions_from_matrices(poses[:, i, :3, :3]))
+        keys, values = orientation_keys(fractions, quats)
+        out.append(
+            f"DEF {name}_Orientation OrientationInterpolator {{\n"
+            f"  key [ {_numbers(keys)} ]\n"
+            f"  keyValue [\n    {_rows(axis_angles(values), 4, '    ')}\n  ]\n}}"
+        )
+        routes += [
+            f"ROUTE Clock.fraction_changed TO {name}_Position.set_fraction",
+            f"ROUTE Clock.fraction_changed TO {name}_Orientation.set_fraction",
+            f"ROUTE {name}_Position.value_changed TO {name}.set_translation",
+            f"ROUTE {name}_Orientation.value_changed TO {name}.set_rotation",
+        ]
+    return out + routes
+
+
 def vrml_text(scene: Scene, *, viewpoint: Viewpoint | Sequence[Viewpoint] | None = None) -> str:
     """The VRML97 text of ``scene``; ``viewpoint`` (one or several) comes before the
     default viewpoints and is the one bound at start."""
     import numpy as np
 
     from linkc.geometry import default_shapes
-    from linkc.geometry.rotations import (
-        axis_angles,
-        continuous_signs,
-        quaternions_from_matrices,
-    )
+    from linkc.geometry.rotations import axis_angles, quaternions_from_matrices
 
     scene.check()
     w = _Writer(scene)
@@ -328,34 +359,7 @@ def vrml_text(scene: Scene, *, viewpoint: Viewpoint | Sequence[Viewpoint] | None
                    f"{w._lines(np.asarray(trace.points, float), trace.color, 1.0, '  ')}\n] }}")
 
     if frames > 1 and moving:
-        fractions = np.clip(np.asarray(scene.times, float) / scene.cycle_time, 0.0, 1.0)
-        out.append(
-            f"DEF Clock TimeSensor {{ cycleInterval {fmt(scene.cycle_time)} "
-            f"loop {'TRUE' if scene.loop else 'FALSE'} }}"
-        )
-        routes = []
-        for i in sorted(moving):
-            name = ids[i]
-            translations = poses[:, i, :3, 3]
-            out.append(
-                f"DEF {name}_Position PositionInterpolator {{\n"
-                f"  key [ {_numbers(fractions)} ]\n"
-                f"  keyValue [\n    {_rows(translations, 4, '    ')}\n  ]\n}}"
-            )
-            quats = continuous_signs(quaternions_from_matrices(poses[:, i, :3, :3]))
-            keys, values = orientation_keys(fractions, quats)
-            out.append(
-                f"DEF {name}_Orientation OrientationInterpolator {{\n"
-                f"  key [ {_numbers(keys)} ]\n"
-                f"  keyValue [\n    {_rows(axis_angles(values), 4, '    ')}\n  ]\n}}"
-            )
-            routes += [
-                f"ROUTE Clock.fraction_changed TO {name}_Position.set_fraction",
-                f"ROUTE Clock.fraction_changed TO {name}_Orientation.set_fraction",
-                f"ROUTE {name}_Position.value_changed TO {name}.set_translation",
-                f"ROUTE {name}_Orientation.value_changed TO {name}.set_rotation",
-            ]
-        out.extend(routes)
+        out.extend(_interpolators(scene, poses, ids, sorted(moving)))
     return "\n".join(out) + "\n"
 
 
