@@ -28,6 +28,11 @@ if TYPE_CHECKING:
     from linkc.compiler.resolved import GeometryItem, ResolvedModel, ResolvedMotion
 
 
+#: largest value an equation dropped as redundant may take at a solved pose (relative to
+#: the model's length scale); above it the pose is a false root of the selected equations
+DROPPED_TOL = 1e-7
+
+
 @dataclass(frozen=True)
 class PairInfo:
     """A kinematic pair of the compiled linkage (index 0 is the Base pair)."""
@@ -268,6 +273,26 @@ class Linkage:
             if fi.shape[1]:
                 res = np.maximum(res, np.max(np.abs(fi), axis=1))
         return res
+
+    def false_roots(self, x: np.ndarray, p: np.ndarray,
+                    es: list[np.ndarray] | None = None) -> np.ndarray:
+        """(N,) True where coordinates ``x`` (N, n) solve the selected closure equations but
+        are no assembly: a flipped joint axis (a spurious root of the well-conditioned
+        forms) or an equation dropped as redundant that does not hold there (positions
+        relative to the model's length scale)."""
+        from linkc.compiler.constraints import spurious
+
+        if es is None:
+            es = self.forward(x, p)[1]
+        bad = np.zeros(x.shape[0], dtype=bool)
+        tol = DROPPED_TOL * max(1.0, self.length_scale)
+        for lp, e in zip(self.loops, es, strict=True):
+            bad |= spurious(lp.joint_type, e)
+            if lp.dropped:
+                eqs = [lp.equations_generated[i] for i in lp.dropped]
+                vals = e[:, [q.i for q in eqs], [q.j for q in eqs]]
+                bad |= np.max(np.abs(vals), axis=1) > tol
+        return bad
 
     # ----------------------------------------------------------------- symbolic views
     @cached_property

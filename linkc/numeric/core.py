@@ -265,6 +265,7 @@ def continuation(
     jump: float = 0.5,
     min_step: float = 1e-7,
     max_h: float = 0.25,
+    valid: Callable[[np.ndarray, float], bool] | None = None,
 ) -> tuple[np.ndarray, float, float]:
     """Follow a homotopy from s = 0 to s = 1.
 
@@ -272,7 +273,8 @@ def continuation(
     (a full-length x whose unknown entries are ignored). ``x0`` (n,) solves the system at
     s = 0. Steps are predicted by the secant of the last two points (the tangent on the
     first step), corrected by Newton, and halved when Newton fails or the corrected point
-    jumps away from the prediction (a branch change). Returns ``(x, s_reached, residual)``:
+    jumps away from the prediction (a branch change), or when ``valid(x, s)`` refuses the
+    corrected point (a false root of the system). Returns ``(x, s_reached, residual)``:
     ``s_reached < 1`` means the path could not be continued (no closure, or a dead point).
     """
     u = np.asarray(unknown, dtype=int)
@@ -296,7 +298,7 @@ def continuation(
         res = newton(fn, guess[None], u, tol=tol, max_iter=10, scale=scale,
                      dampings=(0.0, 1e-2), line_search=4)
         dist = np.max(np.abs((res.x[0, u] - guess[u]) / col[u])) if u.size else 0.0
-        if res.converged[0] and dist < jump:
+        if res.converged[0] and dist < jump and (valid is None or valid(res.x[0], s_new)):
             x_prev, s_prev = x, s
             x, s, residual = res.x[0], s_new, float(res.residual[0])
             h = min(h * 2.0, max_h)

@@ -438,7 +438,8 @@ class _Solver:
             dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
             size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
                        dscale * (s_new - s))
-            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9):
+            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9) and \
+                    not self.lk.false_roots(xn, self.p)[0]:
                 x, s, jac_last = xn[0], s_new, jac
                 new_tangent = -tangent_gains(jac, u, self.di)[0] @ delta
                 curve = (new_tangent - tangent) / hs if hs > 0 else curve
@@ -513,6 +514,8 @@ class _Solver:
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
             ok = (res < TOL) & (moved < jump)
+            if ok.any():
+                ok[ok] = ~self.lk.false_roots(x[ok], self.p)
             self.accept(idx[ok], x[ok], jac[ok])
             rough = np.zeros(0, dtype=int)
             progress = bool(ok.any())

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from linkc.compiler.constraints import generated_rows, spurious
-from linkc.compiler.model import Linkage, State
+from linkc.compiler.model import DROPPED_TOL, Linkage, State
 from linkc.errors import ArgumentError, Diagnostic, Location, SolveError
 from linkc.numeric.core import continuation, newton
 
@@ -121,9 +121,13 @@ def solve_pose(
             fn = fixed_fn if fixed_fn is not None else linkage.system(p0 + s * (p1 - p0))
             return fn, x0 + s * (x_target - x0)
 
+        def valid(x: np.ndarray, s: float) -> bool:
+            return not linkage.false_roots(x[None], p0 + s * (p1 - p0))[0]
+
         moving = not (np.allclose(x_target, x0) and np.allclose(p1, p0))
         if moving:
-            x, reached, last = continuation(make, x0, u, tol=TOL, scale=linkage.col_scale)
+            x, reached, last = continuation(make, x0, u, tol=TOL, scale=linkage.col_scale,
+                                            valid=valid)
         else:
             x, reached, last = x0.copy(), 1.0, np.inf
     if reached >= 1.0 and last * max(1.0, linkage.length_scale) > 1e-13:
@@ -161,12 +165,27 @@ def finish_pose(linkage: Linkage, state: State, *, strict: bool = False) -> Pose
                 f"the loop closed by pair {lp.pair!r} closed on a flipped joint axis at "
                 f"{describe_values(linkage, state.x)}; this is not a valid assembly",
                 lp.location)
+        dropped = _dropped_residual(linkage, lp, e)
+        if dropped > DROPPED_TOL * max(1.0, linkage.length_scale):
+            raise SolveError(
+                f"the loop closed by pair {lp.pair!r} closed where an equation dropped as "
+                f"redundant does not hold (residual {dropped:.3g}) at "
+                f"{describe_values(linkage, state.x)}: another root of the selected "
+                "equations, not a valid assembly", lp.location)
     variables = linkage.variable_values_batch(state.x[None], state.p, es)[0]
     warnings = tuple(limit_violations(linkage, variables))
     if strict and warnings:
         raise SolveError(diagnostics=[Diagnostic(w.message, w.location) for w in warnings])
     residual = float(linkage.residual_batch(state.x[None], state.p, es)[0])
     return Pose(state, variables, t[0], residual, warnings)
+
+
+def _dropped_residual(linkage: Linkage, lp, e: np.ndarray) -> float:
+    """Largest |E[i, j]| of the loop's equations dropped as redundant (one pose)."""
+    if not lp.dropped:
+        return 0.0
+    eqs = [lp.equations_generated[i] for i in lp.dropped]
+    return float(max(abs(e[0, q.i, q.j]) for q in eqs))
 
 
 def limit_violations(linkage: Linkage, variables: Mapping[str, float]) -> list[Diagnostic]:
