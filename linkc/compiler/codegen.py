@@ -212,9 +212,10 @@ def generate_pose_system(
     loops: Sequence[LoopKernel],
     rows: Sequence[Sequence[ClosureRow]],
     structure: Sequence[np.ndarray],
-) -> tuple[Callable, Callable]:
-    """``(scalar_fn, batch_fn)`` of ``(x, c, s) -> [residual rows..., Jacobian entries
-    row-major (rows x n_tree)]``."""
+) -> tuple[Callable, Callable, np.ndarray]:
+    """``(scalar_fn, batch_fn, pattern)``: the functions map ``(x, c, s)`` to ``[residual
+    rows..., the Jacobian's structurally non-zero entries]``, ``pattern`` (nnz, 2) holds
+    (row, tree coordinate) of those entries, row-major."""
     em = _Emitter()
     frames, slots, moves = _forward(em, steps, structure)
     residuals: list[Value] = []
@@ -257,8 +258,11 @@ def generate_pose_system(
                     terms[k] += [(u_a[row.i], 1.0)]
             residuals.append(em.lin([(e, row.scale)], -row.target * row.scale))
             jac_rows.append([em.lin([(em.lin(t), row.scale)]) if t else 0.0 for t in terms])
-    outputs = residuals + [e for r in jac_rows for e in r]
-    return _function(em, outputs, _MATH), _function(em, outputs, _NUMPY)
+    entries = [(r, k, e) for r, row in enumerate(jac_rows) for k, e in enumerate(row)
+               if not (isinstance(e, float) and e == 0.0)]
+    outputs = residuals + [e for _, _, e in entries]
+    pattern = np.array([(r, k) for r, k, _ in entries], dtype=np.int64).reshape(-1, 2)
+    return _function(em, outputs, _MATH), _function(em, outputs, _NUMPY), pattern
 
 
 def generate_forward(
@@ -305,28 +309,38 @@ class Generated:
         if n == 1:
             return np.array(self._scalar(x[0, :k].tolist(), c, s), dtype=float)[None]
         out = self._batch([x[:, i] for i in range(k)], c, s)
-        arr = np.empty((n, len(out)))
+        arr = np.empty((len(out), n))  # row by row: contiguous copies
         for i, v in enumerate(out):
-            arr[:, i] = v
-        return arr
+            arr[i] = v
+        return arr.T
 
 
 class PoseSystem:
-    """The generated pose system and forward kinematics of one linkage."""
+    """The generated pose system and forward kinematics of one linkage; ``pattern`` (nnz, 2)
+    gives (row, tree coordinate) of the Jacobian's structurally non-zero entries."""
 
     def __init__(self, n_tree: int, m: int, n_links: int, n_loops: int, system: Generated,
-                 forward: Generated) -> None:
+                 forward: Generated, pattern: np.ndarray) -> None:
         self.n_tree, self.m, self.n_links, self.n_loops = n_tree, m, n_links, n_loops
         self.system, self.forward_fn = system, forward
+        self.pattern = pattern
+        self._flat = pattern[:, 0] * n_tree + pattern[:, 1]
+
+    def evaluate_sparse(self, x: np.ndarray, consts) -> tuple[np.ndarray, np.ndarray]:
+        """``(F (N, m), J values (N, nnz))`` at the pattern's entries."""
+        out = self.system(x, consts)
+        return out[:, : self.m], out[:, self.m :]
 
     def evaluate(self, x: np.ndarray, mats: list[np.ndarray] | None = None,
                  scalars: np.ndarray | None = None, *, consts=None):
         """``(F (N, m), J (N, m, n_tree))``."""
         if consts is None:
             consts = Generated.bind(mats, scalars)
-        out = self.system(x, consts)
-        n, m = x.shape[0], self.m
-        return out[:, :m], out[:, m:].reshape(n, m, self.n_tree)
+        f, vals = self.evaluate_sparse(x, consts)
+        n = x.shape[0]
+        jac = np.zeros((n, self.m * self.n_tree))
+        jac[:, self._flat] = vals
+        return f, jac.reshape(n, self.m, self.n_tree)
 
     def forward(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray):
         """``(T_ground_link (N, L, 4, 4), [E (N, 4, 4) per loop])``."""

@@ -44,7 +44,8 @@ def _pose_system(linkage: Linkage, st: KinematicStructure):
 
     k = linkage.kernel
     m = sum(len(r) for r in linkage.rows)
-    sf, bf = generate_pose_system(k.n_tree, k.steps, k.loops, linkage.rows, st.structure)
+    sf, bf, pattern = generate_pose_system(k.n_tree, k.steps, k.loops, linkage.rows,
+                                           st.structure)
     ff, fb = generate_forward(k.steps, k.n_links, k.loops, st.structure)
     return PoseSystem(k.n_tree, m, k.n_links, len(k.loops), Generated(k.n_tree, sf, bf),
-                      Generated(k.n_tree, ff, fb))
+                      Generated(k.n_tree, ff, fb), pattern)

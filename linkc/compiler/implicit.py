@@ -54,6 +54,9 @@ class ImplicitSystem:
         xs = [symbol(c) for c in coordinates]
         ps = [symbol(c) for c in parameters]
         jac = sympy.Matrix(list(equations)).jacobian(xs)
+        #: (row, coordinate) of the Jacobian's structurally non-zero entries
+        self.pattern = np.array([(i, j) for i in range(jac.rows) for j in range(jac.cols)
+                                 if jac[i, j] != 0], dtype=np.int64).reshape(-1, 2)
         self._f = sympy.lambdify([*xs, *ps], list(equations), modules="numpy", cse=True)
         self._j = sympy.lambdify([*xs, *ps], jac.tolist(), modules="numpy", cse=True)
         self._derivatives: dict[int, Callable[..., Any]] = {}

@@ -206,6 +206,36 @@ class Linkage:
         return closure_system(self.kernel, [list(r) for r in self.rows], p, self.implicit,
                               len(self.coordinates), fast=self.pose_system)
 
+    @cached_property
+    def sparse_pattern(self) -> np.ndarray:
+        """(nnz, 2) (row, coordinate) of the pose system's structurally non-zero Jacobian
+        entries: the generated closure rows, then the implicit equations."""
+        loops = self.pose_system.pattern
+        parts = [loops]
+        if self.implicit is not None:
+            offset = np.array([self.pose_system.m, 0])
+            parts.append(self.implicit.pattern + offset)
+        return immutable.readonly(np.concatenate(parts), np.int64)
+
+    def sparse_system(self, p: np.ndarray):
+        """The pose system at ``p`` as ``fn(x) -> (F (N, m), J values (N, nnz))`` at
+        :attr:`sparse_pattern` (needs the generated kernel)."""
+        fast = self.pose_system
+        mats, scalars = self.kernel.constants(p)
+        consts = fast.system.bind(mats, scalars)
+        implicit = self.implicit
+
+        def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            f, vals = fast.evaluate_sparse(x, consts)
+            if implicit is not None:
+                fi, ji = implicit.fn(x, p)
+                ip = implicit.pattern
+                f = np.concatenate([f, fi], axis=1)
+                vals = np.concatenate([vals, ji[:, ip[:, 0], ip[:, 1]]], axis=1)
+            return f, vals
+
+        return fn
+
     def forward(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """``T_ground_link`` (N, L, 4, 4) and each loop's relative marker pose E (N, 4, 4)
         for coordinates ``x`` (N, n) at parameters ``p``."""

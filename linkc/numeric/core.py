@@ -110,6 +110,23 @@ def tangent_step(fn: System, x: np.ndarray, guess: np.ndarray, u: np.ndarray) ->
     return out if np.all(np.isfinite(out)) else np.zeros(u.size)
 
 
+class DenseLinear:
+    """Linear algebra of a system whose Jacobian is dense (N, m, n): the scaled Newton step
+    and the tangent gains over the unknown and driving columns."""
+
+    def __init__(self, unknown: np.ndarray, driving: np.ndarray, scale: np.ndarray) -> None:
+        self.unknown = np.asarray(unknown, dtype=int)
+        self.driving = np.asarray(driving, dtype=int)
+        self.su = np.asarray(scale, dtype=float)[self.unknown]
+
+    def newton_step(self, jac: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """The scaled step ``y`` (N, k): ``J_u (y * scale) = -f``."""
+        return stacked_solve(jac[:, :, self.unknown] * self.su, -f)
+
+    def gains(self, jac: np.ndarray) -> np.ndarray:
+        return tangent_gains(jac, self.unknown, self.driving)
+
+
 # ------------------------------------------------------------------------- Newton
 def newton(
     fn: System,
@@ -122,6 +139,7 @@ def newton(
     max_step: float = 1.0,
     dampings: tuple[float, ...] = DAMPINGS,
     line_search: int = 10,
+    linear: DenseLinear | None = None,
 ) -> NewtonResult:
     """Solve ``F(x) = 0`` in the columns ``unknown`` for every row of ``x0`` (N, n).
 
@@ -130,14 +148,16 @@ def newton(
     not decrease ``|F|``, Levenberg-Marquardt regularisation by ``dampings`` in turn.
     ``line_search == 0``: plain Newton on every row at once (stacked solves), each step
     accepted, for systems whose predictor is good (motion frames); the result then carries
-    the Jacobian at ``x``. Steps longer than ``max_step`` (scaled) are shortened. Converged
-    where ``max|F| < tol``.
+    the Jacobian at ``x``, and ``linear`` (default :class:`DenseLinear`; a block solver of
+    :mod:`linkc.numeric.blocks` for sparse Jacobians) does its linear algebra. Steps longer
+    than ``max_step`` (scaled) are shortened. Converged where ``max|F| < tol``.
     """
     x = np.array(x0, dtype=float, copy=True)
     u = np.asarray(unknown, dtype=int)
     col = np.ones(x.shape[1]) if scale is None else np.asarray(scale, dtype=float)
     if line_search == 0:
-        return _newton_batched(fn, x, u, col, tol, max_iter, max_step)
+        solver = linear if linear is not None else DenseLinear(u, np.zeros(0, int), col)
+        return _newton_batched(fn, x, solver, tol, max_iter, max_step)
     f, jac = fn(x)
     res = max_abs(f)
     if u.size == 0:
@@ -150,9 +170,9 @@ def newton(
     return _newton_damped(fn, x, f, jac, u, su, tol, max_iter, max_step, dampings, line_search)
 
 
-def _newton_batched(fn: System, x: np.ndarray, u: np.ndarray, col: np.ndarray, tol: float,
+def _newton_batched(fn: System, x: np.ndarray, linear: DenseLinear, tol: float,
                     max_iter: int, max_step: float) -> NewtonResult:
-    su = col[u]
+    u, su = linear.unknown, linear.su
     f, jac = fn(x)
     res = max_abs(f)
     it = 0
@@ -161,8 +181,7 @@ def _newton_batched(fn: System, x: np.ndarray, u: np.ndarray, col: np.ndarray, t
         if act.size == 0:
             break
         it += 1
-        a = jac[act][:, :, u] * su
-        dx = stacked_solve(a, -f[act])
+        dx = linear.newton_step(jac[act], f[act])
         big = np.max(np.abs(dx), axis=1)
         dx *= np.minimum(1.0, max_step / np.maximum(big, 1e-300))[:, None]
         xa = x[act]

@@ -36,7 +36,8 @@ import numpy as np
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
-from linkc.numeric.core import newton, single_threaded_blas, tangent_gains
+from linkc.numeric.blocks import motion_system
+from linkc.numeric.core import newton, single_threaded_blas
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
 TOL = 1e-12
@@ -334,12 +335,11 @@ class Motion:
 # ----------------------------------------------------------------------------- Newton
 
 
-def _batch_newton(fn, x0: np.ndarray, unknown: np.ndarray, scale: np.ndarray, *,
-                  tol: float = TOL, max_iter: int = 8):
-    """Plain batched Newton of the core (each step accepted, at most 0.5 scaled):
-    ``(x, residual, J at x)``."""
-    r = newton(fn, x0, unknown, tol=tol, max_iter=max_iter, scale=scale, max_step=0.5,
-               line_search=0)
+def _batch_newton(fn, x0: np.ndarray, linear, *, tol: float = TOL, max_iter: int = 8):
+    """Plain batched Newton of the core (each step accepted, at most 0.5 scaled) with the
+    motion system's linear solver: ``(x, residual, J at x)``."""
+    r = newton(fn, x0, linear.unknown, tol=tol, max_iter=max_iter, max_step=0.5,
+               line_search=0, linear=linear)
     return r.x, r.residual, r.jacobian
 
 
@@ -370,7 +370,7 @@ class _Solver:
     def __init__(self, linkage: Linkage, drivers: np.ndarray, seg: np.ndarray) -> None:
         self.lk = linkage
         self.p = linkage.reference.p
-        self.fn = linkage.system(self.p)
+        self.fn, self.linear = motion_system(linkage, self.p)
         self.u = linkage.unknown_index
         self.di = linkage.driving_index
         self.scale = linkage.col_scale
@@ -407,7 +407,7 @@ class _Solver:
         self.x[frames] = x
         self.solved[frames] = True
         self.polished[frames] = polished
-        self.gain[frames] = tangent_gains(jac, self.u, self.di)
+        self.gain[frames] = self.linear.gains(jac)
 
     # -- sequential march from frame a (solved) to frame b on the same segment
     def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:
@@ -433,7 +433,7 @@ class _Solver:
             hs = s_new - s
             pred_step = tangent * hs + 0.5 * curve * hs * hs
             guess[u] += pred_step
-            xn, res, jac = _batch_newton(self.fn, guess[None], u, self.scale, tol=tol,
+            xn, res, jac = _batch_newton(self.fn, guess[None], self.linear, tol=tol,
                                          max_iter=10)
             dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
             size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
@@ -441,7 +441,7 @@ class _Solver:
             if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9) and \
                     not self.lk.false_roots(xn, self.p)[0]:
                 x, s, jac_last = xn[0], s_new, jac
-                new_tangent = -tangent_gains(jac, u, self.di)[0] @ delta
+                new_tangent = -self.linear.gains(jac)[0] @ delta
                 curve = (new_tangent - tangent) / hs if hs > 0 else curve
                 tangent = new_tangent
                 h = min(2.0 * h, 1.0)
@@ -510,7 +510,7 @@ class _Solver:
             idx = np.concatenate([targets, rough]).astype(int)
             guess = self.x[idx].copy()
             guess[:, u] = np.concatenate([pred, self.x[rough][:, u]])
-            x, res, jac = _batch_newton(self.fn, guess, u, self.scale, max_iter=6)
+            x, res, jac = _batch_newton(self.fn, guess, self.linear, max_iter=6)
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
             ok = (res < TOL) & (moved < jump)
@@ -632,7 +632,7 @@ def _failure(linkage: Linkage, solver: _Solver, stuck: _Stuck, n_frames: int) ->
     changing = np.ptp(solver.drivers, axis=0) > 0 if n_frames > 1 else None
     guess = stuck.x.copy()
     guess[solver.di] = target
-    xn, _, _ = _batch_newton(solver.fn, guess[None], solver.u, solver.scale, max_iter=30)
+    xn, _, _ = _batch_newton(solver.fn, guess[None], solver.linear, max_iter=30)
     rows = [generated_rows(lp.joint_type, 1.0) for lp in linkage.loops]
     fr, _, _ = linkage.kernel.closure(xn[:, : linkage.n_tree], solver.p, rows, jacobian=False)
     worst, which, r0 = -1.0, None, 0
