@@ -193,13 +193,15 @@ def _marker_frames(em: _Emitter, frames, lp: LoopKernel, structure) -> tuple[Fra
     return a, b
 
 
-def _function(em: _Emitter, outputs: Sequence[Value], namespace: dict) -> Callable:
+def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callable]:
+    """The emitted code compiled once, bound to ``math`` (one pose, floats) and to numpy
+    (a batch of poses, arrays)."""
     body = "\n".join(em.lines) if em.lines else "    pass"
     out = ", ".join(v if isinstance(v, str) else repr(float(v)) for v in outputs)
     src = f"def kernel(x, c, s):\n{body}\n    return [{out}]\n"
     code = compile(src, "<linkc generated kernel>", "exec")
     fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
-    return types.FunctionType(fcode, dict(namespace))
+    return types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
 
 
 _MATH = {"cos": math.cos, "sin": math.sin}
@@ -262,7 +264,7 @@ def generate_pose_system(
                if not (isinstance(e, float) and e == 0.0)]
     outputs = residuals + [e for _, _, e in entries]
     pattern = np.array([(r, k) for r, k, _ in entries], dtype=np.int64).reshape(-1, 2)
-    return _function(em, outputs, _MATH), _function(em, outputs, _NUMPY), pattern
+    return (*_functions(em, outputs), pattern)
 
 
 def generate_forward(
@@ -286,7 +288,7 @@ def generate_forward(
                for i in range(3) for j in range(3)]
         e_p = [em.lin([(ra[k][i], dp[k]) for k in range(3)]) for i in range(3)]
         outputs += e_r + e_p
-    return _function(em, outputs, _MATH), _function(em, outputs, _NUMPY)
+    return _functions(em, outputs)
 
 
 class Generated:

@@ -147,7 +147,8 @@ class _ConstantTable:
         return len(self.scalars) - 1
 
     def constants_fn(self, model: ResolvedModel, pairs: tuple[ResolvedPair, ...]):
-        """``p (P,) -> (matrices, scalars)`` (lambdified once, with CSE)."""
+        """``p (P,) -> (matrices, scalars)``: numbers where a constant does not depend on
+        the parameters, the other entries lambdified once (with CSE)."""
         param_syms = [symbol(n) for n in model.parameters]
         allowed = set(param_syms)
         everything = self.mats + [sympy.Matrix([s]) for s in self.scalars]
@@ -159,14 +160,24 @@ class _ConstantTable:
                 raise CompileError(f"a marker or offset of pair {pairs[pair].name!r} uses "
                                    f"{names}, which is not a simple or derived parameter",
                                    pairs[pair].location)
-        fn = sympy.lambdify(param_syms, [*self.mats, sympy.Matrix(self.scalars or [0])],
-                            modules="numpy", cse=True)
+        # only the entries that depend on parameters are generated code; the parameters are
+        # renamed first (qualified names such as "fb0.l1" are not identifiers)
+        safe = [sympy.Symbol(f"p{i}", real=True) for i in range(len(param_syms))]
+        ren = dict(zip(param_syms, safe, strict=True))
+        base = self.structure()
+        where = [(m, int(i), int(j)) for m, arr in enumerate(base)
+                 for i, j in np.argwhere(np.isnan(arr))]
+        exprs = [self.mats[m][i, j].xreplace(ren) for m, i, j in where]
+        exprs += [as_expr(e).xreplace(ren) for e in self.scalars]
+        fn = sympy.lambdify(safe, exprs, modules="numpy", cse=True) if exprs else None
+        n_entries = len(where)
 
         def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
-            out = fn(*p)
-            ms = [np.asarray(a, dtype=float) for a in out[:-1]]
-            sc = list(np.asarray(out[-1], dtype=float).ravel())
-            return ms, sc
+            values = [float(v) for v in fn(*p)] if fn is not None else []
+            ms = [a.copy() for a in base]
+            for (m, i, j), v in zip(where, values[:n_entries], strict=True):
+                ms[m][i, j] = v
+            return ms, values[n_entries:]
 
         return constants_fn
 
