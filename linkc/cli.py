@@ -988,14 +988,16 @@ def _print_ik(model_ik, target_rows) -> None:
     from rich.table import Table
 
     from linkc.symbolic.closed_form import condition_text
+    from linkc.symbolic.ik import structure_text
 
     sol = model_ik.solution
     console = Console()
     steps = Table(title=f"{model_ik.linkage.name}: inverse kinematics of {model_ik.end} "
-                  f"relative to {model_ik.base} ({sol.elapsed:.2f} s)")
+                  f"relative to {model_ik.base} ({structure_text(sol)})")
     for col in ("step", "template", "unknowns", "branches", "conditions"):
         steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
-    for k, st in enumerate(sol.steps, 1):
+    shown = [st for st in sol.steps if st.template != "let"]  # not the named intermediates
+    for k, st in enumerate(shown, 1):
         conds = "\n".join(condition_text(c) for c in st.expanded_conditions())
         steps.add_row(str(k), st.template, ", ".join(u.name for u in st.unknowns),
                       str(len(st.branches)), conds)
@@ -1007,8 +1009,9 @@ def _print_ik(model_ik, target_rows) -> None:
                       f"{ver.generating_found})")
         for col in ("branch", "choices", "real", "max error", "verified"):
             table.add_column(col, justify="left" if col == "choices" else "right")
+        forks = [k for k, st in enumerate(sol.steps) if len(st.branches) > 1]
         for b, br in enumerate(sol.branches):
-            table.add_row(str(b), " ".join(map(str, br.choices)), str(ver.real[b]),
+            table.add_row(str(b), " ".join(str(br.choices[k]) for k in forks), str(ver.real[b]),
                           f"{ver.max_error[b]:.1e}",
                           "yes" if model_ik.verified[b] else "[red]FAILED[/red]")
         console.print(table)
@@ -1046,7 +1049,15 @@ def ik_command(
         "--templates", help="A YAML file of user templates.")] = None,
     no_base_templates: Annotated[bool, typer.Option(
         "--no-base-templates", help="Do not use the base templates T1-T9, T12.")] = False,
-    timeout: Annotated[float, typer.Option("--timeout", help="Time budget (s).")] = 60.0,
+    free: Annotated[str | None, typer.Option(
+        "--free", help="Joints kept as inputs, a,b=EXPR,... (IKFast's free joints; default "
+        "value: the model's).")] = None,
+    method: Annotated[str, typer.Option(
+        "--method", help="auto (templates, then subproblems), templates or subproblems."
+    )] = "auto",
+    budget: Annotated[int, typer.Option(
+        "--budget", help="Template binding attempts allowed (a deterministic work limit)."
+    )] = 2_000_000,
     samples: Annotated[int, typer.Option(
         "--samples", help="Random reachable targets each branch is verified on.")] = 1000,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the verification.")] = 0,
@@ -1059,15 +1070,26 @@ def ik_command(
     output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
     param: ParamOpt = None,
 ) -> None:
-    """Solve the inverse kinematics of a chain in closed form (template solver)."""
+    """Solve the inverse kinematics of a chain in closed form (templates; serial arms by
+    subproblem decomposition)."""
 
     def action() -> int:
         import numpy as np
 
         from linkc.errors import Location, SolveError
         from linkc.export.json_out import dumps
-        from linkc.symbolic.ik import ik_document, solve_model_ik, transform_from_text
+        from linkc.symbolic.ik import (
+            METHODS,
+            free_from_text,
+            ik_document,
+            solve_model_ik,
+            transform_from_text,
+        )
 
+        if method not in METHODS:
+            raise UsageError(f"--method must be one of {', '.join(METHODS)}, not {method!r}")
+        if budget < 0:
+            raise UsageError("--budget must be 0 or more")
         if emit is not None and emit != "python":
             raise UsageError(f"--emit supports 'python', not {emit!r}")
         if emit is not None and not output:
@@ -1091,7 +1113,8 @@ def ik_command(
             end_marker=markers.get("--end-marker"),
             unknowns=_names(unknowns) if unknowns else None, templates=user,
             use_base_templates=not no_base_templates, excluded=_names(exclude),
-            timeout=timeout, samples=samples, seed=seed)
+            samples=samples, seed=seed, free=free_from_text(free, values), method=method,
+            budget=budget)
         sol = result.solution
         doc = ik_document(result)
         if sol.unsolved:

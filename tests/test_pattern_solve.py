@@ -93,9 +93,19 @@ def test_no_template_reports_unsolved_with_reason():
     assert list(partial.unsolved) == [x]
 
 
-def test_time_budget_reports_remaining_unknowns():
-    sol = pattern_solve([sp.sin(th1) + sp.cos(th1) - 1], [th1], timeout=0.0)
-    assert sol.unsolved == {th1: "time budget of 0 s spent"}
+def test_step_budget_reports_remaining_unknowns_and_time_is_ignored():
+    eq = [sp.sin(th1) + sp.cos(th1) - 1]
+    sol = pattern_solve(eq, [th1], budget=0)
+    assert sol.unsolved == {th1: "step budget of 0 template bindings spent"}
+    # no wall-clock budget: a zero timeout is ignored, the result is the unbudgeted one
+    full = pattern_solve(eq, [th1], timeout=0.0)
+    assert not full.unsolved and [s.template for s in full.steps] == ["T3"]
+    assert full.work > 0
+    # the budget counts binding attempts: exactly the work used is enough; a budget of one
+    # attempt is spent at once
+    assert not pattern_solve(eq, [th1], budget=full.work).unsolved
+    tiny = pattern_solve(eq, [th1], budget=1)
+    assert tiny.work == 1 and tiny.unsolved == {th1: "step budget of 1 template bindings spent"}
 
 
 def test_excluded_symbols_are_used_only_when_nothing_else_matches():

@@ -4,12 +4,17 @@
 frame (``A1 @ ... @ An = T_base_end``), entries in joint variables and parameters. The target
 ``T_base_end`` defaults to the symbols ``x1 x2 x3 y1 y2 y3 z1 z2 z3 O1 O2 O3`` (columns: x, y,
 z axes and origin, as the manual's ``$x1..$O3``).
+
+Two solvers, both deterministic (work is bounded by counts, never by time): the manual's
+template solver on Paul's equations (:mod:`linkc.symbolic.pattern_solve`) and, for serial
+arms, subproblem decomposition by structure (:mod:`linkc.symbolic.arm_ik`). ``method="auto"``
+tries the templates first, as the manual does, and decomposes the arm when they leave
+unknowns unsolved.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -26,7 +31,14 @@ from .normal_form import (
     polynomial_equation,
     to_polynomial_symbols,
 )
-from .pattern_solve import Branch, Condition, PatternSolution, Step, pattern_solve
+from .pattern_solve import (
+    DEFAULT_BUDGET,
+    Branch,
+    Condition,
+    PatternSolution,
+    Step,
+    pattern_solve,
+)
 from .program import Program, build_program, evaluate_program
 from .templates import Template
 
@@ -90,12 +102,10 @@ def starting_equations(
 
     Identically true equations are dropped. ``position_only`` keeps only the origin column
     (for loop closures where the end orientation is free). ``lengths``: unknown lengths.
-    ``deadline`` (``time.monotonic()``): levels not reached by then are left out.
+    ``deadline`` is accepted for old callers and ignored (every level is built: no
+    wall-clock budget).
     """
-
-    def late() -> bool:
-        return deadline is not None and time.monotonic() > deadline
-
+    del deadline
     target = target_matrix() if target is None else sp.Matrix(target)
     chain = [sp.Matrix(m) for m in chain]
     angles = _chain_angles(chain, target)
@@ -103,16 +113,12 @@ def starting_equations(
     n = len(poly)
     suffix = [sp.eye(4)] * (n + 1)
     for k in range(n - 1, -1, -1):
-        if late():
-            return []
         suffix[k] = (poly[k] * suffix[k + 1]).applyfunc(sp.expand)
     left = to_polynomial_symbols(target, angles)
     cols = (3,) if position_only else (0, 1, 2, 3)
     levels = range(n) if paul else range(1)
     out: list[EquationSet] = []
     for k in levels:
-        if late():
-            break
         if k > 0:
             left = (rigid_inverse(poly[k - 1]) * left).applyfunc(sp.expand)
         eqs, entries, polys = [], [], []
@@ -152,8 +158,15 @@ class Verification:
 
 @dataclass(eq=False)
 class IKSolution:
-    """Closed-form IK: ordered unknowns, branches (with templates and conditions), unsolved
-    unknowns with reasons and the derivation time (s)."""
+    """Closed-form IK: ordered unknowns, steps (named intermediates, template or subproblem
+    steps), branches (with templates and conditions), unsolved unknowns with reasons.
+
+    ``parameters``: numbers for every other symbol of the chain (defaults of the inputs);
+    ``free``: joint variables kept as inputs (IKFast's free joints; verification samples
+    them); ``structure``: how the solution was found (``{"method": "templates", ...}`` or
+    the subproblem structure, :class:`linkc.symbolic.arm_ik.ArmStructure`); ``elapsed`` is
+    kept for old callers and is 0 (no wall-clock measurement in the solver).
+    """
 
     unknowns: tuple[sp.Symbol, ...]
     steps: list[Step]
@@ -166,6 +179,8 @@ class IKSolution:
     pattern: PatternSolution | None = None
     verification: Verification | None = None
     angles: tuple[sp.Symbol, ...] | None = None
+    structure: dict | None = None
+    free: tuple[str, ...] = ()
 
     @cached_property
     def angle_unknowns(self) -> tuple[bool, ...]:
@@ -242,9 +257,10 @@ class IKSolution:
         rng = np.random.default_rng(seed)
         angles = set(_chain_angles(self.chain, self.target))
         free = {s for m in self.chain for e in m for s in e.free_symbols}
-        sampled = sorted((free - {sp.Symbol(k, real=True) for k in self.parameters}),
+        fixed = {k: v for k, v in self.parameters.items() if k not in self.free}
+        sampled = sorted((free - {sp.Symbol(k, real=True) for k in fixed}),
                          key=lambda s: s.name)
-        values: dict[str, object] = dict(self.parameters)
+        values: dict[str, object] = dict(fixed)
         for s in sampled:
             lo, hi = (ranges or {}).get(s.name, (-math.pi, math.pi) if s in angles else (0.1, 1.0))
             values[s.name] = rng.uniform(lo, hi, n_samples)
@@ -302,6 +318,24 @@ def _relative_error(got: np.ndarray, ref: np.ndarray, position_only: bool) -> np
     return np.maximum(pos, rot)
 
 
+METHODS = ("auto", "templates", "subproblems")
+
+
+def _template_solution(chain, unknowns, target, angles, position_only, templates,
+                       use_base_templates, excluded, budget) -> PatternSolution:
+    lengths = tuple(u for u in unknowns if u not in set(angles))
+    sets = starting_equations(chain, target, position_only=position_only, lengths=lengths)
+    polys = [p for s in sets for p in s.polynomials]
+    return pattern_solve(polys, unknowns, templates=templates,
+                         use_base_templates=use_base_templates, excluded=excluded,
+                         angles=angles, budget=budget)
+
+
+def _reserved_names(chain, target, unknowns, parameters) -> set[str]:
+    names = {s.name for m in (*chain, target) for e in m for s in e.free_symbols}
+    return names | {u.name for u in unknowns} | set(parameters) | set(TARGET_NAMES)
+
+
 def solve_inverse_kinematics(
     chain: Sequence[sp.Matrix],
     unknowns: Sequence[sp.Symbol],
@@ -310,33 +344,67 @@ def solve_inverse_kinematics(
     templates: Sequence[Template] | None = None,
     use_base_templates: bool = True,
     excluded: Sequence[str] = (),
-    timeout: float = 60.0,
+    timeout: float | None = None,
     target: sp.Matrix | None = None,
     position_only: bool = False,
     verify_samples: int = 0,
+    method: str = "auto",
+    budget: int = DEFAULT_BUDGET,
+    free: Sequence[str] = (),
 ) -> IKSolution:
-    """Solve ``A1..An = target`` for ``unknowns`` with Paul's equations and the templates.
+    """Solve ``A1..An = target`` for ``unknowns`` in closed form.
 
-    ``parameters`` are numeric values used to evaluate and verify (the solution stays
-    symbolic in them); ``verify_samples`` > 0 runs :meth:`IKSolution.verify` at once.
+    ``method``: "templates" (Paul's equations and the template solver), "subproblems" (the
+    serial-arm decomposition, :func:`linkc.symbolic.arm_ik.solve_arm`) or "auto" (templates,
+    then subproblems when unknowns are left). ``parameters`` are numeric values of every
+    other symbol (the solution stays symbolic in them; the arm structure is recognised at
+    them); ``free`` names known joint variables that stay inputs. ``budget``: template
+    binding attempts (deterministic); ``timeout`` is accepted and ignored.
+    ``verify_samples`` > 0 runs :meth:`IKSolution.verify` at once.
     """
-    start = time.monotonic()
+    del timeout  # no wall-clock budget: the derivation is bounded by ``budget``
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
     target = target_matrix() if target is None else sp.Matrix(target)
+    chain = tuple(sp.Matrix(m) for m in chain)
     angles = _chain_angles(chain, target)
-    lengths = tuple(u for u in unknowns if u not in set(angles))
-    sets = starting_equations(chain, target, position_only=position_only, lengths=lengths)
-    polys = [p for s in sets for p in s.polynomials]
-    remaining = timeout - (time.monotonic() - start)
-    pattern = pattern_solve(polys, unknowns, templates=templates,
-                            use_base_templates=use_base_templates, excluded=excluded,
-                            timeout=max(0.0, remaining), angles=angles)
-    solution = IKSolution(tuple(unknowns), pattern.steps, pattern.unsolved,
-                          time.monotonic() - start, tuple(sp.Matrix(m) for m in chain), target,
-                          {k: float(v) for k, v in (parameters or {}).items()}, position_only,
-                          pattern)
+    values = {k: float(v) for k, v in (parameters or {}).items()}
+    pattern: PatternSolution | None = None
+    structure: dict | None = None
+    if method in ("auto", "templates"):
+        pattern = _template_solution(chain, unknowns, target, angles, position_only,
+                                     templates, use_base_templates, excluded, budget)
+        structure = {"method": "templates", "templates": [s.template for s in pattern.steps],
+                     "work": pattern.work}
+    if method == "subproblems" or (method == "auto" and pattern is not None
+                                   and pattern.unsolved):
+        arm, why = _arm_solution(chain, unknowns, target, values, free, position_only)
+        if arm is not None:
+            pattern = PatternSolution(tuple(unknowns), arm.steps, {}, 0.0)
+            structure = arm.structure.as_dict()
+        elif pattern is None:
+            pattern = PatternSolution(tuple(unknowns), [], {u: why for u in unknowns}, 0.0)
+            structure = {"method": "subproblems", "reason": why}
+        else:
+            pattern.unsolved = {u: f"{r}; subproblems: {why}" for u, r in pattern.unsolved.items()}
+            structure = {**(structure or {}), "subproblems": why}
+    assert pattern is not None
+    solution = IKSolution(tuple(unknowns), pattern.steps, pattern.unsolved, 0.0, chain, target,
+                          values, position_only, pattern, structure=structure,
+                          free=tuple(free))
     if verify_samples and not solution.unsolved:
         solution.verification = solution.verify(n_samples=verify_samples)
     return solution
+
+
+def _arm_solution(chain, unknowns, target, values, free, position_only):
+    """The subproblem solution (or None and why)."""
+    from .arm_ik import solve_arm
+
+    if position_only:
+        return None, "the subproblem solver needs the full target (position and orientation)"
+    reserved = _reserved_names(chain, target, unknowns, values)
+    return solve_arm(chain, unknowns, target, values, free=free, reserved=sorted(reserved))
 
 
 # --- inverse kinematics of a compiled linkage (``linkc ik``) --------------------------------
@@ -465,53 +533,124 @@ def solve_model_ik(
     templates: Sequence[Template] | None = None,
     use_base_templates: bool = True,
     excluded: Sequence[str] = (),
-    timeout: float = 60.0,
+    timeout: float | None = None,
     samples: int = 1000,
     seed: int = 0,
     rtol: float = 1e-9,
+    free: Mapping[str, float | None] | Sequence[str] = (),
+    method: str = "auto",
+    budget: int = DEFAULT_BUDGET,
 ) -> ModelIK:
     """Closed-form IK of ``end`` relative to ``base`` of a compiled linkage, verified on
-    ``samples`` random reachable targets. Unknowns default to the chain's joint variables;
+    ``samples`` random reachable targets. Unknowns default to the chain's joint variables
+    except the ``free`` ones (kept as inputs: name -> value, None for the model's value);
     every other name (parameters, derived parameters, other variables) takes its value at
-    the linkage's reference state."""
-    from linkc.errors import UsageError
+    the linkage's reference state. ``timeout`` is accepted and ignored."""
     from linkc.expr import symbol
 
+    del timeout
     chain = model_chain(linkage, base, end, base_marker, end_marker)
-    free = {s.name for m in chain for e in m for s in e.free_symbols}
-    chain_vars = [v for v in linkage.coordinates if v in free]
-    if unknowns is None:
-        names = chain_vars
-    else:
-        names = list(unknowns)
-        for n in names:
-            if n not in free:
-                raise UsageError(f"--unknowns: {n!r} does not occur in the chain from {base!r} "
-                                 f"to {end!r} (its joint variables: {', '.join(chain_vars)})")
-    if not names:
-        raise UsageError(f"the chain from {base!r} to {end!r} has no joint variables")
+    free_values = dict(free) if isinstance(free, Mapping) else dict.fromkeys(free)
+    names = _model_unknowns(linkage, chain, base, end, unknowns, free_values)
+    in_chain = {s.name for m in chain for e in m for s in e.free_symbols}
     values = linkage.expression_values()
-    parameters = {k: v for k, v in values.items() if k in free and k not in names}
-    syms = [symbol(n) for n in names]
-    solution = solve_inverse_kinematics(chain, syms, parameters=parameters, templates=templates,
+    for n, v in free_values.items():
+        if v is not None:
+            values[n] = float(v)
+    parameters = {k: v for k, v in values.items() if k in in_chain and k not in names}
+    solution = solve_inverse_kinematics(chain, [symbol(n) for n in names],
+                                        parameters=parameters, templates=templates,
                                         use_base_templates=use_base_templates,
-                                        excluded=excluded, timeout=timeout)
+                                        excluded=excluded, method=method, budget=budget,
+                                        free=sorted(free_values))
     if not solution.unsolved and samples > 0:
-        limits: dict[str, tuple[float, float]] = {}
-        for pair in linkage.pairs:
-            limits.update(pair.limits)
-        ranges = {}
-        for n in names:
-            kind = linkage.coordinate_kinds[linkage.index[n]] if n in linkage.index else "R"
-            ranges[n] = limits.get(n, (-math.pi, math.pi) if kind == "R"
-                                   else (-linkage.length_scale, linkage.length_scale))
-        solution.verification = solution.verify(n_samples=samples, seed=seed, rtol=rtol,
-                                                ranges=ranges)
+        solution.verification = solution.verify(
+            n_samples=samples, seed=seed, rtol=rtol,
+            ranges=_sample_ranges(linkage, [*names, *sorted(free_values)]))
     locations = {}
     for pair in linkage.pairs:
         for v in pair.variables:
             locations[v] = pair.location
     return ModelIK(linkage, base, end, solution, locations)
+
+
+def _model_unknowns(linkage, chain, base: str, end: str, unknowns, free) -> list[str]:
+    """The unknowns of ``linkc ik`` (checked: they and the free joints occur in the chain)."""
+    from linkc.errors import UsageError
+
+    in_chain = {s.name for m in chain for e in m for s in e.free_symbols}
+    chain_vars = [v for v in linkage.coordinates if v in in_chain]
+    for n in free:
+        if n not in chain_vars:
+            raise UsageError(f"--free: {n!r} is not a joint variable of the chain from {base!r} "
+                             f"to {end!r} (its joint variables: {', '.join(chain_vars)})")
+    if unknowns is None:
+        names = [v for v in chain_vars if v not in free]
+    else:
+        names = list(unknowns)
+        for n in names:
+            if n not in in_chain:
+                raise UsageError(f"--unknowns: {n!r} does not occur in the chain from {base!r} "
+                                 f"to {end!r} (its joint variables: {', '.join(chain_vars)})")
+            if n in free:
+                raise UsageError(f"{n!r} is both an unknown and --free")
+    if not names:
+        raise UsageError(f"the chain from {base!r} to {end!r} has no joint variables"
+                         + (" left to solve for" if free else ""))
+    return names
+
+
+def _sample_ranges(linkage, names: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Verification ranges: the pairs' limits, else (-pi, pi] or +-the model's length scale."""
+    limits: dict[str, tuple[float, float]] = {}
+    for pair in linkage.pairs:
+        limits.update(pair.limits)
+    ranges = {}
+    for n in names:
+        kind = linkage.coordinate_kinds[linkage.index[n]] if n in linkage.index else "R"
+        ranges[n] = limits.get(n, (-math.pi, math.pi) if kind == "R"
+                               else (-linkage.length_scale, linkage.length_scale))
+    return ranges
+
+
+def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, float | None]:
+    """``--free a,b=EXPR``: name -> value (None: the model's value); EXPR is a linkc
+    expression of the model's names (``30deg``). Raises :class:`UsageError` or a located
+    :class:`ExpressionError` (file ``<--free>``)."""
+    from linkc.errors import Location, UsageError
+    from linkc.expr import evaluate, parse_expression
+
+    out: dict[str, float | None] = {}
+    for item, col in _split_top_level(text or ""):
+        if not item.strip():
+            continue
+        name, _, expr = item.partition("=")
+        name = name.strip()
+        if not name.isidentifier():
+            raise UsageError(f"--free expects NAME or NAME=EXPR items, got {item.strip()!r}")
+        if name in out:
+            raise UsageError(f"--free names {name!r} twice")
+        if expr.strip():
+            where = Location("<--free>", 1, col + len(item) - len(expr) + 1)
+            out[name] = evaluate(parse_expression(expr.strip(), where), values, where)
+        else:
+            out[name] = None
+    return out
+
+
+def structure_text(sol: IKSolution) -> str:
+    """One line saying how the solution was found (for tables and messages)."""
+    st = sol.structure or {}
+    if st.get("method") == "subproblems" and "name" in st:
+        extra = []
+        if st.get("reversed"):
+            extra.append("solved from the end link")
+        if st.get("zero_parameters"):
+            extra.append("taking " + ", ".join(f"{n} = 0" for n in st["zero_parameters"]))
+        if st.get("free"):
+            extra.append("free " + ", ".join(st["free"]))
+        return "subproblems: " + st["title"] + (f" ({'; '.join(extra)})" if extra else "")
+    return "templates"
 
 
 def _split_top_level(text: str) -> list[tuple[str, int]]:
@@ -570,48 +709,92 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
     return rpy_matrix(*numbers)
 
 
-def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
-    """JSON-ready data of a solution (expressions in linkc syntax)."""
+def expression_text(expr: sp.Expr) -> str:
+    """How solutions are printed (one place: JSON, tables, messages)."""
     from linkc.expr import to_text
 
+    return to_text(expr)
+
+
+def step_kind(step: Step) -> str:
+    """"intermediate" (a named value), "subproblem" or "template"."""
+    if step.template == "let":
+        return "intermediate"
+    return "subproblem" if step.template in SUBPROBLEM_NAMES else "template"
+
+
+#: step names of the subproblem solver (:mod:`linkc.symbolic.subproblems`)
+SUBPROBLEM_NAMES = ("SP1", "SP3", "SP4", "SP3P", "LIN", "SUM")
+
+
+def _condition_text(c: Condition) -> str:
+    return f"{expression_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+
+
+def branch_sequence(sol: IKSolution, branch: Branch) -> list[tuple[sp.Symbol, sp.Expr, str]]:
+    """The branch as ordered (name, expression, kind) of intermediates and unknowns: each
+    expression uses the target entries, parameters, inputs and earlier names only."""
+    out = []
+    for step, choice in zip(sol.steps, branch.choices, strict=True):
+        for sym, expr in step.coefficients:
+            out.append((sym, expr, "intermediate"))
+        for u, expr in step.branches[choice]:
+            out.append((u, expr, "unknown" if u in sol.unknowns else "intermediate"))
+    return out
+
+
+def _step_entry(s: Step, expressions: bool) -> dict:
+    entry = {"kind": step_kind(s), "template": s.template,
+             "unknowns": [u.name for u in s.unknowns], "branches": len(s.branches),
+             "conditions": [_condition_text(c) for c in s.expanded_conditions()]}
+    if s.note:
+        entry["equation"] = s.note
+    if expressions:
+        entry["coefficients"] = {k.name: expression_text(v) for k, v in s.coefficients}
+        entry["solutions"] = [{u.name: expression_text(e) for u, e in br} for br in s.branches]
+    return entry
+
+
+def _branch_entry(sol: IKSolution, b: int, br: Branch, verified: bool,
+                  expressions: bool) -> dict:
+    ver = sol.verification
+    entry = {"index": b,
+             "templates": [t for t in br.templates if t != "let"],
+             "choices": list(br.choices), "verified": verified,
+             "conditions": [_condition_text(c) for c in br.conditions],
+             "degenerate": [_condition_text(c) for c in br.conditions if c.kind == "nonzero"]}
+    if expressions:
+        seq = branch_sequence(sol, br)
+        entry["sequence"] = [{"name": n.name, "kind": k, "value": expression_text(e)}
+                             for n, e, k in seq]
+        entry["values"] = {n.name: expression_text(e) for n, e, _ in seq}
+    if ver is not None:
+        entry["verification"] = {"real": ver.real[b], "failures": ver.failures[b],
+                                 "max_error": ver.max_error[b]}
+    return entry
+
+
+def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
+    """JSON-ready data of a solution (expressions in linkc syntax); deterministic: the same
+    model gives the same document byte for byte."""
     sol = model.solution
     ver = sol.verification
     verified = model.verified
-
-    def cond(c: Condition) -> str:
-        return f"{to_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
-
-    steps = []
-    for s in sol.steps:
-        entry = {"template": s.template, "unknowns": [u.name for u in s.unknowns],
-                 "branches": len(s.branches),
-                 "conditions": [cond(c) for c in s.expanded_conditions()]}
-        if expressions:
-            entry["coefficients"] = {k.name: to_text(v) for k, v in s.coefficients}
-            entry["solutions"] = [{u.name: to_text(e) for u, e in br} for br in s.branches]
-        steps.append(entry)
-    branches = []
-    for b, br in enumerate(sol.branches):
-        entry = {"index": b, "templates": list(br.templates), "choices": list(br.choices),
-                 "verified": verified[b],
-                 "conditions": [cond(c) for c in br.conditions]}
-        if expressions:
-            entry["values"] = {u.name: to_text(e) for u, e in br.values.items()}
-        if ver is not None:
-            entry["verification"] = {"real": ver.real[b], "failures": ver.failures[b],
-                                     "max_error": ver.max_error[b]}
-        branches.append(entry)
+    structure = dict(sol.structure or {})
     return {
         "name": model.linkage.name,
         "base": model.base,
         "end": model.end,
         "unknowns": [u.name for u in sol.unknowns],
+        "free": list(sol.free),
         "parameters": dict(sorted(sol.parameters.items())),
         "solved": not sol.unsolved,
         "unsolved": {u.name: why for u, why in sol.unsolved.items()},
-        "elapsed": round(sol.elapsed, 3),
-        "steps": steps,
-        "branches": branches,
+        "method": structure.get("method"),
+        "structure": structure,
+        "steps": [_step_entry(s, expressions) for s in sol.steps],
+        "branches": [_branch_entry(sol, b, br, verified[b], expressions)
+                     for b, br in enumerate(sol.branches)],
         "verification": None if ver is None else {
             "samples": ver.samples, "tolerance": ver.tolerance,
             "generating_found": ver.generating_found, "ok": ver.ok,

@@ -3,16 +3,16 @@
 The loop: normal-form every equation with respect to the current unknowns, find every template
 match, choose the best (not needing excluded symbols, fewest unknowns left in its equations'
 coefficients, simplest solution), treat the solved unknowns as known, repeat until every
-unknown is expressed, nothing matches or the time budget is spent. Branches combine as
-``AppendTemplateSolution`` does: every branch so far times every branch of the new step.
-Solutions are kept sequential (a step's expressions use earlier unknowns as symbols, as the
-manual does without ``SubstituteSolution``), which keeps them small.
+unknown is expressed, nothing matches or the step budget is spent (a count of attempted
+template bindings, never seconds: the same equations give the same result on any machine).
+Branches combine as ``AppendTemplateSolution`` does: every branch so far times every branch
+of the new step. Solutions are kept sequential (a step's expressions use earlier unknowns as
+symbols, as the manual does without ``SubstituteSolution``), which keeps them small.
 """
 
 from __future__ import annotations
 
 import itertools
-import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -77,6 +77,7 @@ class Step:
     branches: tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], ...]
     conditions: tuple[Condition, ...]
     equations: tuple[int, ...]
+    note: str = ""  # what the step solves, for people (subproblem steps)
 
     def expand(self, expr: sp.Expr) -> sp.Expr:
         """``expr`` with the coefficient symbols replaced by their expressions (unevaluated)."""
@@ -105,8 +106,9 @@ class PatternSolution:
     unknowns: tuple[sp.Symbol, ...]
     steps: list[Step]
     unsolved: dict[sp.Symbol, str]
-    elapsed: float
+    elapsed: float  # kept for old callers; always 0 (no wall-clock measurement)
     skipped_equations: list[tuple[int, str]] = field(default_factory=list)
+    work: int = 0  # template binding attempts used
 
     @property
     def solved(self) -> bool:
@@ -133,6 +135,39 @@ class PatternSolution:
 
 
 # --- matching ---------------------------------------------------------------------------------
+
+
+#: default number of template binding attempts of one :func:`pattern_solve` call
+DEFAULT_BUDGET = 2_000_000
+
+
+@dataclass
+class Budget:
+    """A deterministic work budget: ``left`` binding attempts (one template pattern against
+    one equation's normal form)."""
+
+    total: int
+    left: int = -1
+
+    def __post_init__(self) -> None:
+        if self.left < 0:
+            self.left = self.total
+
+    @property
+    def spent(self) -> bool:
+        return self.left <= 0
+
+    def take(self) -> bool:
+        """Use one attempt; False when none is left."""
+        if self.left <= 0:
+            return False
+        self.left -= 1
+        return True
+
+    @property
+    def used(self) -> int:
+        return self.total - self.left
+
 
 
 def _map_monomial(mono: Monomial, gen_map: Mapping[sp.Symbol, sp.Symbol]) -> Monomial:
@@ -221,9 +256,10 @@ def find_matches(
     angles: Sequence[sp.Symbol],
     excluded: Iterable[str] = (),
     *,
-    deadline: float | None = None,
+    budget: Budget | None = None,
 ) -> list[Match]:
-    """Every template match on the normal forms (None entries are skipped), best first."""
+    """Every template match on the normal forms (None entries are skipped), best first.
+    ``budget``: binding attempts left; matching stops (deterministically) when it is spent."""
     excluded_names = set(excluded)
     unknown_set = set(unknowns)
     angle_set = set(angles)
@@ -235,10 +271,10 @@ def find_matches(
     seen: set = set()
     for template in templates:
         patterns = template.patterns
-        if deadline is not None and time.monotonic() > deadline:
+        if budget is not None and budget.spent:
             break
         for assignment, eq_idx, binding in _match_template(template, patterns, forms,
-                                                           by_involved, angle_set):
+                                                           by_involved, angle_set, budget):
             key = (template.name, tuple(sorted(assignment.items(), key=str)),
                    tuple(binding.get(p) for p in template.parameters))
             if key in seen:
@@ -255,7 +291,7 @@ def find_matches(
     return matches
 
 
-def _match_template(template, patterns, forms, by_involved, angle_set):
+def _match_template(template, patterns, forms, by_involved, angle_set, budget=None):
     """Yield (assignment, equation indices, binding) for each way ``template`` matches."""
 
     def rec(k: int, assignment: dict, used_eqs: tuple[int, ...], binding: dict):
@@ -280,6 +316,8 @@ def _match_template(template, patterns, forms, by_involved, angle_set):
                     if i in used_eqs:
                         continue
                     for sign in signs if k > 0 else (1,):
+                        if budget is not None and not budget.take():
+                            return
                         bound = _bind(pattern, forms[i], gen_map, sign, binding)
                         if bound is not None:
                             yield from rec(k + 1, assign, (*used_eqs, i), bound)
@@ -346,17 +384,20 @@ def pattern_solve(
     templates: Sequence[Template] | None = None,
     use_base_templates: bool = True,
     excluded: Sequence[str] = (),
-    timeout: float = 60.0,
+    timeout: float | None = None,
     angles: Sequence[sp.Symbol] | None = None,
+    budget: int = DEFAULT_BUDGET,
 ) -> PatternSolution:
     """Solve ``equations`` (each ``= 0``) for ``unknowns`` with the template solver.
 
     ``angles``: symbols to treat through cos/sin (default: every symbol found inside sin/cos
     of the equations); unknowns that are not angles are lengths (T12). ``excluded`` names
     symbols whose matches are used only when nothing else matches (ExcludedParameters).
+    ``budget``: template binding attempts allowed (deterministic work limit); ``timeout`` is
+    accepted for old callers and ignored (no wall-clock budget).
     """
-    start = time.monotonic()
-    deadline = start + timeout
+    del timeout  # ignored: derivations are bounded by ``budget``, never by time
+    work = Budget(budget)
     eq_list = list(equations)
     if angles is None:
         angles = detect_angles(e.source if isinstance(e, PolyEquation) else e for e in eq_list)
@@ -370,15 +411,16 @@ def pattern_solve(
     steps: list[Step] = []
     unsolved: dict[sp.Symbol, str] = {}
     while remaining:
-        if time.monotonic() > deadline:
-            unsolved = {u: f"time budget of {timeout:g} s spent" for u in remaining}
+        if work.spent:
+            unsolved = {u: f"step budget of {budget} template bindings spent"
+                        for u in remaining}
             break
         forms = [normal_form(p, remaining) if p is not None and not p.is_zero else None
                  for p in polys]
-        matches = find_matches(forms, remaining, library, angles, excluded, deadline=deadline)
+        matches = find_matches(forms, remaining, library, angles, excluded, budget=work)
         if not matches:
-            if time.monotonic() > deadline:
-                reason = f"time budget of {timeout:g} s spent"
+            if work.spent:
+                reason = f"step budget of {budget} template bindings spent"
             else:
                 reason = "no template matches an equation in the remaining unknowns"
             unsolved = {u: reason for u in remaining}
@@ -386,5 +428,5 @@ def pattern_solve(
         best = matches[0]
         steps.append(instantiate(best, angles, len(steps) + 1))
         remaining = [u for u in remaining if u not in set(best.unknowns)]
-    return PatternSolution(tuple(unknowns), steps, unsolved, time.monotonic() - start, skipped)
+    return PatternSolution(tuple(unknowns), steps, unsolved, 0.0, skipped, work.used)
 
