@@ -61,7 +61,6 @@ from .subproblems import (
     tidy,
     tidy_vec,
     tmatvec,
-    trig,
 )
 
 
@@ -131,7 +130,7 @@ def _rot_apply(der: Derivation, arm: Arm, idx: Sequence[int], v: Vec, transpose:
         j = arm.joints[i]
         if j.kind != "R":
             continue
-        c, s = trig(j.unknown, -1 if transpose else 1)
+        c, s = der.trig(j.unknown, -1 if transpose else 1)
         v = der.let_vec(rotate(j.axis, c, s, v), note)
     return v
 
@@ -160,7 +159,7 @@ def _wrist(der: Derivation, arm: Arm, r0n: sp.Matrix, first: Sequence[int]) -> N
     w6 = der.let_vec(matvec(r0n, h6), "R_06 h6")
     der.sp4(j5.unknown, h4, h6, h5, dot(v4, w6),
             f"{j5.unknown.name}: h4 . R(h5, q5) h6 = (R_03 h4) . (R_06 h6)")
-    c5, s5 = trig(j5.unknown)
+    c5, s5 = der.trig(j5.unknown)
     u6 = _rot_apply(der, arm, first, w6, True, "R_03^T R_06 h6")
     der.sp1(j4.unknown, h4, rotate(h5, c5, s5, h6), u6,
             f"{j4.unknown.name}: R(h4, q4) R(h5, q5) h6 = R_36 h6")
@@ -198,11 +197,11 @@ def _position_2_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j1.unknown, j2.axis, p1, tidy_vec(scale(-1, j1.axis)), dot(j2.axis, sub(w, j1.point)),
             f"{j1.unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34)")
-    c1, s1 = trig(j1.unknown, -1)
+    c1, s1 = der.trig(j1.unknown, -1)
     u = der.let_vec(sub(rotate(j1.axis, c1, s1, p1), p12), "R_01^T p - p12")
     der.sp3(j3.unknown, p34, p23, j3.axis, dot(u, u),
             f"{j3.unknown.name}: |R(h3, q3) p34 + p23| = |R_01^T p - p12|")
-    c3, s3 = trig(j3.unknown)
+    c3, s3 = der.trig(j3.unknown)
     der.sp1(j2.unknown, j2.axis, add(p23, rotate(j3.axis, c3, s3, p34)), u,
             f"{j2.unknown.name}: R(h2, q2) (p23 + R(h3, q3) p34) = R_01^T p - p12")
     _wrist(der, arm, r0n, (0, 1, 2))
@@ -217,7 +216,7 @@ def _position_2_intersecting(der: Derivation, arm: Arm, target: Target) -> None:
     p23, p34 = sub(j3.point, s), sub(w, j3.point)
     der.sp3(j3.unknown, p34, p23, j3.axis, dot(d, d),
             f"{j3.unknown.name}: |R(h3, q3) p34 + p23| = |wrist centre - shoulder|")
-    c3, s3 = trig(j3.unknown)
+    c3, s3 = der.trig(j3.unknown)
     x = der.let_vec(add(p23, rotate(j3.axis, c3, s3, p34)), "p23 + R(h3, q3) p34")
     _shoulder_sp2(der, arm, d, x)
     _wrist(der, arm, r0n, (0, 1, 2))
@@ -228,7 +227,7 @@ def _shoulder_sp2(der: Derivation, arm: Arm, d: Vec, x: Vec) -> None:
     j1, j2 = arm.joints[:2]
     der.sp4(j1.unknown, j2.axis, d, tidy_vec(scale(-1, j1.axis)), dot(j2.axis, x),
             f"{j1.unknown.name}: h2 . R(h1, -q1) d = h2 . x")
-    c1, s1 = trig(j1.unknown, -1)
+    c1, s1 = der.trig(j1.unknown, -1)
     y = der.let_vec(rotate(j1.axis, c1, s1, d), "R(h1, -q1) d")
     der.sp1(j2.unknown, j2.axis, x, y, f"{j2.unknown.name}: R(h2, q2) x = R(h1, -q1) d")
 
@@ -242,11 +241,11 @@ def _position_1_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j3.unknown, j1.axis, p34, j3.axis, dot(j1.axis, p1) - dot(j1.axis, add(p12, p23)),
             f"{j3.unknown.name}: h1 . R(h3, q3) p34 = h1 . (p - p12 - p23)")
-    c3, s3 = trig(j3.unknown)
+    c3, s3 = der.trig(j3.unknown)
     x = der.let_vec(add(p23, rotate(j3.axis, c3, s3, p34)), "p23 + R(h3, q3) p34")
     der.sp3(j2.unknown, x, p12, j2.axis, dot(p1, p1),
             f"{j2.unknown.name}: |R(h2, q2) x + p12| = |p|")
-    c2, s2 = trig(j2.unknown)
+    c2, s2 = der.trig(j2.unknown)
     y = der.let_vec(add(p12, rotate(j2.axis, c2, s2, x)), "p12 + R(h2, q2) x")
     der.sp1(j1.unknown, j1.axis, y, p1, f"{j1.unknown.name}: R(h1, q1) y = p")
     _wrist(der, arm, r0n, (0, 1, 2))
@@ -314,12 +313,12 @@ def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     minus_h1 = tidy_vec(scale(-1, j[0].axis))
     der.sp4(j[0].unknown, h2, p1, minus_h1, dot(h2, sub(w, j[0].point)),
             f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34 + p45)")
-    c1, s1 = trig(j[0].unknown, -1)
+    c1, s1 = der.trig(j[0].unknown, -1)
     w6 = der.let_vec(matvec(r0n, j[5].axis), "R_06 h6")
     g = der.let_vec(rotate(j[0].axis, c1, s1, w6), "R_01^T R_06 h6")
     der.sp4(j[4].unknown, h2, j[5].axis, j[4].axis, dot(h2, g),
             f"{j[4].unknown.name}: h2 . R(h5, q5) h6 = h2 . R_01^T R_06 h6")
-    c5, s5 = trig(j[4].unknown)
+    c5, s5 = der.trig(j[4].unknown)
     theta = der.fresh()
     der.sp1(theta, h2, rotate(j[4].axis, c5, s5, j[5].axis), g,
             f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) R(h5, q5) h6 = R_01^T R_06 h6")
@@ -327,14 +326,14 @@ def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     u = der.let_vec(tmatvec(r0n, r1h2), "R_06^T R_01 h2")
     der.sp1(j[5].unknown, tidy_vec(scale(-1, j[5].axis)), rotate(j[4].axis, c5, -s5, h2), u,
             f"{j[5].unknown.name}: R(h6, -q6) R(h5, -q5) h2 = R_06^T R_01 h2")
-    ct, st = trig(theta)
+    ct, st = der.trig(theta)
     p12, p23 = sub(j[1].point, j[0].point), sub(j[2].point, j[1].point)
     p34, p45 = sub(j[3].point, j[2].point), sub(w, j[3].point)
     dvec = der.let_vec(sub(sub(rotate(j[0].axis, c1, s1, p1), p12), rotate(h2, ct, st, p45)),
                        "R_01^T p - p12 - R(h2, theta) p45")
     der.sp3(j[2].unknown, p34, p23, j[2].axis, dot(dvec, dvec),
             f"{j[2].unknown.name}: |R(h3, q3) p34 + p23| = |d|")
-    c3, s3_ = trig(j[2].unknown)
+    c3, s3_ = der.trig(j[2].unknown)
     der.sp1(j[1].unknown, h2, add(p23, rotate(j[2].axis, c3, s3_, p34)), dvec,
             f"{j[1].unknown.name}: R(h2, q2) (p23 + R(h3, q3) p34) = d")
     der.assign(j[3].unknown, s4 * (theta - j[1].unknown - s3 * j[2].unknown),
@@ -378,7 +377,7 @@ def _planar(der: Derivation, arm: Arm, target: Target) -> None:
     p12, p23 = sub(b.point, a.point), sub(c.point, b.point)
     der.sp3(b.unknown, p23, p12, b.axis, dot(e, e),
             f"{b.unknown.name}: |R(h2, q2) p23 + p12| = |e|")
-    cb, sb = trig(b.unknown)
+    cb, sb = der.trig(b.unknown)
     y = der.let_vec(add(p12, rotate(b.axis, cb, sb, p23)), "p12 + R(h2, q2) p23")
     der.sp1(a.unknown, a.axis, y, e, f"{a.unknown.name}: R(h1, q1) y = e")
     der.assign(c.unknown, signs[2] * (theta - signs[0] * a.unknown - signs[1] * b.unknown),

@@ -91,11 +91,6 @@ def rotation_matrix(k: Vec, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
     return sp.Matrix(3, 3, lambda i, j: cols[j][i])
 
 
-def trig(q: sp.Symbol, sign: int = 1) -> tuple[sp.Expr, sp.Expr]:
-    """``(cos, sin)`` of ``sign * q``."""
-    return sp.cos(q), sign * sp.sin(q)
-
-
 def _trivial(expr: sp.Expr) -> bool:
     return bool(expr.is_Number or expr.is_Symbol or (-expr).is_Symbol)
 
@@ -111,6 +106,7 @@ class Derivation:
         self.reserved = set(reserved)
         self.steps: list[Step] = []
         self._counter = 0
+        self._trig: dict[sp.Symbol, tuple[sp.Expr, sp.Expr]] = {}
 
     # -- names ----------------------------------------------------------------------------
 
@@ -148,18 +144,40 @@ class Derivation:
             out.append(sym)
         return pairs, out
 
+    # -- angles ---------------------------------------------------------------------------
+
+    def trig(self, q: sp.Symbol, sign: int = 1) -> tuple[sp.Expr, sp.Expr]:
+        """``(cos, sin)`` of ``sign * q`` for a solved angle: the symbols its step assigns
+        (no trigonometric call is evaluated for them)."""
+        c, s_ = self._trig[q]
+        return c, sign * s_
+
+    def _trig_names(self, q: sp.Symbol) -> tuple[sp.Symbol, sp.Symbol]:
+        names = []
+        for f in ("cos", "sin"):
+            name = f"{f}_{q.name}"
+            sym = sp.Symbol(name, real=True) if name not in self.reserved else self.fresh()
+            self.reserved.add(sym.name)
+            names.append(sym)
+        self._trig[q] = (names[0], names[1])
+        return names[0], names[1]
+
     # -- subproblem steps -----------------------------------------------------------------
 
     def cos_sin_equation(self, unknown: sp.Symbol, a: sp.Expr, b: sp.Expr, c: sp.Expr,
                          template: str, note: str) -> None:
-        """``a cos t + b sin t = c``: two branches (the ``+`` root first)."""
-        pairs, (ka, kb, kc) = self._coefficients((a, b, c))
+        """``a cos t + b sin t = c``: two branches (the ``+`` root first). Each branch
+        assigns ``cos t = (a c -+ b e) / r2``, ``sin t = (b c +- a e) / r2`` (``e =
+        sqrt(a^2 + b^2 - c^2)``, ``r2 = a^2 + b^2``) and ``t = atan2(sin t, cos t)``."""
+        ka, kb, kc = self.let(a), self.let(b), self.let(c)
         disc = ka**2 + kb**2 - kc**2
-        base = sp.atan2(kb, ka)
-        branches = tuple(((unknown, base + sp.atan2(sign * sp.sqrt(disc), kc)),)
-                         for sign in (1, -1))
-        conditions = [Condition("real", disc, template)]
         radius = tidy(ka**2 + kb**2)
+        pairs, (ke, kr) = self._coefficients((sp.sqrt(disc), radius))
+        cs, ss = self._trig_names(unknown)
+        branches = tuple(((cs, (ka * kc - sign * kb * ke) / kr),
+                          (ss, (kb * kc + sign * ka * ke) / kr),
+                          (unknown, sp.atan2(ss, cs))) for sign in (1, -1))
+        conditions = [Condition("real", disc, template)]
         if not (radius.is_number and radius != 0):
             conditions.append(Condition("nonzero", radius, template))
         self.steps.append(Step(template, (unknown,), tuple(pairs), branches, tuple(conditions),
@@ -182,31 +200,36 @@ class Derivation:
 
     def sp1(self, unknown: sp.Symbol, k: Vec, p: Vec, q: Vec, note: str,
             template: str = "SP1") -> None:
-        """``R(k, t) p = q`` for ``t`` (one branch; degenerate when ``p`` is along ``k``)."""
-        x = dot(p, q) - dot(k, p) * dot(k, q)
-        y = dot(k, cross(p, q))
-        pairs, (kx, ky) = self._coefficients((x, y))
-        conditions = []
+        """``R(k, t) p = q`` for ``t`` (one branch; degenerate when ``p`` is along ``k``):
+        ``x = p . q - (k . p)(k . q)``, ``y = k . (p x q)``, ``t = atan2(y, x)``."""
+        kx = self.let(dot(p, q) - dot(k, p) * dot(k, q))
+        ky = self.let(dot(k, cross(p, q)))
         size = tidy(kx**2 + ky**2)
+        pairs, (rho,) = self._coefficients((sp.sqrt(size),))
+        cs, ss = self._trig_names(unknown)
+        conditions = []
         if not (size.is_number and size != 0):
             conditions.append(Condition("nonzero", size, template))
         self.steps.append(Step(template, (unknown,), tuple(pairs),
-                               (((unknown, sp.atan2(ky, kx)),),), tuple(conditions), (), note))
+                               (((cs, kx / rho), (ss, ky / rho),
+                                 (unknown, sp.atan2(ky, kx))),), tuple(conditions), (), note))
 
     def line_distance(self, unknown: sp.Symbol, p: Vec, h: Vec, delta_squared: sp.Expr,
                       note: str) -> None:
         """``|p + t h|^2 = delta_squared`` for a length ``t`` (unit ``h``): two branches."""
-        pairs, (kb, kc) = self._coefficients((dot(p, h), dot(p, p) - delta_squared))
+        kb = self.let(dot(p, h))
+        kc = self.let(dot(p, p) - delta_squared)
         disc = kb**2 - kc
-        branches = tuple(((unknown, -kb + sign * sp.sqrt(disc)),) for sign in (1, -1))
+        pairs, (ke,) = self._coefficients((sp.sqrt(disc),))
+        branches = tuple(((unknown, -kb + sign * ke),) for sign in (1, -1))
         self.steps.append(Step("SP3P", (unknown,), tuple(pairs), branches,
                                (Condition("real", disc, "SP3P"),), (), note))
 
     def linear(self, unknown: sp.Symbol, a: sp.Expr, b: sp.Expr, note: str) -> None:
         """``a t = b`` for ``t``."""
-        pairs, (ka, kb) = self._coefficients((a, b))
+        ka, kb = self.let(a), self.let(b)
         conditions = () if (ka.is_number and ka != 0) else (Condition("nonzero", ka, "LIN"),)
-        self.steps.append(Step("LIN", (unknown,), tuple(pairs), (((unknown, kb / ka),),),
+        self.steps.append(Step("LIN", (unknown,), (), (((unknown, tidy(kb / ka)),),),
                                conditions, (), note))
 
     def assign(self, unknown: sp.Symbol, expr: sp.Expr, note: str) -> None:
