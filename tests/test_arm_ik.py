@@ -17,7 +17,6 @@ import linkc
 from linkc.symbolic.ik import solve_model_ik
 
 
-
 def _tool(z: float = 0.0, rz: float = 0.0) -> np.ndarray:
     m = np.eye(4)
     c, s = math.cos(math.radians(rz)), math.sin(math.radians(rz))
