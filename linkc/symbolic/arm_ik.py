@@ -28,8 +28,9 @@ symbolic operations: deterministic, no time budget.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import sympy as sp
 
@@ -76,7 +77,8 @@ class Target:
 class ArmStructure:
     """The structure a solution used: catalog ``name``, a sentence ``title``, the ``facts``
     relied on (in the model's joint names), whether the arm was solved from its end link,
-    parameters taken as zero and the subproblem sequence."""
+    parameters taken as zero, free joints, the joints by position (``t1`` -> name, in the
+    order the catalog equations number them) and the subproblem sequence."""
 
     name: str
     title: str
@@ -84,13 +86,14 @@ class ArmStructure:
     reversed: bool
     zero_parameters: list[str]
     free: list[str]
+    joints: dict[str, str] = field(default_factory=dict)
     subproblems: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict:
         return {"method": "subproblems", "name": self.name, "title": self.title,
                 "facts": list(self.facts), "reversed": self.reversed,
                 "zero_parameters": list(self.zero_parameters), "free": list(self.free),
-                "subproblems": list(self.subproblems)}
+                "joints": dict(self.joints), "subproblems": list(self.subproblems)}
 
 
 @dataclass
@@ -419,6 +422,14 @@ CATALOG: tuple[Callable[[Arm, Sequence[Geometry]], list[Plan]], ...] = (
 # --- driver -----------------------------------------------------------------------------------
 
 
+def _positional(note: str) -> str:
+    """A step's note with the joints named by position (``t1 .. tn``, axes ``h1 .. hn``) after
+    its leading name: the equations are those of the catalog entry, whatever the model calls
+    its joints (``ArmStructure.joints`` maps the positions to names)."""
+    head, sep, tail = note.partition(" ")
+    return head + sep + re.sub(r"\bq(\d)\b", r"t\1", tail)
+
+
 def _target_view(target: sp.Matrix, reversed_: bool, der: Derivation) -> Target:
     rot = sp.Matrix(target[:3, :3])
     pos = (target[0, 3], target[1, 3], target[2, 3])
@@ -490,10 +501,12 @@ def solve_arm(
                 der = Derivation(reserved)
                 goal = _target_view(target, view.reversed, der)
                 accepted.derive(der, accepted.arm, goal)
+                steps = [replace(s, note=_positional(s.note)) for s in der.steps]
+                joints = {f"t{i + 1}": j.unknown.name for i, j in enumerate(view.joints)}
                 structure = ArmStructure(plan.name, plan.title, plan.words, view.reversed,
-                                         zeros, list(free),
-                                         [s.note for s in der.steps if s.template != "let"])
-                return ArmSolution(der.steps, structure), ""
+                                         zeros, list(free), joints,
+                                         [s.note for s in steps if s.template != "let"])
+                return ArmSolution(steps, structure), ""
     kinds = "".join(j.kind for j in arm.joints)
     reason = (f"no subproblem decomposition matches this {len(arm.joints)}-joint {kinds} arm "
               "(known: spherical wrist with axes 2, 3 parallel or 1, 2 meeting or 1, 2 "

@@ -292,7 +292,9 @@ class IKSolution:
             for k, u in enumerate(self.unknowns):
                 if u in angles:
                     diff[:, :, k] = np.angle(np.exp(1j * diff[:, :, k]))
-            close = np.nanmax(np.abs(diff), axis=2) < 1e-6
+            gap = np.abs(diff)
+            gap[np.isnan(gap)] = np.inf
+            close = gap.max(axis=2) < 1e-6
             found = int(np.any(close, axis=1).sum())
         return Verification(n_samples, real, errs, fails, found, rtol)
 
@@ -758,9 +760,10 @@ def _step_entry(s: Step, expressions: bool) -> dict:
 def _branch_entry(sol: IKSolution, b: int, br: Branch, verified: bool,
                   expressions: bool) -> dict:
     ver = sol.verification
+    forks = [k for k, st in enumerate(sol.steps) if len(st.branches) > 1]
     entry = {"index": b,
              "templates": [t for t in br.templates if t != "let"],
-             "choices": list(br.choices), "verified": verified,
+             "choices": [br.choices[k] for k in forks], "verified": verified,
              "conditions": [_condition_text(c) for c in br.conditions],
              "degenerate": [_condition_text(c) for c in br.conditions if c.kind == "nonzero"]}
     if expressions:
