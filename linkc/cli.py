@@ -1074,16 +1074,15 @@ def ik_command(
     subproblem decomposition)."""
 
     def action() -> int:
-        import numpy as np
-
-        from linkc.errors import Location, SolveError
         from linkc.export.json_out import dumps
         from linkc.symbolic.ik import (
             METHODS,
             free_from_text,
             ik_document,
             solve_model_ik,
+            target_entry,
             transform_from_text,
+            unsolved_error,
         )
 
         if method not in METHODS:
@@ -1120,13 +1119,7 @@ def ik_command(
         if sol.unsolved:
             if as_json:
                 sys.stdout.write(dumps(doc))
-            first = next(iter(sol.unsolved))
-            solved = [u.name for s in sol.steps for u in s.unknowns]
-            raise SolveError(
-                f"cannot solve {', '.join(u.name for u in sol.unsolved)} in closed form: "
-                f"{sol.unsolved[first]}"
-                + (f" (solved: {', '.join(solved)})" if solved else ""),
-                result.locations.get(first.name, Location(linkage.path)))
+            raise unsolved_error(result)
         ver = sol.verification
         if ver is not None:
             for b in ver.failing_branches():
@@ -1135,31 +1128,9 @@ def ik_command(
                       file=sys.stderr)
         target_rows = None
         if target is not None:
-            t = transform_from_text(target, values, "--target")
-            q, errors = result.evaluate_target(t)
-            if np.isnan(q).all():
-                fails = result.failing_conditions(t)
-                from linkc.symbolic.closed_form import condition_text
-
-                seen, parts = set(), []
-                for _, step, cond, value in fails:
-                    text = condition_text(cond)
-                    if text in seen:
-                        continue
-                    seen.add(text)
-                    parts.append(f"{', '.join(u.name for u in step.unknowns)} "
-                                 f"({step.template}): {text} fails (value {value:.6g})")
-                first = fails[0][1].unknowns[0].name if fails else None
-                raise SolveError("the target is out of reach: no branch is real; "
-                                 + "; ".join(parts),
-                                 result.locations.get(first, Location(linkage.path)))
+            q, errors, doc["target"] = target_entry(
+                result, transform_from_text(target, values, "--target"))
             target_rows = (q, errors)
-            doc["target"] = {
-                "matrix": [[float(v) for v in row] for row in t],
-                "branches": [None if np.isnan(q[b]).any() else {
-                    "values": {u.name: float(q[b, k]) for k, u in enumerate(sol.unknowns)},
-                    "fk_error": float(errors[b])} for b in range(q.shape[0])],
-            }
         if emit == "python":
             from linkc.export.atomic import write_text_atomic
             from linkc.export.python_module import emit_python

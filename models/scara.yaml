@@ -8,10 +8,11 @@ linkc: 1
 #   2    0.275   0       180deg  q2
 #   3    0       d3      0       0          (prismatic, 0 to 0.21)
 #   4    0       0       0       q4
-# `linkc ik` solves it by subproblems: the tool's rotation about the vertical (SP1), d3
-# linearly, the elbow q2 by SP3, q1 by SP1 and q4 by subtraction; 2 branches (elbow left and
-# right). The target must be reachable: a rotation about the vertical only.
-#   linkc ik models/scara.yaml --base base --end quill_tip
+# `linkc ik` solves it with the manual's templates; `--method subproblems` decomposes it: the
+# tool's rotation about the vertical (SP1), d3 linearly, the elbow q2 by SP3, q1 by SP1 and q4
+# by subtraction; 2 branches (elbow left and right). A reachable target is a rotation about
+# the vertical only.
+#   linkc ik models/scara.yaml --base base --end quill_tip [--method subproblems]
 name: Cobra600
 units: {length: m}
 workbench: base

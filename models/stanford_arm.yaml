@@ -10,10 +10,11 @@ linkc: 1
 #   4    0       0       -90deg  q4
 #   5    0       0       90deg   q5
 #   6    0       0       0       q6
-# `linkc ik` solves it by subproblems: d3 from the distance of the wrist centre to the
-# shoulder (a quadratic), q1 SP4, q2 SP1, the wrist q5 SP4, q4 SP1, q6 SP1; 8 branches
-# (half of them with the boom through the shoulder, d3 < 0, outside its limits).
-#   linkc ik models/stanford_arm.yaml --base link0 --end link6
+# `linkc ik` solves it with the manual's templates; `--method subproblems` decomposes it: d3
+# from the distance of the wrist centre to the shoulder (a quadratic), q1 SP4, q2 SP1, the
+# wrist q5 SP4, q4 SP1, q6 SP1; 8 branches either way (half of them with the boom through the
+# shoulder, d3 < 0, outside its limits).
+#   linkc ik models/stanford_arm.yaml --base link0 --end link6 [--method subproblems]
 name: StanfordArm
 units: {length: m}
 workbench: link0

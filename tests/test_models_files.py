@@ -35,6 +35,15 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rotary_test_dh": (1, 0, ["q1"]),
     "v_engine": (1, 4, ["theta1"]),
 }
+#: arms beyond the manual (issue 16), from public data: stem -> (mobility, loops, driving)
+ARM_EXPECT: dict[str, tuple[int, int, list[str]]] = {
+    "puma560_rtb": (6, 0, ["q1", "q2", "q3", "q4", "q5", "q6"]),
+    "ur5": (6, 0, ["q1", "q2", "q3", "q4", "q5", "q6"]),
+    "stanford_arm": (6, 0, ["q1", "q2", "d3", "q4", "q5", "q6"]),
+    "scara": (4, 0, ["q1", "q2", "d3", "q4"]),
+    "panda": (7, 0, ["q1", "q2", "q3", "q4", "q5", "q6", "q7"]),
+}
+MANUAL_EXPECT.update(ARM_EXPECT)
 
 ROTARY = ["rotary_test_out_of_place", "rotary_test_in_place", "rotary_test_dh"]
 

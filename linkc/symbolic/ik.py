@@ -655,6 +655,49 @@ def structure_text(sol: IKSolution) -> str:
     return "templates"
 
 
+def unsolved_error(model: ModelIK) -> SolveError:
+    """The located error of a solution with unsolved unknowns (at the pair of the first)."""
+    from linkc.errors import Location
+
+    sol = model.solution
+    first = next(iter(sol.unsolved))
+    solved = [u.name for s in sol.steps if s.template != "let" for u in s.unknowns]
+    return SolveError(
+        f"cannot solve {', '.join(u.name for u in sol.unsolved)} in closed form: "
+        f"{sol.unsolved[first]}" + (f" (solved: {', '.join(solved)})" if solved else ""),
+        model.locations.get(first.name, Location(model.linkage.path)))
+
+
+def target_entry(model: ModelIK, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Every branch at one target (4, 4): joint values (branches, dof), forward-kinematics
+    errors and the JSON entry. Raises a located :class:`SolveError` naming the failing
+    conditions when no branch is real."""
+    from linkc.errors import Location
+
+    sol = model.solution
+    q, errors = model.evaluate_target(target)
+    if np.isnan(q).all():
+        fails = model.failing_conditions(target)
+        seen, parts = set(), []
+        for _, step, cond, value in fails:
+            text = _condition_text(cond)
+            if text in seen:
+                continue
+            seen.add(text)
+            parts.append(f"{', '.join(u.name for u in step.unknowns)} ({step.template}): "
+                         f"{text} fails (value {value:.6g})")
+        first = fails[0][1].unknowns[0].name if fails else None
+        raise SolveError("the target is out of reach: no branch is real; " + "; ".join(parts),
+                         model.locations.get(first, Location(model.linkage.path)))
+    entry = {
+        "matrix": [[float(v) for v in row] for row in target],
+        "branches": [None if np.isnan(q[b]).any() else {
+            "values": {u.name: float(q[b, k]) for k, u in enumerate(sol.unknowns)},
+            "fk_error": float(errors[b])} for b in range(q.shape[0])],
+    }
+    return q, errors, entry
+
+
 def _split_top_level(text: str) -> list[tuple[str, int]]:
     """Comma-separated items outside parentheses, with their start columns (0-based)."""
     items, depth, start = [], 0, 0
