@@ -195,7 +195,9 @@ class IKSolution:
 
     @cached_property
     def program(self) -> Program:
-        return build_program(self)
+        """The straight-line program of every branch, without the assignments no output
+        needs (the cos/sin of the last angles, unused vector components)."""
+        return live_program(build_program(self))
 
     def _inputs(self, parameters: Mapping[str, object] | None) -> dict[str, object]:
         values: dict[str, object] = dict(self.parameters)
@@ -297,6 +299,23 @@ class IKSolution:
             close = gap.max(axis=2) < 1e-6
             found = int(np.any(close, axis=1).sum())
         return Verification(n_samples, real, errs, fails, found, rtol)
+
+
+def live_program(program: Program) -> Program:
+    """``program`` with only the assignments the outputs depend on (and the targets and
+    inputs they read)."""
+    from dataclasses import replace
+
+    needed = {s for row in program.outputs for s in row if isinstance(s, sp.Symbol)}
+    kept = []
+    for sym, expr in reversed(program.assignments):
+        if sym in needed:
+            kept.append((sym, expr))
+            needed |= expr.free_symbols
+    kept.reverse()
+    return replace(program, assignments=tuple(kept),
+                   targets=tuple(t for t in program.targets if t[0] in needed),
+                   inputs=tuple(s for s in program.inputs if s in needed))
 
 
 def _numeric_matrix(m: sp.Matrix, values: Mapping[str, object], n: int) -> np.ndarray:
