@@ -987,8 +987,7 @@ def _print_ik(model_ik, target_rows) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from linkc.symbolic.closed_form import condition_text
-    from linkc.symbolic.ik import structure_text
+    from linkc.symbolic.ik import readable_condition, structure_text
 
     sol = model_ik.solution
     console = Console()
@@ -998,8 +997,9 @@ def _print_ik(model_ik, target_rows) -> None:
         steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
     shown = [st for st in sol.steps if st.template != "let"]  # not the named intermediates
     for k, st in enumerate(shown, 1):
-        conds = "\n".join(condition_text(c) for c in st.expanded_conditions())
-        steps.add_row(str(k), st.template, ", ".join(u.name for u in st.unknowns),
+        conds = "\n".join(readable_condition(sol, c) for c in st.expanded_conditions())
+        what = st.template + (f"\n{st.note.partition(': ')[2]}" if st.note else "")
+        steps.add_row(str(k), what, ", ".join(u.name for u in st.unknowns),
                       str(len(st.branches)), conds)
     console.print(steps)
     ver = sol.verification

@@ -699,7 +699,7 @@ def target_entry(model: ModelIK, target: np.ndarray) -> tuple[np.ndarray, np.nda
         fails = model.failing_conditions(target)
         seen, parts = set(), []
         for _, step, cond, value in fails:
-            text = _condition_text(cond)
+            text = readable_condition(sol, cond)
             if text in seen:
                 continue
             seen.add(text)
@@ -793,6 +793,24 @@ SUBPROBLEM_NAMES = ("SP1", "SP3", "SP4", "SP3P", "LIN", "SUM")
 
 def _condition_text(c: Condition) -> str:
     return f"{expression_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+
+
+def readable_condition(sol: IKSolution, c: Condition, limit: int = 160) -> str:
+    """A condition for people: named intermediates substituted while the text stays under
+    ``limit`` characters (the JSON keeps the names, with their definitions)."""
+    lets = {sym: expr for st in sol.steps if st.template == "let"
+            for sym, expr in st.branches[0]}
+    expr = c.expr
+    text = expression_text(expr)
+    for _ in range(len(lets) + 1):
+        nxt = expr.xreplace(lets)
+        if nxt == expr:
+            break
+        candidate = expression_text(nxt)
+        if len(candidate) > limit:
+            break
+        expr, text = nxt, candidate
+    return f"{text} {'>=' if c.kind == 'real' else '!='} 0"
 
 
 def branch_sequence(sol: IKSolution, branch: Branch) -> list[tuple[sp.Symbol, sp.Expr, str]]:
