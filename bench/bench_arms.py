@@ -231,11 +231,19 @@ def main() -> None:
             f"{ev['ik_ms'] / ev['fk_all_ms']:.2f} | {ev['interpreted_ms']:.0f} ms | "
             + (f"{rtb['per_target_us']:.0f} us (all solutions)" if rtb else "-")
             + f" | {ev['worst']:.1e} |")
+    per_target = [ev["ik_ms"] / ev["fk_ms"] for *_, ev in rows]
+    per_config = [ev["ik_ms"] / ev["fk_all_ms"] for *_, ev in rows]
     lines += ["", "Goals (issue 16): derivation no slower than Robotics Toolbox's `analytic_ik` "
-              "on the same arm (ratios above 1 are met; the default method spends most of its "
-              "time first trying the manual's templates, which do not solve these arms); the "
-              "batched evaluation of all branches at most 2x a batched forward kinematics of "
-              "the same number of configurations.", ""]
+              "on the same arm (a ratio above 1 meets it; the default method spends most of "
+              "its time first trying the manual's templates, which do not solve these arms); "
+              "the batched evaluation of all branches at most 2x a batched forward kinematics "
+              "of the same number of configurations: against the forward kinematics of one "
+              "configuration per branch value (8 per target) the ratio is "
+              f"{min(per_config):.2f}-{max(per_config):.2f} (met); against one configuration "
+              f"per target it is {min(per_target):.2f}-{max(per_target):.2f} "
+              f"({'met' if max(per_target) <= 2 else 'missed'}: eight branches of six angles "
+              "take about 30 atan2 and 25 sqrt per target where the forward kinematics takes "
+              "12 cos/sin).", ""]
     text = "\n".join(lines)
     print(text)
     if "--write" in sys.argv:

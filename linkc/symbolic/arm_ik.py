@@ -50,6 +50,7 @@ from .arm_structure import (
 )
 from .pattern_solve import Step
 from .subproblems import (
+    DegenerateStep,
     Derivation,
     Vec,
     add,
@@ -500,7 +501,11 @@ def solve_arm(
                     continue
                 der = Derivation(reserved)
                 goal = _target_view(target, view.reversed, der)
-                accepted.derive(der, accepted.arm, goal)
+                try:
+                    accepted.derive(der, accepted.arm, goal)
+                except DegenerateStep as exc:
+                    reasons.append(f"{plan.title}: degenerate ({exc})")
+                    continue
                 steps = [replace(s, note=_positional(s.note)) for s in der.steps]
                 joints = {f"t{i + 1}": j.unknown.name for i, j in enumerate(view.joints)}
                 structure = ArmStructure(plan.name, plan.title, plan.words, view.reversed,

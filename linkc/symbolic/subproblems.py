@@ -91,6 +91,11 @@ def rotation_matrix(k: Vec, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
     return sp.Matrix(3, 3, lambda i, j: cols[j][i])
 
 
+class DegenerateStep(ValueError):
+    """A subproblem that has no solution for any target (its coefficients vanish
+    identically: an axis along the vector it should turn)."""
+
+
 def _trivial(expr: sp.Expr) -> bool:
     return bool(expr.is_Number or expr.is_Symbol or (-expr).is_Symbol)
 
@@ -172,6 +177,8 @@ class Derivation:
         ka, kb, kc = self.let(a), self.let(b), self.let(c)
         disc = ka**2 + kb**2 - kc**2
         radius = tidy(ka**2 + kb**2)
+        if radius.is_number and radius == 0:
+            raise DegenerateStep(f"{note}: a cos t + b sin t has a = b = 0")
         pairs, (ke, kr) = self._coefficients((sp.sqrt(disc), radius))
         cs, ss = self._trig_names(unknown)
         branches = tuple(((cs, (ka * kc - sign * kb * ke) / kr),
@@ -205,6 +212,8 @@ class Derivation:
         kx = self.let(dot(p, q) - dot(k, p) * dot(k, q))
         ky = self.let(dot(k, cross(p, q)))
         size = tidy(kx**2 + ky**2)
+        if size.is_number and size == 0:
+            raise DegenerateStep(f"{note}: the vector to turn lies on the axis")
         pairs, (rho,) = self._coefficients((sp.sqrt(size),))
         cs, ss = self._trig_names(unknown)
         conditions = []
