@@ -147,11 +147,13 @@ def fk_columns(rows, q: np.ndarray) -> np.ndarray:
 
 
 def best_of(func, repeat: int) -> float:
+    """Smallest CPU time of this process over ``repeat`` calls (s): numpy runs these on one
+    thread, and CPU time is what a shared machine's load does not inflate."""
     out = math.inf
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         func()
-        out = min(out, time.perf_counter() - start)
+        out = min(out, time.process_time() - start)
     return out
 
 
@@ -172,14 +174,14 @@ def bench_evaluation(model: str, base: str, end: str, rows) -> dict:
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)  # our generated module
         module.solve(targets[:10])
-        ik = best_of(lambda: module.solve(targets), 3)
+        ik = best_of(lambda: module.solve(targets), 7)
         got = module.solve(targets)
     branches = got.shape[1]
     worst = 0.0
     for b in range(branches):
         ok = ~np.isnan(got[:, b, 0])
         worst = max(worst, float(np.abs(fk_columns(rows, got[ok, b]) - targets[ok]).max()))
-    fk_n = min(best_of(lambda: fk_matmul(rows, q), 2), best_of(lambda: fk_columns(rows, q), 3))
+    fk_n = min(best_of(lambda: fk_matmul(rows, q), 3), best_of(lambda: fk_columns(rows, q), 7))
     q_all = np.repeat(q, branches, axis=0)
     fk_all = best_of(lambda: fk_columns(rows, q_all), 2)
     return {"ik_ms": ik * 1e3, "fk_ms": fk_n * 1e3, "fk_all_ms": fk_all * 1e3,
@@ -219,7 +221,8 @@ def main() -> None:
         rs = f"{rtb['cpu'] / sub['first'][1]:.1f}x" if rtb and sub else "-"
         lines.append(f"| {label} | {cell(auto)} | {cell(sub)} | {ref} | {ra} | {rs} |")
     lines += ["", f"Batched evaluation, {N_TARGETS:,} targets (generated module, all branches) "
-              f"against numpy forward kinematics of {N_TARGETS:,} configurations:", "",
+              f"against numpy forward kinematics of {N_TARGETS:,} configurations (best CPU "
+              "time of several calls in this process):", "",
               "| arm | IK, all branches | FK, same count | ratio IK / FK | FK of every branch "
               "value (8x) | ratio | interpreted `IKSolution.evaluate` | RTB `solve`, per "
               "target | largest FK error of a branch |",

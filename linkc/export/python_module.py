@@ -108,6 +108,7 @@ def emit_python(solution: Any, *, name: str) -> str:
             "    if T.ndim == 2:",
             "        T = T[None]",
             "    n = T.shape[0]",
+            "    T = numpy.ascontiguousarray(numpy.moveaxis(T, 0, -1))  # (4, 4, n): rows",
         ]
     else:
         lines.append("    T = None")
@@ -123,16 +124,17 @@ def emit_python(solution: Any, *, name: str) -> str:
         ]
     nb, dof = len(program.outputs), len(program.unknowns)
     args = ", ".join(["T", *values])
-    sliced = ", ".join(["T[a:b] if T is not None else None",
+    sliced = ", ".join(["T[:, :, a:b] if T is not None else None",
                         *(f"{v}[a:b] if {v}.ndim else {v}" for v in values)])
     lines += [
-        f"    out = numpy.empty((n, {nb}, {dof}))",
+        f"    out = numpy.empty(({nb}, {dof}, n))  # branch, unknown, target: contiguous rows",
         "    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):",
         "        for a in range(0, n, CHUNK):",
         "            b = min(n, a + CHUNK)",
-        f"            _block(out[a:b], {sliced})",
-        *(f"    out[:, :, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, :, {k}] - numpy.pi)"
+        f"            _block(out[:, :, a:b], {sliced})",
+        *(f"    out[:, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, {k}] - numpy.pi)"
           " / (2 * numpy.pi))" for k, w in enumerate(program.wrap) if w),
+        "    out = numpy.ascontiguousarray(out.transpose(2, 0, 1))",
         "    out[numpy.isnan(out).any(axis=2)] = numpy.nan",
         "    return out",
         "",
@@ -141,12 +143,12 @@ def emit_python(solution: Any, *, name: str) -> str:
         '    """Straight-line evaluation of every branch for one chunk of targets."""',
     ]
     for sym, (i, j) in program.targets:
-        lines.append(f"    {rename[sym]} = T[:, {i}, {j}]")
+        lines.append(f"    {rename[sym]} = T[{i}, {j}]")
     for sym, expr in program.assignments:
         lines.append(f"    {rename[sym]} = {printer.doprint(expr.xreplace(rename))}")
     for b, row in enumerate(program.outputs):
         for k, sym in enumerate(row):
             value = "numpy.nan" if sym is sp.nan else str(rename[sym])
-            lines.append(f"    out[:, {b}, {k}] = {value}")
+            lines.append(f"    out[{b}, {k}] = {value}")
     lines.append("")
     return "\n".join(lines)
