@@ -76,6 +76,28 @@ def _header(solution: Any, program: Any, name: str) -> list[str]:
     ]
 
 
+def _wrap_lines(program: Any) -> list[str]:
+    """Statements putting the angle outputs into (-pi, pi]: outputs that are ``atan2``
+    values only need -pi turned into pi; the others (sums of angles) are wrapped."""
+    defs = dict(program.assignments)
+
+    def from_atan2(sym: sp.Expr) -> bool:
+        while isinstance(sym, sp.Symbol) and sym in defs:
+            sym = defs[sym]
+        return isinstance(sym, sp.atan2)
+
+    lines = []
+    for k, angle in enumerate(program.wrap):
+        if not angle:
+            continue
+        if all(from_atan2(row[k]) for row in program.outputs):
+            lines.append(f"    out[:, {k}][out[:, {k}] == -numpy.pi] = numpy.pi")
+        else:
+            lines.append(f"    out[:, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, {k}] - numpy.pi)"
+                         " / (2 * numpy.pi))")
+    return lines
+
+
 def emit_python(solution: Any, *, name: str) -> str:
     """A standalone module (numpy only) with ``solve(T, **inputs)`` -> (N, branches, dof)."""
     program = solution.program
@@ -132,11 +154,11 @@ def emit_python(solution: Any, *, name: str) -> str:
         "        for a in range(0, n, CHUNK):",
         "            b = min(n, a + CHUNK)",
         f"            _block(out[:, :, a:b], {sliced})",
-        *(f"    out[:, {k}] -= 2 * numpy.pi * numpy.ceil((out[:, {k}] - numpy.pi)"
-          " / (2 * numpy.pi))" for k, w in enumerate(program.wrap) if w),
-        "    out = numpy.ascontiguousarray(out.transpose(2, 0, 1))",
-        "    out[numpy.isnan(out).any(axis=2)] = numpy.nan",
-        "    return out",
+        *_wrap_lines(program),
+        "    bad = numpy.isnan(out).any(axis=1)  # (branches, n): a branch that is not real",
+        f"    for k in range({dof}):",
+        "        out[:, k][bad] = numpy.nan",
+        "    return out.transpose(2, 0, 1)",
         "",
         "",
         f"def _block(out, {args}):",
