@@ -243,10 +243,10 @@ def main() -> None:
               "of the same number of configurations: against the forward kinematics of one "
               "configuration per branch value (8 per target) the ratio is "
               f"{min(per_config):.2f}-{max(per_config):.2f} (met); against one configuration "
-              f"per target it is {min(per_target):.2f}-{max(per_target):.2f} "
-              f"({'met' if max(per_target) <= 2 else 'missed'}: eight branches of six angles "
-              "take about 30 atan2 and 25 sqrt per target where the forward kinematics takes "
-              "12 cos/sin).", ""]
+              f"per target it is {min(per_target):.2f}-{max(per_target):.2f} ("
+              + ("met" if max(per_target) <= 2 else "missed: eight branches of six angles "
+                 "take about 30 atan2 and 25 sqrt per target where the forward kinematics "
+                 "takes 12 cos/sin") + "). Derivation ratios compare CPU times.", ""]
     text = "\n".join(lines)
     print(text)
     if "--write" in sys.argv:
