@@ -9,9 +9,8 @@ block lower-triangular constraint Jacobian.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import math
+from pathlib import Path
 
 D, CRANK, COUPLER, ROCKER = 10.0, 6.0, 10.0, 6.0
 START, END = 60.0, 80.0  # the motion's range of t0, degrees
@@ -73,9 +72,19 @@ name: Bar
 parameters: {l0: 15, l1: 5, l2: 10, l3: 15}
 pairs:
   - {type: rotational, variables: [theta1], lower: Workbench, upper: link1}
-  - {type: rotational, variables: [theta2], lower: {link: link1, marker: {translate: [l1, 0, 0]}}, upper: link2}
-  - {type: rotational, variables: [theta3], lower: {link: link2, marker: {translate: [l2, 0, 0]}}, upper: link3}
-  - {type: rotational, variables: [theta4], lower: {link: Workbench, marker: {translate: [l0, 0, 0]}}, upper: {link: link3, marker: {translate: [l3, 0, 0]}}, loop_variables: [theta2, theta3]}
+  - type: rotational
+    variables: [theta2]
+    lower: {link: link1, marker: {translate: [l1, 0, 0]}}
+    upper: link2
+  - type: rotational
+    variables: [theta3]
+    lower: {link: link2, marker: {translate: [l2, 0, 0]}}
+    upper: link3
+  - type: rotational
+    variables: [theta4]
+    lower: {link: Workbench, marker: {translate: [l0, 0, 0]}}
+    upper: {link: link3, marker: {translate: [l3, 0, 0]}}
+    loop_variables: [theta2, theta3]
 drive: {theta1: 45deg, theta2: 0.40727, theta3: -2.21875}
 """
 

@@ -13,7 +13,7 @@ import pytest
 from conftest import run_cli
 
 import linkc
-from linkc.cli.options import parse_drive, parse_markers, parse_quantity, transform_from_text
+from linkc.cli.grammar import parse_drive, parse_markers, parse_quantity, transform_from_text
 from linkc.cli.run import usage_error
 from linkc.errors import ArgumentError, SolveError, UsageError
 from linkc.export import registry

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import MODELS, compiled
 
-from linkc.cli.options import transform_from_text
+from linkc.cli.grammar import transform_from_text
 from linkc.errors import ExpressionError, UsageError
 from linkc.expr import evaluate, parse_expression
 from linkc.symbolic.closed_form import wrap_angles

@@ -8,6 +8,13 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from linkc.cli.app import app
+from linkc.cli.grammar import (
+    parse_drive,
+    parse_keyframe,
+    parse_markers,
+    parse_trace,
+    parse_viewpoint,
+)
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     BranchOpt,
@@ -19,11 +26,6 @@ from linkc.cli.options import (
     TraceOpt,
     ViewpointOpt,
     VrmlOpt,
-    parse_drive,
-    parse_keyframe,
-    parse_markers,
-    parse_trace,
-    parse_viewpoint,
 )
 from linkc.cli.run import check_gltf_path, run, warn, write_exports
 from linkc.errors import UsageError

@@ -9,8 +9,9 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from linkc.cli.app import app
+from linkc.cli.grammar import free_from_text, parse_names, transform_from_text
 from linkc.cli.linkage import compile_model
-from linkc.cli.options import ModelArg, ParamOpt, parse_names, transform_from_text
+from linkc.cli.options import ModelArg, ParamOpt
 from linkc.cli.run import run
 from linkc.errors import UsageError
 
@@ -19,7 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.symbolic.ik_report import TargetValues
 
 #: the option of each library parameter an error may name
-OPTIONS = {"base": "--base", "end": "--end", "unknowns": "--unknowns"}
+OPTIONS = {"base": "--base", "end": "--end", "unknowns": "--unknowns", "free": "--free"}
 
 
 def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
@@ -30,17 +31,19 @@ def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from linkc.symbolic.closed_form import condition_text
+    from linkc.symbolic.ik import readable_condition, structure_text
 
     sol = model_ik.solution
     console = Console()
     steps = Table(title=f"{model_ik.linkage.name}: inverse kinematics of {model_ik.end} "
-                  f"relative to {model_ik.base} ({sol.elapsed:.2f} s)")
+                  f"relative to {model_ik.base} ({structure_text(sol)})")
     for col in ("step", "template", "unknowns", "branches", "conditions"):
         steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
-    for k, st in enumerate(sol.steps, 1):
-        conds = "\n".join(condition_text(c) for c in st.expanded_conditions())
-        steps.add_row(str(k), st.template, ", ".join(u.name for u in st.unknowns),
+    shown = [st for st in sol.steps if st.template != "let"]  # not the named intermediates
+    for k, st in enumerate(shown, 1):
+        conds = "\n".join(readable_condition(sol, c) for c in st.expanded_conditions())
+        what = st.template + (f"\n{st.note.partition(': ')[2]}" if st.note else "")
+        steps.add_row(str(k), what, ", ".join(u.name for u in st.unknowns),
                       str(len(st.branches)), conds)
     console.print(steps)
     ver = sol.verification
@@ -50,8 +53,9 @@ def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
                       f"{ver.generating_found})")
         for col in ("branch", "choices", "real", "max error", "verified"):
             table.add_column(col, justify="left" if col == "choices" else "right")
+        forks = [k for k, st in enumerate(sol.steps) if len(st.branches) > 1]
         for b, br in enumerate(sol.branches):
-            table.add_row(str(b), " ".join(map(str, br.choices)), str(ver.real[b]),
+            table.add_row(str(b), " ".join(str(br.choices[k]) for k in forks), str(ver.real[b]),
                           f"{ver.max_error[b]:.1e}",
                           "yes" if model_ik.verified[b] else "[red]FAILED[/red]")
         console.print(table)
@@ -88,7 +92,15 @@ def ik_command(
         "--templates", help="A YAML file of user templates.")] = None,
     no_base_templates: Annotated[bool, typer.Option(
         "--no-base-templates", help="Do not use the base templates T1-T9, T12.")] = False,
-    timeout: Annotated[float, typer.Option("--timeout", help="Time budget (s).")] = 60.0,
+    free: Annotated[str | None, typer.Option(
+        "--free", help="Joints kept as inputs, a,b=EXPR,... (IKFast's free joints; default "
+        "value: the model's).")] = None,
+    method: Annotated[str, typer.Option(
+        "--method", help="auto (templates, then subproblems), templates or subproblems."
+    )] = "auto",
+    budget: Annotated[int, typer.Option(
+        "--budget", help="Template binding attempts allowed (a deterministic work limit)."
+    )] = 2_000_000,
     samples: Annotated[int, typer.Option(
         "--samples", help="Random reachable targets each branch is verified on.")] = 1000,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the verification.")] = 0,
@@ -101,14 +113,19 @@ def ik_command(
     output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
     param: ParamOpt = None,
 ) -> None:
-    """Solve the inverse kinematics of a chain in closed form (template solver)."""
+    """Solve the inverse kinematics of a chain in closed form (templates; serial arms by
+    subproblem decomposition)."""
 
     def action() -> int:
         from linkc.export.json_out import dumps
         from linkc.export.registry import ExportRequest, exporter_for
         from linkc.symbolic import ik_report
-        from linkc.symbolic.ik import ik_document, solve_model_ik
+        from linkc.symbolic.ik import METHODS, ik_document, solve_model_ik
 
+        if method not in METHODS:
+            raise UsageError(f"--method must be one of {', '.join(METHODS)}, not {method!r}")
+        if budget < 0:
+            raise UsageError("--budget must be 0 or more")
         if emit is not None and emit != "python":
             raise UsageError(f"--emit supports 'python', not {emit!r}")
         if emit is not None and not output:
@@ -130,7 +147,8 @@ def ik_command(
             end_marker=markers.get("--end-marker"),
             unknowns=parse_names(unknowns) if unknowns else None, templates=user,
             use_base_templates=not no_base_templates, excluded=parse_names(exclude),
-            timeout=timeout, samples=samples, seed=seed)
+            samples=samples, seed=seed, free=free_from_text(free, values), method=method,
+            budget=budget)
         doc = ik_document(result)
         unsolved = ik_report.unsolved_error(result)
         if unsolved is not None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 from typing import TYPE_CHECKING
 
-from linkc.cli.options import parse_assignments
+from linkc.cli.grammar import parse_assignments
 from linkc.cli.run import warn
 
 if TYPE_CHECKING:  # pragma: no cover - typing only

@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from linkc.cli.app import app
+from linkc.cli.grammar import parse_assignments, parse_markers, parse_trace, parse_viewpoint
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     BranchOpt,
@@ -20,10 +21,6 @@ from linkc.cli.options import (
     TraceOpt,
     ViewpointOpt,
     VrmlOpt,
-    parse_assignments,
-    parse_markers,
-    parse_trace,
-    parse_viewpoint,
 )
 from linkc.cli.run import check_gltf_path, run, warn, write_exports
 

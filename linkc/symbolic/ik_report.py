@@ -23,7 +23,7 @@ def unsolved_error(model: ModelIK) -> SolveError | None:
     if not sol.unsolved:
         return None
     first = next(iter(sol.unsolved))
-    solved = [u.name for s in sol.steps for u in s.unknowns]
+    solved = [u.name for s in sol.steps if s.template != "let" for u in s.unknowns]
     return SolveError(
         f"cannot solve {', '.join(u.name for u in sol.unsolved)} in closed form: "
         f"{sol.unsolved[first]}" + (f" (solved: {', '.join(solved)})" if solved else ""),
@@ -62,7 +62,7 @@ class TargetValues:
 def target_values(model: ModelIK, target: np.ndarray) -> TargetValues:
     """Every branch at ``target``; a :class:`SolveError` naming the failing conditions
     (step, template, condition, value) when no branch is real."""
-    from linkc.symbolic.closed_form import condition_text
+    from linkc.symbolic.ik import readable_condition
 
     t = np.asarray(target, dtype=float)
     q, errors = model.evaluate_target(t)
@@ -71,7 +71,7 @@ def target_values(model: ModelIK, target: np.ndarray) -> TargetValues:
     fails = model.failing_conditions(t)
     seen, parts = set(), []
     for _, step, cond, value in fails:
-        text = condition_text(cond)
+        text = readable_condition(model.solution, cond)
         if text in seen:
             continue
         seen.add(text)
