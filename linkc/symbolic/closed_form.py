@@ -1,46 +1,67 @@
 """Resolved linkages: the loop-closure equations solved in closed form (manual 2.4.2).
 
-For each loop of a compiled :class:`~linkc.compiler.model.Linkage` the closure ``E = J(q_c)``
-(``E = inv(T_c_lower M_lower) T_c_upper M_upper``, ``J`` the closing pair's joint transform)
-is written as a chain of per-step transforms; Paul's premultiplied levels of it give the
-equations free of the closing pair's own variables, which together with the loop's
-non-redundant equations go to :func:`~linkc.symbolic.pattern_solve.pattern_solve` (unknowns:
-the loop variables; knowns: drivers, parameters, earlier loops' variables). Every branch is
-verified on random driver values against all generated closure equations (and the flipped-axis
-check); failing branches are reported and never offered. The valid branches then act as
-explicit derived variables (``$DerivedParametersA``): :meth:`ClosedFormLinkage.solve` evaluates
-whole motions at once, vectorised over frames, with no Newton iteration.
+Structure first, templates second:
+
+1. :mod:`linkc.symbolic.structure` splits the unknown links into independent *units* (rigid
+   composites joined by pairs with unknown variables). A planar unit (every rotation axis
+   parallel, every slide perpendicular to it) is solved as a chain of Assur dyads
+   (:mod:`linkc.symbolic.planar`), a spherical unit (every axis through one point) as
+   spherical dyads (:mod:`linkc.symbolic.spherical`); both derive the loop variables and the
+   closing pairs' variables symbolically, as named intermediates, one derivation per branch
+   (the dyads' assembly signs).
+2. Every loop whose variables are still unknown goes to the template solver
+   (:mod:`linkc.symbolic.template_loops`), in passes until no more loop can be solved: a
+   loop's equations may need another loop's variables first. Every loop is tried; one that
+   stays numeric gets its reason, per method tried.
+
+Every branch of every unit is verified on random driver values against all generated closure
+equations of the loops it closes (and the flipped-axis check); failing branches are reported
+and never offered. The valid branches act as explicit derived variables
+(``$DerivedParametersA``): :meth:`ClosedFormLinkage.solve` evaluates whole motions at once.
+
+Branch numbering (deterministic): a combined branch ``K`` picks one valid branch per unit, in
+unit order, the first unit varying slowest (``itertools.product``). Within a structural unit,
+branch ``b`` is the tuple of its dyads' choices in solve order, dyad 1 varying slowest, ``+``
+before ``-``. No wall-clock budget anywhere: work is bounded by sizes.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
-from linkc.compiler.transforms import rigid_inverse as _inv
 from linkc.errors import Location, SolveError, UsageError
 from linkc.expr import as_expr
 
-from .ik import IKSolution, clean_numbers, starting_equations
-from .normal_form import detect_angles
-from .pattern_solve import Branch, Condition, PatternSolution, pattern_solve
-from .program import Program
-from .templates import Template
+from .closed_form_units import (
+    BranchCheck,
+    LoopClosedForm,
+    UnitClosedForm,
+    condition_text,
+    lambdify_program,
+    structural_unit,
+    template_unit,
+)
 
 if TYPE_CHECKING:
     from linkc.compiler.model import Linkage, State
     from linkc.numeric.pose import Pose
 
+    from .templates import Template
+
+__all__ = ["ClosedFormLinkage", "closed_form_motion", "condition_text", "lambdify_program",
+           "resolve_closed_form", "wrap_angles"]
+
 TWO_PI = 2.0 * math.pi
 RESIDUAL_TOL = 1e-9
+NUMBERING = ("combined branch K: one valid branch per unit, units in order, the first unit "
+             "varying slowest; a planar or spherical unit's branch: its dyads' choices in "
+             "solve order, dyad 1 varying slowest, + before -")
 
 
 def wrap_angles(q: np.ndarray) -> np.ndarray:
@@ -48,175 +69,16 @@ def wrap_angles(q: np.ndarray) -> np.ndarray:
     return q - TWO_PI * np.ceil((q - math.pi) / TWO_PI)
 
 
-@dataclass
-class BranchCheck:
-    """Numeric verification of one loop branch on random driver values."""
-
-    samples: int
-    real: int
-    failures: int
-    max_residual: float
-
-    @property
-    def valid(self) -> bool:
-        return self.real > 0 and self.failures == 0
-
-    @property
-    def reason(self) -> str | None:
-        if self.failures:
-            return (f"does not close the loop at {self.failures} of {self.real} real samples "
-                    f"(largest residual {self.max_residual:.3g}): a spurious root")
-        if not self.real:
-            return f"not real at any of {self.samples} sampled driver values"
-        return None
-
-
-@dataclass(eq=False)
-class LoopClosedForm:
-    """The closed form of one loop: the pattern solution, its branches and their checks."""
-
-    loop: int
-    pair: str
-    unknowns: tuple[str, ...]
-    location: Location
-    solution: PatternSolution | None = None
-    checks: list[BranchCheck] = field(default_factory=list)
-    reference: int | None = None  # index into ``branches`` of the model's assembly mode
-    reason: str | None = None  # why there is no closed form
-    elapsed: float = 0.0
-    angles: tuple[bool, ...] = ()
-
-    @property
-    def solved(self) -> bool:
-        return self.solution is not None and self.solution.solved and bool(self.valid)
-
-    @cached_property
-    def branches(self) -> list[Branch]:
-        return self.solution.branches if self.solution is not None else []
-
-    @property
-    def valid(self) -> list[int]:
-        """Indices of the verified branches (those a linkage may be resolved on)."""
-        return [b for b, c in enumerate(self.checks) if c.valid]
-
-    @cached_property
-    def ik(self) -> IKSolution:
-        """The solution wrapped for :mod:`linkc.symbolic.program` (no target matrix)."""
-        assert self.solution is not None
-        syms = tuple(sp.Symbol(n, real=True) for n in self.unknowns)
-        angles = tuple(s for s, a in zip(syms, self.angles, strict=True) if a)
-        return IKSolution(syms, self.solution.steps, dict(self.solution.unsolved),
-                          self.elapsed, (), sp.eye(4), pattern=self.solution, angles=angles)
-
-    @cached_property
-    def program(self) -> Program:
-        return self.ik.program
-
-    @cached_property
-    def function(self):
-        """``f(*inputs) -> list per branch of lists per unknown`` (numpy, lambdified once)."""
-        return lambdify_program(self.program)
-
-
-def lambdify_program(program: Program):
-    """The straight-line program as one numpy function of its inputs (``sympy.lambdify``
-    on our own expression trees, with the program's assignments as the CSE)."""
-    outputs = [[sp.Float("nan") if s is sp.nan else s for s in row] for row in program.outputs]
-
-    def cse(_exprs):
-        return list(program.assignments), outputs
-
-    return sp.lambdify(list(program.inputs), outputs, modules="numpy", cse=cse)
-
-
-def loop_chain(linkage: Linkage, loop: int) -> list[sp.Matrix]:
-    """``[inv(M_lower), inv(L_a) .. inv(L_1), U_1 .. U_b, M_upper]``: their product is the
-    loop's relative marker pose ``E`` (numbers cleaned: integral floats become integers)."""
-    sym = linkage.symbolic
-    lp = linkage.loops[loop]
-    pair = sym._pairs[lp.pair_index]
-    down_lower, down_upper = linkage.graph.loop_path(lp.pair_index)
-    chain = [_inv(sp.Matrix(pair.lower_marker))]
-    chain += [_inv(sym.step_transform(k)) for k in reversed(down_lower)]
-    chain += [sym.step_transform(k) for k in down_upper]
-    chain.append(sp.Matrix(pair.upper_marker))
-    return [clean_numbers(m) for m in chain if m != sp.eye(4)]
-
-
-def loop_equations(linkage: Linkage, loop: int, deadline: float | None = None) -> list[sp.Expr]:
-    """Equations (each ``= 0``) of loop ``loop`` free of the closing pair's own variables:
-    the non-redundant closure equations, then those of Paul's levels of ``chain = J(q_c)``."""
-    from linkc.compiler.joints import JOINT_MOTIONS, symbolic_joint
-
-    lp = linkage.loops[loop]
-    closing = [sp.Symbol(f"_closing{i}", real=True)
-               for i in range(len(JOINT_MOTIONS[lp.joint_type]))]
-    target = symbolic_joint(lp.joint_type, closing)
-    chain = loop_chain(linkage, loop)
-    out = [clean_numbers(e) for e in linkage.symbolic.equations(loop)]
-    seen = {sp.expand(e) for e in out}
-    for level in starting_equations(chain, target, deadline=deadline):
-        for eq in level.equations:
-            if eq.free_symbols & set(closing):
-                continue
-            key = sp.expand(eq)
-            if key in seen or -key in seen:
-                continue
-            seen.add(key)
-            out.append(eq)
-    return out
-
-
-def solve_loop(
-    linkage: Linkage,
-    loop: int,
-    known: Sequence[str],
-    *,
-    templates: Sequence[Template] | None = None,
-    use_base_templates: bool = True,
-    excluded: Sequence[str] = (),
-    timeout: float = 60.0,
-) -> LoopClosedForm:
-    """Closed form of one loop's variables given the ``known`` names (drivers, parameters,
-    earlier loops' variables). Not verified yet (see :class:`ClosedFormLinkage`)."""
-    from linkc.expr import symbol
-
-    lp = linkage.loops[loop]
-    kinds = {n: linkage.coordinate_kinds[linkage.index[n]] for n in lp.loop_variables}
-    out = LoopClosedForm(loop, lp.pair, tuple(lp.loop_variables), lp.location,
-                         angles=tuple(kinds[n] == "R" for n in lp.loop_variables))
-    start = time.monotonic()
-    equations = loop_equations(linkage, loop, start + timeout)
-    allowed = {symbol(n) for n in (*known, *lp.loop_variables)}
-    usable = [e for e in equations if e.free_symbols <= allowed]
-    foreign = sorted({s.name for e in equations for s in e.free_symbols} - {s.name for s in allowed}
-                     - {f"_closing{i}" for i in range(6)})
-    unknowns = [symbol(n) for n in lp.loop_variables]
-    angles = tuple(sorted({*detect_angles(usable), *(u for u in unknowns if kinds[u.name] == "R")},
-                          key=lambda s: s.name))
-    remaining = max(0.0, timeout - (time.monotonic() - start))
-    solution = pattern_solve(usable, unknowns, templates=templates,
-                             use_base_templates=use_base_templates, excluded=excluded,
-                             timeout=remaining, angles=angles)
-    out.elapsed = time.monotonic() - start
-    out.solution = solution
-    if solution.unsolved:
-        names = ", ".join(u.name for u in solution.unsolved)
-        why = next(iter(solution.unsolved.values()))
-        extra = (f" (equations with {', '.join(foreign)} were left out: not known here)"
-                 if foreign else "")
-        out.reason = f"{names} not solved in closed form: {why}{extra}"
-    return out
-
-
 class ClosedFormLinkage:
     """A compiled linkage resolved in closed form: every loop's variables are explicit
     functions of the drivers and parameters, one function per branch.
 
-    ``branches`` lists the combined branches (one verified branch per loop, loop 0 varying
-    slowest); ``reference_branch`` is the one matching the model's reference (assembled)
-    state. ``available`` is False (with ``reason``) when some loop has no verified closed
-    form, or the model has implicit equations: callers then fall back to the numeric solve.
+    ``units`` are the accepted units (each with at least one verified branch), in evaluation
+    order; ``loops`` says per loop which units solve it or why it stays numeric. ``branches``
+    lists the combined branches, ``reference_branch`` the one matching the model's reference
+    (assembled) state. ``available`` is False (with ``reason``) when some loop has no
+    verified closed form, or the model has implicit equations: callers then fall back to the
+    numeric solve.
     """
 
     def __init__(
@@ -226,91 +88,196 @@ class ClosedFormLinkage:
         templates: Sequence[Template] | None = None,
         use_base_templates: bool = True,
         excluded: Sequence[str] = (),
-        timeout: float = 60.0,
         samples: int = 200,
         seed: int = 0,
     ) -> None:
         self.linkage = linkage
-        self.loops: list[LoopClosedForm] = []
+        self.units: list[UnitClosedForm] = []
+        self.rejected: list[UnitClosedForm] = []
+        self.loops = [LoopClosedForm(k, lp.pair, tuple(lp.loop_variables), lp.location)
+                      for k, lp in enumerate(linkage.loops)]
         self.reason: str | None = None
-        self.elapsed = 0.0
-        start = time.monotonic()
-        if linkage.implicit is not None:
+        self._samples, self._seed = max(1, samples), seed
+        self._structural()
+        self._templates(templates, use_base_templates, excluded)
+        self._finish()
+
+    # ----------------------------------------------------------------- building
+    def _names(self) -> list[str]:
+        lk = self.linkage
+        return [*lk.parameter_names, *lk.derived, *lk.variables, *lk.coordinates]
+
+    def _structural(self) -> None:
+        from .derivation import explore, namer_for
+        from .planar import PlanarPlan
+        from .spherical import SphericalPlan
+        from .structure import NotSolvable, analyse, classify, reference_link
+
+        lk = self.linkage
+        st = analyse(lk)
+        namer = namer_for(self._names())
+        for unit in st.units:
+            if not unit.unknowns:
+                continue
+            ref = reference_link(st, unit)
+            geometry = classify(st, unit, ref)
+            try:
+                if geometry.kind == "planar":
+                    plan = PlanarPlan(st, unit, geometry)
+                elif geometry.kind == "spherical":
+                    plan = SphericalPlan(st, unit)
+                else:
+                    raise NotSolvable(f"neither planar nor spherical: {geometry.reason}")
+                choices, branches = explore(plan.run, namer)
+            except (NotSolvable, ValueError) as err:
+                for k in unit.loops:
+                    self.loops[k].attempts.append({"method": geometry.kind, "reason": str(err)})
+                continue
+            structure = _structure_record(st, plan, geometry, ref)
+            angles = [lk.coordinate_kinds[lk.index[v]] == "R" if v in lk.index
+                      else _closing_is_angle(lk, v) for v in (*unit.unknowns, *unit.closing)]
+            u = structural_unit(len(self.units) + len(self.rejected), geometry.kind,
+                                unit.unknowns, unit.closing, unit.loops,
+                                lk.loops[unit.loops[0]].location, angles, structure, choices,
+                                branches)
+            self._accept(u)
+
+    def _templates(self, templates, use_base_templates: bool, excluded: Sequence[str]) -> None:
+        from .template_loops import loop_path_variables, solve_template_loop
+
+        lk = self.linkage
+        known = {*lk.parameter_names, *lk.derived, *lk.driving_variables, *lk.frozen}
+        known |= {v for u in self.units for v in u.unknowns}
+        tried: set[int] = set()
+        waiting: dict[int, list[str]] = {}
+        progress = True
+        while progress:
+            progress = False
+            for lc in self.loops:
+                own = [v for v in lc.unknowns if v not in known]
+                if not own or lc.loop in tried:
+                    continue
+                foreign = [v for v in loop_path_variables(lk, lc.loop)
+                           if v not in known and v not in own]
+                if foreign:
+                    waiting[lc.loop] = foreign
+                    continue
+                waiting.pop(lc.loop, None)
+                tried.add(lc.loop)
+                solution, why = solve_template_loop(
+                    lk, lc.loop, own, sorted(known), templates=templates,
+                    use_base_templates=use_base_templates, excluded=excluded)
+                if why is not None:
+                    lc.attempts.append({"method": "template", "reason": why})
+                    continue
+                angles = [lk.coordinate_kinds[lk.index[v]] == "R" for v in own]
+                u = template_unit(len(self.units) + len(self.rejected), lc.loop, own,
+                                  lc.location, angles, solution)
+                if self._accept(u):
+                    known |= set(own)
+                    progress = True
+                else:
+                    lc.attempts.append({"method": "template", "reason": _rejection(u)})
+        owner = {v: lp.pair for lp in lk.loops for v in lp.loop_variables}
+        for k, foreign in waiting.items():
+            others = sorted({owner[v] for v in foreign if v in owner})
+            self.loops[k].attempts.append({
+                "method": "template",
+                "reason": f"not tried: its closure also involves {', '.join(foreign)} (loop "
+                          f"variables of the loops closed by {', '.join(map(repr, others))}, "
+                          "which have no closed form), so it cannot be solved on its own"})
+
+    def _accept(self, u: UnitClosedForm) -> bool:
+        """Verify ``u`` against the units so far; keep it when a branch is valid."""
+        u.checks = self._check(u, [*self.units, u])
+        if not u.valid:
+            self.rejected.append(u)
+            for k in u.loops:
+                if u.method != "template":
+                    self.loops[k].attempts.append({"method": u.method,
+                                                   "reason": _rejection(u)})
+            return False
+        self.units.append(u)
+        u.reference = self._find_reference(u)
+        return True
+
+    def _finish(self) -> None:
+        lk = self.linkage
+        for u in self.units:  # with every unit present, more loops can be checked
+            u.checks = self._check(u, self.units)
+        for u in self.units:
+            u.reference = self._find_reference(u)
+        covered = {v: u.index for u in self.units if u.valid for v in u.unknowns}
+        for lc in self.loops:
+            lc.units = sorted({covered[v] for v in lc.unknowns if v in covered})
+            lc.solved = all(v in covered for v in lc.unknowns)
+            if not lc.solved:
+                missing = [v for v in lc.unknowns if v not in covered]
+                tried = "; ".join(f"{a['method']}: {a['reason']}" for a in lc.attempts)
+                lc.reason = f"{', '.join(missing)} left numeric ({tried or 'nothing applies'})"
+        if lk.implicit is not None:
             self.reason = ("the model has implicit derived parameters (implicit:), which are "
                            "solved numerically")
-        known = [*linkage.parameter_names, *linkage.derived, *linkage.driving_variables]
-        for k, lp in enumerate(linkage.loops):
-            remaining = timeout - (time.monotonic() - start)
-            failed = any(not (c.solution and c.solution.solved) for c in self.loops)
-            if remaining <= 0 or failed:
-                why = (f"not attempted: the time budget of {timeout:g} s was spent"
-                       if remaining <= 0 else "not attempted: an earlier loop has no closed form")
-                self.loops.append(LoopClosedForm(k, lp.pair, tuple(lp.loop_variables),
-                                                 lp.location, reason=why))
-                continue
-            cf = solve_loop(linkage, k, known, templates=templates,
-                            use_base_templates=use_base_templates, excluded=excluded,
-                            timeout=remaining)
-            self.loops.append(cf)
-            known += list(cf.unknowns)
-        for cf in self.loops:
-            if cf.solution is not None and cf.solution.solved:
-                self._verify(cf, samples, seed)
-                if not cf.valid:
-                    cf.reason = "no branch closes the loop: " + "; ".join(
-                        f"branch {b}: {c.reason}" for b, c in enumerate(cf.checks))
-                else:
-                    self._mark_reference(cf)
-            if cf.reason and self.reason is None:
-                self.reason = f"loop closed by pair {cf.pair!r}: {cf.reason}"
-        self.elapsed = time.monotonic() - start
+        else:
+            first = next((lc for lc in self.loops if not lc.solved), None)
+            if first is not None:
+                self.reason = f"loop closed by pair {first.pair!r}: {first.reason}"
 
     # ----------------------------------------------------------------- structure
     @property
     def available(self) -> bool:
-        return self.reason is None and all(cf.solved for cf in self.loops)
+        return self.reason is None and all(lc.solved for lc in self.loops) and all(
+            u.valid for u in self.units)
+
+    @property
+    def numeric_loops(self) -> list[LoopClosedForm]:
+        """The loops left numeric."""
+        return [lc for lc in self.loops if not lc.solved]
 
     @cached_property
     def branches(self) -> list[tuple[int, ...]]:
-        """Combined branches: per loop the index into that loop's ``branches``."""
+        """Combined branches: per unit the index into that unit's branches."""
         if not self.available:
             return []
-        return list(itertools.product(*(cf.valid for cf in self.loops)))
+        return list(itertools.product(*(u.valid for u in self.units)))
 
     @property
     def reference_branch(self) -> int | None:
-        if not self.available or any(cf.reference is None for cf in self.loops):
+        if not self.available or any(u.reference is None for u in self.units):
             return None
-        return self.branches.index(tuple(cf.reference for cf in self.loops))
+        return self.branches.index(tuple(u.reference for u in self.units))
 
     # ----------------------------------------------------------------- evaluation
-    def _inputs(self, cf: LoopClosedForm, x: np.ndarray, values: Mapping[str, float]) -> list:
+    def _inputs(self, u: UnitClosedForm, x: np.ndarray, values: Mapping[str, float]) -> list:
         index = self.linkage.index
         out = []
-        for sym in cf.program.inputs:
+        for sym in u.program.inputs:
             if sym.name in index and sym.name not in values:
                 out.append(x[:, index[sym.name]])
             elif sym.name in values:
                 out.append(values[sym.name])
             else:
-                raise SolveError(f"no value for {sym.name} in the closed form of loop "
-                                 f"{cf.pair!r}", cf.location)
+                raise SolveError(f"no value for {sym.name} in the closed form of unit "
+                                 f"{u.index}", u.location)
         return out
 
-    def _evaluate_loop(self, cf: LoopClosedForm, x: np.ndarray, values: Mapping[str, float],
+    def _evaluate_unit(self, u: UnitClosedForm, x: np.ndarray, values: Mapping[str, float],
                        branch: int) -> np.ndarray:
-        """Loop ``cf``'s variables (N, k) on ``branch`` (an index into ``cf.branches``)."""
+        """Unit ``u``'s outputs (N, k) on ``branch``: unknowns, then closing variables."""
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            rows = cf.function(*self._inputs(cf, x, values))
+            rows = u.function(*self._inputs(u, x, values))
         n = x.shape[0]
-        out = np.empty((n, len(cf.unknowns)))
+        out = np.empty((n, len(u.outputs)))
         for k, value in enumerate(rows[branch]):
             out[:, k] = np.broadcast_to(np.asarray(value, dtype=float), (n,))
-        for k, is_angle in enumerate(cf.angles):
+        for k, is_angle in enumerate(u.angles):
             if is_angle:
                 out[:, k] = wrap_angles(out[:, k])
         out[np.isnan(out).any(axis=1)] = np.nan
         return out
+
+    def _columns(self, u: UnitClosedForm) -> list[int]:
+        return [self.linkage.index[v] for v in u.unknowns]
 
     def _constants(self, p: np.ndarray) -> dict[str, float]:
         """Simple and derived parameter values at ``p``."""
@@ -350,9 +317,8 @@ class ClosedFormLinkage:
         for name, a in arrays.items():
             x[:, lk.index[name]] = a
         values = self._constants(p)
-        for cf, b in zip(self.loops, chosen, strict=True):
-            cols = [lk.index[v] for v in cf.unknowns]
-            x[:, cols] = self._evaluate_loop(cf, x, values, b)
+        for u, b in zip(self.units, chosen, strict=True):
+            x[:, self._columns(u)] = self._evaluate_unit(u, x, values, b)[:, : len(u.unknowns)]
         return x, p
 
     def _branch(self, branch: int | None) -> tuple[int, ...]:
@@ -372,22 +338,23 @@ class ClosedFormLinkage:
 
         x, p = self.solve(values, branch=branch, parameters=parameters)
         if np.isnan(x[0]).any():
-            raise SolveError(self._not_real_message(x[0], p, branch), self._failing_location(x[0]))
+            raise SolveError(self._not_real_message(x[0], branch), self._failing_location(x[0]))
         return finish_pose(self.linkage, State(x[0], p), strict=strict)
 
     def _failing_location(self, x: np.ndarray) -> Location:
-        for cf in self.loops:
-            if np.isnan(x[[self.linkage.index[v] for v in cf.unknowns]]).any():
-                return cf.location
+        for u in self.units:
+            if np.isnan(x[self._columns(u)]).any():
+                return u.location
         return Location(self.linkage.path)
 
-    def _not_real_message(self, x: np.ndarray, p: np.ndarray, branch: int | None) -> str:
+    def _not_real_message(self, x: np.ndarray, branch: int | None) -> str:
         from linkc.numeric.pose import describe_values
 
         k = self.reference_branch if branch is None else branch
-        for cf in self.loops:
-            if np.isnan(x[[self.linkage.index[v] for v in cf.unknowns]]).any():
-                return (f"the loop closed by pair {cf.pair!r} cannot close at "
+        for u in self.units:
+            if np.isnan(x[self._columns(u)]).any():
+                pairs = ", ".join(repr(self.linkage.loops[i].pair) for i in u.loops)
+                return (f"the loop closed by pair {pairs} cannot close at "
                         f"{describe_values(self.linkage, x)} on closed-form branch {k}: "
                         "a real-solution condition of its closed form fails there "
                         "(out of reach)")
@@ -421,115 +388,176 @@ class ClosedFormLinkage:
             out[name] = rng.uniform(lo, hi, n)
         return out
 
-    def _verify(self, cf: LoopClosedForm, samples: int, seed: int) -> None:
-        """Check every branch of loop ``cf`` on random drivers (earlier loops on their
-        reference branches, else their first valid one)."""
-        from linkc.compiler.constraints import generated_rows, spurious
+    def _reference_of(self, w: UnitClosedForm) -> int:
+        if w.reference is not None:
+            return w.reference
+        return w.valid[0] if w.valid else 0
 
+    def _check(self, u: UnitClosedForm, units: list[UnitClosedForm]) -> list[BranchCheck]:
+        """Every branch of ``u``, the other ``units`` on their reference branches."""
         lk = self.linkage
-        rng = np.random.default_rng(seed + cf.loop)
-        n = max(1, samples)
+        rng = np.random.default_rng(self._seed + u.index)
+        n = self._samples
         x = np.repeat(lk.reference.x[None], n, axis=0)
         for name, a in self._sample_drivers(n, rng).items():
             x[:, lk.index[name]] = a
         p = lk.reference.p
         values = self._constants(p)
-        for prev in self.loops[: cf.loop]:
-            if not prev.valid:
-                cf.checks = [BranchCheck(n, 0, 0, 0.0) for _ in cf.branches]
-                return
-            b = prev.reference if prev.reference is not None else prev.valid[0]
-            x[:, [lk.index[v] for v in prev.unknowns]] = self._evaluate_loop(prev, x, values, b)
-        rows = generated_rows(cf_joint := lk.loops[cf.loop].joint_type, lk.length_scale)
-        ii = np.array([r.i for r in rows], dtype=int)
-        jj = np.array([r.j for r in rows], dtype=int)
-        scale = np.array([r.scale for r in rows])
-        target = np.array([r.target for r in rows])
-        cols = [lk.index[v] for v in cf.unknowns]
-        checks = []
-        for b in range(len(cf.branches)):
+        covered = {v for w in units for v in w.unknowns}
+        checked = [k for k in u.loops if set(lk.loops[k].loop_variables) <= covered]
+        out = []
+        for b in range(u.n_branches):
             trial = x.copy()
-            trial[:, cols] = self._evaluate_loop(cf, x, values, b)
-            ok = ~np.isnan(trial).any(axis=1)
-            if not ok.any():
-                checks.append(BranchCheck(n, 0, 0, 0.0))
+            mine = None
+            for w in units:
+                got = self._evaluate_unit(w, trial, values, b if w is u else
+                                          self._reference_of(w))
+                trial[:, self._columns(w)] = got[:, : len(w.unknowns)]
+                if w is u:
+                    mine = got
+            assert mine is not None
+            ok = ~np.isnan(trial).any(axis=1) & ~np.isnan(mine).any(axis=1)
+            if not ok.any() or not checked:
+                out.append(BranchCheck(n, int(ok.sum()), 0, 0.0, len(checked)))
                 continue
-            e = lk.kernel.relative_poses(trial[ok, : lk.n_tree], p)[cf.loop]
-            res = np.abs((e[:, ii, jj] - target) * scale).max(axis=1) if len(rows) else \
-                np.zeros(int(ok.sum()))
-            bad = (res > RESIDUAL_TOL) | spurious(cf_joint, e)
-            checks.append(BranchCheck(n, int(ok.sum()), int(bad.sum()), float(res.max())))
-        cf.checks = checks
+            out.append(self._residual_check(u, trial[ok], mine[ok], p, checked, n))
+        return out
 
-    def _mark_reference(self, cf: LoopClosedForm) -> None:
-        """The valid branch reproducing the reference state's loop variables (mod 2 pi)."""
+    def _residual_check(self, u: UnitClosedForm, x: np.ndarray, mine: np.ndarray,
+                        p: np.ndarray, checked: list[int], n: int) -> BranchCheck:
+        from linkc.compiler.constraints import generated_rows, spurious
+        from linkc.compiler.joints import joint_values_from_transform
+
+        lk = self.linkage
+        es = lk.kernel.relative_poses(x[:, : lk.n_tree], p)
+        bad = np.zeros(x.shape[0], dtype=bool)
+        worst = 0.0
+        for k in checked:
+            lp = lk.loops[k]
+            rows = generated_rows(lp.joint_type, lk.length_scale)
+            e = es[k]
+            if rows:
+                ii = np.array([r.i for r in rows], dtype=int)
+                jj = np.array([r.j for r in rows], dtype=int)
+                scale = np.array([r.scale for r in rows])
+                target = np.array([r.target for r in rows])
+                res = np.abs((e[:, ii, jj] - target) * scale).max(axis=1)
+                worst = max(worst, float(res.max()))
+                bad |= res > RESIDUAL_TOL
+            bad |= spurious(lp.joint_type, e)
+        closing_error = 0.0
+        for c, name in enumerate(u.closing, start=len(u.unknowns)):
+            k = next(i for i, lp in enumerate(lk.loops) if name in lp.closing_variables)
+            lp = lk.loops[k]
+            got = joint_values_from_transform(lp.joint_type, es[k])
+            pos = lp.closing_variables.index(name)
+            want = got[:, pos] - lk.pairs[lp.pair_index].pose.get(name, 0.0)
+            diff = mine[:, c] - want
+            if u.angles[c]:
+                diff = wrap_angles(diff)
+            err = np.abs(diff) / (1.0 if u.angles[c] else lk.length_scale)
+            closing_error = max(closing_error, float(err.max()))
+            bad |= err > RESIDUAL_TOL
+        return BranchCheck(n, x.shape[0], int(bad.sum()), worst, len(checked), closing_error)
+
+    def _find_reference(self, u: UnitClosedForm) -> int | None:
+        """The valid branch of ``u`` reproducing the reference state (mod 2 pi)."""
         lk = self.linkage
         x = lk.reference.x[None].copy()
         values = self._constants(lk.reference.p)
-        for prev in self.loops[: cf.loop]:
-            if prev.reference is not None:
-                x[:, [lk.index[v] for v in prev.unknowns]] = self._evaluate_loop(
-                    prev, x, values, prev.reference)
-        ref = lk.reference.x[[lk.index[v] for v in cf.unknowns]]
+        for w in self.units:
+            if w is u:
+                break
+            x[:, self._columns(w)] = self._evaluate_unit(w, x, values, self._reference_of(w))[
+                :, : len(w.unknowns)]
+        ref = lk.reference.x[self._columns(u)]
         best, best_err = None, 1e-6
-        for b in cf.valid:
-            got = self._evaluate_loop(cf, x, values, b)[0]
+        for b in u.valid:
+            got = self._evaluate_unit(u, x, values, b)[0, : len(u.unknowns)]
             diff = got - ref
-            for k, is_angle in enumerate(cf.angles):
+            for k, is_angle in enumerate(u.angles[: len(u.unknowns)]):
                 if is_angle:
                     diff[k] = wrap_angles(diff[k])
             err = float(np.max(np.abs(diff))) if diff.size else 0.0
             if np.isfinite(err) and err < best_err:
                 best, best_err = b, err
-        cf.reference = best
+        return best
 
     # ----------------------------------------------------------------- reporting
     def document(self) -> dict[str, Any]:
         """JSON-ready summary (top-level ``closed_form`` of ``linkc compile --closed-form``)."""
+        lk = self.linkage
         return {
             "available": self.available,
             "fallback": None if self.available else "numeric",
             "reason": self.reason,
-            "branches": [{"index": k, "loop_branches": list(c)}
+            "numeric_loops": [lc.pair for lc in self.numeric_loops],
+            "units": [{"index": u.index, "method": u.method,
+                       "loops": [lk.loops[k].pair for k in u.loops],
+                       "unknowns": list(u.unknowns), "closing": list(u.closing),
+                       "branches": u.n_branches, "valid_branches": u.valid,
+                       "reference_branch": u.reference} for u in self.units],
+            "branches": [{"index": k, "unit_branches": list(c)}
                          for k, c in enumerate(self.branches)],
             "reference_branch": self.reference_branch,
-            "elapsed": round(self.elapsed, 3),
+            "numbering": NUMBERING,
         }
 
     def loop_document(self, k: int) -> dict[str, Any]:
         """JSON-ready closed form of loop ``k`` (``loops[k].closed_form``)."""
-        from linkc.expr import to_text
-
-        cf = self.loops[k]
-        doc: dict[str, Any] = {"solved": cf.solved, "unknowns": list(cf.unknowns),
-                               "reason": cf.reason}
-        if cf.solution is not None:
-            doc["steps"] = [{"template": s.template, "unknowns": [u.name for u in s.unknowns],
-                             "branches": len(s.branches)} for s in cf.solution.steps]
-        branches = []
-        for b, br in enumerate(cf.branches):
-            check = cf.checks[b] if b < len(cf.checks) else None
-            branches.append({
-                "index": b,
-                "valid": bool(check and check.valid),
-                "reference": cf.reference == b,
-                "values": {u.name: to_text(e) for u, e in br.values.items()},
-                "templates": list(br.templates),
-                "conditions": [condition_text(c) for c in br.conditions],
-                "verification": None if check is None else {
-                    "samples": check.samples, "real": check.real,
-                    "failures": check.failures, "max_residual": check.max_residual},
-                "rejected": None if check is None else check.reason if not check.valid else None,
-            })
-        doc["branches"] = branches
-        return doc
+        lc = self.loops[k]
+        lp = self.linkage.loops[k]
+        parts = []
+        for u in [*self.units, *self.rejected]:
+            mine = [v for v in lc.unknowns if v in u.unknowns]
+            closing = [v for v in lp.closing_variables if v in u.closing]
+            if not mine or (u in self.rejected and k not in u.loops):
+                continue
+            names = set(mine) | set(closing)
+            branches = []
+            for b in range(u.n_branches):
+                check = u.checks[b] if b < len(u.checks) else None
+                branches.append({
+                    "index": b, "valid": bool(check and check.valid),
+                    "reference": u.reference == b, **u.describe(b, names),
+                    "verification": None if check is None else check.record(),
+                    "rejected": None if check is None or check.valid else check.reason})
+            parts.append({"unit": u.index, "method": u.method, "accepted": u in self.units,
+                          "unknowns": mine, "closing": closing, "structure": u.structure,
+                          "branches": branches})
+        return {"solved": lc.solved, "unknowns": list(lc.unknowns), "reason": lc.reason,
+                "attempts": lc.attempts, "parts": parts}
 
 
-def condition_text(c: Condition) -> str:
-    """``"expr >= 0"`` / ``"expr != 0"`` in linkc syntax."""
-    from linkc.expr import to_text
+def _rejection(u: UnitClosedForm) -> str:
+    return "no branch closes the loop: " + "; ".join(
+        f"branch {b}: {c.reason}" for b, c in enumerate(u.checks))
 
-    return f"{to_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+
+def _closing_is_angle(linkage: Linkage, name: str) -> bool:
+    from linkc.compiler.joints import JOINT_MOTIONS
+
+    for lp in linkage.loops:
+        if name in lp.closing_variables:
+            return JOINT_MOTIONS[lp.joint_type][lp.closing_variables.index(name)].kind == "R"
+    return False
+
+
+def _structure_record(st, plan, geometry, ref: int) -> dict[str, Any]:
+    """The structure found, JSON-ready: method, reference link, plane normal or centre (in
+    the reference link's frame), dyads in solve order."""
+    from .closed_form_units import print_expression
+
+    names = st.linkage.links
+    out: dict[str, Any] = {"method": geometry.kind, "reference_link": names[ref]}
+    if geometry.kind == "planar":
+        out["plane_normal"] = [print_expression(e) for e in plan.normal_in_reference]
+    else:
+        t = st.link_poses[ref]
+        centre = t[:3, :3].T @ (geometry.centre - t[:3, 3])
+        out["centre"] = [float(f"{c:.9g}") + 0.0 for c in centre]
+    out["dyads"] = plan.structure()
+    return out
 
 
 def resolve_closed_form(linkage: Linkage, **options: Any) -> ClosedFormLinkage:

@@ -1,0 +1,389 @@
+"""Planar units in closed form: projection onto the plane, Assur dyads, joint variables.
+
+Every link of a planar unit gets an exact in-plane basis ``(e1, e2, n)`` in its own LLRF
+(``n``: the common axis direction, exact from a rotational marker's z-axis). Each pair becomes
+a planar relation between the bases of its links: a rotation ``alpha + sigma (beta + q)``
+about the joint point (``sigma`` = +1 when the marker's z-axis is +n), a slide along ``u``
+with constant relative angle, or a rigid offset. Links joined by known pairs form composites
+with exact relative transforms (:class:`PT`). The unit's dyads (:func:`dyad_order`) are then
+solved from the known composite outwards, each by a circle/line intersection written
+symbolically (``parameters stay symbols``); finally every pair's joint variable follows from
+the composites' poses (difference of angles; projection on the slide for a prismatic pair).
+
+Coordinates are those of the unit's reference link (:func:`reference_link`) projected on its
+basis; angles are measured counter-clockwise about n (radians), lengths in model units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import sympy as sp
+
+from linkc.expr import symbol
+
+from .derivation import Derivation, tidy
+from .structure import (
+    Dyad,
+    Geometry,
+    NotSolvable,
+    Structure,
+    Unit,
+    dyad_order,
+    reference_link,
+    rerooted_path,
+    unit_pairs,
+)
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+Vec = tuple[sp.Expr, sp.Expr]
+
+
+# --- planar rigid transforms -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PT:
+    """Planar rigid transform ``x -> R(theta) x + (x, y)``; ``c``, ``s`` = cos, sin theta.
+    ``exact``: theta is a plain angle expression (no intermediate), so cos/sin stay trig."""
+
+    theta: sp.Expr
+    c: sp.Expr
+    s: sp.Expr
+    x: sp.Expr
+    y: sp.Expr
+    exact: bool = True
+
+    @staticmethod
+    def rotation(theta: sp.Expr) -> PT:
+        return PT(theta, sp.cos(theta), sp.sin(theta), sp.Integer(0), sp.Integer(0))
+
+    @staticmethod
+    def translation(p: Vec) -> PT:
+        return PT(sp.Integer(0), sp.Integer(1), sp.Integer(0), p[0], p[1])
+
+    def rotate(self, v: Vec) -> Vec:
+        return (self.c * v[0] - self.s * v[1], self.s * v[0] + self.c * v[1])
+
+    def apply(self, p: Vec) -> Vec:
+        r = self.rotate(p)
+        return (self.x + r[0], self.y + r[1])
+
+    def then(self, other: PT) -> PT:
+        """``self ∘ other`` (other's frame expressed in self's reference)."""
+        theta = self.theta + other.theta
+        if self.exact and other.exact:
+            c, s = sp.cos(theta), sp.sin(theta)
+        else:
+            c = self.c * other.c - self.s * other.s
+            s = self.s * other.c + self.c * other.s
+        x, y = self.apply((other.x, other.y))
+        return PT(theta, c, s, x, y, self.exact and other.exact)
+
+    def inverse(self) -> PT:
+        x, y = PT(-self.theta, self.c, -self.s, 0, 0, self.exact).rotate((-self.x, -self.y))
+        return PT(-self.theta, self.c, -self.s, x, y, self.exact)
+
+    def turned(self, angle: sp.Expr) -> PT:
+        """The same origin, rotated further by the exact ``angle``."""
+        return PT(self.theta, self.c, self.s, 0, 0, self.exact).then(PT.rotation(angle))
+
+
+def _sub(a: Vec, b: Vec) -> Vec:
+    return (a[0] - b[0], a[1] - b[1])
+
+
+def _add(a: Vec, b: Vec) -> Vec:
+    return (a[0] + b[0], a[1] + b[1])
+
+
+def _scale(k: sp.Expr, a: Vec) -> Vec:
+    return (k * a[0], k * a[1])
+
+
+def _dot(a: Vec, b: Vec) -> sp.Expr:
+    return a[0] * b[0] + a[1] * b[1]
+
+
+def _cross(a: Vec, b: Vec) -> sp.Expr:
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def pangle(c: sp.Expr, s: sp.Expr) -> sp.Expr:
+    """An exact angle with cosine ``c`` and sine ``s`` (``atan2(s, c)`` when no plainer
+    form is recognised: ``(cos e, sin e) -> e``, quarter turns and reflections of it)."""
+    c, s = tidy(c), tidy(s)
+    if c.is_number and s.is_number:
+        return tidy(sp.atan2(s, c))
+    args = sorted({f.args[0] for f in (c + s).atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
+    for e in args:
+        for sign in (1, -1):
+            for quarter in range(4):
+                phi = sign * e + quarter * sp.pi / 2
+                if (sp.expand(sp.expand_trig(c - sp.cos(phi))) == 0
+                        and sp.expand(sp.expand_trig(s - sp.sin(phi))) == 0):
+                    return tidy(phi)
+    return sp.atan2(s, c)
+
+
+# --- exact planes of the links ----------------------------------------------------------------
+
+
+def plane_basis(n: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """Exact right-handed ``(e1, e2, n)``: ``e1`` is x for n = +-z, y for n = +-x, z for
+    n = +-y, else the coordinate axis least aligned with n, projected on the plane."""
+    vals = [abs(float(x)) for x in n]
+    small = [v < 1e-12 for v in vals]
+    if small[0] and small[1]:
+        k = 0
+    elif small[1] and small[2]:
+        k = 1
+    elif small[0] and small[2]:
+        k = 2
+    else:
+        k = min(range(3), key=lambda i: (vals[i], i))
+    axis = sp.Matrix([1 if i == k else 0 for i in range(3)])
+    e1 = axis - n * axis.dot(n)
+    e1 = (e1 / sp.sqrt(e1.dot(e1))).applyfunc(lambda e: tidy(sp.radsimp(e)))
+    e2 = n.cross(e1).applyfunc(lambda e: tidy(sp.radsimp(e)))
+    return e1, e2, n
+
+
+def link_frames(st: Structure, links: Sequence[int], pairs: Sequence[int],
+                normal: np.ndarray) -> dict[int, tuple[sp.Matrix, sp.Matrix, sp.Matrix]]:
+    """Exact in-plane basis of every link in ``links`` (raises :class:`NotSolvable`)."""
+    numeric = {b: st.link_poses[b][:3, :3].T @ normal for b in links}
+    exact: dict[int, sp.Matrix] = {}
+    for k in pairs:
+        f = st.forms[k]
+        if f is None or f.kinds not in ("R", "TTR"):
+            continue
+        for b, vec in ((f.lower, f.left[:3, 2]), (f.upper, f.right[2, :3].T)):
+            if b in numeric and b not in exact:
+                cand = _exact_direction(st, sp.Matrix(vec), numeric[b])
+                if cand is not None:
+                    exact[b] = cand
+    changed = True
+    while changed:
+        changed = False
+        for k in pairs:
+            f = st.forms[k]
+            if f is None or f.kinds not in ("", "T"):
+                continue
+            rel = f.left[:3, :3] * f.right[:3, :3]  # upper coordinates -> lower coordinates
+            if f.lower in exact and f.upper in numeric and f.upper not in exact:
+                exact[f.upper] = _exact_direction(st, rel.T * exact[f.lower], numeric[f.upper])
+                changed = exact[f.upper] is not None or exact.pop(f.upper) is None
+            elif f.upper in exact and f.lower in numeric and f.lower not in exact:
+                exact[f.lower] = _exact_direction(st, rel * exact[f.upper], numeric[f.lower])
+                changed = exact[f.lower] is not None or exact.pop(f.lower) is None
+    for b in links:
+        if b not in exact:
+            raise NotSolvable(f"the plane normal in link {st.linkage.links[b]!r} depends on "
+                              "parameters (no rotational marker fixes it exactly)")
+    return {b: plane_basis(exact[b]) for b in links}
+
+
+def _exact_direction(st: Structure, vec: sp.Matrix, target: np.ndarray) -> sp.Matrix | None:
+    """``+-vec`` (simplified, free of parameters) when it is numerically ``target``."""
+    vec = vec.applyfunc(tidy)
+    if vec.free_symbols:
+        vec = vec.applyfunc(sp.simplify)
+        if vec.free_symbols:
+            return None
+    value = np.array([float(e) for e in vec])
+    for sign in (1, -1):
+        if np.allclose(sign * value, target, atol=1e-9):
+            return (sign * vec).applyfunc(tidy)
+    return None
+
+
+# --- planar pairs ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PlanarPair:
+    """Pair ``index`` in the planes of its links. ``kind``: "R" rotation, "T" slide, "F"
+    fixed, "PL" planar. Upper angle = lower angle + ``alpha + sigma (beta + q')`` (R, PL)
+    or + ``delta`` (T, F); the joint point is ``a_lower`` (+ ``q' u`` for T) in the lower
+    link and ``a_upper`` in the upper; ``q' = q + offset``."""
+
+    index: int
+    kind: str
+    a_lower: Vec
+    a_upper: Vec
+    alpha: sp.Expr = sp.Integer(0)
+    sigma: int = 1
+    beta: sp.Expr = sp.Integer(0)
+    delta: sp.Expr = sp.Integer(0)
+    u: Vec = (sp.Integer(0), sp.Integer(0))
+
+    def relation(self, st: Structure) -> PT:
+        """Transform from the lower link's plane to the upper link's (variables as symbols)."""
+        f = st.forms[self.index]
+        q = [symbol(v) + off for _, v, off in f.motions]
+        back = PT.translation((-self.a_upper[0], -self.a_upper[1]))
+        if self.kind == "R":
+            turn = self.alpha + self.sigma * (self.beta + q[0])
+            return PT.translation(self.a_lower).then(PT.rotation(turn)).then(back)
+        if self.kind == "T":
+            start = _add(self.a_lower, _scale(q[0], self.u))
+            return PT.translation(start).then(PT.rotation(self.delta)).then(back)
+        if self.kind == "F":
+            return PT.translation(self.a_lower).then(PT.rotation(self.delta)).then(back)
+        x_axis = PT.rotation(self.alpha).rotate((sp.Integer(1), sp.Integer(0)))
+        y_axis = PT.rotation(self.alpha + self.sigma * sp.pi / 2).rotate((1, 0))
+        start = _add(self.a_lower, _add(_scale(q[0], x_axis), _scale(q[1], y_axis)))
+        turn = self.alpha + self.sigma * (self.beta + q[2])
+        return PT.translation(start).then(PT.rotation(turn)).then(back)
+
+
+def planar_pair(st: Structure, frames, k: int) -> PlanarPair:
+    """The planar relation of pair ``k`` between its links' bases."""
+    f = st.forms[k]
+    (e1i, e2i, ni), (e1j, e2j, _) = frames[f.lower], frames[f.upper]
+    rl, tl = f.left[:3, :3], f.left[:3, 3]
+    rr, tr = f.right[:3, :3], f.right[:3, 3]
+    xj = -rr.T * tr
+
+    def plane_i(v: sp.Matrix) -> Vec:
+        return (tidy(e1i.dot(v)), tidy(e2i.dot(v)))
+
+    a_lower, a_upper = plane_i(tl), (tidy(e1j.dot(xj)), tidy(e2j.dot(xj)))
+    if f.kinds in ("R", "TTR"):
+        sigma = 1 if float(st.numeric(ni.T * rl[:, 2])[0, 0]) > 0 else -1
+        alpha = pangle(*plane_i(rl[:, 0]))
+        v = rr * e1j
+        beta = pangle(v[0], v[1])
+        return PlanarPair(k, "R" if f.kinds == "R" else "PL", a_lower, a_upper, alpha, sigma,
+                          beta)
+    w = rl * rr * e1j
+    delta = pangle(*plane_i(w))
+    if f.kinds == "T":
+        return PlanarPair(k, "T", a_lower, a_upper, delta=delta, u=plane_i(rl[:, 2]))
+    return PlanarPair(k, "F", a_lower, a_upper, delta=delta)
+
+
+@dataclass(frozen=True)
+class View:
+    """A free pair between composites ``I`` (its lower link's) and ``J``: joint points
+    ``PI``/``PJ`` in the composites' frames; ``theta_J - theta_I = kappa + sigma q'`` (R) or
+    ``kappa`` (T, slide direction ``u`` in I's frame)."""
+
+    pair: int
+    name: str
+    kind: str
+    I: int  # noqa: E741 - the lower composite
+    J: int
+    PI: Vec
+    PJ: Vec
+    kappa: sp.Expr
+    sigma: int
+    u: Vec
+    variable: str
+    offset: sp.Expr
+
+    def point(self, comp: int) -> Vec:
+        return self.PI if comp == self.I else self.PJ
+
+    def other(self, comp: int) -> int:
+        return self.J if comp == self.I else self.I
+
+
+# --- the plan of one unit ------------------------------------------------------------------------
+
+
+class PlanarPlan:
+    """Everything about a planar unit that does not depend on the branch; :meth:`run` derives
+    one branch. Raises :class:`NotSolvable` when the unit is not a chain of dyads."""
+
+    def __init__(self, st: Structure, unit: Unit, geometry: Geometry) -> None:
+        self.st, self.unit = st, unit
+        edges = st.linkage.graph.edges
+        self.ref = reference_link(st, unit)
+        pairs = unit_pairs(st, unit, self.ref)
+        links = sorted({i for k in pairs for i in (edges[k].lower, edges[k].upper)}
+                       | {self.ref})
+        frames = link_frames(st, links, pairs, geometry.normal)
+        self.normal_in_reference = frames[self.ref][2]
+        self.planar = {k: planar_pair(st, frames, k) for k in pairs}
+        self.ground = st.composite_of[0]
+        ground = st.composites[self.ground]
+        self.rel: dict[int, PT] = {}
+        for k in unit.pairs:
+            for link in (edges[k].lower, edges[k].upper):
+                if st.composite_of[link] == self.ground:
+                    self.rel[link] = self._chain(rerooted_path(st, ground, self.ref, link))
+        for c in unit.composites:
+            comp = st.composites[c]
+            for m in comp.members:
+                self.rel[m] = self._chain(comp.path(m))
+        for k in unit.pairs:
+            if self.planar[k].kind == "PL":
+                raise NotSolvable(f"pair {st.linkage.pairs[k].name!r} is a free planar pair "
+                                  "(it constrains nothing in the plane)")
+        self.views = {k: self._view(k) for k in unit.pairs}
+        self.dyads, left = dyad_order(st, unit, list(unit.pairs))
+        if left:
+            names = ", ".join(repr(st.linkage.links[m]) for c in left
+                              for m in st.composites[c].members)
+            raise NotSolvable(f"links {names} are not a chain of dyads (Assur groups of "
+                              "class II): an Assur group of a higher class (a triad: no closed "
+                              "form by circle and line intersections) or an over- or "
+                              "under-constrained group")
+        from .planar_dyads import dyad_type
+
+        for n, dy in enumerate(self.dyads, 1):
+            if dyad_type(self, dy) == "PPP":
+                raise NotSolvable(f"dyad {n} is PPP: three slides leave its position free")
+
+    def _chain(self, steps) -> PT:
+        out = PT(sp.Integer(0), sp.Integer(1), sp.Integer(0), sp.Integer(0), sp.Integer(0))
+        for pair, a, _ in steps:
+            rel = self.planar[pair].relation(self.st)
+            out = out.then(rel if a == self.st.forms[pair].lower else rel.inverse())
+        return out
+
+    def _view(self, k: int) -> View:
+        st, pp, f = self.st, self.planar[k], self.st.forms[k]
+        ri, rj = self.rel[f.lower], self.rel[f.upper]
+        kappa = ri.theta - rj.theta + (pp.alpha + pp.sigma * pp.beta if pp.kind == "R"
+                                       else pp.delta)
+        u = PT.rotation(ri.theta).rotate(pp.u) if pp.kind == "T" else pp.u
+        _, variable, offset = f.motions[0]
+        return View(k, f.name, pp.kind, st.composite_of[f.lower], st.composite_of[f.upper],
+                    tuple(map(tidy, ri.apply(pp.a_lower))), tuple(map(tidy,
+                                                                      rj.apply(pp.a_upper))),
+                    tidy(kappa), pp.sigma, tuple(map(tidy, u)), variable, offset)
+
+    def structure(self) -> list[dict]:
+        """The dyads in solve order: type, links and pairs (for the JSON record)."""
+        from .planar_dyads import dyad_type
+
+        names = self.st.linkage.links
+        out = []
+        for n, dy in enumerate(self.dyads, 1):
+            out.append({
+                "dyad": n, "type": dyad_type(self, dy),
+                "links": [[names[m] for m in self.st.composites[c].members]
+                          for c in (dy.first, dy.second)],
+                "pairs": [self.st.linkage.pairs[k].name for k in dy.pairs],
+            })
+        return out
+
+    def run(self, d: Derivation) -> None:
+        """Derive one branch into ``d`` (its outputs: every variable of the unit's pairs)."""
+        from .planar_dyads import recover, solve_dyad
+
+        poses: dict[int, PT] = {self.ground: PT(sp.Integer(0), sp.Integer(1), sp.Integer(0),
+                                                sp.Integer(0), sp.Integer(0))}
+        for n, dy in enumerate(self.dyads, 1):
+            solve_dyad(self, d, poses, dy, n)
+        recover(self, d, poses)
+
+
+__all__ = ["PT", "Dyad", "NotSolvable", "PlanarPlan", "View", "pangle"]
