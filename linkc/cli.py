@@ -201,8 +201,9 @@ def compile_command(
     placement: PlacementOpt = None,
     relative: RelativeOpt = False,
     closed_form: Annotated[bool, typer.Option(
-        "--closed-form", help="Solve each loop in closed form (template solver) and record "
-        "its branches (loops[k].closed_form, closed_form).")] = False,
+        "--closed-form", help="Solve each loop in closed form (planar and spherical dyads, "
+        "then templates) and record its structure and branches (loops[k].closed_form, "
+        "closed_form).")] = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""
 
@@ -330,8 +331,13 @@ def write_scene_files(scene, *, vrml: str | None = None, gltf: str | None = None
 BranchOpt = Annotated[
     int | None,
     typer.Option("--branch", help="Use closed-form branch K of the loops (see compile "
-                 "--closed-form): no Newton iteration; falls back to the numeric solve, "
-                 "with a note, when there is no closed form."),
+                 "--closed-form): no Newton iteration. An error when a loop has no closed "
+                 "form, unless --allow-numeric."),
+]
+AllowNumericOpt = Annotated[
+    bool,
+    typer.Option("--allow-numeric", help="With --branch: when a loop has no closed form, "
+                 "solve numerically (with a note) instead of failing."),
 ]
 
 
@@ -361,6 +367,7 @@ def pose_command(
     trace: TraceOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    allow_numeric: AllowNumericOpt = False,
 ) -> None:
     """Solve the linkage at given driving values and print the pose."""
 
@@ -370,7 +377,7 @@ def pose_command(
 
         linkage = _compile(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
-        cf = _closed_form(linkage, branch) if branch is not None else None
+        cf = _closed_form(linkage, branch, allow_numeric) if branch is not None else None
         if cf is not None:  # closed form, no Newton iteration (issue 5)
             from linkc.numeric.pose import check_values
 
@@ -910,6 +917,7 @@ def animate_command(
     param: ParamOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    allow_numeric: AllowNumericOpt = False,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -923,7 +931,7 @@ def animate_command(
         views = _viewpoints(linkage, viewpoint)
         if gltf and not gltf.lower().endswith((".glb", ".gltf")):
             raise UsageError(f"--gltf output must end in .glb or .gltf, got {gltf!r}")
-        cf = _closed_form(linkage, branch) if branch is not None else None
+        cf = _closed_form(linkage, branch, allow_numeric) if branch is not None else None
         started = time.perf_counter()
         if cf is not None:  # closed form, all frames at once (issue 5)
             from linkc.symbolic.closed_form import closed_form_motion
@@ -965,14 +973,24 @@ def _names(text: str | None) -> list[str]:
     return [n.strip() for n in (text or "").split(",") if n.strip()]
 
 
-def _closed_form(linkage, branch: int | None):
-    """The linkage's closed form, or None with a note on stderr (numeric fallback)."""
+def _closed_form(linkage, branch: int | None, allow_numeric: bool = False):
+    """The linkage's closed form; without one an error naming the loops left numeric, or
+    (``allow_numeric``) None with a note on stderr (numeric fallback)."""
     from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    from linkc.errors import Location, SolveError
 
     cf = ClosedFormLinkage(linkage)
     if not cf.available:
-        print(f"note: {linkage.name} has no closed form ({cf.reason}); solving numerically",
-              file=sys.stderr)
+        numeric = cf.numeric_loops
+        names = ", ".join(repr(lc.pair) for lc in numeric) or "none"
+        if not allow_numeric:
+            where = numeric[0].location if numeric else Location(linkage.path)
+            raise SolveError(f"--branch {branch}: {linkage.name} has no closed form "
+                             f"({cf.reason}); loops left numeric: {names} (add "
+                             "--allow-numeric to solve numerically)", where)
+        print(f"note: {linkage.name} has no closed form ({cf.reason}); loops left numeric: "
+              f"{names}; solving numerically (--allow-numeric)", file=sys.stderr)
         return None
     if branch is not None:
         cf._branch(branch)  # range check: a usage error
