@@ -102,15 +102,15 @@ def atomic(expr: sp.Expr) -> bool:
     return False
 
 
-def tidy(expr: sp.Expr) -> sp.Expr:
-    """Small, local simplification: integral floats become integers, trig identities of
-    small pieces (``trigsimp`` only below a size bound, never on whole branches)."""
+def tidy(expr: sp.Expr, trig: bool = False) -> sp.Expr:
+    """Small, local simplification: integral floats become integers; with ``trig``, trig
+    identities of small pieces (``trigsimp`` only below a size bound, never on branches)."""
     from linkc.expr import as_expr
 
     from .ik import clean_numbers
 
     expr = clean_numbers(as_expr(expr))
-    if expr.has(sp.sin, sp.cos) and sp.count_ops(expr) <= 12:
+    if trig and expr.has(sp.sin, sp.cos) and sp.count_ops(expr) <= 12:
         simpler = sp.trigsimp(expr)
         if sp.count_ops(simpler) < sp.count_ops(expr):
             expr = simpler

@@ -116,7 +116,7 @@ def _cross(a: Vec, b: Vec) -> sp.Expr:
 def pangle(c: sp.Expr, s: sp.Expr) -> sp.Expr:
     """An exact angle with cosine ``c`` and sine ``s`` (``atan2(s, c)`` when no plainer
     form is recognised: ``(cos e, sin e) -> e``, quarter turns and reflections of it)."""
-    c, s = tidy(c), tidy(s)
+    c, s = tidy(c, True), tidy(s, True)
     if c.is_number and s.is_number:
         return tidy(sp.atan2(s, c))
     args = sorted({f.args[0] for f in (c + s).atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
@@ -190,7 +190,7 @@ def link_frames(st: Structure, links: Sequence[int], pairs: Sequence[int],
 
 def _exact_direction(st: Structure, vec: sp.Matrix, target: np.ndarray) -> sp.Matrix | None:
     """``+-vec`` (simplified, free of parameters) when it is numerically ``target``."""
-    vec = vec.applyfunc(tidy)
+    vec = vec.applyfunc(lambda e: tidy(e, True))
     if vec.free_symbols:
         vec = vec.applyfunc(sp.simplify)
         if vec.free_symbols:
@@ -251,9 +251,9 @@ def planar_pair(st: Structure, frames, k: int) -> PlanarPair:
     xj = -rr.T * tr
 
     def plane_i(v: sp.Matrix) -> Vec:
-        return (tidy(e1i.dot(v)), tidy(e2i.dot(v)))
+        return (tidy(e1i.dot(v), True), tidy(e2i.dot(v), True))
 
-    a_lower, a_upper = plane_i(tl), (tidy(e1j.dot(xj)), tidy(e2j.dot(xj)))
+    a_lower, a_upper = plane_i(tl), (tidy(e1j.dot(xj), True), tidy(e2j.dot(xj), True))
     if f.kinds in ("R", "TTR"):
         sigma = 1 if float(st.numeric(ni.T * rl[:, 2])[0, 0]) > 0 else -1
         alpha = pangle(*plane_i(rl[:, 0]))

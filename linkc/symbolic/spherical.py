@@ -109,12 +109,12 @@ class SphericalPlan:
         for pair, a, _ in steps:
             r = self._rotation(pair)
             out = out * (r if a == self.st.forms[pair].lower else r.T)
-        return out.applyfunc(tidy)
+        return out.applyfunc(lambda e: tidy(e, True))
 
     def _view(self, k: int) -> SphericalView:
         st, f = self.st, self.st.forms[k]
-        fm = (self.rel[f.lower] * f.left[:3, :3]).applyfunc(tidy)
-        gm = (f.right[:3, :3] * self.rel[f.upper].T).applyfunc(tidy)
+        fm = (self.rel[f.lower] * f.left[:3, :3]).applyfunc(lambda e: tidy(e, True))
+        gm = (f.right[:3, :3] * self.rel[f.upper].T).applyfunc(lambda e: tidy(e, True))
         _, variable, offset = f.motions[0]
         return SphericalView(k, f.name, st.composite_of[f.lower], st.composite_of[f.upper],
                              fm, gm, variable, offset)

@@ -1,0 +1,120 @@
+"""Resolved linkages of the repository's loop models: every loop in closed form, each branch
+evaluated from its printed text equals ``pose --branch K``, and each branch equals the
+numeric pose continued along it over a full motion."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import MODELS, compiled, run_cli
+from resolved_checks import (
+    check_every_loop_solved,
+    check_motion_matches_numeric,
+    check_printed_branches,
+    compile_closed_form,
+    driver_frames,
+)
+
+from linkc.symbolic.closed_form import ClosedFormLinkage
+
+#: model -> (motion, structure of its units in order)
+LOOP_MODELS = {
+    "fourbar": ("crank", ["planar"]),
+    "crank_slider": ("crank", ["planar"]),
+    "piston": ("turn", ["planar"]),
+    "v_engine": ("run", ["planar"] * 4),
+    "cardan_shaft": (None, ["template"]),
+    "jansen_leg": ("walk", ["planar"]),
+    "watt_sixbar": ("crank", ["planar"]),
+    "stephenson_sixbar": ("crank", ["planar"]),
+    "spherical_fourbar": ("crank", ["spherical"]),
+    "offset_slider_crank": ("crank", ["planar"]),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(LOOP_MODELS))
+def resolved(request):
+    name = request.param
+    path = MODELS / f"{name}.yaml"
+    lk = compiled(f"{name}.yaml")
+    return name, path, lk, ClosedFormLinkage(lk), compile_closed_form(path)
+
+
+def test_every_loop_is_solved(resolved):
+    name, _, lk, cf, doc = resolved
+    check_every_loop_solved(doc)
+    assert [u.method for u in cf.units] == LOOP_MODELS[name][1]
+    assert cf.available and cf.reference_branch is not None
+
+
+def test_printed_branches_equal_pose_branch(resolved):
+    _, path, lk, cf, doc = resolved
+    check_printed_branches(path, lk, doc, cf)
+
+
+def test_branches_follow_the_numeric_pose_over_a_motion(resolved):
+    name, _, lk, cf, _ = resolved
+    motion = LOOP_MODELS[name][0]
+    if motion is None:  # the cardan shaft's model has no motion: one full turn of q1
+        frames = np.linspace(0.0, 2 * np.pi, 73)[:, None]
+    else:
+        frames = driver_frames(lk, motion)
+    assert check_motion_matches_numeric(lk, cf, frames) >= frames.shape[0]
+
+
+def test_the_same_model_gives_byte_identical_json():
+    for name in ("fourbar", "jansen_leg", "cardan_shaft", "spherical_fourbar"):
+        first = run_cli(["compile", str(MODELS / f"{name}.yaml"), "--closed-form"]).stdout
+        second = run_cli(["compile", str(MODELS / f"{name}.yaml"), "--closed-form"]).stdout
+        assert first == second
+
+
+def test_json_records_structure_branches_and_reference():
+    doc = compile_closed_form(MODELS / "jansen_leg.yaml")
+    top = doc["closed_form"]
+    assert len(top["units"]) == 1 and top["units"][0]["branches"] == 8
+    assert len(top["branches"]) == 8
+    part = doc["loops"][2]["closed_form"]["parts"][0]
+    dyads = part["structure"]["dyads"]
+    assert [d["type"] for d in dyads] == ["RRR", "RRR", "RRR"]
+    assert [d["pairs"] for d in dyads] == [["A1", "C", "B1"], ["A2", "D1", "B2"],
+                                           ["E", "F", "D2"]]
+    assert part["structure"]["plane_normal"] == ["0", "0", "1"]
+    ref = [b for b in part["branches"] if b["reference"]]
+    assert len(ref) == 1 and ref[0]["index"] == top["units"][0]["reference_branch"]
+    # the model's assembly: C right of the line from A to B (above it), D left of it (below),
+    # F right of the line from E to D
+    assert [c["option"] for c in ref[0]["choices"]] == ["-", "+", "-"]
+    assert all(c["kind"] in ("real", "nonzero") for c in ref[0]["conditions"])
+
+
+def test_delta_says_per_loop_why_it_stays_numeric():
+    doc = compile_closed_form(MODELS / "delta_robot.yaml")
+    top = doc["closed_form"]
+    assert not top["available"] and top["fallback"] == "numeric"
+    assert len(top["numeric_loops"]) == 5
+    for loop in doc["loops"]:
+        cf = loop["closed_form"]
+        assert not cf["solved"]
+        methods = [a["method"] for a in cf["attempts"]]
+        assert methods == ["spatial", "template"]
+        assert "spherical" in cf["attempts"][0]["reason"]
+        assert "not tried" in cf["attempts"][1]["reason"]
+
+
+def test_branch_without_closed_form_is_an_error_unless_allow_numeric():
+    path = str(MODELS / "delta_robot.yaml")
+    res = run_cli(["pose", path, "--branch", "0"])
+    assert res.exit_code == 1
+    assert "delta_robot.yaml:" in res.stderr and "loops left numeric" in res.stderr
+    assert "'SphericalJoint-11'" in res.stderr and "--allow-numeric" in res.stderr
+    assert "Traceback" not in res.stderr
+    ok = run_cli(["pose", path, "--branch", "0", "--allow-numeric", "--json"])
+    assert ok.exit_code == 0, ok.stderr
+    assert "solving numerically" in ok.stderr
+    assert json.loads(ok.stdout)["closed_form"] == {"branch": 0, "used": False}
+    res = run_cli(["animate", path, "--drive", "q1=0..10deg", "--frames", "3", "--branch", "0",
+                   "--json", "-"])
+    assert res.exit_code == 1 and "loops left numeric" in res.stderr
