@@ -976,9 +976,8 @@ def _names(text: str | None) -> list[str]:
 def _closed_form(linkage, branch: int | None, allow_numeric: bool = False):
     """The linkage's closed form; without one an error naming the loops left numeric, or
     (``allow_numeric``) None with a note on stderr (numeric fallback)."""
-    from linkc.symbolic.closed_form import ClosedFormLinkage
-
     from linkc.errors import Location, SolveError
+    from linkc.symbolic.closed_form import ClosedFormLinkage
 
     cf = ClosedFormLinkage(linkage)
     if not cf.available:

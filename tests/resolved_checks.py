@@ -120,8 +120,8 @@ def driver_frames(lk, motion: str) -> np.ndarray:
 
 def check_motion_matches_numeric(lk, cf, d: np.ndarray, full: bool = True) -> int:
     """Every branch over the driver frames ``d`` (N, drivers): closed form == the numeric
-    solve continued frame to frame from the branch's first real frame (from the model's
-    reference state on the reference branch). Returns the number of frames compared."""
+    solve continued frame to frame from the branch's first real frame; the reference branch
+    also reproduces the model's reference state. Returns the number of frames compared."""
     from linkc.compiler.model import State
     from linkc.numeric.pose import solve_pose
 
@@ -135,11 +135,15 @@ def check_motion_matches_numeric(lk, cf, d: np.ndarray, full: bool = True) -> in
         if not real.any():
             continue
         f0 = int(np.argmax(real))
-        values = {n: float(d[f0, i]) for i, n in enumerate(names)}
-        if k == cf.reference_branch:
-            start = solve_pose(lk, values).state
-        else:
-            start = State(x[f0].copy(), p)
+        if k == cf.reference_branch:  # the model's own assembly is on this branch
+            ref = {n: float(lk.reference.x[lk.index[n]]) for n in names}
+            xr, _ = cf.solve(ref, branch=k)
+            diff = xr[0] - lk.reference.x
+            for c, kind in enumerate(lk.coordinate_kinds):
+                if kind == "R":
+                    diff[c] = wrap(diff[c])
+            assert np.abs(diff).max() < TOL, "the reference branch misses the reference state"
+        start = State(x[f0].copy(), p)
         state = start
         for f in range(f0, d.shape[0]):
             if not real[f]:

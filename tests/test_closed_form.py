@@ -1,5 +1,6 @@
-"""Resolved linkages: loop closures in closed form (four-bar via T7, crank-slider of manual
-2.4), batched evaluation, branch selection, the numeric fallback and the CLI options."""
+"""Resolved linkages: loop closures in closed form (the four-bar's RRR dyad, the crank-slider
+of manual 2.4), batched evaluation, branch selection, the template fallback, the numeric
+fallback and the CLI options."""
 
 from __future__ import annotations
 
@@ -36,7 +37,10 @@ def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
 def test_fourbar_closed_form_gives_the_manual_two_branches(fourbar):
     assert fourbar.available and fourbar.reason is None
     (loop,) = fourbar.loops
-    assert [s.template for s in loop.solution.steps] == ["T7"]
+    assert loop.solved and loop.units == [0]
+    (unit,) = fourbar.units
+    assert unit.method == "planar"
+    assert [d["type"] for d in unit.structure["dyads"]] == ["RRR"]
     assert len(fourbar.branches) == 2
     values = []
     for b in range(2):
@@ -117,12 +121,25 @@ def test_branch_out_of_range_and_unreachable_frames():
 
 
 def test_without_a_closed_form_it_says_why():
-    cf = ClosedFormLinkage(compiled("cardan_shaft.yaml"), timeout=20)
+    cf = ClosedFormLinkage(compiled("delta_robot.yaml"))
     assert not cf.available
-    assert "not solved in closed form" in cf.reason
+    assert "left numeric" in cf.reason and "neither planar nor spherical" in cf.reason
     assert cf.branches == [] and cf.document()["fallback"] == "numeric"
     with pytest.raises(SolveError, match="no closed form"):
         cf.solve({"q1": 0.2})
+
+
+def test_the_cardan_shaft_is_solved_by_the_template_fallback():
+    """Not planar, not spherical: the templates solve it, with the equations of the second
+    cross's centre, which lies on the closing (driven shaft's) axis."""
+    cf = ClosedFormLinkage(compiled("cardan_shaft.yaml"))
+    assert cf.available
+    (unit,) = cf.units
+    assert unit.method == "template" and unit.valid == [0, 1, 2, 3]
+    assert [s.template for s in unit.solution.steps] == ["T1", "T5", "T1", "T5"]
+    for b in range(4):
+        x, p = cf.solve({"q1": np.linspace(-3, 3, 50)}, branch=b)
+        assert cf.residuals(x, p).max() < 1e-10
 
 
 def test_compile_closed_form_json_records_explicit_branches(fourbar):
@@ -133,19 +150,22 @@ def test_compile_closed_form_json_records_explicit_branches(fourbar):
     assert top["available"] and top["fallback"] is None
     assert top["reference_branch"] == fourbar.reference_branch
     loop = doc["loops"][0]["closed_form"]
-    assert loop["solved"] and [s["template"] for s in loop["steps"]] == ["T7"]
-    assert [b["reference"] for b in loop["branches"]].count(True) == 1
-    ref = next(b for b in loop["branches"] if b["reference"])
+    (part,) = loop["parts"]
+    assert loop["solved"] and part["structure"]["dyads"][0]["type"] == "RRR"
+    assert [b["reference"] for b in part["branches"]].count(True) == 1
+    ref = next(b for b in part["branches"] if b["reference"])
     assert ref["valid"] and ref["verification"]["failures"] == 0
     # the expressions are linkc syntax: parse them back and evaluate at theta1 = 45deg
     values = {**doc["parameters"], "theta1": math.radians(45)}
-    for name, text in ref["values"].items():
+    for item in ref["intermediates"]:
+        values[item["name"]] = evaluate(parse_expression(item["value"]), values)
+    for name, text in ref["unknowns"].items():
         values[name] = evaluate(parse_expression(text), values)
     assert values["theta2"] == pytest.approx(0.40727, abs=5e-6)
     assert float(wrap_angles(np.array(values["theta3"]))) == pytest.approx(-2.21875, abs=5e-6)
 
 
-def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
+def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed():
     proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
                   "--branch", "1", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -156,7 +176,11 @@ def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
     pair = sorted([(round(doc["variables"]["theta3"], 6)),
                    round(other["variables"]["theta3"], 6)])
     assert round(math.asin(0.25), 6) in pair
-    fallback = _linkc("pose", str(MODELS / "cardan_shaft.yaml"), "--branch", "0", "--json")
+    refused = _linkc("pose", str(MODELS / "delta_robot.yaml"), "--branch", "0", "--json")
+    assert refused.returncode == 1 and "loops left numeric" in refused.stderr
+    assert refused.stdout == ""
+    fallback = _linkc("pose", str(MODELS / "delta_robot.yaml"), "--branch", "0", "--json",
+                      "--allow-numeric")
     assert fallback.returncode == 0, fallback.stderr
     assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
     assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}
