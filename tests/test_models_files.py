@@ -35,6 +35,14 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rotary_test_dh": (1, 0, ["q1"]),
     "v_engine": (1, 4, ["theta1"]),
 }
+#: the models added for the resolved linkages (issue 16), with their own expectations
+MANUAL_EXPECT.update({
+    "jansen_leg": (1, 3, ["theta"]),
+    "watt_sixbar": (1, 2, ["theta"]),
+    "stephenson_sixbar": (1, 2, ["theta"]),
+    "spherical_fourbar": (1, 1, ["theta"]),
+    "offset_slider_crank": (1, 1, ["theta"]),
+})
 
 ROTARY = ["rotary_test_out_of_place", "rotary_test_in_place", "rotary_test_dh"]
 

@@ -110,6 +110,7 @@ class ClosedFormLinkage:
     def _structural(self) -> None:
         from .derivation import explore, namer_for
         from .planar import PlanarPlan
+        from .platform import PlatformPlan
         from .spherical import SphericalPlan
         from .structure import NotSolvable, analyse, classify, reference_link
 
@@ -127,16 +128,17 @@ class ClosedFormLinkage:
                 elif geometry.kind == "spherical":
                     plan = SphericalPlan(st, unit)
                 else:
-                    raise NotSolvable(f"neither planar nor spherical: {geometry.reason}")
+                    plan = _platform(PlatformPlan, st, unit, geometry.reason)
                 choices, branches = explore(plan.run, namer)
             except (NotSolvable, ValueError) as err:
                 for k in unit.loops:
                     self.loops[k].attempts.append({"method": geometry.kind, "reason": str(err)})
                 continue
-            structure = _structure_record(st, plan, geometry, ref)
+            method = "platform" if geometry.kind == "spatial" else geometry.kind
+            structure = _structure_record(st, plan, method, geometry, ref)
             angles = [lk.coordinate_kinds[lk.index[v]] == "R" if v in lk.index
                       else _closing_is_angle(lk, v) for v in (*unit.unknowns, *unit.closing)]
-            u = structural_unit(len(self.units) + len(self.rejected), geometry.kind,
+            u = structural_unit(len(self.units) + len(self.rejected), method,
                                 unit.unknowns, unit.closing, unit.loops,
                                 lk.loops[unit.loops[0]].location, angles, structure, choices,
                                 branches)
@@ -543,20 +545,33 @@ def _closing_is_angle(linkage: Linkage, name: str) -> bool:
     return False
 
 
-def _structure_record(st, plan, geometry, ref: int) -> dict[str, Any]:
+def _platform(plan_class, st, unit, why_not: str):
+    """A translational platform on rods, or NotSolvable saying why neither applies."""
+    from .structure import NotSolvable
+
+    try:
+        return plan_class(st, unit)
+    except NotSolvable as err:
+        raise NotSolvable(f"neither planar nor spherical: {why_not}; {err}") from None
+
+
+def _structure_record(st, plan, method: str, geometry, ref: int) -> dict[str, Any]:
     """The structure found, JSON-ready: method, reference link, plane normal or centre (in
-    the reference link's frame), dyads in solve order."""
+    the reference link's frame), dyads in solve order (or the platform and its rods)."""
     from .closed_form_units import print_expression
 
     names = st.linkage.links
-    out: dict[str, Any] = {"method": geometry.kind, "reference_link": names[ref]}
-    if geometry.kind == "planar":
+    out: dict[str, Any] = {"method": method, "reference_link": names[ref]}
+    if method == "planar":
         out["plane_normal"] = [print_expression(e) for e in plan.normal_in_reference]
-    else:
+    elif method == "spherical":
         t = st.link_poses[ref]
         centre = t[:3, :3].T @ (geometry.centre - t[:3, 3])
         out["centre"] = [float(f"{c:.9g}") + 0.0 for c in centre]
-    out["dyads"] = plan.structure()
+    if method == "platform":
+        out["platform"] = plan.structure()[0]
+    else:
+        out["dyads"] = plan.structure()
     return out
 
 

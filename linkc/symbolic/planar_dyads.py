@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 from .derivation import Derivation, tidy
-from .planar import PT, Vec, View, _add, _cross, _dot, _scale, _sub
+from .planar_transforms import PT, Vec, View, _add, _cross, _dot, _scale, _sub
 from .structure import Dyad, NotSolvable
 
 if TYPE_CHECKING:
