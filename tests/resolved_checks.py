@@ -158,3 +158,23 @@ def check_motion_matches_numeric(lk, cf, d: np.ndarray, full: bool = True) -> in
                                               f"from the numeric pose by {np.abs(diff).max()}")
             compared += 1
     return compared
+
+
+def shuffled_stephenson(folder: Path, loop_variables: dict[str, list[str]]) -> Path:
+    """The bundled Stephenson six-bar with its pairs in another order (so other pairs close
+    its loops), ``loop_variables`` set on the pairs named; written into ``folder``. Without
+    loop variables the compiler drives it at its dyad's pivot O3."""
+    import yaml
+    from conftest import MODELS
+
+    doc = yaml.safe_load((MODELS / "stephenson_sixbar.yaml").read_text())
+    pairs = doc["pairs"]
+    for pair in pairs:
+        pair.pop("loop_variables", None)
+        if pair["name"] in loop_variables:
+            pair["loop_variables"] = loop_variables[pair["name"]]
+    doc["pairs"] = [pairs[k] for k in (6, 3, 0, 5, 2, 4, 1)]
+    doc["name"] = "ShuffledStephenson"
+    path = folder / "shuffled.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import MODELS, compiled
 
+import linkc
 from linkc.errors import SolveError, UsageError
 from linkc.expr import evaluate, parse_expression
 from linkc.numeric.pose import solve_pose
@@ -120,13 +121,15 @@ def test_branch_out_of_range_and_unreachable_frames():
     assert err.value.location.line > 0
 
 
-def test_without_a_closed_form_it_says_why():
-    cf = ClosedFormLinkage(compiled("delta_robot.yaml"))
+def test_without_a_closed_form_it_says_why(tmp_path):
+    from resolved_checks import shuffled_stephenson
+
+    cf = ClosedFormLinkage(linkc.compile_file(shuffled_stephenson(tmp_path, {})))
     assert not cf.available
-    assert "left numeric" in cf.reason and "neither planar nor spherical" in cf.reason
+    assert "left numeric" in cf.reason and "Assur group of a higher class" in cf.reason
     assert cf.branches == [] and cf.document()["fallback"] == "numeric"
     with pytest.raises(SolveError, match="no closed form"):
-        cf.solve({"q1": 0.2})
+        cf.solve({"q_o3": 0.2})
 
 
 def test_the_cardan_shaft_is_solved_by_the_template_fallback():
@@ -165,7 +168,7 @@ def test_compile_closed_form_json_records_explicit_branches(fourbar):
     assert float(wrap_angles(np.array(values["theta3"]))) == pytest.approx(-2.21875, abs=5e-6)
 
 
-def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed():
+def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed(tmp_path):
     proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
                   "--branch", "1", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -176,11 +179,13 @@ def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed():
     pair = sorted([(round(doc["variables"]["theta3"], 6)),
                    round(other["variables"]["theta3"], 6)])
     assert round(math.asin(0.25), 6) in pair
-    refused = _linkc("pose", str(MODELS / "delta_robot.yaml"), "--branch", "0", "--json")
+    from resolved_checks import shuffled_stephenson
+
+    triad = str(shuffled_stephenson(tmp_path, {}))
+    refused = _linkc("pose", triad, "--branch", "0", "--json")
     assert refused.returncode == 1 and "loops left numeric" in refused.stderr
     assert refused.stdout == ""
-    fallback = _linkc("pose", str(MODELS / "delta_robot.yaml"), "--branch", "0", "--json",
-                      "--allow-numeric")
+    fallback = _linkc("pose", triad, "--branch", "0", "--json", "--allow-numeric")
     assert fallback.returncode == 0, fallback.stderr
     assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
     assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}

@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 from conftest import MODELS
 from resolved_checks import (
     check_every_loop_solved,
@@ -22,6 +21,7 @@ from resolved_checks import (
     check_printed_branches,
     compile_closed_form,
     driver_frames,
+    shuffled_stephenson,
 )
 
 import linkc
@@ -518,24 +518,10 @@ def test_peaucellier_draws_a_straight_line(tmp_path):
     assert np.abs(q[:, 0] - 7 / 4).max() < 1e-12
 
 
-def _shuffled_stephenson(tmp_path, loop_variables: dict[str, list[str]]):
-    doc = yaml.safe_load((MODELS / "stephenson_sixbar.yaml").read_text())
-    pairs = doc["pairs"]
-    for pair in pairs:
-        pair.pop("loop_variables", None)
-        if pair["name"] in loop_variables:
-            pair["loop_variables"] = loop_variables[pair["name"]]
-    doc["pairs"] = [pairs[k] for k in (6, 3, 0, 5, 2, 4, 1)]
-    doc["name"] = "ShuffledStephenson"
-    path = tmp_path / "shuffled.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return linkc.compile_file(path)
-
-
 def test_driven_from_its_dyad_the_stephenson_chain_is_a_triad(tmp_path):
     """In this order the compiler drives the six-bar at O3: the four remaining moving links
     form an Assur group of class III, which no chain of dyads solves; it says so."""
-    lk = _shuffled_stephenson(tmp_path, {})
+    lk = linkc.compile_file(shuffled_stephenson(tmp_path, {}))
     assert lk.driving_variables == ("q_o3",)
     cf = ClosedFormLinkage(lk)
     assert not cf.available and len(cf.numeric_loops) == 2
@@ -547,7 +533,8 @@ def test_driven_from_its_dyad_the_stephenson_chain_is_a_triad(tmp_path):
 def test_shuffled_pairs_give_the_same_mechanism(tmp_path):
     """The bundled Stephenson six-bar with its pairs in another order (other closing pairs,
     other loop variables): the same link placements on every branch."""
-    lk = _shuffled_stephenson(tmp_path, {"E": ["q_o3", "q_g"], "O2": ["q_a", "q_b"]})
+    lk = linkc.compile_file(shuffled_stephenson(tmp_path, {"E": ["q_o3", "q_g"],
+                                                           "O2": ["q_a", "q_b"]}))
     original = ClosedFormLinkage(linkc.compile_file(MODELS / "stephenson_sixbar.yaml"))
     shuffled = ClosedFormLinkage(lk)
     assert shuffled.available and shuffled.linkage.driving_variables == ("theta",)

@@ -15,6 +15,7 @@ from resolved_checks import (
     check_printed_branches,
     compile_closed_form,
     driver_frames,
+    shuffled_stephenson,
 )
 
 from linkc.symbolic.closed_form import ClosedFormLinkage
@@ -31,6 +32,7 @@ LOOP_MODELS = {
     "stephenson_sixbar": ("crank", ["planar"]),
     "spherical_fourbar": ("crank", ["spherical"]),
     "offset_slider_crank": ("crank", ["planar"]),
+    "delta_robot": ("tilt", ["platform"]),
 }
 
 
@@ -90,31 +92,37 @@ def test_json_records_structure_branches_and_reference():
     assert all(c["kind"] in ("real", "nonzero") for c in ref[0]["conditions"])
 
 
-def test_delta_says_per_loop_why_it_stays_numeric():
+def test_delta_platform_is_a_three_sphere_intersection():
     doc = compile_closed_form(MODELS / "delta_robot.yaml")
     top = doc["closed_form"]
-    assert not top["available"] and top["fallback"] == "numeric"
-    assert len(top["numeric_loops"]) == 5
+    assert top["available"] and len(top["units"]) == 1
+    assert top["units"][0]["method"] == "platform" and top["units"][0]["branches"] == 2
+    structure = doc["loops"][0]["closed_form"]["parts"][0]["structure"]
+    assert structure["platform"]["platform"] == ["movingPlatform"]
+    assert len(structure["platform"]["rods"]) == 6
+    assert structure["platform"]["orientation"] == [["1", "0", "0"], ["0", "1", "0"],
+                                                    ["0", "0", "1"]]
+
+
+def test_branch_without_closed_form_is_an_error_unless_allow_numeric(tmp_path):
+    """A Stephenson six-bar driven at its dyad's pivot: a triad, no chain of dyads."""
+    path = str(shuffled_stephenson(tmp_path, {}))
+    doc = compile_closed_form(path)
+    assert not doc["closed_form"]["available"]
+    assert doc["closed_form"]["numeric_loops"] == ["E", "O2"]
     for loop in doc["loops"]:
-        cf = loop["closed_form"]
-        assert not cf["solved"]
-        methods = [a["method"] for a in cf["attempts"]]
-        assert methods == ["spatial", "template"]
-        assert "spherical" in cf["attempts"][0]["reason"]
-        assert "not tried" in cf["attempts"][1]["reason"]
-
-
-def test_branch_without_closed_form_is_an_error_unless_allow_numeric():
-    path = str(MODELS / "delta_robot.yaml")
+        attempts = loop["closed_form"]["attempts"]
+        assert [a["method"] for a in attempts] == ["planar", "template"]
+        assert "Assur group of a higher class" in attempts[0]["reason"]
     res = run_cli(["pose", path, "--branch", "0"])
     assert res.exit_code == 1
-    assert "delta_robot.yaml:" in res.stderr and "loops left numeric" in res.stderr
-    assert "'SphericalJoint-11'" in res.stderr and "--allow-numeric" in res.stderr
-    assert "Traceback" not in res.stderr
+    assert "shuffled.yaml:" in res.stderr and "loops left numeric: 'E', 'O2'" in res.stderr
+    assert "--allow-numeric" in res.stderr and "Traceback" not in res.stderr
     ok = run_cli(["pose", path, "--branch", "0", "--allow-numeric", "--json"])
     assert ok.exit_code == 0, ok.stderr
     assert "solving numerically" in ok.stderr
     assert json.loads(ok.stdout)["closed_form"] == {"branch": 0, "used": False}
-    res = run_cli(["animate", path, "--drive", "q1=0..10deg", "--frames", "3", "--branch", "0",
-                   "--json", "-"])
+    res = run_cli(["animate", path, "--drive", "q_o3=2.8..2.9", "--frames", "3", "--branch",
+                   "0", "--json", str(tmp_path / "frames.json")])
     assert res.exit_code == 1 and "loops left numeric" in res.stderr
+    assert not (tmp_path / "frames.json").exists()
