@@ -3,10 +3,10 @@ other marker frames ({origin, z} with axes along -z or y, rotated markers), othe
 the loops, pairs in shuffled order, the four-bar as two branches meeting at a pin, a Klann
 leg, Hoeken's linkage, a 5R five-bar (two drivers), the Peaucellier-Lipkin cell, crank-slider
 formulations (slider driven with the crank closing the loop, the coupler closing it, the
-rotating guide, the hand pump), a Scotch yoke, an elliptic trammel and a planar 3-RRR driven
-by its platform. Each is resolved in closed form and verified: printed branches (plain
-evaluator) against the closed-form pose, and every branch against the numeric pose continued
-along it over a motion."""
+rotating guide, the hand pump), a Scotch yoke, an elliptic trammel, a planar 3-RRR driven
+by its platform and a boom lifted by a hydraulic cylinder. Each is resolved in closed form
+and verified: printed branches (plain evaluator) against the closed-form pose, and every
+branch against the numeric pose continued along it over a motion."""
 
 from __future__ import annotations
 
@@ -455,6 +455,32 @@ motions:
 expect: {mobility: 3, loops: 3, driving_variables: [px, py, pphi]}
 """
 
+BOOM = """\
+linkc: 1
+name: BoomCylinder
+workbench: chassis
+parameters: {ax: 1, ay: -1, boom: 3}
+pairs:
+  - {type: rotational, variables: [b], lower: chassis, upper: boom_arm}
+  - type: rotational
+    variables: [c]
+    lower: {link: chassis, marker: {translate: [ax, ay, 0]}}
+    upper: barrel
+  - type: translational
+    variables: [s]
+    lower: {link: barrel, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+    upper: {link: piston_rod, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+  - type: rotational
+    variables: [e]
+    lower: {link: piston_rod}
+    upper: {link: boom_arm, marker: {translate: [boom, 0, 0]}}
+    loop_variables: [b, c]
+drive: {s: 3, b: 1.0, c: 1.5}
+motions:
+  lift: {keyframes: [{s: 2}, {s: 4}], resolution: 40}
+expect: {mobility: 1, loops: 1, driving_variables: [s]}
+"""
+
 
 #: name -> (text, motion, dyad types per unit, valid branches per unit)
 MECHANISMS = {
@@ -471,6 +497,8 @@ MECHANISMS = {
     "scotch_yoke": (SCOTCH_YOKE, "turn", [["PPR"]], [1]),
     "trammel": (TRAMMEL, "swing", [["PRP"]], [1]),
     "three_rrr": (THREE_RRR, "shift", [["RRR"]] * 3, [2, 2, 2]),
+    # a hydraulic cylinder of driven length: barrel and rod are one composite link
+    "boom": (BOOM, "lift", [["RRR"]], [2]),
 }
 
 

@@ -409,6 +409,9 @@ class ClosedFormLinkage:
         checked = [k for k in u.loops if set(lk.loops[k].loop_variables) <= covered]
         out = []
         for b in range(u.n_branches):
+            if b < len(u.impossible) and u.impossible[b]:
+                out.append(BranchCheck(n, 0, 0, 0.0, len(checked), impossible=u.impossible[b]))
+                continue
             trial = x.copy()
             mine = None
             for w in units:

@@ -51,6 +51,7 @@ class BranchCheck:
     max_residual: float
     loops: int
     closing_error: float = 0.0
+    impossible: str | None = None  # the derivation found it degenerate everywhere
 
     @property
     def valid(self) -> bool:
@@ -58,6 +59,8 @@ class BranchCheck:
 
     @property
     def reason(self) -> str | None:
+        if self.impossible:
+            return f"never real: {self.impossible} (identically)"
         if not self.loops:
             return "no loop it closes can be checked (they depend on variables left numeric)"
         if self.failures:
@@ -92,6 +95,8 @@ class UnitClosedForm:
     solution: PatternSolution | None = None
     checks: list[BranchCheck] = field(default_factory=list)
     reference: int | None = None
+    #: per branch: why it is degenerate everywhere (from the derivation), or None
+    impossible: tuple[str | None, ...] = ()
 
     @property
     def valid(self) -> list[int]:
@@ -152,14 +157,15 @@ def structural_unit(index: int, method: str, unknowns: Sequence[str], closing: S
                                  set(closing))
 
     return UnitClosedForm(index, method, tuple(unknowns), tuple(closing), tuple(loops),
-                          location, program, tuple(angles), structure, describe, len(branches))
+                          location, program, tuple(angles), structure, describe, len(branches),
+                          impossible=tuple(d.impossible for d in branches))
 
 
 def derivation_record(d: Derivation, choices: list[Choice], names: list[str],
                       closing: set[str]) -> dict[str, Any]:
     """Intermediates, unknowns, closing variables, conditions of one branch (JSON-ready),
     restricted to what ``names`` need."""
-    exprs = [d.outputs[v] for v in names]
+    exprs = [d.outputs[v] for v in names if not d.outputs[v].has(sp.nan)]
     steps = needed_steps(d, exprs)
     defined = {st.symbol for st in d.steps}
     kept = {st.symbol for st in steps}
@@ -176,12 +182,17 @@ def derivation_record(d: Derivation, choices: list[Choice], names: list[str],
                     for ch, s in zip(choices, d.signs, strict=True)],
         "intermediates": [{"name": st.name, "value": print_expression(st.expr, display),
                            "meaning": st.meaning} for st in steps],
-        "unknowns": {v: print_expression(d.outputs[v], display) for v in names
-                     if v not in closing},
-        "closing": {v: print_expression(d.outputs[v], display) for v in names if v in closing},
+        "unknowns": {v: _printed(d.outputs[v], display) for v in names if v not in closing},
+        "closing": {v: _printed(d.outputs[v], display) for v in names if v in closing},
+        "impossible": d.impossible,
         "conditions": conditions,
         "degenerate": [c["meaning"] for c in conditions if c["kind"] == "nonzero"],
     }
+
+
+def _printed(expr: sp.Expr, display: dict) -> str | None:
+    """The expression's text, None where the branch is degenerate (no value)."""
+    return None if expr.has(sp.nan) else print_expression(expr, display)
 
 
 # --- template units -------------------------------------------------------------------------
@@ -208,6 +219,7 @@ def template_unit(index: int, loop: int, unknowns: Sequence[str], location: Loca
             "unknowns": {u.name: print_expression(e) for u, e in br.values.items()
                          if u.name in names},
             "closing": {},
+            "impossible": None,
             "templates": list(br.templates),
             "conditions": [{"kind": c.kind, "expression": print_expression(c.expr),
                             "text": condition_text(c), "meaning": f"template {c.template}"}

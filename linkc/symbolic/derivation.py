@@ -64,6 +64,9 @@ class Derivation:
     degenerate: list[str] = field(default_factory=list)
     choices: list[Choice] = field(default_factory=list)
     outputs: dict[str, sp.Expr] = field(default_factory=dict)
+    named: dict[sp.Expr, sp.Symbol] = field(default_factory=dict)
+    #: why this branch can never be real (a divisor identically zero, ...), if so
+    impossible: str | None = None
 
     def choose(self, what: str, options: Sequence[str]) -> int:
         """The branch's option for the next choice (0 while exploring)."""
@@ -72,19 +75,28 @@ class Derivation:
         return self.signs[k] if k < len(self.signs) else 0
 
     def let(self, expr: sp.Expr, meaning: str) -> sp.Expr:
-        """``expr`` itself when atomic, else a new intermediate's symbol."""
+        """``expr`` itself when atomic, the intermediate already holding it, else a new
+        intermediate's symbol."""
         expr = tidy(expr)
+        if expr.has(sp.nan, sp.zoo, sp.oo, -sp.oo):
+            return sp.nan
         if atomic(expr):
             return expr
+        if expr in self.named:
+            return self.named[expr]
         name = self.namer(len(self.steps) + 1)
         tag = "".join(str(s) for s in self.signs[: len(self.choices)])
         sym = sp.Symbol(f"_{name}_{tag}", real=True)
         self.steps.append(Intermediate(sym, name, expr, meaning))
+        self.named[expr] = sym
         return sym
 
     def require(self, kind: str, expr: sp.Expr, meaning: str) -> None:
         expr = tidy(expr)
         if expr.is_number:
+            failed = expr is sp.nan or (expr == 0 if kind == "nonzero" else expr.is_negative)
+            if failed and self.impossible is None:
+                self.impossible = meaning
             return
         self.conditions.append(DerivedCondition(kind, expr, meaning))
 
@@ -165,12 +177,15 @@ def merge_program(branches: Sequence[Derivation], unknowns: Sequence[str],
     for b, d in enumerate(branches):
         row = []
         for k, u in enumerate(unknowns):
+            if d.outputs[u].has(sp.nan):
+                row.append(sp.nan)
+                continue
             sym = sp.Symbol(f"_out{b}_{k}", real=True)
             defs[sym] = d.outputs[u]
             order.append(sym)
             row.append(sym)
         outputs.append(tuple(row))
-    stack = [s for row in outputs for s in row]
+    stack = [s for row in outputs for s in row if s is not sp.nan]
     while stack:
         s = stack.pop()
         if s in needed:

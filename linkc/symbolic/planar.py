@@ -87,12 +87,12 @@ def link_frames(st: Structure, links: Sequence[int], pairs: Sequence[int],
             if f is None or f.kinds not in ("", "T"):
                 continue
             rel = f.left[:3, :3] * f.right[:3, :3]  # upper coordinates -> lower coordinates
-            if f.lower in exact and f.upper in numeric and f.upper not in exact:
-                exact[f.upper] = _exact_direction(st, rel.T * exact[f.lower], numeric[f.upper])
-                changed = exact[f.upper] is not None or exact.pop(f.upper) is None
-            elif f.upper in exact and f.lower in numeric and f.lower not in exact:
-                exact[f.lower] = _exact_direction(st, rel * exact[f.upper], numeric[f.lower])
-                changed = exact[f.lower] is not None or exact.pop(f.lower) is None
+            for known, other, m in ((f.lower, f.upper, rel.T), (f.upper, f.lower, rel)):
+                if known in exact and other in numeric and other not in exact:
+                    found = _exact_direction(st, m * exact[known], numeric[other])
+                    if found is not None:
+                        exact[other] = found
+                        changed = True
     for b in links:
         if b not in exact:
             raise NotSolvable(f"the plane normal in link {st.linkage.links[b]!r} depends on "
