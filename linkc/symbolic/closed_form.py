@@ -130,9 +130,14 @@ class ClosedFormLinkage:
                 else:
                     plan = _platform(PlatformPlan, st, unit, geometry.reason)
                 choices, branches = explore(plan.run, namer)
-            except (NotSolvable, ValueError) as err:
+            except NotSolvable as err:
                 for k in unit.loops:
                     self.loops[k].attempts.append({"method": geometry.kind, "reason": str(err)})
+                continue
+            except Exception as err:  # noqa: BLE001 - a solver fault must not end the command
+                why = f"internal error of the {geometry.kind} solver: {type(err).__name__}: {err}"
+                for k in unit.loops:
+                    self.loops[k].attempts.append({"method": geometry.kind, "reason": why})
                 continue
             method = "platform" if geometry.kind == "spatial" else geometry.kind
             structure = _structure_record(st, plan, method, geometry, ref)

@@ -150,7 +150,9 @@ def explore(run: Callable[[Derivation], None], namer: Callable[[int], str]
     for s in sizes:
         count *= s
     if count > MAX_BRANCHES:
-        raise ValueError(f"{count} branches (more than {MAX_BRANCHES})")
+        from .structure import NotSolvable
+
+        raise NotSolvable(f"{count} branches, more than the budget of {MAX_BRANCHES}")
     out = []
     for signs in itertools.product(*(range(s) for s in sizes)):
         d = Derivation(tuple(signs), namer)
