@@ -17,6 +17,7 @@ from linkc.cli.grammar import (
 )
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
+    AllowNumericOpt,
     BranchOpt,
     GltfOpt,
     MarkerSizeOpt,
@@ -147,6 +148,7 @@ def animate_command(
     param: ParamOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    allow_numeric: AllowNumericOpt = False,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -163,7 +165,7 @@ def animate_command(
         views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
         if gltf:
             check_gltf_path(gltf, located=False)
-        cf = closed_form(linkage, branch) if branch is not None else None
+        cf = closed_form(linkage, branch, allow_numeric) if branch is not None else None
         started = time.perf_counter()
         if cf is not None:  # closed form, all frames at once (issue 5)
             from linkc.symbolic.closed_form import closed_form_motion

@@ -25,8 +25,9 @@ def compile_command(
     placement: PlacementOpt = None,
     relative: RelativeOpt = False,
     closed_form: Annotated[bool, typer.Option(
-        "--closed-form", help="Solve each loop in closed form (template solver) and record "
-        "its branches (loops[k].closed_form, closed_form).")] = False,
+        "--closed-form", help="Solve each loop in closed form (planar and spherical dyads, "
+        "then templates) and record "
+        "its structure and branches (loops[k].closed_form, closed_form).")] = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""
 

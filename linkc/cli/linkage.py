@@ -38,15 +38,25 @@ def compile_model(model: str, params: list[str] | None, *, name: str | None = No
     return linkage
 
 
-def closed_form(linkage: Linkage, branch: int | None) -> ClosedFormLinkage | None:
-    """The linkage's closed form, or None with a note on stderr (numeric fallback);
-    ``branch`` is range-checked."""
+def closed_form(linkage: Linkage, branch: int | None,
+                allow_numeric: bool = False) -> ClosedFormLinkage | None:
+    """The linkage's closed form (``branch`` range-checked); without one an error naming the
+    loops left numeric, or with ``allow_numeric`` None and a note on stderr (the caller
+    then solves numerically)."""
+    from linkc.errors import Location, SolveError
     from linkc.symbolic.closed_form import ClosedFormLinkage
 
     cf = ClosedFormLinkage(linkage)
     if not cf.available:
-        print(f"note: {linkage.name} has no closed form ({cf.reason}); solving numerically",
-              file=sys.stderr)
+        numeric = cf.numeric_loops
+        names = ", ".join(repr(lc.pair) for lc in numeric) or "none"
+        if not allow_numeric:
+            where = numeric[0].location if numeric else Location(linkage.path)
+            raise SolveError(f"--branch {branch}: {linkage.name} has no closed form "
+                             f"({cf.reason}); loops left numeric: {names} (add "
+                             "--allow-numeric to solve numerically)", where)
+        print(f"note: {linkage.name} has no closed form ({cf.reason}); loops left numeric: "
+              f"{names}; solving numerically (--allow-numeric)", file=sys.stderr)
         return None
     if branch is not None:
         cf._branch(branch)  # range check: an ArgumentError naming `branch`

@@ -48,6 +48,11 @@ ViewpointOpt = Annotated[
 BranchOpt = Annotated[
     int | None,
     typer.Option("--branch", help="Use closed-form branch K of the loops (see compile "
-                 "--closed-form): no Newton iteration; falls back to the numeric solve, "
-                 "with a note, when there is no closed form."),
+                 "--closed-form): no Newton iteration. An error when a loop has no closed "
+                 "form, unless --allow-numeric."),
+]
+AllowNumericOpt = Annotated[
+    bool,
+    typer.Option("--allow-numeric", help="With --branch: when a loop has no closed form, "
+                 "solve numerically (with a note) instead of failing."),
 ]

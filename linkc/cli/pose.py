@@ -10,6 +10,7 @@ from linkc.cli.app import app
 from linkc.cli.grammar import parse_assignments, parse_markers, parse_trace, parse_viewpoint
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
+    AllowNumericOpt,
     BranchOpt,
     GltfOpt,
     MarkerSizeOpt,
@@ -54,6 +55,7 @@ def pose_command(
     trace: TraceOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    allow_numeric: AllowNumericOpt = False,
 ) -> None:
     """Solve the linkage at given driving values and print the pose."""
 
@@ -63,7 +65,7 @@ def pose_command(
 
         linkage = compile_model(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
-        cf = closed_form(linkage, branch) if branch is not None else None
+        cf = closed_form(linkage, branch, allow_numeric) if branch is not None else None
         if cf is not None:  # closed form, no Newton iteration (issue 5)
             check_values(linkage, values)
             pose = cf.pose(values, branch=branch, strict=strict)
