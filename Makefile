@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 lint: install
-	$(BIN)/ruff check linkc tests bench
+	$(BIN)/ruff check linkc tests bench tools
 
 # the real VRML/glTF/Graphviz validators used by the export tests (they skip without them)
 validators:

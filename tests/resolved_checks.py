@@ -20,13 +20,13 @@ def wrap(a: float) -> float:
 
 
 def is_angle(lk, name: str) -> bool:
-    from linkc.compiler.joints import JOINT_MOTIONS
+    from linkc.joint_types import get
 
     if name in lk.index:
         return lk.coordinate_kinds[lk.index[name]] == "R"
     for lp in lk.loops:
         if name in lp.closing_variables:
-            return JOINT_MOTIONS[lp.joint_type][lp.closing_variables.index(name)].kind == "R"
+            return get(lp.joint_type).freedoms[lp.closing_variables.index(name)] == "R"
     raise KeyError(name)
 
 
