@@ -33,10 +33,11 @@ def matrix(m: np.ndarray) -> list[list[float]]:
 def compile_document(linkage: Linkage, *, equations: bool = True) -> dict[str, Any]:
     """The resolved model as JSON-ready data."""
     from linkc.expr import to_text
+    from linkc.symbolic.loop_text import loop_equation_text
 
     ref = linkage.reference
     values = linkage.variable_values(ref)
-    sym = linkage.symbolic if equations else None
+    texts = loop_equation_text(linkage) if equations else None
     loops = []
     for li, lp in enumerate(linkage.loops):
         entry: dict[str, Any] = {
@@ -50,8 +51,11 @@ def compile_document(linkage: Linkage, *, equations: bool = True) -> dict[str, A
             "redundant": [lp.equations_generated[i].label for i in lp.dropped],
             "redundancy_residual": _f(lp.redundancy_residual),
         }
-        if sym is not None:
-            entry["equations"] = [f"{to_text(e)} = 0" for e in sym.equations(li)]
+        if texts is not None:
+            intermediates, eqs = texts[li]
+            entry["intermediates"] = [{"name": s.name, "expr": to_text(e)}
+                                      for s, e in intermediates]
+            entry["equations"] = [f"{to_text(e)} = 0" for e in eqs]
         loops.append(entry)
     doc: dict[str, Any] = {
         "name": linkage.name,
