@@ -105,3 +105,14 @@ class ArgumentError(LinkcError):
 
 class UsageError(ArgumentError):
     """Wrong command-line usage (exit status 2)."""
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """``"; did you mean 'l1'?"`` for the candidate closest to ``name`` (a difference of
+    letter case first, then difflib's closest match), or ``""``."""
+    import difflib
+
+    options = sorted(set(candidates))
+    folded = [c for c in options if c != name and c.lower() == name.lower()]
+    match = folded[:1] or difflib.get_close_matches(name, options, n=1)
+    return f"; did you mean {match[0]!r}?" if match else ""

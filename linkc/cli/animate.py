@@ -15,7 +15,9 @@ from linkc.cli.options import (
     MarkerSizeOpt,
     MarkersOpt,
     ModelArg,
+    ModeOpt,
     ParamOpt,
+    TargetBaseOpt,
     TraceOpt,
     ViewpointOpt,
     VrmlOpt,
@@ -35,7 +37,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 #: the option of each library parameter an error may name
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
-           "markers": "--markers", "branch": "--branch"}
+           "markers": "--markers", "branch": "--branch", "mode": "--mode",
+           "target_keyframes": "--target-keyframe", "target": "--target-keyframe"}
 
 
 def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
@@ -145,6 +148,14 @@ def animate_command(
     param: ParamOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    mode: ModeOpt = None,
+    target_keyframe: Annotated[
+        list[str] | None,
+        typer.Option("--target-keyframe", help="A target keyframe \"LINK=SPEC\" (repeat, at "
+                     "least 2; SPEC as pose --target): a Cartesian path, straight lines and "
+                     "slerp between the keyframes."),
+    ] = None,
+    target_base: TargetBaseOpt = None,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -154,21 +165,27 @@ def animate_command(
         from linkc.export.registry import ExportRequest
 
         linkage = compile_model(model, param)
-        spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe,
-                           frames=frames, resolution=resolution, cycle_time=cycle_time)
         known = linkage.expression_values()
         traces = [parse_trace(t, linkage, known) for t in trace or []]
         views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
         if gltf:
             check_gltf_path(gltf, located=False)
-        cf = closed_form(linkage, branch) if branch is not None else None
         started = time.perf_counter()
-        if cf is not None:  # closed form, all frames at once (issue 5)
-            from linkc.symbolic.closed_form import closed_form_motion
+        if target_keyframe:
+            from linkc.cli.driving import target_motion
 
-            solved = closed_form_motion(cf, spec, branch=branch, allow_partial=allow_partial)
+            if motion or drive or keyframe or branch is not None:
+                raise UsageError("--target-keyframe cannot be combined with --motion, --drive, "
+                                 "--keyframe or --branch")
+            solved = target_motion(linkage, target_keyframe, target_base, frames=frames,
+                                   resolution=resolution, cycle_time=cycle_time, mode=mode,
+                                   allow_partial=allow_partial)
         else:
-            solved = _solve_with_progress(linkage, spec, allow_partial)
+            linkage, solved = _solve_motion(linkage, motion=motion, drive=drive,
+                                            keyframe=keyframe, frames=frames,
+                                            resolution=resolution, cycle_time=cycle_time,
+                                            branch=branch, mode=mode,
+                                            allow_partial=allow_partial)
         seconds = time.perf_counter() - started
         warn(solved.warnings)
         request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
@@ -182,3 +199,26 @@ def animate_command(
         return 0
 
     run(action, OPTIONS)
+
+
+def _solve_motion(linkage: Linkage, *, motion, drive, keyframe, frames, resolution, cycle_time,
+                  branch, mode, allow_partial) -> tuple[Linkage, Motion]:
+    """The motion of --motion/--drive/--keyframe, from assembly mode ``mode`` at its first
+    frame (then the linkage starting there is returned too), or in closed form."""
+    if mode is not None and branch is not None:
+        raise UsageError("--mode and --branch cannot be combined; choose one")
+    spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=frames,
+                       resolution=resolution, cycle_time=cycle_time)
+    if mode is not None:
+        from linkc.cli.driving import mode_start
+        from linkc.numeric.motion import driver_frames
+
+        first = driver_frames(linkage, spec)[0][0]
+        linkage = mode_start(linkage, mode, dict(zip(linkage.driving_variables,
+                                                     map(float, first), strict=True)))
+    cf = closed_form(linkage, branch) if branch is not None else None
+    if cf is not None:  # closed form, all frames at once (issue 5)
+        from linkc.symbolic.closed_form import closed_form_motion
+
+        return linkage, closed_form_motion(cf, spec, branch=branch, allow_partial=allow_partial)
+    return linkage, _solve_with_progress(linkage, spec, allow_partial)

@@ -14,9 +14,11 @@ from linkc.cli.options import (
     MarkerSizeOpt,
     MarkersOpt,
     ModelArg,
+    ModeOpt,
     ParamOpt,
     PlacementOpt,
     RelativeOpt,
+    TargetBaseOpt,
     TraceOpt,
     ViewpointOpt,
     VrmlOpt,
@@ -26,9 +28,18 @@ from linkc.cli.options import (
     parse_viewpoint,
 )
 from linkc.cli.run import check_gltf_path, run, warn, write_exports
+from linkc.errors import UsageError
 
 #: the option of each library parameter an error may name
-OPTIONS = {"branch": "--branch", "markers": "--markers"}
+OPTIONS = {"branch": "--branch", "markers": "--markers", "mode": "--mode",
+           "target": "--target", "starts": "--starts"}
+
+TargetOpt = Annotated[
+    str | None,
+    typer.Option("--target", help="Drive the linkage by a link's placement (the inverse "
+                 "linkage): LINK=x,y,z (its origin), LINK=x,y,z,rx,ry,rz (rotation Rz Ry Rx) "
+                 "or LINK=16 numbers (4x4 row-major); LINK= may be left out with drive_by:."),
+]
 
 
 @app.command("pose")
@@ -57,21 +68,20 @@ def pose_command(
     trace: TraceOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    mode: ModeOpt = None,
+    target: TargetOpt = None,
+    target_base: TargetBaseOpt = None,
 ) -> None:
-    """Solve the linkage at given driving values and print the pose."""
+    """Solve the linkage at given driving values (or a target placement) and print the
+    pose."""
 
     def action() -> int:
         from linkc.export.registry import ExportRequest
-        from linkc.numeric.pose import check_values, solve_pose
 
         linkage = compile_model(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
-        cf = closed_form(linkage, branch) if branch is not None else None
-        if cf is not None:  # closed form, no Newton iteration (issue 5)
-            check_values(linkage, values)
-            pose = cf.pose(values, branch=branch, strict=strict)
-        else:
-            pose = solve_pose(linkage, values, from_guess=from_guess, strict=strict)
+        pose, extra = _solve(linkage, values, branch=branch, mode=mode, target=target,
+                             target_base=target_base, from_guess=from_guess, strict=strict)
         warn(pose.warnings)
         traces, views = [], []
         if vrml or gltf:  # export: scene options (issue 4)
@@ -80,8 +90,6 @@ def pose_command(
             views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
             if gltf:
                 check_gltf_path(gltf, located=True)
-        extra = {"closed_form": {"branch": branch, "used": cf is not None}} if (
-            branch is not None) else {}
         request = ExportRequest(linkage, pose=pose, markers=parse_markers(markers),
                                 marker_size=marker_size, traces=traces, viewpoints=views,
                                 extra=extra)
@@ -94,3 +102,32 @@ def pose_command(
         return 0
 
     run(action, OPTIONS)
+
+
+def _solve(linkage, values, *, branch, mode, target, target_base, from_guess, strict):
+    """The pose and its extra JSON entries: by target, by mode, closed form or numeric."""
+    from linkc.numeric.pose import check_values, finish_pose, solve_pose
+
+    if target is not None:
+        from linkc.cli.driving import target_pose
+
+        return target_pose(linkage, target, target_base, values=values, mode=mode,
+                           branch=branch, strict=strict)
+    if target_base is not None:
+        raise UsageError("--target-base is the frame of --target; give --target too")
+    if mode is not None:
+        from linkc.numeric.modes import mode_pose
+
+        if branch is not None:
+            raise UsageError("--mode and --branch cannot be combined; choose one")
+        found = mode_pose(linkage, mode, values)
+        return finish_pose(linkage, found.state, strict=strict), {"mode": mode}
+    cf = closed_form(linkage, branch) if branch is not None else None
+    if cf is not None:  # closed form, no Newton iteration (issue 5)
+        check_values(linkage, values)
+        pose = cf.pose(values, branch=branch, strict=strict)
+    else:
+        pose = solve_pose(linkage, values, from_guess=from_guess, strict=strict)
+    extra = {"closed_form": {"branch": branch, "used": cf is not None}} if (
+        branch is not None) else {}
+    return pose, extra

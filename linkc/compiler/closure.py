@@ -23,6 +23,8 @@ import numpy as np
 
 from linkc import joint_types
 from linkc.compiler import constraints as cons
+from linkc.compiler.actuation import ActuationProblem, choose_actuated
+from linkc.compiler.assembly import coordinate_box, search_assembly
 from linkc.compiler.model import Loop, State, closure_system
 from linkc.compiler.resolved import ResolvedPair
 from linkc.compiler.selection import RANK_TOL, pick_columns, pick_rows, rank
@@ -69,6 +71,7 @@ class _Analysis:
         self.full_rows = [cons.full_rows(p.type, st.length_scale) for p in self.loop_pairs]
         self.m_gen = sum(len(r) for r in self.gen_rows)
         self.n_impl = 0 if st.implicit is None else len(st.implicit.equations)
+        self.notes: list[Diagnostic] = []
 
     def system(self, rows):
         st = self.st
@@ -94,15 +97,29 @@ class _Analysis:
         return list(m.freeze)
 
     def assemble(self, guess: np.ndarray, free: np.ndarray) -> np.ndarray:
-        if not self.full_rows and self.st.implicit is None:
+        """Least squares from the guess; when it does not close, homotopy and seeded
+        restarts (the variables not given in ``drive:`` sampled over their ranges)."""
+        st = self.st
+        if not self.full_rows and st.implicit is None:
             return guess
-        res = newton(self.system(self.full_rows), guess[None], free, tol=CLOSE_TOL,
-                     max_iter=200, scale=self.col_scale)
-        if not res.converged[0]:
-            self.assembly_error(res.x[0])
-        return res.x[0]
+        given = {self.cindex[n] for n in st.model.drive if n in self.cindex}
+        sample = np.array([c for c in free if c not in given], dtype=int)
+        limits = {self.cindex[v]: b for info in st.pair_infos for v, b in info.limits.items()
+                  if v in self.cindex}
+        lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
+        found = search_assembly(self.system(self.full_rows), guess, free, scale=self.col_scale,
+                                tol=CLOSE_TOL, sample=sample, lo=lo, hi=hi)
+        if found.x is None:
+            self.assembly_error(found.best, found.starts)
+        if found.found_by > 0:
+            self.notes.append(Diagnostic(
+                f"assembled from seeded restart {found.found_by} of {found.starts - 1} (the "
+                "drive: guess alone did not close the loops, or closed them on a degenerate "
+                "branch); `linkc modes` lists the assembly modes, expect: {mode: K} pins one",
+                st.model.location_of("drive"), "note"))
+        return found.x
 
-    def assembly_error(self, x: np.ndarray) -> None:
+    def assembly_error(self, x: np.ndarray, starts: int = 1) -> None:
         st = self.st
         f, _, _ = st.kernel.closure(x[None, :st.n_tree], st.p0, self.full_rows, jacobian=False)
         r0 = 0
@@ -118,8 +135,9 @@ class _Analysis:
                                "guess", st.model.implicit[0].location)
         raise CompileError(
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
-            f"close (residual {worst * 1.0:.3g} after least squares from the drive: guess); "
-            "check the parameters, the markers or the drive: values", pr.location)
+            f"close (best residual {worst * 1.0:.3g} after {starts} starts: least squares "
+            "and homotopy from the drive: guess, then seeded restarts); check the "
+            "parameters, the markers or the drive: values", pr.location)
 
     # -- 2. generic configurations
     def samples(self, x0: np.ndarray, free: np.ndarray) -> list[np.ndarray]:
@@ -166,27 +184,28 @@ class _Analysis:
     # -- 3. per loop: equations and loop variables
     def choose(self, jacs: list[np.ndarray], free: np.ndarray, frozen: list[str]) -> LoopChoice:
         st = self.st
-        rows_sel: list[int] = list(range(self.m_gen, self.m_gen + self.n_impl))
-        unknown = [self.cindex[v] for v in (st.implicit.variables if st.implicit else ())]
-        driving = [c for c in st.coordinates[: st.n_tree] if c not in frozen]
+        loop_rows = self.all_loop_rows(jacs, free)
+        impl_rows = list(range(self.m_gen, self.m_gen + self.n_impl))
+        impl_cols = [self.cindex[v] for v in (st.implicit.variables if st.implicit else ())]
+        if st.model.actuated is not None:
+            problem = ActuationProblem(
+                st.coordinates, st.n_tree, frozen, st.model.actuated, self.loop_pairs,
+                loop_rows, impl_rows, impl_cols, st.model.location_of)
+            picks = choose_actuated(problem, jacs)
+            self.notes += problem.notes
+            self.check_locked(loop_rows)
+        else:
+            picks = self.choose_columns(jacs, loop_rows, impl_rows, impl_cols, frozen)
+        unknown = impl_cols + [c for p in picks for c in p]
+        driving = [c for c in st.coordinates[: st.n_tree]
+                   if c not in frozen and self.cindex[c] not in unknown]
         loops: list[Loop] = []
         selected: list[tuple[int, ...]] = []
         offset = 0
         for li, pr in enumerate(self.loop_pairs):
-            g = list(range(offset, offset + len(self.gen_rows[li])))
-            offset += len(g)
-            chosen_rows = self.loop_rows(pr, jacs, rows_sel, g, free)
-            r_k = len(chosen_rows)
-            rows_sel = rows_sel + chosen_rows
-            cands = self.candidates(pr, jacs, chosen_rows, driving, frozen)
-            picked = pick_columns(jacs, rows_sel, unknown, cands, r_k,
-                                  ordered=bool(pr.loop_variables))
-            if len(picked) < r_k:
-                self.too_few(pr, cands, picked, r_k)
-            unknown += picked
-            for c in picked:
-                driving.remove(st.coordinates[c])
-            sel_local = tuple(sorted(r - g[0] for r in chosen_rows))
+            g0 = offset
+            offset += len(self.gen_rows[li])
+            sel_local = tuple(sorted(r - g0 for r in loop_rows[li]))
             selected.append(sel_local)
             eqs = cons.generated_equations(pr.type)
             loops.append(Loop(
@@ -194,17 +213,67 @@ class _Analysis:
                 equations_generated=tuple(eqs), selected=sel_local,
                 dropped=tuple(i for i in range(len(eqs)) if i not in sel_local),
                 redundancy_residual=0.0,
-                loop_variables=tuple(st.coordinates[c] for c in picked),
+                loop_variables=tuple(st.coordinates[c] for c in picks[li]),
                 closing_variables=tuple(pr.variables), location=pr.location,
             ))
-            if not driving and r_k > 0 and not pr.locking:
-                raise CompileError(
-                    f"mobility 0: pair {pr.name!r} locks the linkage (it imposes {r_k} "
-                    "independent constraints on the last driving variables); set "
-                    "'locking: true' on the pair to allow a locked structure", pr.location)
         rows = tuple(tuple(self.gen_rows[li][i] for i in sel)
                      for li, sel in enumerate(selected))
         return LoopChoice(loops, rows, np.array(unknown, dtype=int), driving, frozen)
+
+    def all_loop_rows(self, jacs: list[np.ndarray], free: np.ndarray) -> list[list[int]]:
+        """Per loop, in definition order, its non-redundant rows (indices into the
+        generated Jacobian's rows)."""
+        rows_sel: list[int] = list(range(self.m_gen, self.m_gen + self.n_impl))
+        out = []
+        offset = 0
+        for li, pr in enumerate(self.loop_pairs):
+            g = list(range(offset, offset + len(self.gen_rows[li])))
+            offset += len(g)
+            chosen = self.loop_rows(pr, jacs, rows_sel, g, free)
+            rows_sel = rows_sel + chosen
+            out.append(chosen)
+        return out
+
+    def choose_columns(self, jacs: list[np.ndarray], loop_rows: list[list[int]],
+                       impl_rows: list[int], impl_cols: list[int],
+                       frozen: list[str]) -> list[list[int]]:
+        """The compiler's own choice, loop after loop: well-conditioned candidates (the
+        user's ``loop_variables`` first)."""
+        st = self.st
+        rows_sel = list(impl_rows)
+        unknown = list(impl_cols)
+        driving = [c for c in st.coordinates[: st.n_tree] if c not in frozen]
+        picks: list[list[int]] = []
+        for li, pr in enumerate(self.loop_pairs):
+            chosen_rows = loop_rows[li]
+            r_k = len(chosen_rows)
+            rows_sel = rows_sel + chosen_rows
+            cands = self.candidates(pr, jacs, chosen_rows, driving, frozen)
+            picked = pick_columns(jacs, rows_sel, unknown, cands, r_k,
+                                  ordered=bool(pr.loop_variables))
+            if len(picked) < r_k:
+                self.too_few(pr, jacs, rows_sel, unknown, driving, cands, picked, r_k)
+            unknown += picked
+            for c in picked:
+                driving.remove(st.coordinates[c])
+            picks.append(picked)
+            if not driving and r_k > 0 and not pr.locking:
+                raise self.locked(pr, r_k)
+        return picks
+
+    def locked(self, pr: ResolvedPair, r_k: int) -> CompileError:
+        return CompileError(
+            f"mobility 0: pair {pr.name!r} locks the linkage (it imposes {r_k} "
+            "independent constraints on the last driving variables); set "
+            "'locking: true' on the pair to allow a locked structure", pr.location)
+
+    def check_locked(self, loop_rows: list[list[int]]) -> None:
+        """With nothing actuated, the last loop that constrains must allow locking."""
+        if self.st.model.actuated:
+            return
+        last = [li for li, r in enumerate(loop_rows) if r]
+        if last and not self.loop_pairs[last[-1]].locking:
+            raise self.locked(self.loop_pairs[last[-1]], len(loop_rows[last[-1]]))
 
     def loop_rows(self, pr: ResolvedPair, jacs, rows_sel: list[int], g: list[int],
                   cols: np.ndarray) -> list[int]:
@@ -233,18 +302,24 @@ class _Analysis:
 
     def candidates(self, pr: ResolvedPair, jacs, chosen_rows: list[int], driving: list[str],
                    frozen: list[str]) -> list[int]:
-        """Loop-variable candidates: the user's ``loop_variables`` (checked), else every
-        driving variable that moves the loop's selected rows."""
+        """Loop-variable candidates: the user's ``loop_variables`` (checked; those used by
+        an earlier loop are skipped with a note), else every driving variable that moves
+        the loop's selected rows."""
         cindex = self.cindex
         if pr.loop_variables:
             where = pr.locations.get("loop_variables", pr.location)
+            usable = []
             for v in pr.loop_variables:
-                if v not in driving:
-                    why = ("frozen" if v in frozen else "already a loop variable of an "
-                           "earlier loop" if v in cindex else "not a joint variable of a "
-                           "tree pair")
+                if v in driving:
+                    usable.append(cindex[v])
+                elif v in cindex and v not in frozen:
+                    self.notes.append(Diagnostic(
+                        f"loop variable {v!r} of pair {pr.name!r} is skipped: it is already a "
+                        "loop variable of an earlier loop", where, "note"))
+                else:
+                    why = "frozen" if v in frozen else "not a joint variable of a tree pair"
                     raise CompileError(f"loop variable {v!r} is not available: {why}", where)
-            return [cindex[v] for v in pr.loop_variables]
+            return usable
         cands = [cindex[v] for v in driving
                  if any(np.max(np.abs(j[np.ix_(chosen_rows, [cindex[v]])]), initial=0) > 1e-9
                         for j in jacs)]
@@ -255,14 +330,21 @@ class _Analysis:
                 pr.location)
         return cands
 
-    def too_few(self, pr: ResolvedPair, cands: list[int], picked: list[int], r_k: int) -> None:
-        if pr.loop_variables:
-            raise CompileError(
-                f"the loop variables {', '.join(pr.loop_variables)} cannot close the loop "
-                f"of pair {pr.name!r}: it needs {r_k} independent ones and only "
-                f"{len(picked)} of them move it independently",
-                pr.locations.get("loop_variables", pr.location))
+    def too_few(self, pr: ResolvedPair, jacs, rows_sel: list[int], unknown: list[int],
+                driving: list[str], cands: list[int], picked: list[int], r_k: int) -> None:
         names = [self.st.coordinates[c] for c in cands]
+        if pr.loop_variables:
+            others = [self.cindex[v] for v in driving if self.cindex[v] not in picked]
+            more = pick_columns(jacs, rows_sel, unknown + picked, others, r_k - len(picked),
+                                ordered=False)
+            works = [self.st.coordinates[c] for c in picked + more]
+            hint = (f"; loop_variables: [{', '.join(works)}] would close it"
+                    if len(works) == r_k else "")
+            raise CompileError(
+                f"the loop variables {', '.join(names) or '(none available)'} cannot close "
+                f"the loop of pair {pr.name!r}: it needs {r_k} independent ones and only "
+                f"{len(picked)} of them move it independently{hint}",
+                pr.locations.get("loop_variables", pr.location))
         raise CompileError(
             f"negative mobility: pair {pr.name!r} imposes {r_k} independent constraints "
             f"but the driving variables {', '.join(names)} can satisfy only "
@@ -345,4 +427,5 @@ def close_loops(st: KinematicStructure) -> Closure:
     square = a.system([list(r) for r in choice.rows])
     choice.loops = a.check_redundancy(choice, samples, square, free)
     x_ref, warnings = a.reference(x0, guess, square, choice.unknown)
-    return Closure(choice, State(np.asarray(x_ref, dtype=float), st.p0), tuple(warnings))
+    return Closure(choice, State(np.asarray(x_ref, dtype=float), st.p0),
+                   tuple(a.notes + warnings))

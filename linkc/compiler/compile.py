@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from linkc.compiler.assembly import with_guess_warnings
 from linkc.compiler.closure import close_loops
 from linkc.compiler.model import Linkage
 from linkc.compiler.resolved import ResolvedModel
@@ -35,7 +36,8 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
         reference=closure.reference, length_scale=st.length_scale, resolved=m,
         warnings=closure.warnings,
     )
-    return replace(linkage, pose_system=_pose_system(linkage, st))
+    linkage = replace(linkage, pose_system=_pose_system(linkage, st))
+    return with_guess_warnings(linkage)
 
 
 def _pose_system(linkage: Linkage, st: KinematicStructure):

@@ -33,6 +33,46 @@ def expectation_failures(linkage: Linkage) -> list[Diagnostic]:
         out.append(Diagnostic(
             f"expected driving variables [{', '.join(exp.driving_variables)}], the compiled "
             f"linkage has [{', '.join(linkage.driving_variables)}]", where("driving_variables")))
+    out += _mode_and_values(linkage, where)
+    return out
+
+
+def _mode_and_values(linkage: Linkage, where) -> list[Diagnostic]:
+    """``expect: {mode: K}`` and ``expect: {variables: {NAME: VALUE}}`` at the assembled
+    ``drive:`` pose."""
+    import math
+
+    from linkc import joint_types
+    from linkc.compiler.assembly import mode_index, reference_modes
+    from linkc.expr import as_expr, symbol
+
+    exp = linkage.resolved.expect
+    out: list[Diagnostic] = []
+    ref = linkage.reference
+    angular = {v for pair in linkage.pairs
+               for k, v in zip(joint_types.get(pair.type).freedoms, pair.variables, strict=True)
+               if k == "R"}
+    values = linkage.variable_values(ref)
+    psub = {symbol(k): v for k, v in linkage.parameter_values(ref).items()}
+    for name, expr in exp.variables.items():
+        want = float(as_expr(expr).xreplace(psub))
+        got = values[name]
+        diff = math.remainder(got - want, 2 * math.pi) if name in angular else got - want
+        if abs(diff) > exp.tolerance:
+            out.append(Diagnostic(
+                f"expected {name} = {want:.9g}, the assembled drive: pose has {got:.9g} "
+                f"(tolerance {exp.tolerance:g}): the linkage assembled in another mode than "
+                "intended (see linkc modes)", exp.locations.get(f"variables.{name}",
+                                                                where("variables"))))
+    if exp.mode is not None:
+        search = reference_modes(linkage)
+        k = mode_index(linkage, search, ref.x, ref.p)
+        if k != exp.mode:
+            now = f"mode {k}" if k is not None else "no isolated mode"
+            out.append(Diagnostic(
+                f"expected assembly mode {exp.mode}, the drive: pose is in {now} of the "
+                f"{search.x.shape[0]} found at its driver values (linkc modes lists them)",
+                where("mode")))
     return out
 
 

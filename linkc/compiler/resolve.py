@@ -13,7 +13,6 @@ each joint variable is declared.
 
 from __future__ import annotations
 
-import difflib
 import os
 import re
 from collections.abc import Iterable
@@ -28,6 +27,7 @@ from linkc.colors import color_rgb
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
     DHParameters,
+    DriveBy,
     Expectations,
     GeometryItem,
     ImplicitBlock,
@@ -37,10 +37,16 @@ from linkc.compiler.resolved import (
     TracePoint,
     frozen,
 )
-from linkc.errors import Diagnostic, LinkcError, Location, SemanticError
+from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, did_you_mean
 from linkc.schema.models import Document, LinkMarker, TransformStep
 
 DocPath = tuple[str | int, ...]
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def lexpr_name(text: str) -> bool:
+    """True when ``text`` is a bare name (no operators, numbers or units)."""
+    return bool(_NAME.fullmatch(text)) and "__" not in text
 
 #: name of the Ground -> Workbench pair that the compiler adds
 PLACEMENT_PAIR = "Base-0"
@@ -78,6 +84,7 @@ class _Resolver:
         self.joint_vars: dict[str, int] = {}  # variable -> pair index
         self.links: list[str] = [doc.ground, doc.workbench]
         self.time_drive: dict[str, sympy.Expr] = {}
+        self.pair_vars: list[tuple[str, ...]] = []
 
     # -- locating and reporting --------------------------------------------------------------
     def loc(self, path: DocPath) -> Location:
@@ -148,11 +155,7 @@ class _Resolver:
             return f"derived parameter {name!r} cannot be used in {what}"
         if name in self.parameters and name not in allowed:
             return f"parameter {name!r} cannot be used in {what}"
-        message = f"undefined name {name!r} in {what}"
-        match = difflib.get_close_matches(name, sorted(allowed), n=1)
-        if match:
-            message += f"; did you mean {match[0]!r}?"
-        return message
+        return f"undefined name {name!r} in {what}" + did_you_mean(name, allowed)
 
     def constants(self) -> set[str]:
         """Names usable in markers, limits, poses, geometry: parameters and derived."""
@@ -224,9 +227,11 @@ class _Resolver:
                     self.error(f"implicit variable {name!r} is defined twice", path)
                 elif self.check_name(name, path, "variable"):
                     self.implicit_vars.append(name)
+        self.pair_vars = [self._declared_variables(pair) for pair in doc.pairs]
         for p, pair in enumerate(doc.pairs):
-            for v, name in enumerate(pair.variables):
-                path = ("pairs", p, "variables", v)
+            for v, name in enumerate(self.pair_vars[p]):
+                path = ("pairs", p, "variables", v) if pair.variables else (
+                    "pairs", p, "dh", self._dh_moving(pair) or "theta")
                 if name in self.joint_vars:
                     first = self.joint_vars[name]
                     self.error(f"joint variable {name!r} is defined twice (first in pair {first})",
@@ -244,6 +249,28 @@ class _Resolver:
                 link = end.link if isinstance(end, LinkMarker) else end
                 if link not in self.links:
                     self.links.append(link)
+
+    @staticmethod
+    def _dh_moving(pair: Any) -> str | None:
+        """``"theta"`` / ``"d"``: the DH parameter of ``pair``'s joint variable, if any."""
+        try:
+            return joint_types.get(pair.type).dh_parameter
+        except LinkcError:
+            return None
+
+    def _declared_variables(self, pair: Any) -> tuple[str, ...]:
+        """The pair's ``variables``; for a ``dh:`` pair without them, the bare new name its
+        ``theta`` (rotational) or ``d`` (translational) is written as."""
+        if pair.variables or pair.dh is None:
+            return tuple(pair.variables)
+        moving = self._dh_moving(pair)
+        value = getattr(pair.dh, moving) if moving else None
+        if not isinstance(value, str) or not lexpr_name(value.strip()):
+            return ()
+        name = value.strip()
+        taken = (set(self.parameters) | set(self.derived) | set(self.implicit_vars)
+                 | set(self.joint_vars) | self.reserved)
+        return () if name in taken else (name,)
 
     # -- sections ----------------------------------------------------------------------------
     def resolve_parameters(self) -> tuple[dict[str, sympy.Expr], dict[str, sympy.Expr]]:
@@ -303,7 +330,7 @@ class _Resolver:
         for key in keys:
             if key in data:
                 locations[key] = self.remember((*base, key))
-        variables = tuple(pair.variables)
+        variables = self.pair_vars[p]
         freedoms = len(joint.freedoms)
         if len(variables) != freedoms:
             where: DocPath = (*base, "variables") if "variables" in data else (*base, "type")
@@ -415,9 +442,7 @@ class _Resolver:
         return False
 
     def _not_a_variable(self, var: str, what: str) -> str:
-        message = f"{what} {var!r} is not a joint variable"
-        match = difflib.get_close_matches(var, sorted(self.joint_vars), n=1)
-        return message + (f"; did you mean {match[0]!r}?" if match else "")
+        return f"{what} {var!r} is not a joint variable" + did_you_mean(var, self.joint_vars)
 
     def _resolve_limits(
         self, base: DocPath, pair: Any, variables: tuple[str, ...], constants: set[str]
@@ -439,6 +464,8 @@ class _Resolver:
         time_ok = self.time_available()
         allowed = set(self.parameters) | ({TIME} if time_ok else set())
         what = "drive values (only simple parameters)"
+        if self.doc.drive:
+            self.remember(("drive",), key=True)
         for var, value in self.doc.drive.items():
             path: DocPath = ("drive", var)
             self.remember(path, key=True)
@@ -487,6 +514,44 @@ class _Resolver:
             seen.add(var)
         return tuple(self.doc.freeze)
 
+    def resolve_actuated(self, freeze: tuple[str, ...]) -> tuple[str, ...] | None:
+        """``actuated:``: joint variables, each once, none of them frozen."""
+        if self.doc.actuated is None:
+            return None
+        self.remember(("actuated",))
+        seen: set[str] = set()
+        for i, var in enumerate(self.doc.actuated):
+            path: DocPath = ("actuated", i)
+            self.remember(path)
+            if var in seen:
+                self.error(f"{var!r} is listed twice in actuated:", path)
+            elif var not in self.joint_vars:
+                self.error(self._not_a_variable(var, "actuated variable"), path)
+            elif var in freeze:
+                self.error(f"{var!r} is both actuated and frozen (freeze:); an actuated "
+                           "variable drives the linkage, a frozen one stays at its drive: "
+                           "value", path)
+            seen.add(var)
+        return tuple(self.doc.actuated)
+
+    def resolve_drive_by(self) -> DriveBy | None:
+        """``drive_by: {link, base}``: two different links of the model."""
+        spec = self.doc.drive_by
+        if spec is None:
+            return None
+        where = self.remember(("drive_by",))
+        base = spec.base if spec.base is not None else self.doc.ground
+        for key, name in (("link", spec.link), ("base", base)):
+            if name not in self.links:
+                path: DocPath = ("drive_by", key) if key == "link" or spec.base else (
+                    "drive_by",)
+                self.error(f"drive_by {key} {name!r} is not a link of the model"
+                           + did_you_mean(name, self.links), path)
+        if base == spec.link:
+            self.error(f"drive_by: the link and its base are the same link ({base!r})",
+                       ("drive_by",))
+        return DriveBy(spec.link, base, where)
+
     def check_workbench(self) -> None:
         doc = self.doc
         if doc.ground == doc.workbench:
@@ -510,10 +575,8 @@ class _Resolver:
         for link, items in self.doc.geometry.items():
             self.remember(("geometry", link), key=True)
             if link not in self.links:
-                match = difflib.get_close_matches(link, self.links, n=1)
-                hint = f"; did you mean {match[0]!r}?" if match else ""
-                self.error(f"geometry for unknown link {link!r}{hint}", ("geometry", link),
-                           key=True)
+                self.error(f"geometry for unknown link {link!r}"
+                           + did_you_mean(link, self.links), ("geometry", link), key=True)
             out[link] = tuple(self._geometry_item(item, ("geometry", link, i), constants, what)
                               for i, item in enumerate(items))
         return out
@@ -605,7 +668,8 @@ class _Resolver:
         out = []
         for t, trace in enumerate(motion.trace):
             if trace.link not in self.links:
-                self.error(f"trace of unknown link {trace.link!r}", (*base, "trace", t, "link"))
+                self.error(f"trace of unknown link {trace.link!r}"
+                           + did_you_mean(trace.link, self.links), (*base, "trace", t, "link"))
             point = tuple(self.expression(v, (*base, "trace", t, "point", k), self.constants(),
                                           "trace points") for k, v in enumerate(trace.point))
             out.append(TracePoint(trace.link, point, self.loc((*base, "trace", t))))
@@ -645,7 +709,8 @@ class _Resolver:
         where = self.remember(("expect",))
         locations = {}
         data = self.source.data.get("expect", {})
-        for key in ("mobility", "loops", "driving_variables"):
+        for key in ("mobility", "loops", "driving_variables", "mode", "variables",
+                    "tolerance"):
             if key in data:
                 locations[key] = self.remember(("expect", key))
         if expect.driving_variables is not None:
@@ -653,6 +718,15 @@ class _Resolver:
                 if var not in self.joint_vars:
                     self.error(self._not_a_variable(var, "expected driving variable"),
                                ("expect", "driving_variables", i))
+        values = {}
+        for var, value in expect.variables.items():
+            path: DocPath = ("expect", "variables", var)
+            locations[f"variables.{var}"] = self.remember(path, key=True)
+            if var not in self.joint_vars:
+                self.error(self._not_a_variable(var, "expected variable"), path, key=True)
+                continue
+            values[var] = self.expression(value, path, set(self.parameters),
+                                          "expected values (only simple parameters)")
         return Expectations(
             mobility=expect.mobility,
             loops=expect.loops,
@@ -660,6 +734,9 @@ class _Resolver:
                                if expect.driving_variables is not None else None),
             location=where,
             locations=locations,
+            mode=expect.mode,
+            variables=values,
+            tolerance=1e-4 if expect.tolerance is None else float(expect.tolerance),
         )
 
 
@@ -691,12 +768,14 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
     pairs = r.resolve_pairs()
     drive = r.resolve_drive()
     freeze = r.resolve_freeze()
+    actuated = r.resolve_actuated(freeze)
     rates = r.resolve_rates()
     r.check_workbench()
     geometry = r.resolve_geometry()
     motions = r.resolve_motions()
     r.check_attach()
     expect = r.resolve_expect()
+    drive_by = r.resolve_drive_by()
     if r.diagnostics:
         unique = list(dict.fromkeys(r.diagnostics))
         unique.sort(key=lambda d: (d.location.line, d.location.column))
@@ -720,5 +799,7 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
         locations=r.locations,
         rates=rates,
         time_drive=dict(r.time_drive),
+        actuated=actuated,
+        drive_by=drive_by,
     )
     return model

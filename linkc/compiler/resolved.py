@@ -86,6 +86,21 @@ class Expectations:
     driving_variables: tuple[str, ...] | None = None
     location: Location = Location()
     locations: dict[str, Location] = field(default_factory=dict)
+    #: the assembly mode of the drive: pose (index in ``linkc modes``)
+    mode: int | None = None
+    #: variable -> expected value at the drive: pose (expression of simple parameters)
+    variables: dict[str, sympy.Expr] = field(default_factory=dict)
+    #: tolerance of ``variables`` (radians / model lengths)
+    tolerance: float = 1e-4
+
+
+@dataclass(frozen=True)
+class DriveBy:
+    """``drive_by:``: the placement of ``link`` in the frame of ``base`` drives the model."""
+
+    link: str
+    base: str
+    location: Location = Location()
 
 
 @dataclass(frozen=True)
@@ -177,6 +192,10 @@ class ResolvedModel:
 
     #: attached instances (``attach:``, nested ones included), in attach order
     instances: tuple[Instance, ...] = ()
+    #: ``actuated:``: the driving joint variables (None: the compiler chooses them)
+    actuated: tuple[str, ...] | None = None
+    #: ``drive_by:`` (the inverse linkage), or None
+    drive_by: DriveBy | None = None
 
     def location_of(self, key: str) -> Location:
         """Best known location for ``key`` (falls back to the file)."""

@@ -400,6 +400,26 @@ class Expect(Strict):
     driving_variables: list[Identifier] | None = Field(
         None, description="Expected driving variables."
     )
+    mode: int | None = Field(
+        None, ge=0, description="Expected assembly mode of the drive: pose (its index in "
+        "`linkc modes` at the drive: values)."
+    )
+    variables: dict[Identifier, Expr] = Field(
+        default_factory=dict, description="Expected joint variable values of the assembled "
+        "drive: pose: variable -> value (within tolerance)."
+    )
+    tolerance: float | None = Field(
+        None, gt=0, strict=False, description="Tolerance of expect.variables (radians for "
+        "angles, model lengths for lengths; default 1e-4)."
+    )
+
+
+class DriveBy(Strict):
+    """The inverse linkage: the placement of ``link`` in the frame of ``base`` drives the
+    model (``pose --target SPEC``, ``animate --target-keyframe SPEC``)."""
+
+    link: LinkName = Field(description="The link whose placement is the target.")
+    base: LinkName | None = Field(None, description="The frame of the target (default: Ground).")
 
 
 class Units(Strict):
@@ -433,6 +453,13 @@ class Document(Strict):
     )
     freeze: list[Identifier] = Field(
         default_factory=list, description="Driving variables fixed at their drive: values."
+    )
+    actuated: list[Identifier] | None = Field(
+        None, description="The actuated joint variables: exactly these (with freeze:) are "
+        "the driving variables; the compiler chooses the loop variables to match."
+    )
+    drive_by: DriveBy | None = Field(
+        None, description="Drive the linkage by a link's placement (the inverse linkage)."
     )
     pairs: list[Pair] = Field(default_factory=list, description="Kinematic pairs, in order.")
     drive: dict[Identifier, Expr] = Field(
