@@ -34,6 +34,9 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rotary_test_in_place": (1, 0, ["q1"]),
     "rotary_test_dh": (1, 0, ["q1"]),
     "v_engine": (1, 4, ["theta1"]),
+    # not from the manual: the parallel mechanisms of the README (actuated: joints)
+    "rrr3": (3, 2, ["t1", "t2", "t3"]),
+    "stewart": (6, 5, ["s1", "s2", "s3", "s4", "s5", "s6"]),
 }
 
 ROTARY = ["rotary_test_out_of_place", "rotary_test_in_place", "rotary_test_dh"]
@@ -71,7 +74,8 @@ def test_model_is_yaml_with_the_manuals_expectations(stem: str) -> None:
     assert isinstance(doc, dict)
     assert doc["linkc"] == 1
     mobility, loops, driving = MANUAL_EXPECT[stem]
-    assert doc["expect"] == {"mobility": mobility, "loops": loops, "driving_variables": driving}
+    expect = {k: doc["expect"][k] for k in ("mobility", "loops", "driving_variables")}
+    assert expect == {"mobility": mobility, "loops": loops, "driving_variables": driving}
     assert doc["motions"], "every bundled model has at least one motion"
     assert doc["geometry"], "every bundled model has geometry"
 

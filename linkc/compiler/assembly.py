@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 System = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 #: Halton starts of an assembly search and of a mode search
-ASSEMBLY_STARTS = 64
+ASSEMBLY_STARTS = 256
 MODE_STARTS = 128
 #: restarts also tried with damped Newton and with the offset homotopy
 DAMPED_STARTS = 16
@@ -135,40 +135,45 @@ def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndar
 
 
 class _Candidates:
-    """Closed configurations seen so far; the first one of full (generic) rank wins, else
-    the first of the highest rank: a start may close on a degenerate branch (a folded
-    rhombus: two links on top of each other) where the loops lose rank."""
+    """Closed configurations seen so far; the first one of full (generic) rank inside the
+    joint limits wins, else the first of the best (inside the limits, then rank): a start
+    may close on a degenerate branch (a folded rhombus: two links on top of each other)
+    where the loops lose rank, or with a joint beyond its limits."""
 
-    def __init__(self, fn: System, unknown: np.ndarray, scale: np.ndarray,
-                 generic: int) -> None:
+    def __init__(self, fn: System, unknown: np.ndarray, scale: np.ndarray, generic: int,
+                 acceptable: Callable[[np.ndarray], bool] | None) -> None:
         self.fn, self.unknown, self.scale, self.generic = fn, unknown, scale, generic
-        self.found: list[tuple[int, int, np.ndarray]] = []  # (rank, start, x)
+        self.acceptable = acceptable or (lambda x: True)
+        self.found: list[tuple[tuple[bool, int], int, np.ndarray]] = []  # (key, start, x)
 
     def add(self, x: np.ndarray, start: int) -> bool:
-        """Remember ``x``; True when it has the generic rank (stop searching)."""
+        """Remember ``x``; True when it is generic and inside the limits (stop searching)."""
         r = int(jacobian_rank(self.fn, x[None], self.unknown, self.scale)[0])
-        self.found.append((r, start, x.copy()))
-        return r >= self.generic
+        key = (bool(self.acceptable(x)), r)
+        self.found.append((key, start, x.copy()))
+        return key[0] and r >= self.generic
 
     def best(self) -> tuple[np.ndarray, int] | None:
         if not self.found:
             return None
-        top = max(r for r, _, _ in self.found)
+        top = max(k for k, _, _ in self.found)
         _, start, x = next(f for f in self.found if f[0] == top)
         return x, start
 
 
 def search_assembly(fn: System, guess: np.ndarray, unknown: np.ndarray, *, scale: np.ndarray,
                     tol: float, sample: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                    starts: int = ASSEMBLY_STARTS) -> AssemblySearch:
+                    starts: int = ASSEMBLY_STARTS,
+                    acceptable: Callable[[np.ndarray], bool] | None = None) -> AssemblySearch:
     """Close ``fn`` (least squares in ``unknown``): from ``guess``, by homotopy from it,
     then from ``starts`` restarts, the ``sample`` columns at Halton points of [lo, hi] and
     the others at ``guess``: batched Newton on all, damped Newton and homotopy on the
-    first ones. The first closed configuration whose Jacobian has the rank seen at
-    unclosed generic points is taken (else the first of the highest rank)."""
+    first ones. The first closed configuration inside the limits (``acceptable``) whose
+    Jacobian has the rank seen at unclosed generic points is taken (else the first of the
+    best)."""
     pts = start_points(guess, sample, lo, hi, starts)
     generic = int(np.max(jacobian_rank(fn, pts[:8], unknown, scale), initial=0))
-    cands = _Candidates(fn, unknown, scale, generic)
+    cands = _Candidates(fn, unknown, scale, generic, acceptable)
     best = [guess.copy(), math.inf]
 
     def done(x: np.ndarray, res: float, ok: bool, start: int) -> AssemblySearch | None:

@@ -107,8 +107,20 @@ class _Analysis:
         limits = {self.cindex[v]: b for info in st.pair_infos for v, b in info.limits.items()
                   if v in self.cindex}
         lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
-        found = search_assembly(self.system(self.full_rows), guess, free, scale=self.col_scale,
-                                tol=CLOSE_TOL, sample=sample, lo=lo, hi=hi)
+        fn = self.system(self.full_rows)
+
+        def inside(x: np.ndarray) -> bool:
+            return all(a - 1e-9 <= x[c] <= b + 1e-9 for c, (a, b) in limits.items())
+
+        held = {self.cindex[n] for n in (st.model.actuated or ()) if self.cindex.get(n) in given}
+        found = None
+        if held:  # the actuators stay at their drive: values while the loops close
+            found = search_assembly(fn, guess, np.array([c for c in free if c not in held]),
+                                    scale=self.col_scale, tol=CLOSE_TOL, sample=sample, lo=lo,
+                                    hi=hi, acceptable=inside)
+        if found is None or found.x is None:
+            found = search_assembly(fn, guess, free, scale=self.col_scale, tol=CLOSE_TOL,
+                                    sample=sample, lo=lo, hi=hi, acceptable=inside)
         if found.x is None:
             self.assembly_error(found.best, found.starts)
         if found.found_by > 0:
