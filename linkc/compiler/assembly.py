@@ -37,9 +37,12 @@ System = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 #: Halton starts of an assembly search and of a mode search
 ASSEMBLY_STARTS = 256
 MODE_STARTS = 128
-#: restarts also tried with damped Newton and with the offset homotopy
-DAMPED_STARTS = 16
-HOMOTOPY_STARTS = 8
+#: restarts also tried with damped Newton and with the offset homotopy (sequential, so
+#: few: they matter when the batched Newton closes nothing)
+DAMPED_STARTS = 4
+HOMOTOPY_STARTS = 2
+MODE_DAMPED_STARTS = 8
+MODE_HOMOTOPY_STARTS = 4
 #: two solutions are the same assembly when every link placement agrees to this (scaled)
 SAME_POSE = 1e-6
 #: a solution is singular when sigma_min / sigma_max of its loop Jacobian is below this
@@ -104,7 +107,8 @@ def offset_homotopy(fn: System, x0: np.ndarray, unknown: np.ndarray, *, scale: n
         return shifted, x0
 
     check = None if valid is None else (lambda x, s: s < 1.0 or valid(x))
-    x, reached, res = continuation(make, x0, unknown, tol=tol, scale=scale, valid=check)
+    x, reached, res = continuation(make, x0, unknown, tol=tol, scale=scale, valid=check,
+                                   max_halvings=10)
     return x, reached >= 1.0 and res < tol, res
 
 
@@ -196,7 +200,7 @@ def search_assembly(fn: System, guess: np.ndarray, unknown: np.ndarray, *, scale
         out = out or done(batch.x[k], float(batch.residual[k]), bool(batch.converged[k]), k + 1)
     if out is None and not cands.found:
         for k in range(min(DAMPED_STARTS, starts)):
-            res = newton(fn, pts[k][None], unknown, tol=tol, max_iter=100, scale=scale)
+            res = newton(fn, pts[k][None], unknown, tol=tol, max_iter=50, scale=scale)
             out = out or done(res.x[0], float(res.residual[0]), bool(res.converged[0]), k + 1)
         for k in range(min(HOMOTOPY_STARTS, starts)):
             if out is None and not cands.found:
@@ -288,11 +292,11 @@ def _solve_starts(linkage: Linkage, fn: System, pts: np.ndarray, p: np.ndarray,
     res = newton(fn, pts, u, tol=tol, max_iter=60, scale=scale, max_step=0.5, line_search=0)
     found = [res.x[k] for k in range(pts.shape[0]) if res.converged[k]]
     failed = [k for k in range(pts.shape[0]) if not res.converged[k]]
-    for k in failed[:DAMPED_STARTS]:
-        r = newton(fn, pts[k][None], u, tol=tol, max_iter=60, scale=scale)
+    for k in failed[:MODE_DAMPED_STARTS]:
+        r = newton(fn, pts[k][None], u, tol=tol, max_iter=50, scale=scale)
         if r.converged[0]:
             found.append(r.x[0])
-    for k in failed[:HOMOTOPY_STARTS]:
+    for k in failed[:MODE_HOMOTOPY_STARTS]:
         x, ok, _ = offset_homotopy(fn, pts[k], u, scale=scale, tol=tol)
         if ok:
             found.append(x)
