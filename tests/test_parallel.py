@@ -115,6 +115,21 @@ def test_stewart_with_actuated_leg_lengths_matches_hand_picked_loop_variables():
                        {f"s{k}": 12.5 for k in range(1, 7)}])
 
 
+def test_refused_loop_variables_come_with_a_set_that_works(tmp_path):
+    text = (MODELS / "stewart.yaml").read_text().replace(
+        "\nactuated: [s1, s2, s3, s4, s5, s6]\n", "\n")
+    text = re.sub(r"(    name: S2\n    variables: \[a2, b2, c2\]\n    lower: rod2\n"
+                  r"    upper: [^\n]*\n)", r"\1    loop_variables: [u2a, u2b, a1]\n", text)
+    with pytest.raises(CompileError) as err:
+        linkc.compile_file(_write(tmp_path, "m.yaml", text))
+    message = err.value.message
+    assert "only 2 of them move it independently" in message
+    works = re.search(r"loop_variables: \[([^\]]*)\] would close it", message).group(1)
+    fixed = text.replace("loop_variables: [u2a, u2b, a1]", f"loop_variables: [{works}]")
+    assert linkc.compile_file(_write(tmp_path, "fixed.yaml", fixed)).loops[0].loop_variables == (
+        tuple(works.split(", ")))
+
+
 def test_stewart_home_pose_from_the_leg_lengths_alone():
     text = (MODELS / "stewart.yaml").read_text()
     text = re.sub(r"\n  [uabc]\d[ab]?: -?[\d.]+deg", "", text)

@@ -82,6 +82,11 @@ def compile_document(linkage: Linkage, *, equations: bool = True) -> dict[str, A
         "loops": loops,
         "variables": {n: _f(v) for n, v in values.items()},
     }
+    m = linkage.resolved
+    if m.actuated is not None:  # only when the model names them (issue 17)
+        doc["actuated"] = list(m.actuated)
+    if m.drive_by is not None:
+        doc["drive_by"] = {"link": m.drive_by.link, "base": m.drive_by.base}
     return doc
 
 
