@@ -223,7 +223,7 @@ def test_unknown_top_level_key_with_suggestion() -> None:
 def test_unknown_key_without_close_match_lists_allowed_keys() -> None:
     (found,) = errors("linkc: 1\nname: M\nzzzz: 1\n")
     assert found[:2] == (3, 1)
-    assert "allowed: attach, derived, drive" in found[2]
+    assert "allowed: actuated, attach, derived, drive" in found[2]
 
 
 def test_misspelled_required_key_gives_both_errors() -> None:

@@ -23,7 +23,6 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.numeric.frames import Drive
     from linkc.numeric.motion import TracePoint
     from linkc.numeric.quantities import Quantity
-    from linkc.numeric.target import Target
 
 ModelArg = Annotated[str, typer.Argument(help="The model file.")]
 ParamOpt = Annotated[
@@ -284,40 +283,3 @@ def parse_quantity(text: str) -> Quantity:
         return Quantity(name, derivative=primes, text=text)
     return Quantity(base, comp.strip() or "magnitude", text=text)
 
-
-def parse_target(text: str, linkage: Linkage, values: Mapping[str, float], what: str,
-                 base: str | None = None) -> Target:
-    """``LINK=x,y,z`` (the link origin's position), ``LINK=x,y,z,rx,ry,rz`` or ``LINK=``
-    16 numbers (a full placement, as ``linkc ik --target``) in the frame of ``base``
-    (default: the model's ``drive_by:`` base, else the Ground); ``LINK=`` may be left out
-    when the model has ``drive_by:``."""
-    from linkc.errors import did_you_mean
-    from linkc.numeric.target import Target
-
-    drive_by = linkage.resolved.drive_by
-    link, sep, spec = text.partition("=")
-    if not sep:
-        if drive_by is None:
-            raise UsageError(f"{what} expects LINK=x,y,z | LINK=x,y,z,rx,ry,rz | LINK=16 "
-                             f"numbers (or the model's drive_by: link), got {text!r}")
-        link, spec = drive_by.link, text
-    link = link.strip()
-    if link not in linkage.link_index:
-        raise UsageError(f"{what}: {link!r} is not a link of {linkage.name}"
-                         + did_you_mean(link, linkage.links))
-    if base is None:
-        base = drive_by.base if drive_by is not None and drive_by.link == link else \
-            linkage.ground
-    if base not in linkage.link_index:
-        raise UsageError(f"--target-base: {base!r} is not a link of {linkage.name}"
-                         + did_you_mean(base, linkage.links))
-    label = f"{what} {link}"
-    try:
-        matrix = transform_from_text(spec, values, label)
-    except UsageError:
-        raise
-    except LinkcError as error:  # a bad expression in an option is a usage error
-        raise UsageError(diagnostics=error.diagnostics) from None
-    where = drive_by.location if drive_by is not None and not sep else Location(f"<{label}>")
-    return Target(link, base, matrix, position_only=len(split_top_level(spec)) == 3,
-                  location=where)
