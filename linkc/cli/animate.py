@@ -201,8 +201,10 @@ def animate_command(
     run(action, OPTIONS)
 
 
-def _solve_motion(linkage: Linkage, *, motion, drive, keyframe, frames, resolution, cycle_time,
-                  branch, mode, allow_partial) -> tuple[Linkage, Motion]:
+def _solve_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
+                  keyframe: list[str] | None, frames: int | None, resolution: int | None,
+                  cycle_time: float | None, branch: int | None, mode: int | None,
+                  allow_partial: bool) -> tuple[Linkage, Motion]:
     """The motion of --motion/--drive/--keyframe, from assembly mode ``mode`` at its first
     frame (then the linkage starting there is returned too), or in closed form."""
     if mode is not None and branch is not None:

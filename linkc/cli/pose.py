@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -29,6 +29,10 @@ from linkc.cli.options import (
 )
 from linkc.cli.run import check_gltf_path, run, warn, write_exports
 from linkc.errors import UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
+    from linkc.numeric.pose import Pose
 
 #: the option of each library parameter an error may name
 OPTIONS = {"branch": "--branch", "markers": "--markers", "mode": "--mode",
@@ -104,7 +108,9 @@ def pose_command(
     run(action, OPTIONS)
 
 
-def _solve(linkage, values, *, branch, mode, target, target_base, from_guess, strict):
+def _solve(linkage: Linkage, values: dict[str, float], *, branch: int | None,
+           mode: int | None, target: str | None, target_base: str | None, from_guess: bool,
+           strict: bool) -> tuple[Pose, dict[str, Any]]:
     """The pose and its extra JSON entries: by target, by mode, closed form or numeric."""
     from linkc.numeric.pose import check_values, finish_pose, solve_pose
 

@@ -231,9 +231,6 @@ def target_document(linkage: Linkage, target: Target, pose: Pose) -> dict:
     }
 
 
-def target_warnings(poses: Sequence[Pose]) -> tuple[Diagnostic, ...]:
-    return tuple(w for pose in poses for w in pose.warnings)
-
 
 # ----------------------------------------------------------------------------- motions
 def target_resolutions(targets: Sequence[Target], resolution: int | None, frames: int | None,
@@ -302,7 +299,9 @@ def solve_target_motion(linkage: Linkage, targets: Sequence[Target], resolution:
             warnings.append(Diagnostic(f"{text}; writing the {f} frames before it "
                                        "(--allow-partial)", error.location, "warning"))
             break
-        warnings.extend(w for w in pose.warnings if w not in warnings)
+        for w in pose.warnings:  # a limit warning once, not once per frame
+            if w not in warnings:
+                warnings.append(w)
         st = pose.state
         xs.append(st.x.copy())
     x = np.array(xs)
