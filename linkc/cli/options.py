@@ -45,6 +45,16 @@ ViewpointOpt = Annotated[
     typer.Option("--viewpoint", help="A VRML viewpoint: x,y,z[:tx,ty,tz[:ux,uy,uz]] "
                  "(position, target, up; repeatable; the first is bound at start)."),
 ]
+ModeOpt = Annotated[
+    int | None,
+    typer.Option("--mode", help="Start from assembly mode K at the driving values (as "
+                 "`linkc modes` numbers them, from 0)."),
+]
+TargetBaseOpt = Annotated[
+    str | None,
+    typer.Option("--target-base", help="The link whose frame the target is given in "
+                 "(default: the model's drive_by: base, else the Ground)."),
+]
 BranchOpt = Annotated[
     int | None,
     typer.Option("--branch", help="Use closed-form branch K of the loops (see compile "
@@ -55,4 +65,14 @@ AllowNumericOpt = Annotated[
     bool,
     typer.Option("--allow-numeric", help="With --branch: when a loop has no closed form, "
                  "solve numerically (with a note) instead of failing."),
+]
+ModeOpt = Annotated[
+    int | None,
+    typer.Option("--mode", help="Start from assembly mode K at the driving values (as "
+                 "`linkc modes` numbers them, from 0)."),
+]
+TargetBaseOpt = Annotated[
+    str | None,
+    typer.Option("--target-base", help="The link whose frame the target is given in "
+                 "(default: the model's drive_by: base, else the Ground)."),
 ]

@@ -21,17 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linkc import joint_types
 from linkc.compiler import constraints as cons
+from linkc.compiler.analysis_kernel import AnalysisKernel
+from linkc.compiler.assembly import coordinate_box, search_assembly
+from linkc.compiler.loop_choice import LoopChoice, LoopChooser
 from linkc.compiler.model import Loop, State
 from linkc.compiler.resolved import ResolvedPair
-from linkc.compiler.selection import (
-    RANK_TOL,
-    Incremental,
-    greedy_rows,
-    pick_loop_columns,
-    rank,
-)
+from linkc.compiler.selection import RANK_TOL, rank
 from linkc.compiler.structure import KinematicStructure
 from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr, symbol
@@ -46,92 +42,12 @@ REDUNDANCY_SEED = 7
 
 
 @dataclass
-class LoopChoice:
-    """What the analysis decided: the loops, their selected rows, the unknown coordinates
-    (loop variables then implicit... in solve order) and the remaining driving variables."""
-
-    loops: list[Loop]
-    rows: tuple[tuple[cons.ClosureRow, ...], ...]
-    unknown: np.ndarray
-    driving: list[str]
-    frozen: list[str]
-
-
-@dataclass
 class Closure:
     """The result of :func:`close_loops`."""
 
     choice: LoopChoice
     reference: State
     warnings: tuple[Diagnostic, ...]
-
-
-class _FullKernel:
-    """The generated residual/Jacobian kernel of every loop's full closure rows at the
-    structure's parameters; systems of row subsets select its outputs."""
-
-    def __init__(self, st: KinematicStructure, full_rows: list[list[cons.ClosureRow]]) -> None:
-        from linkc.compiler.codegen import Generated, PoseSystem, generate_pose_system
-
-        k = st.kernel
-        self.st, self.full_rows = st, full_rows
-        sf, bf, pattern = generate_pose_system(k.n_tree, k.steps, k.loops, full_rows,
-                                               st.structure)
-        m = sum(len(r) for r in full_rows)
-        self.kernel = PoseSystem(k.n_tree, m, k.n_links, len(k.loops), Generated(k.n_tree, sf, bf),
-                                 Generated(k.n_tree, sf, bf), pattern)
-        mats, scalars = k.constants(st.p0)
-        self.consts = Generated.bind(mats, scalars)
-        self.offsets = np.cumsum([0] + [len(r) for r in full_rows])
-
-    def rows_index(self, rows: list[list[cons.ClosureRow]]) -> np.ndarray:
-        return np.array([self.offsets[li] + self.full_rows[li].index(r)
-                         for li, loop_rows in enumerate(rows) for r in loop_rows], dtype=int)
-
-    def sparse_system(self, rows: list[list[cons.ClosureRow]]):
-        """``(fn, pattern)``: ``fn(x) -> (F, J values)`` of the rows and the implicit
-        equations, ``pattern`` (nnz, 2) of (row, coordinate)."""
-        idx = self.rows_index(rows)
-        where = {int(r): i for i, r in enumerate(idx)}
-        keep = [v for v, r in enumerate(self.kernel.pattern[:, 0]) if int(r) in where]
-        pattern = [(where[int(self.kernel.pattern[v, 0])], int(self.kernel.pattern[v, 1]))
-                   for v in keep]
-        st, implicit = self.st, self.st.implicit
-        if implicit is not None:
-            pattern += [(idx.size + int(i), int(j)) for i, j in implicit.pattern]
-        kernel, consts = self.kernel, self.consts
-
-        def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            f, vals = kernel.evaluate_sparse(x, consts)
-            f, vals = f[:, idx], vals[:, keep]
-            if implicit is not None:
-                fi, ji = implicit.fn(x, st.p0)
-                ip = implicit.pattern
-                f = np.concatenate([f, fi], axis=1)
-                vals = np.concatenate([vals, ji[:, ip[:, 0], ip[:, 1]]], axis=1)
-            return f, vals
-
-        return fn, np.array(pattern, dtype=np.int64).reshape(-1, 2)
-
-    def system(self, rows: list[list[cons.ClosureRow]]):
-        idx = self.rows_index(rows)
-        st, n = self.st, len(self.st.coordinates)
-        kernel, consts, implicit = self.kernel, self.consts, st.implicit
-
-        def fn(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            f, jac = kernel.evaluate(x, consts=consts)
-            f, jac = f[:, idx], jac[:, idx]
-            if jac.shape[2] != n:
-                pad = np.zeros(jac.shape[:2] + (n,))
-                pad[:, :, : jac.shape[2]] = jac
-                jac = pad
-            if implicit is not None:
-                fi, ji = implicit.fn(x, st.p0)
-                f = np.concatenate([f, fi], axis=1)
-                jac = np.concatenate([jac, ji], axis=1)
-            return f, jac
-
-        return fn
 
 
 class _Analysis:
@@ -145,13 +61,14 @@ class _Analysis:
         self.full_rows = [cons.full_rows(p.type, st.length_scale) for p in self.loop_pairs]
         self.m_gen = sum(len(r) for r in self.gen_rows)
         self.n_impl = 0 if st.implicit is None else len(st.implicit.equations)
-        self._full: _FullKernel | None = None
+        self._full: AnalysisKernel | None = None
+        self.notes: list[Diagnostic] = []
 
     def system(self, rows):
         """``fn(x) -> (F, J)`` of the given rows per loop (each a subset of the loop's full
         rows) and the implicit equations, from one generated kernel of all full rows."""
         if self._full is None:
-            self._full = _FullKernel(self.st, self.full_rows)
+            self._full = AnalysisKernel(self.st, self.full_rows)
         return self._full.system(rows)
 
     # -- 1. assembly
@@ -174,15 +91,41 @@ class _Analysis:
         return list(m.freeze)
 
     def assemble(self, guess: np.ndarray, free: np.ndarray) -> np.ndarray:
-        if not self.full_rows and self.st.implicit is None:
+        """Least squares from the guess; when it does not close, homotopy and seeded
+        restarts (the variables not given in ``drive:`` sampled over their ranges)."""
+        st = self.st
+        if not self.full_rows and st.implicit is None:
             return guess
-        res = newton(self.system(self.full_rows), guess[None], free, tol=CLOSE_TOL,
-                     max_iter=200, scale=self.col_scale)
-        if not res.converged[0]:
-            self.assembly_error(res.x[0])
-        return res.x[0]
+        given = {self.cindex[n] for n in st.model.drive if n in self.cindex}
+        sample = np.array([c for c in free if c not in given], dtype=int)
+        limits = {self.cindex[v]: b for info in st.pair_infos for v, b in info.limits.items()
+                  if v in self.cindex}
+        lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
+        fn = self.system(self.full_rows)
 
-    def assembly_error(self, x: np.ndarray) -> None:
+        def inside(x: np.ndarray) -> bool:
+            return all(a - 1e-9 <= x[c] <= b + 1e-9 for c, (a, b) in limits.items())
+
+        held = {self.cindex[n] for n in (st.model.actuated or ()) if self.cindex.get(n) in given}
+        found = None
+        if held:  # the actuators stay at their drive: values while the loops close
+            found = search_assembly(fn, guess, np.array([c for c in free if c not in held]),
+                                    scale=self.col_scale, tol=CLOSE_TOL, sample=sample, lo=lo,
+                                    hi=hi, acceptable=inside)
+        if found is None or found.x is None:
+            found = search_assembly(fn, guess, free, scale=self.col_scale, tol=CLOSE_TOL,
+                                    sample=sample, lo=lo, hi=hi, acceptable=inside)
+        if found.x is None:
+            self.assembly_error(found.best, found.starts)
+        if found.found_by > 0:
+            self.notes.append(Diagnostic(
+                f"assembled from seeded restart {found.found_by} of {found.starts - 1} (the "
+                "drive: guess alone did not close the loops, or closed them on a degenerate "
+                "branch); `linkc modes` lists the assembly modes, expect: {mode: K} pins one",
+                st.model.location_of("drive"), "note"))
+        return found.x
+
+    def assembly_error(self, x: np.ndarray, starts: int = 1) -> None:
         st = self.st
         f = self.system(self.full_rows)(x[None])[0]
         r0 = 0
@@ -198,8 +141,9 @@ class _Analysis:
                                "guess", st.model.implicit[0].location)
         raise CompileError(
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
-            f"close (residual {worst * 1.0:.3g} after least squares from the drive: guess); "
-            "check the parameters, the markers or the drive: values", pr.location)
+            f"close (best residual {worst * 1.0:.3g} after {starts} starts: least squares "
+            "and homotopy from the drive: guess, then seeded restarts); check the "
+            "parameters, the markers or the drive: values", pr.location)
 
     def square(self, choice: LoopChoice, free: np.ndarray):
         """``(fn, linear)`` of the chosen square system for batched Newton: the sparse
@@ -223,7 +167,7 @@ class _Analysis:
         square system chosen at ``x0``; ``None`` when one of them leaves an equation
         unsatisfied (``x0`` is special: its rank is not the generic one)."""
         try:
-            choice = self.choose([self.scaled_jacobian(x0)], free, self.frozen())
+            choice = self.choose([self.scaled_jacobian(x0)], free, self.frozen(), [])
         except CompileError:
             return None
         fn, linear = self.square(choice, free)
@@ -304,126 +248,12 @@ class _Analysis:
                     blk.location)
             r0 += len(blk.equations)
 
-    # -- 3. per loop: equations and loop variables
-    def choose(self, jacs: list[np.ndarray], free: np.ndarray, frozen: list[str]) -> LoopChoice:
-        """Per loop, in definition order: its non-redundant rows and its loop variables, by
-        exact rank at the sampled configurations (:class:`Incremental`, linear in the
-        number of loops)."""
-        st = self.st
-        states = [Incremental(j, free) for j in jacs]
-        unknown = [self.cindex[v] for v in (st.implicit.variables if st.implicit else ())]
-        if unknown:
-            impl = list(range(self.m_gen, self.m_gen + self.n_impl))
-            for state in states:
-                state.add_rows(impl)
-                state.add_unknowns(impl, unknown)
-        driving = [c for c in st.coordinates[: st.n_tree] if c not in frozen]
-        loops: list[Loop] = []
-        selected: list[tuple[int, ...]] = []
-        offset = 0
-        for li, pr in enumerate(self.loop_pairs):
-            g = list(range(offset, offset + len(self.gen_rows[li])))
-            offset += len(g)
-            chosen_rows = self.loop_rows(pr, states, g)
-            r_k = len(chosen_rows)
-            for state in states:
-                state.add_rows(chosen_rows)
-            cands = self.candidates(pr, jacs, chosen_rows, driving, frozen)
-            picked = pick_loop_columns(states, chosen_rows, cands, r_k,
-                                       ordered=bool(pr.loop_variables))
-            if len(picked) < r_k:
-                self.too_few(pr, cands, picked, r_k)
-            for state in states:
-                state.add_unknowns(chosen_rows, picked)
-            unknown += picked
-            for c in picked:
-                driving.remove(st.coordinates[c])
-            sel_local = tuple(sorted(r - g[0] for r in chosen_rows))
-            selected.append(sel_local)
-            loops.append(self.loop_record(li, pr, sel_local, picked))
-            if not driving and r_k > 0 and not pr.locking:
-                raise CompileError(
-                    f"mobility 0: pair {pr.name!r} locks the linkage (it imposes {r_k} "
-                    "independent constraints on the last driving variables); set "
-                    "'locking: true' on the pair to allow a locked structure", pr.location)
-        rows = tuple(tuple(self.gen_rows[li][i] for i in sel)
-                     for li, sel in enumerate(selected))
-        return LoopChoice(loops, rows, np.array(unknown, dtype=int), driving, frozen)
-
-    def loop_record(self, li: int, pr: ResolvedPair, selected: tuple[int, ...],
-                    picked: list[int]) -> Loop:
-        eqs = cons.generated_equations(pr.type)
-        return Loop(
-            pair=pr.name, pair_index=self.st.graph.closing[li], joint_type=pr.type,
-            equations_generated=tuple(eqs), selected=selected,
-            dropped=tuple(i for i in range(len(eqs)) if i not in selected),
-            redundancy_residual=0.0,
-            loop_variables=tuple(self.st.coordinates[c] for c in picked),
-            closing_variables=tuple(pr.variables), location=pr.location,
-        )
-
-    def loop_rows(self, pr: ResolvedPair, states: list[Incremental], g: list[int]) -> list[int]:
-        """The loop's non-redundant rows: its rank increment over the earlier loops at the
-        sample where it is largest (or the ``enforce_dof`` counts)."""
-        projected = [state.projected(g) for state in states]
-        ranks = [rank(a) for a in projected]
-        best = int(np.argmax(ranks))
-        if pr.enforce_dof is not None:
-            return self.enforced_rows(pr, projected[best], g)
-        return [g[i] for i in greedy_rows(projected[best], ranks[best])]
-
-    def enforced_rows(self, pr: ResolvedPair, projected: np.ndarray, g: list[int]) -> list[int]:
-        rot, trans = pr.enforce_dof
-        jr, jt = joint_types.get(pr.type, pr.location).dof
-        want = {"rotation": max(0, rot - jr), "translation": max(0, trans - jt)}
-        eqs = cons.generated_equations(pr.type)
-        out: list[int] = []  # local row indices
-        for group, count in want.items():
-            grp = [i for i, e in enumerate(eqs) if e.group == group]
-            if count > len(grp):
-                raise CompileError(
-                    f"enforce_dof asks for {count} {group} equations but a {pr.type} pair "
-                    f"generates {len(grp)}", pr.locations.get("enforce_dof", pr.location))
-            local = greedy_rows(projected[grp], count, projected[out] if out else None)
-            out += [grp[i] for i in local]
-        return sorted(g[i] for i in out)
-
-    def candidates(self, pr: ResolvedPair, jacs, chosen_rows: list[int], driving: list[str],
-                   frozen: list[str]) -> list[int]:
-        """Loop-variable candidates: the user's ``loop_variables`` (checked), else every
-        driving variable that moves the loop's selected rows."""
-        cindex = self.cindex
-        if pr.loop_variables:
-            where = pr.locations.get("loop_variables", pr.location)
-            for v in pr.loop_variables:
-                if v not in driving:
-                    why = ("frozen" if v in frozen else "already a loop variable of an "
-                           "earlier loop" if v in cindex else "not a joint variable of a "
-                           "tree pair")
-                    raise CompileError(f"loop variable {v!r} is not available: {why}", where)
-            return [cindex[v] for v in pr.loop_variables]
-        cands = [cindex[v] for v in driving
-                 if any(np.max(np.abs(j[np.ix_(chosen_rows, [cindex[v]])]), initial=0) > 1e-9
-                        for j in jacs)]
-        if len(chosen_rows) > len(cands):
-            raise CompileError(
-                f"negative mobility: pair {pr.name!r} imposes {len(chosen_rows)} independent "
-                f"constraints but only {len(cands)} driving variables can move the loop",
-                pr.location)
-        return cands
-
-    def too_few(self, pr: ResolvedPair, cands: list[int], picked: list[int], r_k: int) -> None:
-        if pr.loop_variables:
-            raise CompileError(
-                f"the loop variables {', '.join(pr.loop_variables)} cannot close the loop "
-                f"of pair {pr.name!r}: it needs {r_k} independent ones and only "
-                f"{len(picked)} of them move it independently",
-                pr.locations.get("loop_variables", pr.location))
-        names = [self.st.coordinates[c] for c in cands]
-        raise CompileError(
-            f"negative mobility: pair {pr.name!r} imposes {r_k} independent constraints "
-            f"but the driving variables {', '.join(names)} can satisfy only "
-            f"{len(picked)}", pr.location)
+    def choose(self, jacs: list[np.ndarray], free: np.ndarray, frozen: list[str],
+               notes: list[Diagnostic] | None = None) -> LoopChoice:
+        """Per loop its non-redundant rows and loop variables (:mod:`loop_choice`); the
+        notes it makes are kept unless ``notes`` collects them elsewhere."""
+        chooser = LoopChooser(self.st, self.gen_rows, self.notes if notes is None else notes)
+        return chooser.choose(jacs, free, frozen)
 
     # -- 4. redundancy check
     def check_redundancy(self, choice: LoopChoice, samples: list[np.ndarray],
@@ -502,4 +332,5 @@ def close_loops(st: KinematicStructure) -> Closure:
     square = a.system([list(r) for r in choice.rows])
     choice.loops = a.check_redundancy(choice, samples, free)
     x_ref, warnings = a.reference(x0, guess, square, choice.unknown)
-    return Closure(choice, State(np.asarray(x_ref, dtype=float), st.p0), tuple(warnings))
+    return Closure(choice, State(np.asarray(x_ref, dtype=float), st.p0),
+                   tuple(a.notes + warnings))
