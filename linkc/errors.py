@@ -3,12 +3,71 @@
 Every user-facing failure is a :class:`LinkcError` (or a subclass). The command line
 prints ``file:line:column: error: message`` and exits with status 1; nothing else in
 linkc should escape to the user as a traceback.
+
+Text that comes from a model file or a file name goes into messages through :func:`quote`
+(repr-style quoting, every control character escaped) and is escaped once more when a
+message or a location is rendered (:func:`escape`): no message can start a new line, carry
+a terminal escape sequence or a bidirectional override, in any output format.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+
+#: longest piece of user text a message quotes (longer text is cut, with "...")
+QUOTE_LIMIT = 200
+
+#: characters escaped although Python may count them printable in some Unicode version:
+#: bidirectional embeddings/overrides/isolates and the line and paragraph separators
+_ALWAYS_ESCAPED = frozenset(
+    [*map(chr, range(0x202A, 0x202F)), *map(chr, range(0x2066, 0x206A)), "\u2028", "\u2029",
+     "\u200e", "\u200f", "\u061c"]
+)
+
+
+def _unsafe(char: str) -> bool:
+    return not char.isprintable() or char in _ALWAYS_ESCAPED
+
+
+def _escaped(char: str) -> str:
+    """``\\n``, ``\\x1b``, ``\\u202e``: the escape ``repr`` writes for one character."""
+    if char in "\n\r\t":
+        return {"\n": "\\n", "\r": "\\r", "\t": "\\t"}[char]
+    code = ord(char)
+    if code < 0x100:
+        return f"\\x{code:02x}"
+    if code < 0x10000:
+        return f"\\u{code:04x}"
+    return f"\\U{code:08x}"
+
+
+def escape(text: object) -> str:
+    """``text`` with every control or invisible formatting character escaped as ``repr``
+    would write it (C0, DEL, C1, ESC, bidi overrides and isolates, U+2028/U+2029, ...);
+    printable text, backslashes included, is unchanged. Idempotent."""
+    value = str(text)
+    if value.isprintable() and not _ALWAYS_ESCAPED.intersection(value):
+        return value
+    return "".join(_escaped(c) if _unsafe(c) else c for c in value)
+
+
+def quote(text: object, limit: int = QUOTE_LIMIT) -> str:
+    """User-derived ``text`` for a message: ``repr``-style quoted with every control and
+    formatting character escaped; cut to ``limit`` characters (then ``'...'...``)."""
+    value = str(text)
+    if len(value) > limit:
+        return escape(repr(value[:limit])) + "..."
+    return escape(repr(value))
+
+
+def display_path(path: object) -> str:
+    """A file name as messages show it: escaped, and never starting with ``:`` or blank
+    (a name such as ``::error::x.yaml`` is shown ``./::error::x.yaml``)."""
+    text = escape(path)
+    if text[:1] == ":" or (text[:1].isspace()):
+        return "./" + text
+    return text
 
 
 @dataclass(frozen=True)
@@ -20,11 +79,12 @@ class Location:
     column: int = 0
 
     def __str__(self) -> str:
+        file = display_path(self.file)
         if self.line <= 0:
-            return self.file
+            return file
         if self.column <= 0:
-            return f"{self.file}:{self.line}"
-        return f"{self.file}:{self.line}:{self.column}"
+            return f"{file}:{self.line}"
+        return f"{file}:{self.line}:{self.column}"
 
     def shifted(self, columns: int) -> Location:
         """The location ``columns`` characters further along the same line."""
@@ -40,6 +100,11 @@ class Diagnostic:
     message: str
     location: Location = Location()
     severity: str = "error"
+
+    def __post_init__(self) -> None:
+        # the one guard every message passes: whatever text a message embeds, it holds no
+        # control or formatting character (see the module docstring)
+        object.__setattr__(self, "message", escape(self.message))
 
     def __str__(self) -> str:
         return f"{self.location}: {self.severity}: {self.message}"

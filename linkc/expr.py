@@ -122,7 +122,7 @@ args: sum (COMMA sum)*
 UNIT: /(deg|rad)(?![A-Za-z0-9_])/
 PI: "pi"
 NAME: /[A-Za-z_][A-Za-z0-9_]*/
-NUMBER: /(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?/
+NUMBER: /([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?/
 POW: "^" | "**"
 PLUS: "+"
 MINUS: "-"
@@ -437,7 +437,7 @@ def _depth_message() -> str:
     return f"expression too deeply nested (more than {MAX_DEPTH} levels)"
 
 
-_NUMBER = re.compile(r"(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?\Z")
+_NUMBER = re.compile(r"([0-9]*)(?:\.([0-9]*))?(?:[eE]([+-]?[0-9]+))?\Z")  # ASCII digits only
 
 
 def _number_from_text(text: str, base: Location, start: int) -> sympy.Rational:

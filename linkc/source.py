@@ -21,13 +21,15 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
 
-from linkc.errors import Location, SourceError
+from linkc.errors import Location, SourceError, quote
 
 Path = tuple[str | int, ...]
 """A path into the document, e.g. ``("pairs", 3, "lower", "link")``."""
@@ -35,6 +37,8 @@ Path = tuple[str | int, ...]
 MAX_FILE_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 64
 MAX_NODES = 200_000
+#: integers with more digits are refused (Python converts at most 4300 digits at all)
+MAX_INT_DIGITS = 1000
 
 _TAG = "tag:yaml.org,2002:"
 _STR, _INT, _FLOAT, _BOOL, _NULL = (_TAG + t for t in ("str", "int", "float", "bool", "null"))
@@ -103,15 +107,7 @@ class SourceDocument:
 def load_source(path: str | os.PathLike[str]) -> SourceDocument:
     """Read and parse a ``.yaml``/``.yml``/``.json`` file (JSON is recognised by content too)."""
     name = os.fspath(path)
-    try:
-        with open(name, "rb") as handle:
-            raw = handle.read(MAX_FILE_BYTES + 1)
-    except IsADirectoryError:
-        raise SourceError(f"'{name}' is a directory, not a model file", Location(name)) from None
-    except FileNotFoundError:
-        raise SourceError(f"file not found: '{name}'", Location(name)) from None
-    except OSError as exc:
-        raise SourceError(f"cannot read '{name}': {exc.strerror or exc}", Location(name)) from None
+    raw = read_regular_file(name, MAX_FILE_BYTES + 1, "model file")
     if len(raw) > MAX_FILE_BYTES:
         raise SourceError(_too_big_message(), Location(name, 1, 1))
     try:
@@ -124,6 +120,63 @@ def load_source(path: str | os.PathLike[str]) -> SourceDocument:
             f"file is not valid UTF-8 (byte 0x{raw[start]:02x})", Location(name, line, column)
         ) from None
     return _load(text, name, as_json=name.lower().endswith(".json"))
+
+
+def _kind_of_node(mode: int) -> str | None:
+    """What a non-regular file is ("a directory", "a FIFO", ...); None for a regular file."""
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def read_regular_file(
+    name: str | os.PathLike[str], limit: int, what: str = "file", location: Location | None = None
+) -> bytes:
+    """At most ``limit`` bytes of the *regular* file ``name``.
+
+    The node is checked with ``os.stat`` before it is opened; directories, FIFOs, devices
+    and sockets are located :class:`SourceError` s (reading a FIFO would block forever).
+    It is opened with ``O_NONBLOCK`` and checked again with ``fstat``, so a FIFO swapped in
+    between the two steps cannot block either. ``location`` defaults to the file itself.
+    """
+    path = os.fspath(name)
+    where = location if location is not None else Location(str(path))
+    shown = quote(path)
+    try:
+        kind = _kind_of_node(os.stat(path).st_mode)
+        if kind is not None:
+            raise SourceError(f"{shown} is {kind}, not a {what}", where)
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    except FileNotFoundError:
+        raise SourceError(f"file not found: {shown}", where) from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise SourceError(f"cannot read {shown}: {reason}", where) from None
+    try:
+        kind = _kind_of_node(os.fstat(fd).st_mode)
+        if kind is not None:
+            raise SourceError(f"{shown} is {kind}, not a {what}", where)
+        chunks: list[bytes] = []
+        size = 0
+        while size < limit:
+            chunk = os.read(fd, min(limit - size, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        return b"".join(chunks)
+    except OSError as exc:
+        raise SourceError(f"cannot read {shown}: {exc.strerror or exc}", where) from None
+    finally:
+        os.close(fd)
 
 
 def load_text(text: str, name: str = "<input>") -> SourceDocument:
@@ -180,18 +233,35 @@ def _json_loads(text: str, name: str) -> tuple[Any, str | None]:
         return out
 
     def no_constant(word: str) -> Any:
-        raise SourceError(f"'{word}' is not a JSON number", Location(name, 1, 1))
+        raise SourceError(f"{quote(word)} is not a JSON number", _find(text, name, word))
+
+    def integer(digits: str) -> int:
+        if len(digits.lstrip("-")) > MAX_INT_DIGITS:
+            raise SourceError(_long_int_message(digits), _find(text, name, digits))
+        return int(digits)
 
     try:
-        data = json.loads(text, object_pairs_hook=keep_pairs, parse_constant=no_constant)
+        data = json.loads(text, object_pairs_hook=keep_pairs, parse_constant=no_constant,
+                          parse_int=integer)
     except json.JSONDecodeError as exc:
         location = Location(name, exc.lineno, exc.colno)
         raise SourceError(f"JSON syntax error: {exc.msg}", location) from None
     except RecursionError:
         raise SourceError(_depth_message(), Location(name, 1, 1)) from None
-    except ValueError as exc:  # e.g. an integer with more digits than Python converts
+    except ValueError as exc:  # pragma: no cover - integers are checked by parse_int
         raise SourceError(f"JSON value not accepted: {exc}", Location(name, 1, 1)) from None
     return data, (duplicates[0] if duplicates else None)
+
+
+def _find(text: str, name: str, word: str) -> Location:
+    """Location of the first occurrence of ``word`` in ``text`` (else line 1, column 1)."""
+    index = text.find(word)
+    return Location(name, *_line_column(text, index)) if index >= 0 else Location(name, 1, 1)
+
+
+def _long_int_message(digits: str) -> str:
+    count = len(digits.lstrip("+-"))
+    return f"integer too long ({count} digits; at most {MAX_INT_DIGITS})"
 
 
 def _load_json(text: str, name: str, json_data: Any, duplicate: str | None) -> SourceDocument:
@@ -204,7 +274,7 @@ def _load_json(text: str, name: str, json_data: Any, duplicate: str | None) -> S
     if yaml_data is not _Disagreement and _same(yaml_data, json_data):
         return SourceDocument(name, json_data, text, builder.value_marks, builder.key_marks)
     if duplicate is not None:
-        raise SourceError(f"duplicate key '{duplicate}'", Location(name, 1, 1))
+        raise SourceError(f"duplicate key {quote(duplicate)}", _find(text, name, duplicate))
     _check_plain(json_data, name)
     return SourceDocument(name, json_data, text, {(): (1, 1)}, {})
 
@@ -442,16 +512,16 @@ class _Builder:
         anchor = event.anchor
         if anchor is not None and (anchor in self.anchors or anchor in self.open_anchors):
             # redefining an anchor is legal YAML but only confuses a model file
-            raise self._error(f"anchor '&{anchor}' is defined twice", event.start_mark)
+            raise self._error(f"anchor {quote('&' + anchor)} is defined twice", event.start_mark)
 
     def _alias(self, event: Any) -> tuple[Any, int]:
         name = event.anchor
         if name in self.open_anchors:
             raise self._error(
-                f"alias '*{name}' refers to a node that contains it", event.start_mark
+                f"alias {quote('*' + name)} refers to a node that contains it", event.start_mark
             )
         if name not in self.anchors:
-            raise self._error(f"unknown alias '*{name}'", event.start_mark)
+            raise self._error(f"unknown alias {quote('*' + name)}", event.start_mark)
         value, size = self.anchors[name]
         self._count(size, event.start_mark)
         return _copy(value), size
@@ -466,13 +536,14 @@ class _Builder:
         if tag == _TAG + "merge":
             raise self._error("merge keys '<<' are not supported; write the keys out", mark)
         if tag != _STR:
-            shown = event.value if event.value else "(empty)"
+            plain = _PLAIN_KEY.fullmatch(event.value) and event.tag is None
+            shown = event.value if plain else quote(event.value) if event.value else "(empty)"
             raise self._error(f"mapping key {shown} must be a string; quote it", mark)
         assert isinstance(parent.value, dict)
         key_mark = self._scalar_mark(event)
         if key in parent.value:
             first = parent.key_lines[key]
-            raise self._error(f"duplicate key '{key}' (first at line {first})", mark)
+            raise self._error(f"duplicate key {quote(key)} (first at line {first})", mark)
         parent.key_lines[key] = key_mark[0]
         parent.key = key
         self.key_marks[(*parent.path, key)] = key_mark
@@ -520,6 +591,13 @@ class _Builder:
             return event.value
         if self.json_mode:
             return self._json_scalar(tag, event.value)
+        kind = tag[len(_TAG) :]
+        if tag in (_INT, _FLOAT) and not event.value.isascii():
+            # an explicit !!int/!!float tag would let int()/float() read any Unicode digit
+            raise self._error(f"invalid {kind} {quote(event.value, 40)} (ASCII digits only)",
+                              event.start_mark)
+        if tag == _INT and sum(c.isdigit() for c in event.value) > MAX_INT_DIGITS:
+            raise self._error(_long_int_message(event.value), event.start_mark)
         node = yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark)
         try:
             if tag == _INT:
@@ -530,9 +608,8 @@ class _Builder:
                 return self._constructor.construct_yaml_bool(node)
             return None
         except (ValueError, KeyError, OverflowError):
-            kind = tag[len(_TAG) :]
-            shown = event.value if len(event.value) <= 40 else event.value[:37] + "..."
-            raise self._error(f"invalid {kind} '{shown}'", event.start_mark) from None
+            raise self._error(f"invalid {kind} {quote(event.value, 40)}",
+                              event.start_mark) from None
 
     @staticmethod
     def _json_scalar(tag: str, word: str) -> Any:
@@ -575,6 +652,7 @@ class _Builder:
 
 
 _RESOLVER = yaml.resolver.Resolver()
+_PLAIN_KEY = re.compile(r"[A-Za-z0-9.+_~-]{1,40}")
 _MISSING = object()
 
 
@@ -590,7 +668,7 @@ def _copy(value: Any) -> Any:
 def _tag_message(tag: str) -> str:
     shown = "!!" + tag[len(_TAG) :] if tag.startswith(_TAG) else tag
     return (
-        f"YAML tag '{shown}' is not allowed"
+        f"YAML tag {quote(shown)} is not allowed"
         " (only plain strings, numbers, booleans, null, lists and mappings)"
     )
 

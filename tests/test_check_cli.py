@@ -88,8 +88,8 @@ def test_github_format_explicit_and_automatic(tree: Path) -> None:
 def test_github_escaping() -> None:
     result = check.FileResult("a,b.yaml", [Diagnostic("50% bad\nline", Location("a:b,c", 2, 3))])
     assert check.format_github([result]).splitlines()[0] == (
-        "::error file=a%3Ab%2Cc,line=2,col=3::50%25 bad%0Aline"
-    )
+        "::error file=a%3Ab%2Cc,line=2,col=3::50%25 bad\\nline"
+    )  # a newline in a message is escaped for every format before GitHub's own escaping
 
 
 def test_json_input_errors_are_located(tmp_path: Path) -> None:

@@ -242,7 +242,7 @@ def test_anchor_defined_twice_is_rejected() -> None:
 
 def test_oversized_integer_is_a_source_error() -> None:
     error = error_of("a: " + "1" * 5000 + "\n")
-    assert error.message.startswith("invalid int '111")
+    assert error.message == "integer too long (5000 digits; at most 1000)"
     assert where(error) == (1, 4)
 
 

@@ -192,7 +192,7 @@ def base_template(name: str) -> Template:
 # --- user templates -------------------------------------------------------------------------
 
 _TOKEN = re.compile(
-    r"\s*(?:(?P<num>\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
+    r"\s*(?:(?P<num>[0-9]+(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?|\.[0-9]+(?:[eE][+-]?[0-9]+)?)"
     r"|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<op>\*\*|!=|>=|<=|==|[-+*/^(),=<>]))"
 )
 _FUNCS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "asin": sp.asin, "acos": sp.acos,
@@ -280,7 +280,7 @@ class _Parser:
     def _atom(self) -> sp.Expr:
         kind, text, _ = self._take()
         if kind == "num":
-            return sp.Rational(text) if re.fullmatch(r"\d+", text) else sp.Float(text)
+            return sp.Rational(text) if re.fullmatch(r"[0-9]+", text) else sp.Float(text)
         if kind == "name":
             if self._peek() == "(":
                 if text not in _FUNCS:
