@@ -9,11 +9,12 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from linkc.errors import Diagnostic, LinkcError, Location, UsageError
+from linkc.errors import Diagnostic, LinkcError, Location, UsageError, escape, quote
 
 #: the compile step: diagnostics for a resolved model (an empty list when it is fine)
 CompileStep = Callable[[Any], list[Diagnostic]]
@@ -45,21 +46,32 @@ def default_compile_step() -> CompileStep | None:
 
 
 def looks_like_model(path: str) -> bool:
-    """True when the file at ``path`` has a top-level ``linkc:`` key (cheap text test)."""
+    """True when the *regular* file at ``path`` has a top-level ``linkc:`` key (cheap text
+    test). FIFOs, devices and directories are never opened, so this cannot block."""
+    from linkc.source import read_regular_file
+
     try:
-        with open(path, encoding="utf-8", errors="replace") as handle:
-            text = handle.read(4 * 1024 * 1024)
-    except OSError:
+        raw = read_regular_file(path, 4 * 1024 * 1024)
+    except LinkcError:
         return False
-    return bool(_LINKC_KEY.search(text))
+    return bool(_LINKC_KEY.search(raw.decode("utf-8", errors="replace")))
+
+
+def _is_regular(path: str) -> bool:
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
 
 
 def find_model_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
     """Files to check: each named file, and every model file under each named folder.
 
     Folders are searched recursively, in sorted order, for ``*.yaml``/``*.yml``/``*.json``
-    files with a top-level ``linkc:`` key; others are skipped. A path that does not exist
-    is a :class:`UsageError`.
+    files with a top-level ``linkc:`` key; others are skipped, except that a model-named
+    entry that is not a readable regular file (a FIFO, a device, a dangling link) is kept,
+    so that checking it reports a located error. A path that does not exist is a
+    :class:`UsageError`.
     """
     found: list[str] = []
     for raw in paths:
@@ -69,12 +81,13 @@ def find_model_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
                 dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS)
                 for name in sorted(files):
                     full = os.path.join(root, name)
-                    if name.lower().endswith(MODEL_SUFFIXES) and looks_like_model(full):
+                    if name.lower().endswith(MODEL_SUFFIXES) and (
+                            not _is_regular(full) or looks_like_model(full)):
                         found.append(full)
         elif os.path.exists(path):
             found.append(path)
         else:
-            raise UsageError(f"no such file or folder: '{path}'", Location(path))
+            raise UsageError(f"no such file or folder: {quote(path)}", Location(path))
     return list(dict.fromkeys(found))
 
 
@@ -136,7 +149,7 @@ def format_text(results: Sequence[FileResult]) -> tuple[str, str]:
 def _diagnostic_json(diag: Diagnostic, path: str) -> dict[str, Any]:
     loc = diag.location
     return {
-        "file": loc.file or path,
+        "file": escape(loc.file or path),
         "line": loc.line,
         "column": loc.column,
         "severity": diag.severity,
@@ -149,7 +162,7 @@ def format_json(results: Sequence[FileResult]) -> str:
     payload = {
         "files": [
             {
-                "path": r.path,
+                "path": escape(r.path),
                 "ok": r.ok,
                 "diagnostics": [_diagnostic_json(d, r.path) for d in r.diagnostics],
             }
@@ -174,12 +187,12 @@ def format_github(results: Sequence[FileResult]) -> str:
     for r in results:
         for d in r.diagnostics:
             level = "error" if d.severity == "error" else "warning"
-            props = [f"file={_escape_property(d.location.file or r.path)}"]
+            props = [f"file={_escape_property(escape(d.location.file or r.path))}"]
             if d.location.line > 0:
                 props.append(f"line={d.location.line}")
                 if d.location.column > 0:
                     props.append(f"col={d.location.column}")
-            lines.append(f"::{level} {','.join(props)}::{_escape_data(d.message)}")
+            lines.append(f"::{level} {','.join(props)}::{_escape_data(escape(d.message))}")
     lines.append(summary_line(results))
     return "\n".join(lines) + "\n"
 
@@ -191,6 +204,6 @@ def choose_format(requested: str | None, environ: dict[str, str] | None = None) 
         return "github" if env.get("GITHUB_ACTIONS", "").lower() == "true" else "text"
     if requested not in FORMATS:
         raise UsageError(
-            f"unknown format '{requested}' (choose text, json or github)", Location("--format")
+            f"unknown format {quote(requested)} (choose text, json or github)", Location("--format")
         )
     return requested

@@ -52,10 +52,14 @@ def report(error: LinkcError) -> None:
             print(str(diag), file=sys.stderr)
 
 
-def run(action: Callable[[], int | None]) -> None:
-    """Run ``action``; turn a :class:`LinkcError` into located messages and an exit status."""
+def run(action: Callable[[], int | None], force: bool = False) -> None:
+    """Run ``action``; turn a :class:`LinkcError` into located messages and an exit status.
+    ``force``: outputs may replace read-only files (``--force``)."""
+    from linkc.export.atomic import allow_replace_read_only
+
     try:
-        status = action() or 0
+        with allow_replace_read_only(force):
+            status = action() or 0
     except LinkcError as error:
         if _state["debug"]:
             raise
@@ -117,6 +121,11 @@ def schema_command() -> None:
 
 
 # --- compile and pose (owner: compiler) ---------------------------------------------------
+
+# hardening (issue 15): --force, the one option of every command that writes files
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace output files even when they are read-only.")
+]
 
 ParamOpt = Annotated[
     list[str] | None,
@@ -203,6 +212,7 @@ def compile_command(
     closed_form: Annotated[bool, typer.Option(
         "--closed-form", help="Solve each loop in closed form (template solver) and record "
         "its branches (loops[k].closed_form, closed_form).")] = False,
+    force: ForceOpt = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""
 
@@ -224,7 +234,7 @@ def compile_command(
         write_output(output, dumps(doc))
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 # --- scene export options (owner: motions and export, issue 4) ---------------------------
@@ -297,6 +307,7 @@ def write_scene_files(scene, *, vrml: str | None = None, gltf: str | None = None
     from pathlib import Path
 
     from linkc.errors import Location
+    from linkc.export.atomic import OutputSet
 
     rendered: list[tuple[str, str | bytes]] = []
     if gltf:
@@ -316,15 +327,12 @@ def write_scene_files(scene, *, vrml: str | None = None, gltf: str | None = None
         rendered.append((gltf, data if binary else data.decode("utf-8")))
     if json_path and json_text is not None:
         rendered.append((json_path, json_text))
-    from linkc.export.atomic import write_bytes_atomic, write_text_atomic
-
-    for path, content in rendered:
-        if path == "-" and isinstance(content, str):
-            sys.stdout.write(content)
-        elif isinstance(content, bytes):
-            write_bytes_atomic(path, content)
-        else:
-            write_text_atomic(path, content)
+    with OutputSet() as outputs:  # every temporary file first, then all renames (issue 15)
+        for path, content in rendered:
+            if isinstance(content, bytes):
+                outputs.write_bytes(path, content)
+            else:
+                outputs.write_text(path, content)
 
 
 BranchOpt = Annotated[
@@ -361,6 +369,7 @@ def pose_command(
     trace: TraceOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve the linkage at given driving values and print the pose."""
 
@@ -398,7 +407,7 @@ def pose_command(
             print_pose(linkage, pose)
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 # --- graph (owner: composition, issue 7) ----------------------------------------------------
@@ -411,6 +420,7 @@ def graph_command(
         str, typer.Option("--format", help="mermaid (renders on GitHub) or dot (Graphviz).")
     ] = "mermaid",
     output: Annotated[str, typer.Option("-o", "--output", help="Output file.")] = "-",
+    force: ForceOpt = False,
 ) -> None:
     """Print the kinematic graph: links as nodes, pairs as edges (loop-closing ones dashed)."""
 
@@ -426,7 +436,7 @@ def graph_command(
         write_output(output, graph_text(load(model), output_format))
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 # --- kinematics (owner: kinematics, issue 6) ------------------------------------------------
@@ -493,6 +503,7 @@ def kinematics_command(
         str, typer.Option("--method", help="numeric (default, fast) or symbolic (closed "
                           "form, as ToTimeDependentLinkage).")
     ] = "numeric",
+    force: ForceOpt = False,
 ) -> None:
     """Velocities, accelerations and higher derivatives of a link (GetLinkageDerivative)."""
 
@@ -557,7 +568,7 @@ def kinematics_command(
             plot_series(plot, xs, axis[0], series, title)
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 def _kinematics_frames(linkage, law, set_, drive, motion, time, frames, values):
@@ -907,6 +918,7 @@ def animate_command(
     param: ParamOpt = None,
     viewpoint: ViewpointOpt = None,
     branch: BranchOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -952,7 +964,7 @@ def animate_command(
             print_motion_summary(linkage, solved, seconds)
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 # --- ik and closed forms (owner: closed form, issue 5) -------------------------------------
@@ -1055,6 +1067,7 @@ def ik_command(
         "--emit", help="Write generated code: 'python' (a numpy-only module; needs -o).")] = None,
     output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
     param: ParamOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve the inverse kinematics of a chain in closed form (template solver)."""
 
@@ -1145,7 +1158,7 @@ def ik_command(
             _print_ik(result, target_rows)
         return 0
 
-    run(action)
+    run(action, force=force)
 
 
 def main() -> None:
