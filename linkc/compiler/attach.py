@@ -33,6 +33,7 @@ from typing import Any
 
 import sympy
 
+from linkc import budgets
 from linkc import expr as lexpr
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
@@ -115,10 +116,60 @@ def inline_attachments(
     doc = host.document
     if doc is None or not doc.attach:
         return host
-    merger = _Merger(host, base_dir, (*stack, _real(host.path)))
-    for i, attachment in enumerate(doc.attach):
-        merger.attach(i, attachment)
-    return merger.result()
+    fresh = budgets.current_attach_session() is None
+    with budgets.attach_session():  # the instance budget of the whole resolution (issue 15)
+        if fresh:
+            _check_instance_count(host, base_dir, stack)
+        merger = _Merger(host, base_dir, (*stack, _real(host.path)))
+        for i, attachment in enumerate(doc.attach):
+            merger.attach(i, attachment)
+        return merger.result()
+
+
+def _check_instance_count(host: ResolvedModel, base_dir: Path, stack: tuple[str, ...]) -> None:
+    """Count the instances the whole attach tree brings (reading each file once) before
+    anything is merged: a fan-out of a few small files can ask for millions of them."""
+    limit = budgets.ATTACH_INSTANCES.value
+    memo: dict[str, int] = {}
+    total = 0
+    for i, att in enumerate(host.document.attach):
+        total += 1 + _instances_of(att.model, base_dir, (*stack, _real(host.path)), memo, limit)
+        if total > limit:
+            raise SemanticError(budgets.ATTACH_INSTANCES.exceeded(
+                None, f"too many attached model instances (attachment {att.as_!r} brings "
+                "the total over the budget)"), host.source.locate(("attach", i, "model")))
+
+
+def _instances_of(file: str, folder: Path, stack: tuple[str, ...], memo: dict[str, int],
+                  limit: int) -> int:
+    """Instances nested inside the attached ``file`` (capped at ``limit + 1``); files that
+    cannot be attached count 0 (the merge reports them)."""
+    from linkc.errors import LinkcError
+    from linkc.schema import validate_document
+    from linkc.source import load_source
+
+    try:
+        base = folder.resolve()
+        target = (base / file).resolve()
+        real = os.path.realpath(target)
+        if os.path.isabs(file) or base not in target.parents or real in stack or \
+                not target.is_file():
+            return 0
+    except (OSError, ValueError, RuntimeError):
+        return 0
+    if real not in memo:
+        memo[real] = 0  # a cycle counts nothing (the merge reports it)
+        try:
+            doc = validate_document(load_source(target))
+        except LinkcError:
+            return 0
+        count = 0
+        for att in doc.attach:
+            count += 1 + _instances_of(att.model, target.parent, (*stack, real), memo, limit)
+            if count > limit:
+                break
+        memo[real] = min(count, limit + 1)
+    return memo[real]
 
 
 def _real(path: str) -> str:
@@ -151,6 +202,9 @@ class _Merger:
             for link in (pr.lower, pr.upper):
                 if link not in self.links:
                     self.links.append(link)
+        self.link_set: set[str] = set(self.links)  # sets: linear in the instance count
+        self.pair_links: set[str] = {n for pr in host.pairs for n in (pr.lower, pr.upper)}
+        self.freeze_set: set[str] = set(self.freeze)
         self.variables: set[str] = {v for pr in host.pairs for v in pr.variables}
         self.implicit_vars: set[str] = {v for b in host.implicit for v in b.variables}
         self.pair_names: dict[str, Location] = {pr.name: pr.location for pr in host.pairs}
@@ -193,7 +247,7 @@ class _Merger:
             self.fail(f"{att.model!r} measures lengths in {model.length_unit}, this model in "
                       f"{self.host.length_unit}: the units must agree", (*base, "model"))
         base_link = att.base_link or self.host.workbench
-        if base_link not in self.links:
+        if base_link not in self.link_set:
             self.fail(f"base link {base_link!r} is not a link of this model (nor of an earlier "
                       "attachment)", (*base, "base_link"))
         names = self.names_of(i, att, model, prefix, base_link)
@@ -244,10 +298,13 @@ class _Merger:
         # placement: the attachment's Base pair, glued to the base link
         own = sympy.Matrix(model.placement).xreplace(sub)
         if att.placement is not None:
-            placed = transforms.transform_matrix(
-                att.placement,
-                lambda value, where: self.host_expression(value, where, "the placement"),
-                (*base, "placement"))
+            try:
+                placed = transforms.transform_matrix(
+                    att.placement,
+                    lambda value, where: self.host_expression(value, where, "the placement"),
+                    (*base, "placement"))
+            except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
+                self.fail(f"cannot build the placement: {error}", (*base, "placement"))
             marker = sympy.Matrix(placed) if att.absolute else sympy.Matrix(placed) * own
         else:
             marker = sympy.eye(4) if att.absolute else own
@@ -260,16 +317,17 @@ class _Merger:
         for pr in model.pairs:
             self.add_pair(self.rename_pair(pr, names, ren, prefix), (*base, "as"))
         for link in names.values():
-            if link not in self.links and link in {n for p in self.pairs
-                                                   for n in (p.lower, p.upper)}:
+            if link not in self.link_set and link in self.pair_links:
                 self.links.append(link)
+                self.link_set.add(link)
 
         # drive, freeze, rates and the locations of the instance's names
         for var, value in model.drive.items():
             self.drive.setdefault(names[var], ren(value))
         for var in model.freeze:
-            if names[var] not in self.freeze:
+            if names[var] not in self.freeze_set:
                 self.freeze.append(names[var])
+                self.freeze_set.add(names[var])
         for var, value in getattr(model, "rates", {}).items():
             self.rates.setdefault(names[var], ren(value))
         for var, value in getattr(model, "time_drive", {}).items():
@@ -314,8 +372,18 @@ class _Merger:
             self.fail(f"attachments nested more than {MAX_DEPTH} deep", path)
         display = os.path.relpath(target) if not os.path.isabs(str(self.host.path)) else \
             str(target)
+        session = budgets.current_attach_session()
+        key = (real, display, len(self.stack))
+        cached = session.models.get(key) if session is not None else None
+        if cached is not None:  # this file at this depth again: its instances count again
+            budgets.count_attach_instances(1 + len(cached.instances), self.loc(path))
+            return cached
+        budgets.count_attach_instances(1, self.loc(path))  # its own ones count as it resolves
         source = load_source(display)
-        return resolve(validate_document(source), source, attach_stack=self.stack)
+        model = resolve(validate_document(source), source, attach_stack=self.stack)
+        if session is not None:
+            session.models[key] = model
+        return model
 
     def names_of(self, i: int, att: Any, model: ResolvedModel, prefix: str,
                  base_link: str) -> dict[str, str]:
@@ -382,6 +450,7 @@ class _Merger:
                       f"{pr.name!r} of this model ({self.pair_names[pr.name]})", path)
         self.pair_names[pr.name] = pr.location
         self.pairs.append(pr)
+        self.pair_links.update((pr.lower, pr.upper))
 
     # -- the merged model ------------------------------------------------------------------
     def result(self) -> ResolvedModel:
@@ -390,6 +459,7 @@ class _Merger:
             return (local.casefold(), local, self.owner.get(name, 0))
 
         params = {n: self.parameters[n] for n in sorted(self.parameters, key=key)}
+        self._check_sizes()
         full: dict[sympy.Symbol, sympy.Expr] = {}
         for name, expr in self.derived.items():
             full[lexpr.symbol(name)] = as_expr(expr).xreplace(full)
@@ -416,6 +486,21 @@ class _Merger:
             freeze=tuple(self.freeze), locations=locations,
             instances=(*self.host.instances, *self.instances), **extra,
         )
+
+    def _check_sizes(self) -> None:
+        """Overrides can make an instance's derived parameters (and so its markers) grow:
+        check the merged model against the expression budget (issue 15)."""
+        sizes: dict[sympy.Symbol, int] = {}
+        for name, expr in self.derived.items():
+            where = self.locations.get(f"derived.{name}", self.loc(()))
+            budgets.check_expression(as_expr(expr), sizes, where,
+                                     f"derived parameter {name!r}")
+            sizes[lexpr.symbol(name)] = budgets.tree_size(as_expr(expr), sizes)
+        for pr in self.pairs:
+            for marker in (pr.lower_marker, pr.upper_marker):
+                for entry in marker.flat():
+                    budgets.check_expression(entry, sizes, pr.location,
+                                             f"a joint marker of pair {pr.name!r}")
 
     def _check_names(self) -> None:
         """A common variable introduced by an attachment that the host also uses as a

@@ -22,6 +22,7 @@ from typing import Any
 
 import sympy
 
+from linkc import budgets
 from linkc import expr as lexpr
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
@@ -74,6 +75,8 @@ class _Resolver:
         self.joint_vars: dict[str, int] = {}  # variable -> pair index
         self.links: list[str] = [doc.ground, doc.workbench]
         self.time_drive: dict[str, sympy.Expr] = {}
+        #: derived symbol -> nodes of its expression with earlier derived ones substituted
+        self.derived_sizes: dict[sympy.Symbol, int] = {}
 
     # -- locating and reporting --------------------------------------------------------------
     def loc(self, path: DocPath) -> Location:
@@ -109,8 +112,10 @@ class _Resolver:
         what: str,
         *,
         equation: bool = False,
+        label: str = "the expression",
     ) -> sympy.Expr:
-        """Parse ``value`` at ``path``; report names outside ``allowed`` (``what`` says where)."""
+        """Parse ``value`` at ``path``; report names outside ``allowed`` (``what`` says where)
+        and expressions too large with their derived parameters substituted (``label``)."""
         where = self.loc(path)
         try:
             if equation:
@@ -124,6 +129,11 @@ class _Resolver:
             return sympy.S.Zero
         except (RecursionError, ValueError, ArithmeticError, TypeError) as error:
             self.diagnostics.append(Diagnostic(f"cannot read expression: {error}", where))
+            return sympy.S.Zero
+        try:
+            budgets.check_expression(parsed, self.derived_sizes, where, label)
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
             return sympy.S.Zero
         allowed_set = set(allowed)
         for name in sorted(lexpr.free_names(parsed) - allowed_set):
@@ -166,10 +176,22 @@ class _Resolver:
         for i, step in enumerate(steps):
             self._check_step(step, (*path, i) if isinstance(spec, list) else path)
         try:
-            return transforms.transform_matrix(spec, parse, path)
+            matrix = transforms.transform_matrix(spec, parse, path)
         except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
             self.error(f"cannot build the transform: {error}", path)
             return transforms.identity()
+        return self.sized_matrix(matrix, path, "the transform")
+
+    def sized_matrix(self, matrix: Any, path: DocPath, label: str) -> Any:
+        """``matrix``, or the identity with a located error when an entry is too large with
+        the derived parameters substituted (:data:`linkc.budgets.EXPRESSION_NODES`)."""
+        try:
+            for entry in matrix:
+                budgets.check_expression(entry, self.derived_sizes, self.loc(path), label)
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
+            return transforms.identity()
+        return matrix
 
     def _check_step(self, step: TransformStep, path: DocPath) -> None:
         def zero(vector: list[Any] | None) -> bool:
@@ -253,7 +275,10 @@ class _Resolver:
         earlier = set(self.parameters)
         for name, value in self.doc.derived.items():
             derived[name] = self.expression(value, ("derived", name), earlier,
-                                            "derived parameters")
+                                            "derived parameters",
+                                            label=f"derived parameter {name!r}")
+            self.derived_sizes[lexpr.symbol(name)] = budgets.tree_size(derived[name],
+                                                                       self.derived_sizes)
             earlier.add(name)
         return params, derived
 
@@ -329,8 +354,10 @@ class _Resolver:
             frame_u = self.transform(pair.in_place.upper_frame, (*path, "upper_frame"),
                                      constants, what)
             joint = self.transform(pair.in_place.joint, (*path, "joint"), constants, what)
-            lower_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_l) * joint)
-            upper_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_u) * joint)
+            lower_marker = self.sized_matrix(sympy.ImmutableMatrix(
+                transforms.rigid_inverse(frame_l) * joint), path, "the in_place marker")
+            upper_marker = self.sized_matrix(sympy.ImmutableMatrix(
+                transforms.rigid_inverse(frame_u) * joint), path, "the in_place marker")
         else:
             lower_marker = self._marker(pair.lower, (*base, "lower"), constants, what)
             upper_marker = self._marker(pair.upper, (*base, "upper"), constants, what)

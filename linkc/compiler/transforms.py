@@ -150,9 +150,16 @@ def transform_matrix(
     if spec is None:
         return identity()
     if isinstance(spec, list):
+        from linkc.budgets import EXPRESSION_NODES, tree_size
+
         m = sympy.eye(4)
         for i, step in enumerate(spec):
             m = m * _step_matrix(step, parse, (*path, i))
+            # composing steps can grow the entries geometrically (issue 15): stop in time
+            largest = max(tree_size(e) for e in m)
+            if largest > EXPRESSION_NODES.value:
+                raise ValueError(EXPRESSION_NODES.exceeded(
+                    largest, f"composing {i + 1} steps gives entries that are too large"))
         return sympy.ImmutableMatrix(m)
     return sympy.ImmutableMatrix(_step_matrix(spec, parse, path))
 
