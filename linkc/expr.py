@@ -241,7 +241,9 @@ def evaluate(
     try:
         result = expr.xreplace(substitution).evalf(30)
         real, imag = (float(part) for part in result.as_real_imag())
-    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+    except RecursionError:
+        raise ExpressionError("expression too deeply nested to evaluate", where) from None
+    except Exception:  # noqa: BLE001 - sympy raises many kinds on extreme values
         raise ExpressionError("expression has no numeric value", where) from None
     if math.isnan(real) or math.isnan(imag) or result.has(sympy.zoo, sympy.nan):
         raise ExpressionError("expression is undefined here (division by zero?)", where)
@@ -578,17 +580,32 @@ class _Parser:
                 continue
             if id(item) in chains:
                 first, links = chains.pop(id(item))
-                node = self._combine(
-                    results.pop(id(first)), [(op, results.pop(id(right))) for op, right in links]
-                )
+                operands = [results.pop(id(first)), *(results.pop(id(r)) for _, r in links)]
+                build = (lambda ops=operands, ls=links: self._combine(
+                    ops[0], [(op, node) for (op, _), node in zip(ls, ops[1:], strict=True)]))
+                where = operands[0].start
             else:
                 children = [
                     child if isinstance(child, Token) or child is None else results.pop(id(child))
                     for child in item.children
                 ]
-                node = getattr(self, "_" + item.data)(*children)
-            results[id(item)] = node
+                build = (lambda f=getattr(self, "_" + item.data), c=children: f(*c))
+                where = _start_of(children)
+            results[id(item)] = self._guarded(build, where)
         return results[id(tree)]
+
+    def _guarded(self, build: Callable[[], _Node], where: int) -> _Node:
+        """``build()``; any error sympy raises while building (it raises many kinds, even
+        AttributeError for some huge arguments) becomes an error located at ``where``."""
+        try:
+            return build()
+        except ExpressionError:
+            raise
+        except RecursionError:
+            raise self.error(_depth_message(), where) from None
+        except Exception as exc:  # noqa: BLE001 - the boundary where the model's text is known
+            raise self.error(f"cannot evaluate this expression ({type(exc).__name__} in "
+                             "sympy; is a number too large?)", where) from None
 
     def _combine(self, first: _Node, links: list[tuple[Token, _Node]]) -> _Node:
         """``first`` followed by ``(operator, operand)`` links of one precedence level."""
@@ -748,6 +765,16 @@ class _Parser:
         self._check_defined(value, where)
         self._check_size(value, where)
         return _Node(value, node.start, node.depth)
+
+
+def _start_of(children: list[Any]) -> int:
+    """Index in the text of the first token or node among ``children``."""
+    for child in children:
+        if isinstance(child, Token) and child.start_pos is not None:
+            return int(child.start_pos)
+        if isinstance(child, _Node):
+            return child.start
+    return 0
 
 
 _CHAINS = frozenset({"add", "sub", "mul", "div"})

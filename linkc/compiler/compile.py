@@ -27,6 +27,7 @@ from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
+from linkc.compiler.values import checked_constants, parameter_values
 from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr
 
@@ -115,7 +116,8 @@ def base_pair(model: ResolvedModel) -> ResolvedPair:
 
 def compile_linkage(model: ResolvedModel) -> Linkage:
     """Compile ``model``; raises :class:`CompileError` with a located message."""
-    return _Compiler(model).run()
+    with np.errstate(all="ignore"):  # non-finite numbers are located errors (compiler.values)
+        return _Compiler(model).run()
 
 
 class _Compiler:
@@ -219,11 +221,18 @@ class _Compiler:
         fn = sympy.lambdify(param_syms, [*mats, sympy.Matrix(scalars or [0])], modules="numpy",
                             cse=True)
 
-        def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+        def raw_constants(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
             out = fn(*p)
             ms = [np.asarray(a, dtype=float) for a in out[:-1]]
             sc = list(np.asarray(out[-1], dtype=float).ravel())
             return ms, sc
+
+        def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+            # finite or a located error at the pair (issue 15)
+            return checked_constants(raw_constants, p, [*mats, *scalars], param_syms,
+                                     lambda i: (self.pairs[(const_pairs + scalar_pairs)[i]].name,
+                                                self.pairs[(const_pairs + scalar_pairs)[i]]
+                                                .location))
 
         kernel = Kernel(len(links), n_tree, tuple(steps), tuple(loop_kernels), constants_fn)
         #: structural pattern of the constants: the value where it does not depend on the
@@ -245,14 +254,8 @@ class _Compiler:
         return replace(linkage, pose_system=_pose_system(linkage, structure, len(scalars)))
 
     def _parameter_values(self, syms: list[sympy.Symbol]) -> np.ndarray:
-        vals: dict[sympy.Symbol, float] = {}
-        for s, (name, expr) in zip(syms, self.model.parameters.items(), strict=True):
-            e = as_expr(expr).xreplace(vals)
-            if e.free_symbols:
-                raise CompileError(f"parameter {name!r} must have a numeric value",
-                                   self.model.location_of(f"parameters.{name}"))
-            vals[s] = float(e)
-        return np.array([vals[s] for s in syms], dtype=float)
+        # every simple and derived parameter finite and real, or a located error (issue 15)
+        return parameter_values(self.model, syms)
 
     def _check_rigid(self, kernel: Kernel, p0: np.ndarray, const_pairs: list[int]) -> None:
         mats, _ = kernel.constants(p0)
@@ -463,6 +466,14 @@ class _Compiler:
                     f"mobility 0: pair {pr.name!r} locks the linkage (it imposes {r_k} "
                     "independent constraints on the last driving variables); set "
                     "'locking: true' on the pair to allow a locked structure", pr.location)
+        idle = [lp for lp, pr in zip(loops, loops_pairs, strict=True)
+                if not lp.selected and not pr.locking]
+        if not driving and idle:  # e.g. three fixed pairs between two links (issue 15)
+            raise CompileError(
+                f"mobility 0: the linkage cannot move, and pair {idle[0].pair!r} closes a loop "
+                "that adds no constraint (its links are already joined rigidly); remove the "
+                "redundant pair, or set 'locking: true' on it to allow a locked structure",
+                idle[0].location)
 
         sel_rows = tuple(tuple(gen_rows[li][i] for i in sel) for li, sel in
                          enumerate(sel_rows_per_loop))
@@ -490,7 +501,8 @@ class _Compiler:
                 warnings.append(Diagnostic(
                     "the drive: values cannot be reached on the assembly branch "
                     f"(stopped at {reached:.0%} of the way); the assembled pose is used",
-                    m.location_of("drive"), "warning"))
+                    m.source.locate(("drive",)) if m.source is not None  # line and column
+                    else m.location_of("drive"), "warning"))
                 x_ref = x0
         reference = State(np.asarray(x_ref, dtype=float), p0)
         return Linkage(
@@ -579,17 +591,23 @@ class _Compiler:
         worst, which = -1.0, 0
         for li, rows in enumerate(full):
             v = float(np.max(np.abs(f[0, r0 : r0 + len(rows)]))) if rows else 0.0
+            v = np.inf if np.isnan(v) else v  # a NaN residual is the worst (issue 15)
             r0 += len(rows)
             if v > worst:
                 worst, which = v, li
         pr = loops_pairs[which] if loops_pairs else None
-        if pr is None or worst < 1e-9:
+        if (pr is None or worst < 1e-9) and self.model.implicit:
             blk = self.model.implicit[0]
             raise CompileError("the implicit equations cannot be satisfied near the drive: "
                                "guess", blk.location)
+        if pr is None:  # nothing to blame but the numbers (issue 15)
+            raise CompileError("the linkage cannot be assembled: the closure equations have "
+                               "no finite value at the drive: guess; check the parameters",
+                               self.model.location_of("placement"))
+        residual = f"{worst:.3g}" if np.isfinite(worst) else "not a finite number"
         raise CompileError(
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
-            f"close (residual {worst * 1.0:.3g} after least squares from the drive: guess); "
+            f"close (residual {residual} after least squares from the drive: guess); "
             "check the parameters, the markers or the drive: values", pr.location)
 
 
