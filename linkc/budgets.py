@@ -175,6 +175,21 @@ def count_attach_instances(count: int, where: Location) -> None:
 
 
 # -- motions and outputs ------------------------------------------------------------------------
+#: longest animation (seconds); glTF stores times as 32-bit floats
+MAX_CYCLE_TIME = 1e9
+
+
+def check_cycle_time(seconds: float, where: Location | None = None, *, usage: bool = False,
+                     what: str = "cycle_time") -> float:
+    """``seconds`` if it is a usable cycle time (finite, positive, at most
+    :data:`MAX_CYCLE_TIME`), else a located error."""
+    if not 0 < seconds <= MAX_CYCLE_TIME:  # False for NaN and infinities too
+        kind = UsageError if usage else SemanticError
+        raise kind(f"{what} must be a positive number of seconds, at most {MAX_CYCLE_TIME:g}, "
+                   f"got {seconds:g}", where)
+    return float(seconds)
+
+
 def check_frames(frames: int, where: Location | None = None, *, usage: bool = False,
                  what: str = "the motion has too many frames") -> None:
     """A motion of ``frames`` frames must fit :data:`MOTION_FRAMES`."""

@@ -525,6 +525,10 @@ def kinematics_command(
             raise UsageError(f"--method must be numeric or symbolic, not {method!r}")
         if frames is not None and frames < 1:
             raise UsageError(f"--frames must be at least 1, got {frames}")
+        if frames is not None:  # hardening (issue 15): the frames budget
+            from linkc.budgets import check_frames
+
+            check_frames(frames, usage=True, what=f"--frames {frames}")
         if plot is not None:
             from linkc.export.plot import plot_format
 
@@ -930,6 +934,11 @@ def animate_command(
                            frames=frames, resolution=resolution, cycle_time=cycle_time)
         traces = _traces(linkage, trace)
         views = _viewpoints(linkage, viewpoint)
+        for path in (vrml, gltf, json_path):  # hardening (issue 15): output budget, up front
+            if path:
+                from linkc.budgets import check_output
+
+                check_output(spec.frame_count, len(linkage.links), path)
         if gltf and not gltf.lower().endswith((".glb", ".gltf")):
             raise UsageError(f"--gltf output must end in .glb or .gltf, got {gltf!r}")
         cf = _closed_form(linkage, branch) if branch is not None else None

@@ -606,6 +606,23 @@ class _Resolver:
                                      "cycle_time")
                 if ct.is_number and ct.is_real and bool(ct <= 0):
                     self.error("cycle_time must be positive (seconds)", (*base, "cycle_time"))
+                elif ct.is_number and ct.is_real and bool(ct > budgets.MAX_CYCLE_TIME):
+                    self.error(f"cycle_time must be at most {budgets.MAX_CYCLE_TIME:g} seconds",
+                               (*base, "cycle_time"))
+            self._check_frames(motion.resolution, segments, (*base, "resolution"))
+
+    def _check_frames(self, resolution: Any, segments: int, path: DocPath) -> None:
+        """The frames a motion's resolution asks for must fit the budget (issue 15)."""
+        if isinstance(resolution, list):
+            intervals = sum(r for r in resolution if isinstance(r, int))
+        elif isinstance(resolution, int):
+            intervals = resolution * max(segments, 0)
+        else:
+            return
+        try:
+            budgets.check_frames(intervals + 1, self.loc(path))
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
 
     def declare_common_variables(self) -> None:
         """Common names of attachments that are not parameters here are joint variables

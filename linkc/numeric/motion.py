@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from linkc import budgets
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
 from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, SolveError, UsageError
@@ -106,6 +107,7 @@ def resolutions(
     for v in values:
         if v < 1:
             raise err(f"resolution must be at least 1, got {v}", where)
+    budgets.check_frames(sum(values) + 1, where, usage=usage)  # issue 15
     return tuple(int(v) for v in values)
 
 
@@ -114,6 +116,7 @@ def distribute_frames(linkage: Linkage, keyframes: Sequence[Mapping[str, float]]
     """Split ``frames - 1`` intervals over the segments in proportion to their scaled
     driver distance (at least one each; largest remainders)."""
     segments = len(keyframes) - 1
+    budgets.check_frames(frames, usage=True, what=f"--frames {frames}")  # issue 15
     if frames - 1 < segments:
         raise UsageError(f"--frames {frames} is too small for {segments} segments "
                          f"(needs at least {segments + 1})")
@@ -248,9 +251,9 @@ def motion_from_document(
         cycle_time = DEFAULT_CYCLE_TIME
         if m.cycle_time is not None:
             cw = _locate(linkage, ("motions", name, "cycle_time"))
-            cycle_time = _evaluate(m.cycle_time, values, cw)
-            if not cycle_time > 0:
-                raise SemanticError(f"cycle_time must be positive, got {cycle_time:g}", cw)
+            cycle_time = budgets.check_cycle_time(_evaluate(m.cycle_time, values, cw), cw)
+    else:
+        cycle_time = budgets.check_cycle_time(cycle_time, usage=True, what="--cycle-time")
     return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time), where,
                       tuple(kf_locs))
 
@@ -278,8 +281,7 @@ def motion_from_keyframes(
     else:
         res = resolutions(resolution, segments, usage=True)
     ct = DEFAULT_CYCLE_TIME if cycle_time is None else float(cycle_time)
-    if not ct > 0:
-        raise UsageError(f"--cycle-time must be positive, got {ct:g}")
+    budgets.check_cycle_time(ct, usage=True, what="--cycle-time")  # finite (issue 15)
     return MotionSpec(name, tuple(dict(k) for k in keyframes), res, tuple(traces), ct,
                       Location(linkage.path))
 
