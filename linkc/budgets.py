@@ -174,6 +174,25 @@ def count_attach_instances(count: int, where: Location) -> None:
     ATTACH_INSTANCES.check(session.instances, "too many attached model instances", where)
 
 
+# -- geometry ---------------------------------------------------------------------------------
+class SceneBudget:
+    """The triangles of one scene's geometry so far (every item counts, repeats included),
+    and the meshes already read for it (a file referenced many times is read once)."""
+
+    def __init__(self) -> None:
+        self.faces = 0
+        self.meshes: dict[str, Any] = {}
+
+    def remaining(self) -> int:
+        """Triangles the scene may still add."""
+        return SCENE_FACES.value - self.faces
+
+    def add(self, faces: int, where: Location | None = None) -> None:
+        """Count ``faces`` more triangles; a located error past :data:`SCENE_FACES`."""
+        self.faces += int(faces)
+        SCENE_FACES.check(self.faces, "the geometry has too many triangles", where)
+
+
 # -- motions and outputs ------------------------------------------------------------------------
 #: longest animation (seconds); glTF stores times as 32-bit floats
 MAX_CYCLE_TIME = 1e9

@@ -137,6 +137,16 @@ def _kind_of_node(mode: int) -> str | None:
     return "not a regular file"
 
 
+def node_kind(path: str | os.PathLike[str]) -> str | None:
+    """None for a regular file (links followed), ``"missing"`` when nothing is there, else
+    what it is (``"a directory"``, ``"a FIFO (named pipe)"``, ...). OS errors other than a
+    missing file (a symlink loop, a name too long) and NUL bytes propagate."""
+    try:
+        return _kind_of_node(os.stat(path).st_mode)
+    except FileNotFoundError:
+        return "missing"
+
+
 def read_regular_file(
     name: str | os.PathLike[str], limit: int, what: str = "file", location: Location | None = None
 ) -> bytes:

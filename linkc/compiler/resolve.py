@@ -34,7 +34,7 @@ from linkc.compiler.resolved import (
     ResolvedModel,
     ResolvedPair,
 )
-from linkc.errors import Diagnostic, LinkcError, Location, SemanticError
+from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, quote
 from linkc.schema.models import Document, LinkMarker, TransformStep
 
 DocPath = tuple[str | int, ...]
@@ -569,12 +569,23 @@ class _Resolver:
         if os.path.isabs(mesh) or mesh.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", mesh):
             self.error("mesh paths must be relative to the model file", path)
             return
-        base = self.base_dir.resolve()
-        target = (base / mesh).resolve()
-        if target != base and base not in target.parents:
-            self.error(f"mesh path {mesh!r} leaves the model's folder", path)
-        elif not target.is_file():
-            self.error(f"mesh file {mesh!r} does not exist (relative to {str(base)!r})", path)
+        from linkc.source import node_kind
+
+        try:  # a NUL byte, a name too long, a symlink loop: located errors (issue 15)
+            base = self.base_dir.resolve()
+            target = (base / mesh).resolve()
+            inside = target == base or base in target.parents
+            kind = node_kind(target) if inside else None
+        except (OSError, ValueError, RuntimeError) as exc:
+            reason = getattr(exc, "strerror", None) or str(exc)
+            self.error(f"mesh path {quote(mesh)} cannot be used: {reason}", path)
+            return
+        if not inside:
+            self.error(f"mesh path {quote(mesh)} leaves the model's folder", path)
+        elif kind == "missing":
+            self.error(f"mesh file {quote(mesh)} does not exist (relative to {str(base)!r})", path)
+        elif kind is not None:
+            self.error(f"mesh file {quote(mesh)} is {kind}, not a regular file", path)
 
     def check_motions(self) -> None:
         params = set(self.parameters)

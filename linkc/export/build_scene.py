@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from linkc.budgets import SceneBudget
 from linkc.compiler.model import Linkage
 from linkc.errors import Location, SemanticError, UsageError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
@@ -56,6 +57,7 @@ def link_shapes(linkage: Linkage) -> dict[str, tuple[Shape, ...]]:
     source = getattr(linkage.resolved, "source", None)
     base_dir = Path(linkage.path).resolve().parent
     values = linkage.expression_values()
+    budget = SceneBudget()  # the triangles of the whole scene (issue 15)
     out: dict[str, tuple[Shape, ...]] = {}
     for link, items in doc.geometry.items():
 
@@ -71,7 +73,7 @@ def link_shapes(linkage: Linkage) -> dict[str, tuple[Shape, ...]]:
             raise SemanticError(f"geometry for {link!r}, which is not a link of "
                                 f"{linkage.name}{hint}", loc)
         dicts = [item.model_dump(exclude_none=True) for item in items]
-        out[link] = build_shapes(dicts, values, base_dir, where)
+        out[link] = build_shapes(dicts, values, base_dir, where, budget)
     return out
 
 

@@ -6,7 +6,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from linkc.errors import Location, SchemaError, SemanticError, SourceError
+from linkc import budgets
+from linkc.errors import Location, SchemaError, SemanticError, SourceError, quote
 from linkc.geometry import primitives
 from linkc.geometry.colors import parse_color
 from linkc.geometry.numbers import (
@@ -24,7 +25,6 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 OPTION_KEYS = ("transform", "scale", "color", "opacity")
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
-MAX_MESH_BYTES = 256 * 1024 * 1024
 
 DEFAULT_SURFACE_COLOR = (0.8, 0.8, 0.8)
 DEFAULT_LINE_COLOR = (0.0, 0.0, 0.0)
@@ -67,25 +67,30 @@ def build_shapes(
     values: Values,
     base_dir: Path,
     location_of: Callable[[int], Location] | None = None,
+    budget: budgets.SceneBudget | None = None,
 ) -> tuple[Shape, ...]:
     """Resolve the geometry items of one link into shapes in its LLRF.
 
     ``values`` gives the numbers of parameters used in expressions; ``base_dir`` is the
     folder of the model file (mesh paths are relative to it); ``location_of(i)`` locates
-    item ``i`` for error messages.
+    item ``i`` for error messages; ``budget`` counts the triangles of the whole scene (a
+    new one for these items alone when not given).
     """
+    budget = budget if budget is not None else budgets.SceneBudget()
     if not isinstance(items, list | tuple):
         where = location_of(0) if location_of else Location()
         raise SchemaError("geometry must be a list of items", where)
     shapes = []
     for index, item in enumerate(items):
         location = location_of(index) if location_of else Location()
-        shapes.append(build_shape(item, values, base_dir, location))
+        shapes.append(build_shape(item, values, base_dir, location, budget))
     return tuple(shapes)
 
 
-def build_shape(item: Any, values: Values, base_dir: Path, location: Location) -> Shape:
-    """Resolve one geometry item (exactly one primitive key plus options) into a shape."""
+def build_shape(item: Any, values: Values, base_dir: Path, location: Location,
+                budget: budgets.SceneBudget | None = None) -> Shape:
+    """Resolve one geometry item (exactly one primitive key plus options) into a shape
+    (its triangles counted in ``budget``)."""
 
     if not isinstance(item, Mapping):
         raise SchemaError(f"a geometry item must be a mapping, got {item!r}", location)
@@ -126,13 +131,16 @@ def build_shape(item: Any, values: Values, base_dir: Path, location: Location) -
         return Shape(
             kind="polyline", points=_apply(placement, points), color=color, opacity=opacity
         )
-    mesh = _mesh_of(kind, spec, values, base_dir, location)
+    budget = budget if budget is not None else budgets.SceneBudget()
+    mesh = _mesh_of(kind, spec, values, base_dir, location, budget)
+    budget.add(len(mesh.faces), location)
     mesh.apply_transform(placement)  # trimesh re-orients the faces of a mirror
     return Shape(kind="mesh", mesh=mesh, color=color, opacity=opacity)
 
 
 def _mesh_of(
-    kind: str, spec: Any, values: Values, base_dir: Path, location: Location
+    kind: str, spec: Any, values: Values, base_dir: Path, location: Location,
+    budget: budgets.SceneBudget,
 ) -> trimesh.Trimesh:
     if kind == "link_shape":
         p = _sized(spec, ("length", "r1", "r2", "width"), values, location, kind,
@@ -156,40 +164,115 @@ def _mesh_of(
         if mesh is None:
             raise SemanticError("polygon has no area (its points are collinear)", location)
         return mesh
-    return load_mesh(spec, base_dir, location)
+    return load_mesh(spec, base_dir, location, budget)
 
 
-def load_mesh(spec: Any, base_dir: Path, location: Location) -> trimesh.Trimesh:
-    """Load an STL/OBJ/PLY/GLB file (path relative to ``base_dir``) as one mesh."""
+def load_mesh(spec: Any, base_dir: Path, location: Location,
+              budget: budgets.SceneBudget | None = None) -> trimesh.Trimesh:
+    """Load an STL/OBJ/PLY/GLB file (path relative to ``base_dir``) as one mesh.
+
+    The file is read only when it is a regular file within the size budget
+    (:data:`linkc.budgets.MESH_BYTES`), and parsed only when the triangles its header
+    declares fit the scene's ``budget``; every failure is a located error."""
+    from linkc.source import read_regular_file
+
+    if not isinstance(spec, str) or not spec.strip():
+        raise SchemaError(f"mesh must be a file path, got {quote(spec)}", location)
+    shown = quote(spec)
+    try:
+        path = (Path(base_dir) / spec).resolve()
+    except (OSError, ValueError, RuntimeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise SourceError(f"mesh {shown} cannot be used: {reason}", location) from None
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise SchemaError(
+            f"mesh {shown}: unsupported file type (use {', '.join(MESH_SUFFIXES)})", location
+        )
+    budget = budget if budget is not None else budgets.SceneBudget()
+    cached = budget.meshes.get(str(path))
+    if cached is None:
+        limit = budgets.MESH_BYTES.value
+        try:
+            data = read_regular_file(path, limit + 1, "mesh file", location)
+        except SourceError as error:
+            raise SourceError(f"mesh {shown}: cannot read it: {error.message}",
+                              location) from None
+        if len(data) > limit:
+            raise SourceError(budgets.MESH_BYTES.exceeded(None, f"mesh {shown} is too large"),
+                              location)
+        declared = _declared_faces(data, suffix, shown, location)
+        if declared is not None and declared > budget.remaining():
+            raise SourceError(budgets.SCENE_FACES.exceeded(
+                budget.faces + declared, f"the geometry has too many triangles with mesh {shown}"
+                f" ({declared:,})"), location)
+        cached = budget.meshes[str(path)] = _parse_mesh(data, suffix, shown, location)
+    return cached.copy()
+
+
+def _parse_mesh(data: bytes, suffix: str, shown: str, location: Location) -> trimesh.Trimesh:
+    import io
+
     import numpy as np
     import trimesh
 
-    if not isinstance(spec, str) or not spec.strip():
-        raise SchemaError(f"mesh must be a file path, got {spec!r}", location)
-    path = (Path(base_dir) / spec).resolve()
-    if path.suffix.lower() not in MESH_SUFFIXES:
-        raise SchemaError(
-            f"mesh {spec!r}: unsupported file type (use {', '.join(MESH_SUFFIXES)})", location
-        )
     try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise SourceError(f"mesh {spec!r}: cannot read {path}: {exc.strerror}", location) from exc
-    if size > MAX_MESH_BYTES:
-        raise SourceError(f"mesh {spec!r} is larger than {MAX_MESH_BYTES} bytes", location)
-    try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
-    except Exception as exc:  # trimesh raises many types for bad files
-        raise SourceError(f"mesh {spec!r}: cannot load {path.name}: {exc}", location) from exc
+        loaded = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh",
+                              process=False)
+    except ImportError:  # trimesh reaches for an optional text-encoding detector
+        raise SourceError(f"mesh {shown} is not a valid {suffix[1:].upper()} file",
+                          location) from None
+    except Exception as exc:  # noqa: BLE001 - trimesh raises many types for bad files
+        raise SourceError(f"mesh {shown}: cannot load it: {quote(exc, 120)}",
+                          location) from None
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
-        raise SourceError(f"mesh {spec!r} contains no triangles", location)
+        raise SourceError(f"mesh {shown} contains no triangles", location)
     if not np.all(np.isfinite(loaded.vertices)):
-        raise SourceError(f"mesh {spec!r} has non-finite vertices", location)
+        raise SourceError(f"mesh {shown} has non-finite vertices", location)
     return trimesh.Trimesh(
         vertices=np.asarray(loaded.vertices, dtype=float),
         faces=np.asarray(loaded.faces, dtype=np.int64),
         process=False,
     )
+
+
+def _declared_faces(data: bytes, suffix: str, shown: str, location: Location) -> int | None:
+    """Triangles a mesh file declares before it is parsed (a lower bound for OBJ; None when
+    the format does not say cheaply); malformed files are located errors."""
+    import re
+
+    if suffix == ".stl":
+        if len(data) >= 84:
+            count = int.from_bytes(data[80:84], "little")
+            if 84 + 50 * count == len(data):
+                return count  # binary STL
+        if not _is_text(data) or not data.lstrip()[:5].lower() == b"solid":
+            raise SourceError(f"mesh {shown} is not a valid STL file (neither binary STL, "
+                              "whose size must match its triangle count, nor ASCII STL)",
+                              location)
+        return data.count(b"endfacet")
+    if suffix == ".obj":
+        if not _is_text(data):
+            raise SourceError(f"mesh {shown} is not a valid OBJ file (not UTF-8 text)",
+                              location)
+        return data.count(b"\nf ") + int(data.startswith(b"f "))
+    if suffix == ".ply":
+        header = data[: data.find(b"end_header")] if b"end_header" in data[:65536] else b""
+        if not data.startswith(b"ply") or not header:
+            raise SourceError(f"mesh {shown} is not a valid PLY file", location)
+        match = re.search(rb"element\s+face\s+([0-9]{1,18})", header)
+        return int(match.group(1)) if match else None
+    if not data.startswith(b"glTF"):
+        raise SourceError(f"mesh {shown} is not a valid GLB file", location)
+    return None
+
+
+def _is_text(data: bytes) -> bool:
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return b"\0" not in data
 
 
 def _fields(spec: Any, names: tuple[str, ...], location: Location, kind: str) -> dict:
