@@ -55,10 +55,15 @@ def report(error: LinkcError) -> None:
 def run(action: Callable[[], int | None], force: bool = False) -> None:
     """Run ``action``; turn a :class:`LinkcError` into located messages and an exit status.
     ``force``: outputs may replace read-only files (``--force``)."""
+    import warnings
+
     from linkc.export.atomic import allow_replace_read_only
 
     try:
-        with allow_replace_read_only(force):
+        # hardening (issue 15): non-finite numbers are located errors, so numpy's floating
+        # RuntimeWarnings are expected and handled, never printed
+        with allow_replace_read_only(force), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
             status = action() or 0
     except LinkcError as error:
         if _state["debug"]:

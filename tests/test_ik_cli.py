@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import MODELS, compiled
 
-from linkc.errors import ExpressionError, UsageError
+from linkc.errors import UsageError
 from linkc.expr import evaluate, parse_expression
 from linkc.symbolic.closed_form import wrap_angles
 from linkc.symbolic.ik import rpy_matrix, transform_from_text
@@ -189,6 +189,6 @@ def test_transform_text_forms():
         transform_from_text("1,2", {}, "--target")
     with pytest.raises(UsageError, match="proper rotation"):
         transform_from_text(",".join(["2"] * 12 + ["0", "0", "0", "1"]), {}, "--target")
-    with pytest.raises(ExpressionError) as err:
+    with pytest.raises(UsageError) as err:  # a malformed option: exit 2 (issue 15)
         transform_from_text("1, 2, 3 +", {}, "--target")
     assert err.value.location.file == "<--target>" and err.value.location.column >= 6

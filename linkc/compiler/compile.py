@@ -114,10 +114,10 @@ def base_pair(model: ResolvedModel) -> ResolvedPair:
     )
 
 
+@np.errstate(all="ignore")  # non-finite numbers are located errors (compiler.values)
 def compile_linkage(model: ResolvedModel) -> Linkage:
     """Compile ``model``; raises :class:`CompileError` with a located message."""
-    with np.errstate(all="ignore"):  # non-finite numbers are located errors (compiler.values)
-        return _Compiler(model).run()
+    return _Compiler(model).run()
 
 
 class _Compiler:

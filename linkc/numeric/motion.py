@@ -602,6 +602,7 @@ class _Solver:
         return np.nonzero(self.solved)[0]
 
 
+@np.errstate(all="ignore")  # NaN/inf frames are detected and reported (issue 15)
 def solve_motion(
     linkage: Linkage,
     spec: MotionSpec,

@@ -83,6 +83,7 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
     return p
 
 
+@np.errstate(all="ignore")  # NaN/inf states are detected and reported (issue 15)
 def solve_pose(
     linkage: Linkage,
     values: Mapping[str, float] | None = None,

@@ -543,9 +543,9 @@ def rpy_matrix(x: float, y: float, z: float, rx: float, ry: float, rz: float) ->
 def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np.ndarray:
     """A 4x4 from ``"x,y,z"``, ``"x,y,z,rx,ry,rz"`` (angles radians unless ``deg``; rotation
     ``Rz(rz) Ry(ry) Rx(rx)``) or 16 numbers row-major. Items are linkc expressions of the
-    model's names (``"0,0,d4+100,0,90deg,0"``). Raises :class:`UsageError` / located
-    :class:`ExpressionError` (file ``<what>``)."""
-    from linkc.errors import Location, UsageError
+    model's names (``"0,0,d4+100,0,90deg,0"``). Raises :class:`UsageError` (an expression
+    error keeps its location, file ``<what>``)."""
+    from linkc.errors import LinkcError, Location, UsageError
     from linkc.expr import evaluate, parse_expression
 
     items = _split_top_level(text)
@@ -555,7 +555,10 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
     numbers = []
     for item, col in items:
         where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
-        numbers.append(evaluate(parse_expression(item, where), values, where))
+        try:  # a malformed option value is a usage error, exit 2 (issue 15)
+            numbers.append(evaluate(parse_expression(item, where), values, where))
+        except LinkcError as error:
+            raise UsageError(diagnostics=error.diagnostics) from None
     if len(numbers) == 16:
         m = np.array(numbers, dtype=float).reshape(4, 4)
         if not np.allclose(m[3], [0, 0, 0, 1]):
