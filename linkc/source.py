@@ -22,7 +22,6 @@ import json
 import math
 import os
 import re
-import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,6 +29,7 @@ from typing import Any
 import yaml
 
 from linkc.errors import Location, SourceError, quote
+from linkc.files import NotRegularFile, read_regular
 
 Path = tuple[str | int, ...]
 """A path into the document, e.g. ``("pairs", 3, "lower", "link")``."""
@@ -122,71 +122,24 @@ def load_source(path: str | os.PathLike[str]) -> SourceDocument:
     return _load(text, name, as_json=name.lower().endswith(".json"))
 
 
-def _kind_of_node(mode: int) -> str | None:
-    """What a non-regular file is ("a directory", "a FIFO", ...); None for a regular file."""
-    if stat.S_ISREG(mode):
-        return None
-    if stat.S_ISDIR(mode):
-        return "a directory"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO (named pipe)"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
-
-
-def node_kind(path: str | os.PathLike[str]) -> str | None:
-    """None for a regular file (links followed), ``"missing"`` when nothing is there, else
-    what it is (``"a directory"``, ``"a FIFO (named pipe)"``, ...). OS errors other than a
-    missing file (a symlink loop, a name too long) and NUL bytes propagate."""
-    try:
-        return _kind_of_node(os.stat(path).st_mode)
-    except FileNotFoundError:
-        return "missing"
-
-
 def read_regular_file(
     name: str | os.PathLike[str], limit: int, what: str = "file", location: Location | None = None
 ) -> bytes:
-    """At most ``limit`` bytes of the *regular* file ``name``.
-
-    The node is checked with ``os.stat`` before it is opened; directories, FIFOs, devices
-    and sockets are located :class:`SourceError` s (reading a FIFO would block forever).
-    It is opened with ``O_NONBLOCK`` and checked again with ``fstat``, so a FIFO swapped in
-    between the two steps cannot block either. ``location`` defaults to the file itself.
-    """
+    """At most ``limit`` bytes of the *regular* file ``name`` (:func:`linkc.files.read_regular`:
+    never blocks); directories, FIFOs, devices, sockets and unreadable paths are located
+    :class:`SourceError` s (``location`` defaults to the file itself)."""
     path = os.fspath(name)
     where = location if location is not None else Location(str(path))
     shown = quote(path)
     try:
-        kind = _kind_of_node(os.stat(path).st_mode)
-        if kind is not None:
-            raise SourceError(f"{shown} is {kind}, not a {what}", where)
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+        return read_regular(path, limit)
+    except NotRegularFile as exc:
+        raise SourceError(f"{shown} is {exc.kind}, not a {what}", where) from None
     except FileNotFoundError:
         raise SourceError(f"file not found: {shown}", where) from None
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
         reason = getattr(exc, "strerror", None) or str(exc)
         raise SourceError(f"cannot read {shown}: {reason}", where) from None
-    try:
-        kind = _kind_of_node(os.fstat(fd).st_mode)
-        if kind is not None:
-            raise SourceError(f"{shown} is {kind}, not a {what}", where)
-        chunks: list[bytes] = []
-        size = 0
-        while size < limit:
-            chunk = os.read(fd, min(limit - size, 1 << 20))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-        return b"".join(chunks)
-    except OSError as exc:
-        raise SourceError(f"cannot read {shown}: {exc.strerror or exc}", where) from None
-    finally:
-        os.close(fd)
 
 
 def load_text(text: str, name: str = "<input>") -> SourceDocument:

@@ -15,6 +15,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "linkc"
 #: package) and lower layers, never higher ones
 LAYERS: dict[str, int] = {
     "errors": 0,
+    "files": 0,  # reading regular files without blocking (issue 15): stdlib only
     "budgets": 1,  # resource budgets (issue 15): errors only
     "source": 1,
     "expr": 1,

@@ -569,7 +569,7 @@ class _Resolver:
         if os.path.isabs(mesh) or mesh.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", mesh):
             self.error("mesh paths must be relative to the model file", path)
             return
-        from linkc.source import node_kind
+        from linkc.files import node_kind
 
         try:  # a NUL byte, a name too long, a symlink loop: located errors (issue 15)
             base = self.base_dir.resolve()

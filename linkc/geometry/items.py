@@ -174,7 +174,7 @@ def load_mesh(spec: Any, base_dir: Path, location: Location,
     The file is read only when it is a regular file within the size budget
     (:data:`linkc.budgets.MESH_BYTES`), and parsed only when the triangles its header
     declares fit the scene's ``budget``; every failure is a located error."""
-    from linkc.source import read_regular_file
+    from linkc.files import NotRegularFile, read_regular
 
     if not isinstance(spec, str) or not spec.strip():
         raise SchemaError(f"mesh must be a file path, got {quote(spec)}", location)
@@ -194,10 +194,13 @@ def load_mesh(spec: Any, base_dir: Path, location: Location,
     if cached is None:
         limit = budgets.MESH_BYTES.value
         try:
-            data = read_regular_file(path, limit + 1, "mesh file", location)
-        except SourceError as error:
-            raise SourceError(f"mesh {shown}: cannot read it: {error.message}",
+            data = read_regular(path, limit + 1)
+        except NotRegularFile as exc:
+            raise SourceError(f"mesh {shown} is {exc.kind}, not a regular file",
                               location) from None
+        except (OSError, ValueError) as exc:
+            reason = getattr(exc, "strerror", None) or str(exc)
+            raise SourceError(f"mesh {shown}: cannot read it: {reason}", location) from None
         if len(data) > limit:
             raise SourceError(budgets.MESH_BYTES.exceeded(None, f"mesh {shown} is too large"),
                               location)
