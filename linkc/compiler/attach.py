@@ -534,6 +534,17 @@ def place_linkage(model: ResolvedModel, text: str, *, absolute: bool = True) -> 
     written in ``text`` (YAML/JSON flow syntax of format v1, e.g. ``{rotate: {axis: z,
     angle: 30deg}, translate: [0, 0, 10]}``; entries may use the model's parameters).
     ``absolute=False`` applies it on top of the current placement (``T · P_model``)."""
+    from linkc.errors import LinkcError, UsageError
+
+    try:  # a malformed option value is a usage error, exit 2 (issue 15)
+        return _place_linkage(model, text, absolute)
+    except UsageError:
+        raise
+    except LinkcError as error:
+        raise UsageError(diagnostics=error.diagnostics) from None
+
+
+def _place_linkage(model: ResolvedModel, text: str, absolute: bool) -> ResolvedModel:
     from pydantic import TypeAdapter, ValidationError
 
     from linkc.schema.models import Transform

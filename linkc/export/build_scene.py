@@ -16,7 +16,7 @@ import numpy as np
 
 from linkc.budgets import SceneBudget
 from linkc.compiler.model import Linkage
-from linkc.errors import Location, SemanticError, UsageError
+from linkc.errors import Location, SemanticError, SolveError, UsageError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -101,6 +101,9 @@ def build_scene(
     drawn as its curve; with one frame, as a triad at the point."""
     from linkc.geometry import marker_shape
 
+    if not np.isfinite(marker_size) or abs(marker_size) > MAX_COORDINATE:  # issue 15
+        raise UsageError(f"--marker-size must be a finite length of at most "
+                         f"{MAX_COORDINATE:g}, got {marker_size:g}")
     poses = np.asarray(poses, dtype=float)
     shapes = link_shapes(linkage)
     with_marker = set(marker_links(linkage, markers))
@@ -138,7 +141,28 @@ def build_scene(
         loop=loop,
     )
     scene.check()
+    _check_coordinates(scene, Location(linkage.path))
     return scene
+
+
+#: largest coordinate an exporter writes (glTF stores 32-bit floats, at most ~3.4e38)
+MAX_COORDINATE = 1e30
+
+
+def _check_coordinates(scene: Scene, where: Location) -> None:
+    """Every coordinate of ``scene`` finite and within :data:`MAX_COORDINATE`, else a located
+    error: VRML would print ``inf`` and glTF could not be written at all (issue 15)."""
+    arrays = [scene.poses, *(t.points for t in scene.traces)]
+    for link in scene.links:
+        for shape in link.shapes:
+            arrays.append(shape.mesh.vertices if shape.mesh is not None else shape.points)
+    for values in arrays:
+        values = np.asarray(values, dtype=float)
+        if values.size and not (np.all(np.isfinite(values))
+                                and float(np.max(np.abs(values))) <= MAX_COORDINATE):
+            raise SolveError(f"the scene has coordinates that are not finite or beyond "
+                             f"{MAX_COORDINATE:g} model units (is a size, a point or a pose "
+                             "too large?)", where)
 
 
 def motion_scene(

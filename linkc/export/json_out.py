@@ -14,6 +14,7 @@ import numpy as np
 
 from linkc.compiler.model import Linkage
 from linkc.numeric.pose import Pose
+from linkc.errors import SolveError
 
 
 def _f(v: float) -> float:
@@ -90,5 +91,28 @@ def pose_document(linkage: Linkage, pose: Pose) -> dict[str, Any]:
 
 
 def dumps(doc: Any) -> str:
-    """Deterministic JSON text with a trailing newline."""
-    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    """Deterministic JSON text with a trailing newline. A NaN or infinity (JSON has none) is
+    a :class:`SolveError` naming where it is in the document (issue 15)."""
+    try:
+        return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    except ValueError:
+        where = _non_finite(doc, "")
+        raise SolveError(f"a result is not a finite number{' (' + where + ')' if where else ''}"
+                         "; are the inputs too large?") from None
+
+
+def _non_finite(node: Any, path: str) -> str | None:
+    """JSON path of the first NaN or infinity in ``node``."""
+    import math
+
+    stack = [(node, path)]
+    while stack:
+        item, where = stack.pop()
+        if isinstance(item, float) and not math.isfinite(item):
+            return where or "the document"
+        if isinstance(item, dict):
+            stack.extend((v, f"{where}.{k}" if where else str(k))
+                         for k, v in reversed(list(item.items())))
+        elif isinstance(item, list | tuple):
+            stack.extend((v, f"{where}[{i}]") for i, v in reversed(list(enumerate(item))))
+    return None

@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
@@ -413,12 +414,23 @@ class Units(Strict):
     )
 
 
+def _format_version(value: Any) -> Any:
+    """``linkc:`` is the integer 1: not ``true``, ``yes`` or ``1.0`` (which equal 1 in Python)."""
+    if type(value) is not int or value != 1:
+        shown = "true" if value is True else "false" if value is False else repr(value)[:40]
+        raise PydanticCustomError(
+            "format_version", "'linkc' must be the integer 1 (the format version), not {value}",
+            {"value": shown})
+    return value
+
+
 class Document(Strict):
     """A linkc model file, format v1."""
 
     model_config = ConfigDict(title="linkc model, format v1")
 
-    linkc: Literal[1] = Field(description="Format version; must be 1.")
+    linkc: Annotated[Literal[1], BeforeValidator(_format_version)] = Field(
+        description="Format version; must be 1.")
     name: LinkName = Field(description="Linkage name.")
     units: Units = Field(default_factory=Units, description="Units of the model.")
     ground: LinkName = Field("Ground", description="Name of the Ground link.")

@@ -13,6 +13,8 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, PlainValidator, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
+from linkc.errors import quote
+
 IDENTIFIER_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 LINK_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")
 MAX_NAME_LENGTH = 100
@@ -56,7 +58,7 @@ def _check_identifier(value: Any) -> str:
             "identifier",
             "{name} is not a valid name (letters, digits and _, starting with a letter or _,"
             " without '__')",
-            {"name": repr(value)},
+            {"name": quote(value)},
         )
     return value
 
@@ -69,7 +71,7 @@ def _check_link_name(value: Any) -> str:
         raise PydanticCustomError(
             "link_name",
             "{name} is not a valid name (letters, digits, _ . and -, starting with a letter or _)",
-            {"name": repr(value)[:60]},
+            {"name": quote(value, 60)},
         )
     return value
 
@@ -86,7 +88,7 @@ def _check_color_name(value: Any) -> str:
         return value
     match = difflib.get_close_matches(value.lower()[:40], list(CSS_COLORS), n=1)
     hint = f"; did you mean {match[0]!r}?" if match else " (a CSS colour name or #rrggbb)"
-    raise PydanticCustomError("color", "unknown colour {name}" + hint, {"name": repr(value[:40])})
+    raise PydanticCustomError("color", "unknown colour {name}" + hint, {"name": quote(value, 40)})
 
 
 def _check_vector3(value: Any) -> Any:
