@@ -85,6 +85,13 @@ ALL: tuple[Budget, ...] = (ATTACH_INSTANCES, EXPRESSION_NODES, MOTION_FRAMES, OU
                            SCENE_FACES, MESH_BYTES)
 
 
+def check_environment() -> None:
+    """A :class:`UsageError` when a ``LINKC_MAX_*`` variable is malformed (checked once at
+    the start of a command, so that it is not reported as a problem of a model file)."""
+    for budget in ALL:
+        budget.value  # noqa: B018 - parsing it is the check
+
+
 # -- expression size -----------------------------------------------------------------------
 def tree_size(expr: Any, sizes: Mapping[Any, int] | None = None) -> int:
     """Nodes of the sympy expression ``expr`` counted as a tree (a shared subexpression

@@ -64,6 +64,9 @@ def run(action: Callable[[], int | None], force: bool = False) -> None:
         # RuntimeWarnings are expected and handled, never printed
         with allow_replace_read_only(force), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
+            from linkc.budgets import check_environment
+
+            check_environment()  # a malformed LINKC_MAX_* variable: exit 2
             status = action() or 0
     except LinkcError as error:
         if _state["debug"]:

@@ -20,7 +20,7 @@ import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import cache, lru_cache
+from functools import cache, lru_cache, partial
 from typing import Any
 
 import sympy
@@ -580,16 +580,16 @@ class _Parser:
                 continue
             if id(item) in chains:
                 first, links = chains.pop(id(item))
-                operands = [results.pop(id(first)), *(results.pop(id(r)) for _, r in links)]
-                build = (lambda ops=operands, ls=links: self._combine(
-                    ops[0], [(op, node) for (op, _), node in zip(ls, ops[1:], strict=True)]))
-                where = operands[0].start
+                head = results.pop(id(first))
+                pairs = [(op, results.pop(id(right))) for op, right in links]
+                build = partial(self._combine, head, pairs)
+                where = head.start
             else:
                 children = [
                     child if isinstance(child, Token) or child is None else results.pop(id(child))
                     for child in item.children
                 ]
-                build = (lambda f=getattr(self, "_" + item.data), c=children: f(*c))
+                build = partial(getattr(self, "_" + item.data), *children)
                 where = _start_of(children)
             results[id(item)] = self._guarded(build, where)
         return results[id(tree)]

@@ -16,8 +16,8 @@ import re
 from pathlib import Path
 
 import pytest
-
 from conftest import run_cli
+
 from linkc.errors import Diagnostic, Location, display_path, escape, quote
 
 #: the payload: a newline and a workflow command, a terminal clear screen with a fake

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from linkc.compiler.model import Linkage
-from linkc.numeric.pose import Pose
 from linkc.errors import SolveError
+from linkc.numeric.pose import Pose
 
 
 def _f(v: float) -> float:
