@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install validators test lint demo schemas bench clean
+.PHONY: install validators test lint demo schemas bench fuzz clean
 
 install: $(STAMP)
 
@@ -39,6 +39,13 @@ schemas: install
 
 bench: install
 	$(BIN)/python bench/run.py --write
+
+# the seeded fuzzer of tests/fuzzing.py, long (the test suite runs a few hundred cases)
+FUZZ_CASES ?= 4000
+FUZZ_SEED ?= 1
+fuzz: install
+	LINKC_FUZZ_CASES=$(FUZZ_CASES) LINKC_FUZZ_SEED=$(FUZZ_SEED) \
+		$(BIN)/python -m pytest tests/test_fuzz_cli.py -q -p no:cacheprovider
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

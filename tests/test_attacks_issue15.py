@@ -17,7 +17,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import MODELS, run_cli
 
 HANG_GUARD_SECONDS = 120

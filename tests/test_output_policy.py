@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 import pytest
-
 from conftest import MODELS, run_cli
+
 from linkc.errors import LinkcError
 from linkc.export.atomic import OutputSet, atomic_open, write_bytes_atomic, write_text_atomic
 

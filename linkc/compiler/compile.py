@@ -27,7 +27,7 @@ from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
-from linkc.compiler.values import checked_constants, parameter_values
+from linkc.compiler.values import checked_constants, guarded, parameter_values
 from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr
 
@@ -287,8 +287,11 @@ class _Compiler:
                                        "joint variables and implicit variables may appear "
                                        "(not the variables of loop-closing pairs)", blk.location)
         jac = sympy.Matrix(eqs).jacobian(xs)
-        f_fn = sympy.lambdify([*xs, *param_syms], eqs, modules="numpy", cse=True)
-        j_fn = sympy.lambdify([*xs, *param_syms], jac.tolist(), modules="numpy", cse=True)
+        where = m.implicit[0].location  # numpy failures are located errors (issue 15)
+        f_fn = guarded(sympy.lambdify([*xs, *param_syms], eqs, modules="numpy", cse=True),
+                       "the implicit equations", where)
+        j_fn = guarded(sympy.lambdify([*xs, *param_syms], jac.tolist(), modules="numpy",
+                                      cse=True), "the implicit equations", where)
         n, m_eq = len(coords), len(eqs)
 
         def fn(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

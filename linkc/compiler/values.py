@@ -94,6 +94,22 @@ def checked_constants(
                        f"at these parameter values ({reason})", where)
 
 
+def guarded(fn: Callable[..., Any], what: str, where: Location) -> Callable[..., Any]:
+    """``fn`` (a lambdified numpy function of the model's expressions) whose exceptions are
+    a :class:`CompileError` at ``where``: numpy cannot take some values sympy accepts (an
+    integer beyond 64 bits, ...)."""
+
+    def call(*args: Any) -> Any:
+        try:
+            return fn(*args)
+        except (TypeError, ValueError, ArithmeticError, AttributeError) as exc:
+            raise CompileError(f"{what} cannot be evaluated in floating point "
+                               f"({type(exc).__name__}: is a number too large?)",
+                               where) from None
+
+    return call
+
+
 def _first_failure(entries: Sequence[Any], params: Sequence[sympy.Symbol],
                    p: np.ndarray) -> tuple[int, str]:
     """The first constant that fails alone, and why (numpy first, as the kernel does)."""
