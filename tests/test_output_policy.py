@@ -165,8 +165,10 @@ def test_a_disk_full_multi_output_run_leaves_every_old_output(tmp_path: Path) ->
     assert temp_files(tmp_path) == []
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
-def test_sigterm_and_sighup_remove_temporary_files(tmp_path: Path, signum: int) -> None:
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, -signal.SIGTERM),
+                                               (signal.SIGHUP, -signal.SIGHUP),
+                                               (signal.SIGINT, 130)])
+def test_signals_remove_temporary_files(tmp_path: Path, signum: int, status: int) -> None:
     # --gltf is staged as a temporary file, then the run blocks opening the FIFO given to
     # --json (nobody reads it): the signal arrives while the temporary file exists
     fifo = tmp_path / "frames.json"
@@ -188,7 +190,7 @@ def test_sigterm_and_sighup_remove_temporary_files(tmp_path: Path, signum: int) 
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == -signum  # ended by the signal, as the sender meant
+    assert proc.returncode == status  # ended by the signal, as the sender meant (Ctrl-C: 130)
     assert temp_files(tmp_path) == []
     assert target.read_text() == "old"
 

@@ -606,7 +606,9 @@ class _Compiler:
         if pr is None:  # nothing to blame but the numbers (issue 15)
             raise CompileError("the linkage cannot be assembled: the closure equations have "
                                "no finite value at the drive: guess; check the parameters",
-                               self.model.location_of("placement"))
+                               self.model.source.locate(("parameters",))
+                               if self.model.source is not None else
+                               self.model.location_of("parameters"))
         residual = f"{worst:.3g}" if np.isfinite(worst) else "not a finite number"
         raise CompileError(
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
