@@ -27,7 +27,12 @@ from linkc.compiler.model import ImplicitSystem, Linkage, Loop, PairInfo, State
 from linkc.compiler.newton import continuation, least_squares, newton
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
 from linkc.compiler.transforms import rigid_inverse
-from linkc.compiler.values import checked_constants, guarded, parameter_values
+from linkc.compiler.values import (
+    checked_constants,
+    guarded,
+    linalg_boundary,
+    parameter_values,
+)
 from linkc.errors import CompileError, Diagnostic
 from linkc.expr import as_expr
 
@@ -115,6 +120,7 @@ def base_pair(model: ResolvedModel) -> ResolvedPair:
 
 
 @np.errstate(all="ignore")  # non-finite numbers are located errors (compiler.values)
+@linalg_boundary(CompileError)
 def compile_linkage(model: ResolvedModel) -> Linkage:
     """Compile ``model``; raises :class:`CompileError` with a located message."""
     return _Compiler(model).run()

@@ -129,6 +129,8 @@ def _step(a: np.ndarray, f: np.ndarray, damping: float = 0.0) -> np.ndarray:
     a truncated pseudo-inverse when ``a`` is (near) singular, Levenberg-Marquardt damping
     ``damping * s_max`` when asked."""
     m, n = a.shape
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(f))):
+        return np.zeros(n)  # an overflowed system: no step; the caller reports it (issue 15)
     if m == n and damping == 0.0:
         try:
             s = np.linalg.solve(a, -f)
@@ -136,7 +138,10 @@ def _step(a: np.ndarray, f: np.ndarray, damping: float = 0.0) -> np.ndarray:
                 return s
         except np.linalg.LinAlgError:
             pass
-    u_, sv, vt = np.linalg.svd(a, full_matrices=False)
+    try:
+        u_, sv, vt = np.linalg.svd(a, full_matrices=False)
+    except np.linalg.LinAlgError:  # pragma: no cover - LAPACK gave up on a finite matrix
+        return np.zeros(n)
     if sv.size == 0:
         return np.zeros(n)
     if damping > 0.0:

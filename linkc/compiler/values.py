@@ -9,6 +9,7 @@ traceback or a NaN that surfaces later as a confusing failure.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -17,7 +18,7 @@ import numpy as np
 import sympy
 
 from linkc.compiler.resolved import ResolvedModel
-from linkc.errors import CompileError, Location, quote
+from linkc.errors import CompileError, LinkcError, Location, quote
 from linkc.expr import as_expr, symbol
 
 
@@ -92,6 +93,25 @@ def checked_constants(
     name, where = locate(index)
     raise CompileError(f"a joint marker or offset of pair {quote(name)} has no finite value "
                        f"at these parameter values ({reason})", where)
+
+
+def linalg_boundary(kind: type[LinkcError]) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Decorate a function of a model or linkage (its first argument, which has ``path``):
+    a ``LinAlgError`` inside (LAPACK on numbers that overflowed) becomes ``kind``, located at
+    the file, instead of a traceback (issue 15)."""
+
+    def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(fn)
+        def call(subject: Any, *args: Any, **kwargs: Any) -> Any:
+            try:
+                return fn(subject, *args, **kwargs)
+            except np.linalg.LinAlgError as exc:
+                raise kind(f"a numerical failure ({exc}): are the lengths or angles too "
+                           "large?", Location(str(getattr(subject, "path", "<input>")))) from None
+
+        return call
+
+    return decorate
 
 
 def guarded(fn: Callable[..., Any], what: str, where: Location) -> Callable[..., Any]:

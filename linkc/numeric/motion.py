@@ -37,6 +37,7 @@ import numpy as np
 from linkc import budgets
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
+from linkc.compiler.values import linalg_boundary
 from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, SolveError, UsageError
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
@@ -603,6 +604,7 @@ class _Solver:
 
 
 @np.errstate(all="ignore")  # NaN/inf frames are detected and reported (issue 15)
+@linalg_boundary(SolveError)
 def solve_motion(
     linkage: Linkage,
     spec: MotionSpec,

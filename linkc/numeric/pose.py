@@ -17,6 +17,7 @@ import numpy as np
 from linkc.compiler.constraints import generated_rows, spurious
 from linkc.compiler.model import Linkage, State
 from linkc.compiler.newton import continuation, newton
+from linkc.compiler.values import linalg_boundary
 from linkc.errors import Diagnostic, Location, SolveError, UsageError
 
 TOL = 1e-12
@@ -84,6 +85,7 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
 
 
 @np.errstate(all="ignore")  # NaN/inf states are detected and reported (issue 15)
+@linalg_boundary(SolveError)
 def solve_pose(
     linkage: Linkage,
     values: Mapping[str, float] | None = None,
