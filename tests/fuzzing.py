@@ -181,12 +181,17 @@ def cases(seed: int, count: int) -> Iterator[Case]:
 STDERR_LINE = re.compile(
     r"^(?:.+?:\d+(?::\d+)?: (?:error|warning|note): .+|[^:\n]+: (?:error|warning): .+"
     r"|linkc: (?:error|warning): .+|note: .+|wrote .+|warning: .+)$")
+_SGR = re.compile(r"\x1b\[[0-9;]*m")
 FORBIDDEN = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069\u2028\u2029]")
 
 
 def cli_problems(result: Any) -> list[str]:
     """What is wrong with one command-line run (empty when nothing is)."""
-    out = result.stdout + result.stderr
+    stderr = result.stderr
+    usage = result.exit_code == 2 and _SGR.sub("", stderr).startswith("Usage: ")
+    if usage:  # typer's own usage error box may be coloured (no user text in its codes)
+        stderr = _SGR.sub("", stderr)
+    out = result.stdout + stderr
     problems = []
     if result.exit_code not in (0, 1, 2):
         problems.append(f"exit status {result.exit_code}")
@@ -194,14 +199,13 @@ def cli_problems(result: Any) -> list[str]:
         problems.append("a traceback or a raw numpy warning")
     if FORBIDDEN.search(out):
         problems.append(f"a control character: {FORBIDDEN.search(out).group()!r}")
-    usage = result.exit_code == 2 and result.stderr.startswith("Usage: ")  # typer's own
-    for line in result.stderr.splitlines():
+    for line in stderr.splitlines():
         if usage:
             break
         if line.strip() and not STDERR_LINE.match(line) and not line.startswith(" "):
             problems.append(f"stray stderr line {line[:200]!r}")
             break
-    if result.exit_code and not result.stderr.strip():
+    if result.exit_code and not stderr.strip():
         problems.append("failed without a message")
     return problems
 

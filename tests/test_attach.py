@@ -236,7 +236,7 @@ def test_cli_name_and_placement(tmp_path: Path) -> None:
                     "{translate: [1, 0, 0]}")
     assert np.array(json.loads(result.stdout)["links"]["Workbench"])[0, 3] == 1.0
     result = _linkc("compile", str(path), "--placement", "{translate: [0, 0, zz]}")
-    assert result.returncode == 1
+    assert result.returncode == 2  # a malformed option value is a usage error (issue 15)
     assert result.stderr.strip() == ("<--placement>:1:20: error: undefined name 'zz' in "
                                      "--placement (only parameters and derived names)")
     result = _linkc("compile", str(path), "--name", "bad name")

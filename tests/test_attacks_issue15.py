@@ -314,15 +314,20 @@ def test_only_ascii_digits(tmp_path: Path, digit: str) -> None:
     assert "ASCII digits only" in located(check(floats), floats)["message"]
 
 
-@pytest.mark.parametrize(("value", "shown"), [("true", "true"), ("yes", "true"),
-                                              ("1.0", "1.0"), ("'1'", "'1'"), ("2", "2")])
-def test_format_version_is_the_integer_one(tmp_path: Path, value: str, shown: str) -> None:
+@pytest.mark.parametrize(("value", "message"), [
+    ("true", "'linkc' must be the integer 1 (the format version), not true"),
+    ("yes", "'linkc' must be the integer 1 (the format version), not true"),
+    ("1.0", "'linkc' must be the integer 1 (the format version), not 1.0"),
+    ("1.000", "'linkc' must be the integer 1 (the format version), not 1.0"),
+    ("'1'", "'linkc' must be 1 (the format version)"),
+    ("2", "'linkc' must be 1 (the format version)"),
+])
+def test_format_version_is_the_integer_one(tmp_path: Path, value: str, message: str) -> None:
     path = quad(tmp_path)
     path.write_text(path.read_text().replace("linkc: 1\n", f"linkc: {value}\n"))
     match = located(check(path), path)
     assert int(match["line"]) == 1 and int(match["col"]) == (9 if value[0] == "'" else 8)
-    assert match["message"] == ("'linkc' must be the integer 1 (the format version), "
-                                f"not {shown}")
+    assert match["message"] == message
 
 
 # -- 6. smaller -------------------------------------------------------------------------------

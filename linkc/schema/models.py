@@ -415,9 +415,10 @@ class Units(Strict):
 
 
 def _format_version(value: Any) -> Any:
-    """``linkc:`` is the integer 1: not ``true``, ``yes`` or ``1.0`` (which equal 1 in Python)."""
-    if type(value) is not int or value != 1:
-        shown = "true" if value is True else "false" if value is False else repr(value)[:40]
+    """``linkc:`` is the integer 1: not ``true``, ``yes`` or ``1.0``, which equal 1 in Python
+    and so pass ``Literal[1]`` (every other wrong value is left to it)."""
+    if isinstance(value, bool | float):
+        shown = "true" if value is True else "false" if value is False else repr(value)
         raise PydanticCustomError(
             "format_version", "'linkc' must be the integer 1 (the format version), not {value}",
             {"value": shown})
