@@ -20,7 +20,7 @@ import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import cache, lru_cache
+from functools import cache, lru_cache, partial
 from typing import Any
 
 import sympy
@@ -122,7 +122,7 @@ args: sum (COMMA sum)*
 UNIT: /(deg|rad)(?![A-Za-z0-9_])/
 PI: "pi"
 NAME: /[A-Za-z_][A-Za-z0-9_]*/
-NUMBER: /(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?/
+NUMBER: /([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?/
 POW: "^" | "**"
 PLUS: "+"
 MINUS: "-"
@@ -241,7 +241,9 @@ def evaluate(
     try:
         result = expr.xreplace(substitution).evalf(30)
         real, imag = (float(part) for part in result.as_real_imag())
-    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+    except RecursionError:
+        raise ExpressionError("expression too deeply nested to evaluate", where) from None
+    except Exception:  # noqa: BLE001 - sympy raises many kinds on extreme values
         raise ExpressionError("expression has no numeric value", where) from None
     if math.isnan(real) or math.isnan(imag) or result.has(sympy.zoo, sympy.nan):
         raise ExpressionError("expression is undefined here (division by zero?)", where)
@@ -437,7 +439,7 @@ def _depth_message() -> str:
     return f"expression too deeply nested (more than {MAX_DEPTH} levels)"
 
 
-_NUMBER = re.compile(r"(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?\Z")
+_NUMBER = re.compile(r"([0-9]*)(?:\.([0-9]*))?(?:[eE]([+-]?[0-9]+))?\Z")  # ASCII digits only
 
 
 def _number_from_text(text: str, base: Location, start: int) -> sympy.Rational:
@@ -578,17 +580,32 @@ class _Parser:
                 continue
             if id(item) in chains:
                 first, links = chains.pop(id(item))
-                node = self._combine(
-                    results.pop(id(first)), [(op, results.pop(id(right))) for op, right in links]
-                )
+                head = results.pop(id(first))
+                pairs = [(op, results.pop(id(right))) for op, right in links]
+                build = partial(self._combine, head, pairs)
+                where = head.start
             else:
                 children = [
                     child if isinstance(child, Token) or child is None else results.pop(id(child))
                     for child in item.children
                 ]
-                node = getattr(self, "_" + item.data)(*children)
-            results[id(item)] = node
+                build = partial(getattr(self, "_" + item.data), *children)
+                where = _start_of(children)
+            results[id(item)] = self._guarded(build, where)
         return results[id(tree)]
+
+    def _guarded(self, build: Callable[[], _Node], where: int) -> _Node:
+        """``build()``; any error sympy raises while building (it raises many kinds, even
+        AttributeError for some huge arguments) becomes an error located at ``where``."""
+        try:
+            return build()
+        except ExpressionError:
+            raise
+        except RecursionError:
+            raise self.error(_depth_message(), where) from None
+        except Exception as exc:  # noqa: BLE001 - the boundary where the model's text is known
+            raise self.error(f"cannot evaluate this expression ({type(exc).__name__} in "
+                             "sympy; is a number too large?)", where) from None
 
     def _combine(self, first: _Node, links: list[tuple[Token, _Node]]) -> _Node:
         """``first`` followed by ``(operator, operand)`` links of one precedence level."""
@@ -748,6 +765,16 @@ class _Parser:
         self._check_defined(value, where)
         self._check_size(value, where)
         return _Node(value, node.start, node.depth)
+
+
+def _start_of(children: list[Any]) -> int:
+    """Index in the text of the first token or node among ``children``."""
+    for child in children:
+        if isinstance(child, Token) and child.start_pos is not None:
+            return int(child.start_pos)
+        if isinstance(child, _Node):
+            return child.start
+    return 0
 
 
 _CHAINS = frozenset({"add", "sub", "mul", "div"})

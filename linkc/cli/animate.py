@@ -19,6 +19,7 @@ from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     AllowNumericOpt,
     BranchOpt,
+    ForceOpt,
     GltfOpt,
     MarkerSizeOpt,
     MarkersOpt,
@@ -41,7 +42,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
            "markers": "--markers", "branch": "--branch", "mode": "--mode",
-           "target_keyframes": "--target-keyframe", "target": "--target-keyframe"}
+           "target_keyframes": "--target-keyframe", "target": "--target-keyframe",
+           "marker_size": "--marker-size"}
 
 
 def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
@@ -160,6 +162,7 @@ def animate_command(
                      "slerp between the keyframes."),
     ] = None,
     target_base: TargetBaseOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve a motion frame after frame and export it (VRML97, glTF, JSON)."""
 
@@ -190,7 +193,8 @@ def animate_command(
                                             resolution=resolution, cycle_time=cycle_time,
                                             branch=branch, mode=mode,
                                             allow_partial=allow_partial,
-                                            allow_numeric=allow_numeric)
+                                            allow_numeric=allow_numeric,
+                                            outputs=(vrml, gltf, json_path))
         seconds = time.perf_counter() - started
         warn(solved.warnings)
         request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
@@ -203,19 +207,25 @@ def animate_command(
             print_motion_summary(linkage, solved, seconds)
         return 0
 
-    run(action, OPTIONS)
+    run(action, OPTIONS, force=force)
 
 
 def _solve_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
                   keyframe: list[str] | None, frames: int | None, resolution: int | None,
                   cycle_time: float | None, branch: int | None, mode: int | None,
-                  allow_partial: bool, allow_numeric: bool = False) -> tuple[Linkage, Motion]:
+                  allow_partial: bool, allow_numeric: bool = False,
+                  outputs: tuple[str | None, ...] = ()) -> tuple[Linkage, Motion]:
     """The motion of --motion/--drive/--keyframe, from assembly mode ``mode`` at its first
     frame (then the linkage starting there is returned too), or in closed form."""
     if mode is not None and branch is not None:
         raise UsageError("--mode and --branch cannot be combined; choose one")
     spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=frames,
                        resolution=resolution, cycle_time=cycle_time)
+    from linkc.budgets import check_output
+
+    for path in outputs:  # the output budget, before anything is solved
+        if path:
+            check_output(spec.frame_count, len(linkage.links), path)
     if mode is not None:
         from linkc.cli.driving import mode_start
         from linkc.numeric.motion import driver_frames

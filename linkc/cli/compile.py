@@ -9,7 +9,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.linkage import compile_model
-from linkc.cli.options import ModelArg, ParamOpt, PlacementOpt, RelativeOpt
+from linkc.cli.options import ForceOpt, ModelArg, ParamOpt, PlacementOpt, RelativeOpt
 from linkc.cli.run import run, write_output
 
 #: the option of each library parameter an error may name
@@ -28,6 +28,7 @@ def compile_command(
         "--closed-form", help="Solve each loop in closed form (planar and spherical dyads, "
         "then templates) and record "
         "its structure and branches (loops[k].closed_form, closed_form).")] = False,
+    force: ForceOpt = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""
 
@@ -50,4 +51,4 @@ def compile_command(
         write_output(output, dumps(doc))
         return 0
 
-    run(action, OPTIONS)
+    run(action, OPTIONS, force=force)

@@ -176,7 +176,10 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
     numbers = []
     for item, col in items:
         where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
-        numbers.append(evaluate(parse_expression(item, where), values, where))
+        try:  # a malformed option value is a usage error, exit 2
+            numbers.append(evaluate(parse_expression(item, where), values, where))
+        except LinkcError as error:
+            raise UsageError(diagnostics=error.diagnostics) from None
     if len(numbers) == 16:
         m = np.array(numbers, dtype=float).reshape(4, 4)
         if not np.allclose(m[3], [0, 0, 0, 1]):

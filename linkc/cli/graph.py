@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.options import ModelArg
+from linkc.cli.options import ForceOpt, ModelArg
 from linkc.cli.run import run
 from linkc.errors import UsageError
 
@@ -19,6 +19,7 @@ def graph_command(
         str, typer.Option("--format", help="mermaid (renders on GitHub) or dot (Graphviz).")
     ] = "mermaid",
     output: Annotated[str, typer.Option("-o", "--output", help="Output file.")] = "-",
+    force: ForceOpt = False,
 ) -> None:
     """Print the kinematic graph: links as nodes, pairs as edges (loop-closing ones dashed)."""
 
@@ -34,4 +35,4 @@ def graph_command(
         exporter_for(output, output_format).write(ExportRequest(model=load(model)), output)
         return 0
 
-    run(action)
+    run(action, None, force=force)

@@ -11,7 +11,7 @@ import typer
 from linkc.cli.app import app
 from linkc.cli.grammar import free_from_text, parse_names, transform_from_text
 from linkc.cli.linkage import compile_model
-from linkc.cli.options import ModelArg, ParamOpt
+from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.run import run
 from linkc.errors import UsageError
 
@@ -112,6 +112,7 @@ def ik_command(
         "--emit", help="Write generated code: 'python' (a numpy-only module; needs -o).")] = None,
     output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
     param: ParamOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve the inverse kinematics of a chain in closed form (templates; serial arms by
     subproblem decomposition)."""
@@ -172,4 +173,4 @@ def ik_command(
             print_ik(result, at_target)
         return 0
 
-    run(action, OPTIONS)
+    run(action, OPTIONS, force=force)

@@ -16,7 +16,7 @@ from linkc.cli.grammar import (
     parse_time_range,
 )
 from linkc.cli.linkage import compile_model
-from linkc.cli.options import ModelArg, ParamOpt
+from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.run import run, warn, write_output
 from linkc.errors import UsageError
 
@@ -92,6 +92,7 @@ def kinematics_command(
         str, typer.Option("--method", help="numeric (default, fast) or symbolic (closed "
                           "form, as ToTimeDependentLinkage).")
     ] = "numeric",
+    force: ForceOpt = False,
 ) -> None:
     """Velocities, accelerations and higher derivatives of a link (GetLinkageDerivative)."""
 
@@ -114,6 +115,10 @@ def kinematics_command(
             raise UsageError(f"--method must be numeric or symbolic, not {method!r}")
         if frames is not None and frames < 1:
             raise UsageError(f"--frames must be at least 1, got {frames}")
+        if frames is not None:  # the frames budget
+            from linkc.budgets import check_frames
+
+            check_frames(frames, usage=True, what=f"--frames {frames}")
         if plot is not None:
             from linkc.export.plot import plot_format
 
@@ -158,7 +163,7 @@ def kinematics_command(
             plot_series(plot, np.asarray(axis[1], dtype=float), axis[0], series, title)
         return 0
 
-    run(action, OPTIONS)
+    run(action, OPTIONS, force=force)
 
 
 def _frames(linkage: Linkage, law: DriverLaw, set_: list[str] | None, drive: str | None,

@@ -9,6 +9,10 @@ from typing import Annotated
 import typer
 
 ModelArg = Annotated[str, typer.Argument(help="The model file.")]
+#: the one option of every command that writes files
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace output files even when they are read-only.")
+]
 ParamOpt = Annotated[
     list[str] | None,
     typer.Option("--param", help="Override a simple parameter: NAME=EXPR (repeatable)."),

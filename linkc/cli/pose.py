@@ -12,6 +12,7 @@ from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     AllowNumericOpt,
     BranchOpt,
+    ForceOpt,
     GltfOpt,
     MarkerSizeOpt,
     MarkersOpt,
@@ -34,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 #: the option of each library parameter an error may name
 OPTIONS = {"branch": "--branch", "markers": "--markers", "mode": "--mode",
-           "target": "--target", "starts": "--starts"}
+           "target": "--target", "starts": "--starts", "marker_size": "--marker-size"}
 
 TargetOpt = Annotated[
     str | None,
@@ -74,6 +75,7 @@ def pose_command(
     mode: ModeOpt = None,
     target: TargetOpt = None,
     target_base: TargetBaseOpt = None,
+    force: ForceOpt = False,
 ) -> None:
     """Solve the linkage at given driving values (or a target placement) and print the
     pose."""
@@ -105,7 +107,7 @@ def pose_command(
             print_pose(linkage, pose)
         return 0
 
-    run(action, OPTIONS)
+    run(action, OPTIONS, force=force)
 
 
 def _solve(linkage: Linkage, values: dict[str, float], *, branch: int | None,

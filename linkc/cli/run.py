@@ -45,11 +45,23 @@ def usage_error(error: ArgumentError, options: Mapping[str, str]) -> UsageError:
                                    for d in error.diagnostics])
 
 
-def run(action: Callable[[], int | None], options: Mapping[str, str] | None = None) -> None:
+def run(action: Callable[[], int | None], options: Mapping[str, str] | None = None,
+        force: bool = False) -> None:
     """Run ``action``; turn a :class:`LinkcError` into located messages and an exit status.
-    ``options``: the command's option of each library parameter its errors may name."""
+    ``options``: the command's option of each library parameter its errors may name;
+    ``force``: outputs may replace read-only files (``--force``)."""
+    import warnings
+
+    from linkc.budgets import check_environment
+    from linkc.export.atomic import allow_replace_read_only
+
     try:
-        status = action() or 0
+        # non-finite numbers are located errors, so numpy's floating RuntimeWarnings are
+        # expected and handled, never printed
+        with allow_replace_read_only(force), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            check_environment()  # a malformed LINKC_MAX_* variable: exit 2
+            status = action() or 0
     except LinkcError as error:
         if settings["debug"]:
             raise

@@ -48,6 +48,8 @@ class Closure:
     choice: LoopChoice
     reference: State
     warnings: tuple[Diagnostic, ...]
+    #: the reference state is at the drive: values (False: they could not be reached)
+    drive_reached: bool = True
 
 
 class _Analysis:
@@ -57,8 +59,11 @@ class _Analysis:
         self.cindex = {c: i for i, c in enumerate(st.coordinates)}
         self.col_scale = st.col_scale
         self.loop_pairs: list[ResolvedPair] = st.closing_pairs
-        self.gen_rows = [cons.generated_rows(p.type, st.length_scale) for p in self.loop_pairs]
-        self.full_rows = [cons.full_rows(p.type, st.length_scale) for p in self.loop_pairs]
+        scales = st.loop_scales
+        self.gen_rows = [cons.generated_rows(p.type, s) for p, s in zip(self.loop_pairs, scales,
+                                                                        strict=True)]
+        self.full_rows = [cons.full_rows(p.type, s) for p, s in zip(self.loop_pairs, scales,
+                                                                    strict=True)]
         self.m_gen = sum(len(r) for r in self.gen_rows)
         self.n_impl = 0 if st.implicit is None else len(st.implicit.equations)
         self._full: AnalysisKernel | None = None
@@ -132,16 +137,22 @@ class _Analysis:
         worst, which = -1.0, 0
         for li, rows in enumerate(self.full_rows):
             v = float(np.max(np.abs(f[0, r0 : r0 + len(rows)]))) if rows else 0.0
+            v = np.inf if np.isnan(v) else v  # a NaN residual is the worst
             r0 += len(rows)
             if v > worst:
                 worst, which = v, li
         pr = self.loop_pairs[which] if self.loop_pairs else None
-        if pr is None or worst < 1e-9:
+        if (pr is None or worst < 1e-9) and st.model.implicit:
             raise CompileError("the implicit equations cannot be satisfied near the drive: "
                                "guess", st.model.implicit[0].location)
+        if pr is None:  # nothing to blame but the numbers
+            raise CompileError("the linkage cannot be assembled: the closure equations have "
+                               "no finite value at the drive: guess; check the parameters",
+                               st.model.location_of("parameters"))
+        residual = f"{worst:.3g}" if np.isfinite(worst) else "not a finite number"
         raise CompileError(
             f"the linkage cannot be assembled: the loop closed by pair {pr.name!r} does not "
-            f"close (best residual {worst * 1.0:.3g} after {starts} starts: least squares "
+            f"close (best residual {residual} after {starts} starts: least squares "
             "and homotopy from the drive: guess, then seeded restarts); check the "
             "parameters, the markers or the drive: values", pr.location)
 
@@ -333,4 +344,4 @@ def close_loops(st: KinematicStructure) -> Closure:
     choice.loops = a.check_redundancy(choice, samples, free)
     x_ref, warnings = a.reference(x0, guess, square, choice.unknown)
     return Closure(choice, State(np.asarray(x_ref, dtype=float), st.p0),
-                   tuple(a.notes + warnings))
+                   tuple(a.notes + warnings), drive_reached=not warnings)

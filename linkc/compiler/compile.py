@@ -11,14 +11,20 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from linkc.compiler.assembly import with_guess_warnings
 from linkc.compiler.closure import close_loops
 from linkc.compiler.model import Linkage
 from linkc.compiler.resolved import ResolvedModel
 from linkc.compiler.structure import KinematicStructure, build_structure
+from linkc.compiler.values import linalg_boundary
+from linkc.errors import CompileError
 from linkc.numeric.core import single_threaded_blas
 
 
+@np.errstate(all="ignore")  # non-finite numbers are located errors (compiler.values)
+@linalg_boundary(CompileError)
 def compile_linkage(model: ResolvedModel) -> Linkage:
     """Compile ``model``; raises :class:`CompileError` with a located message."""
     with single_threaded_blas():
@@ -37,7 +43,7 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
         warnings=closure.warnings,
     )
     linkage = replace(linkage, pose_system=_pose_system(linkage, st))
-    return with_guess_warnings(linkage)
+    return with_guess_warnings(linkage) if closure.drive_reached else linkage
 
 
 def _pose_system(linkage: Linkage, st: KinematicStructure):

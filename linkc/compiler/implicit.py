@@ -16,7 +16,7 @@ import numpy as np
 import sympy
 
 from linkc.compiler.resolved import ImplicitBlock
-from linkc.errors import CompileError
+from linkc.errors import CompileError, Location
 from linkc.expr import as_expr, symbol
 
 
@@ -46,7 +46,8 @@ class ImplicitSystem:
     coordinates and simple parameters."""
 
     def __init__(self, variables: tuple[str, ...], equations: tuple[sympy.Expr, ...],
-                 coordinates: tuple[str, ...], parameters: tuple[str, ...]) -> None:
+                 coordinates: tuple[str, ...], parameters: tuple[str, ...],
+                 location: Location | None = None) -> None:
         self.variables = variables
         self.equations = equations
         self.coordinates = coordinates
@@ -59,6 +60,11 @@ class ImplicitSystem:
                                  if jac[i, j] != 0], dtype=np.int64).reshape(-1, 2)
         self._f = sympy.lambdify([*xs, *ps], list(equations), modules="numpy", cse=True)
         self._j = sympy.lambdify([*xs, *ps], jac.tolist(), modules="numpy", cse=True)
+        if location is not None:  # numpy failures are located errors
+            from linkc.compiler.values import guarded
+
+            self._f = guarded(self._f, "the implicit equations", location)
+            self._j = guarded(self._j, "the implicit equations", location)
         self._derivatives: dict[int, Callable[..., Any]] = {}
 
     def fn(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,4 +119,4 @@ def implicit_system(blocks: Sequence[ImplicitBlock], coordinates: Sequence[str],
                                    "(not the variables of loop-closing pairs)", blk.location)
             eqs.append(full)
     return ImplicitSystem(tuple(v for blk in blocks for v in blk.variables), tuple(eqs),
-                          tuple(coordinates), tuple(parameters))
+                          tuple(coordinates), tuple(parameters), blocks[0].location)

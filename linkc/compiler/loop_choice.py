@@ -72,6 +72,7 @@ class LoopChooser:
         unknown = impl_cols + [c for p in picks for c in p]
         driving = [c for c in st.coordinates[: st.n_tree]
                    if c not in frozen and self.cindex[c] not in unknown]
+        self.check_idle(loop_rows, driving)
         offsets = np.cumsum([0] + [len(r) for r in self.gen_rows])
         selected = [tuple(sorted(r - offsets[li] for r in rows))
                     for li, rows in enumerate(loop_rows)]
@@ -197,6 +198,18 @@ class LoopChooser:
             f"negative mobility: pair {pr.name!r} imposes {r_k} independent constraints "
             f"but the driving variables {', '.join(names)} can satisfy only "
             f"{len(picked)}", pr.location)
+
+    def check_idle(self, loop_rows: list[list[int]], driving: list[str]) -> None:
+        """A locked linkage with a loop that adds no constraint (three fixed pairs between
+        two links, say) is an error at that loop's pair unless it allows locking."""
+        idle = [pr for pr, rows in zip(self.loop_pairs, loop_rows, strict=True)
+                if not rows and not pr.locking]
+        if not driving and idle:
+            raise CompileError(
+                f"mobility 0: the linkage cannot move, and pair {idle[0].name!r} closes a loop "
+                "that adds no constraint (its links are already joined rigidly); remove the "
+                "redundant pair, or set 'locking: true' on it to allow a locked structure",
+                idle[0].location)
 
     def locked(self, pr: ResolvedPair, r_k: int) -> CompileError:
         return CompileError(

@@ -21,8 +21,8 @@ from typing import Any
 
 import sympy
 
+from linkc import budgets, joint_types
 from linkc import expr as lexpr
-from linkc import joint_types
 from linkc.colors import color_rgb
 from linkc.compiler import transforms
 from linkc.compiler.resolved import (
@@ -37,7 +37,7 @@ from linkc.compiler.resolved import (
     TracePoint,
     frozen,
 )
-from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, did_you_mean
+from linkc.errors import Diagnostic, LinkcError, Location, SemanticError, did_you_mean, quote
 from linkc.schema.models import Document, LinkMarker, TransformStep
 
 DocPath = tuple[str | int, ...]
@@ -84,6 +84,8 @@ class _Resolver:
         self.joint_vars: dict[str, int] = {}  # variable -> pair index
         self.links: list[str] = [doc.ground, doc.workbench]
         self.time_drive: dict[str, sympy.Expr] = {}
+        #: derived symbol -> nodes of its expression with earlier derived ones substituted
+        self.derived_sizes: dict[sympy.Symbol, int] = {}
         self.pair_vars: list[tuple[str, ...]] = []
 
     # -- locating and reporting --------------------------------------------------------------
@@ -120,8 +122,10 @@ class _Resolver:
         what: str,
         *,
         equation: bool = False,
+        label: str = "the expression",
     ) -> sympy.Expr:
-        """Parse ``value`` at ``path``; report names outside ``allowed`` (``what`` says where)."""
+        """Parse ``value`` at ``path``; report names outside ``allowed`` (``what`` says where)
+        and expressions too large with their derived parameters substituted (``label``)."""
         where = self.loc(path)
         try:
             if equation:
@@ -135,6 +139,11 @@ class _Resolver:
             return sympy.S.Zero
         except (RecursionError, ValueError, ArithmeticError, TypeError) as error:
             self.diagnostics.append(Diagnostic(f"cannot read expression: {error}", where))
+            return sympy.S.Zero
+        try:
+            budgets.check_expression(parsed, self.derived_sizes, where, label)
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
             return sympy.S.Zero
         allowed_set = set(allowed)
         for name in sorted(lexpr.free_names(parsed) - allowed_set):
@@ -173,10 +182,22 @@ class _Resolver:
         for i, step in enumerate(steps):
             self._check_step(step, (*path, i) if isinstance(spec, list) else path)
         try:
-            return transforms.transform_matrix(spec, parse, path)
+            matrix = transforms.transform_matrix(spec, parse, path)
         except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
             self.error(f"cannot build the transform: {error}", path)
             return transforms.identity()
+        return self.sized_matrix(matrix, path, "the transform")
+
+    def sized_matrix(self, matrix: Any, path: DocPath, label: str) -> Any:
+        """``matrix``, or the identity with a located error when an entry is too large with
+        the derived parameters substituted (:data:`linkc.budgets.EXPRESSION_NODES`)."""
+        try:
+            for entry in matrix:
+                budgets.check_expression(entry, self.derived_sizes, self.loc(path), label)
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
+            return transforms.identity()
+        return matrix
 
     def _check_step(self, step: TransformStep, path: DocPath) -> None:
         def zero(vector: list[Any] | None) -> bool:
@@ -284,7 +305,10 @@ class _Resolver:
         earlier = set(self.parameters)
         for name, value in self.doc.derived.items():
             derived[name] = self.expression(value, ("derived", name), earlier,
-                                            "derived parameters")
+                                            "derived parameters",
+                                            label=f"derived parameter {name!r}")
+            self.derived_sizes[lexpr.symbol(name)] = budgets.tree_size(derived[name],
+                                                                       self.derived_sizes)
             earlier.add(name)
         return params, derived
 
@@ -361,8 +385,10 @@ class _Resolver:
             frame_u = self.transform(pair.in_place.upper_frame, (*path, "upper_frame"),
                                      constants, what)
             joint = self.transform(pair.in_place.joint, (*path, "joint"), constants, what)
-            lower_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_l) * joint)
-            upper_marker = sympy.ImmutableMatrix(transforms.rigid_inverse(frame_u) * joint)
+            lower_marker = self.sized_matrix(sympy.ImmutableMatrix(
+                transforms.rigid_inverse(frame_l) * joint), path, "the in_place marker")
+            upper_marker = self.sized_matrix(sympy.ImmutableMatrix(
+                transforms.rigid_inverse(frame_u) * joint), path, "the in_place marker")
         else:
             lower_marker = self._marker(pair.lower, (*base, "lower"), constants, what)
             upper_marker = self._marker(pair.upper, (*base, "upper"), constants, what)
@@ -465,7 +491,7 @@ class _Resolver:
         allowed = set(self.parameters) | ({TIME} if time_ok else set())
         what = "drive values (only simple parameters)"
         if self.doc.drive:
-            self.remember(("drive",), key=True)
+            self.remember(("drive",))
         for var, value in self.doc.drive.items():
             path: DocPath = ("drive", var)
             self.remember(path, key=True)
@@ -616,12 +642,23 @@ class _Resolver:
         if os.path.isabs(mesh) or mesh.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", mesh):
             self.error("mesh paths must be relative to the model file", path)
             return
-        base = self.base_dir.resolve()
-        target = (base / mesh).resolve()
-        if target != base and base not in target.parents:
-            self.error(f"mesh path {mesh!r} leaves the model's folder", path)
-        elif not target.is_file():
-            self.error(f"mesh file {mesh!r} does not exist (relative to {str(base)!r})", path)
+        from linkc.files import node_kind
+
+        try:  # a NUL byte, a name too long, a symlink loop: located errors
+            base = self.base_dir.resolve()
+            target = (base / mesh).resolve()
+            inside = target == base or base in target.parents
+            kind = node_kind(target) if inside else None
+        except (OSError, ValueError, RuntimeError) as exc:
+            reason = getattr(exc, "strerror", None) or str(exc)
+            self.error(f"mesh path {quote(mesh)} cannot be used: {reason}", path)
+            return
+        if not inside:
+            self.error(f"mesh path {quote(mesh)} leaves the model's folder", path)
+        elif kind == "missing":
+            self.error(f"mesh file {quote(mesh)} does not exist (relative to {str(base)!r})", path)
+        elif kind is not None:
+            self.error(f"mesh file {quote(mesh)} is {kind}, not a regular file", path)
 
     def resolve_motions(self) -> dict[str, ResolvedMotion]:
         """Every motion with its expressions parsed (names checked) and located."""
@@ -663,6 +700,20 @@ class _Resolver:
             self.error(f"resolution lists {len(motion.resolution)} counts for {segments}"
                        f" keyframe segment{'' if segments == 1 else 's'}",
                        (*base, "resolution"))
+        self._check_frames(motion.resolution, segments, (*base, "resolution"))
+
+    def _check_frames(self, resolution: Any, segments: int, path: DocPath) -> None:
+        """The frames a motion's resolution asks for must fit the budget."""
+        if isinstance(resolution, list):
+            intervals = sum(r for r in resolution if isinstance(r, int))
+        elif isinstance(resolution, int):
+            intervals = resolution * max(segments, 0)
+        else:
+            return
+        try:
+            budgets.check_frames(intervals + 1, self.loc(path))
+        except SemanticError as error:
+            self.diagnostics.extend(error.diagnostics)
 
     def _traces(self, motion: Any, base: DocPath) -> tuple[TracePoint, ...]:
         out = []
@@ -682,6 +733,9 @@ class _Resolver:
                              "cycle_time")
         if ct.is_number and ct.is_real and bool(ct <= 0):
             self.error("cycle_time must be positive (seconds)", (*base, "cycle_time"))
+        elif ct.is_number and ct.is_real and bool(ct > budgets.MAX_CYCLE_TIME):
+            self.error(f"cycle_time must be at most {budgets.MAX_CYCLE_TIME:g} seconds",
+                       (*base, "cycle_time"))
         return ct
 
     def declare_common_variables(self) -> None:

@@ -22,6 +22,7 @@ from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
 from linkc.compiler.model import PairInfo
 from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
+from linkc.compiler.values import checked_constants, parameter_values
 from linkc.errors import CompileError
 from linkc.expr import as_expr, symbol
 
@@ -52,6 +53,23 @@ class KinematicStructure:
     @property
     def closing_pairs(self) -> list[ResolvedPair]:
         return [self.pairs[k] for k in self.graph.closing]
+
+    @property
+    def loop_scales(self) -> list[float]:
+        """Per loop: its own length scale, the largest translation of the constants on its
+        paths (its joint markers and the tree steps between them); closure rows are scaled
+        by it, so a small loop far from the origin is judged by its own size."""
+        mats, _ = self.kernel.constants(self.p0)
+        out = []
+        for li, k in enumerate(self.graph.closing):
+            lk = self.kernel.loops[li]
+            consts = [lk.lower_marker, lk.upper_marker]
+            down_lower, down_upper = self.graph.loop_path(k)
+            for step in (*down_lower, *down_upper):
+                consts += [f.const for f in self.kernel.steps[step].factors if f.motion is None]
+            scale = max([float(np.linalg.norm(mats[c][:3, 3])) for c in consts] + [0.0])
+            out.append(scale if scale > 0 else self.length_scale)
+        return out
 
     @property
     def col_scale(self) -> np.ndarray:
@@ -172,18 +190,26 @@ class _ConstantTable:
         fn = sympy.lambdify(safe, exprs, modules="numpy", cse=True) if exprs else None
         n_entries = len(where)
 
-        def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+        def raw_constants(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
             values = [float(v) for v in fn(*p)] if fn is not None else []
             ms = [a.copy() for a in base]
             for (m, i, j), v in zip(where, values[:n_entries], strict=True):
                 ms[m][i, j] = v
             return ms, values[n_entries:]
 
+        owners = self.mat_pairs + self.scalar_pairs
+
+        def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
+            # finite, or a located error at the pair of the first constant that is not
+            return checked_constants(raw_constants, p, [*self.mats, *self.scalars], param_syms,
+                                     lambda i: (pairs[owners[i]].name, pairs[owners[i]].location))
+
         return constants_fn
 
     def structure(self) -> list[np.ndarray]:
-        """Per matrix: the entry where it is a number, NaN where it depends on parameters."""
-        return [np.array([[float(e) if not e.free_symbols else np.nan for e in row]
+        """Per matrix: the entry where it is a number, NaN where it depends on parameters
+        (or has no float value: it is then evaluated, and checked, with the others)."""
+        return [np.array([[_float(e) if not e.free_symbols else np.nan for e in row]
                           for row in mat.tolist()]) for mat in self.mats]
 
     def check_rigid(self, kernel: Kernel, p0: np.ndarray,
@@ -237,17 +263,18 @@ def _closing_pair(pr: ResolvedPair) -> ResolvedPair:
     return pr
 
 
+def _float(e: sympy.Expr) -> float:
+    try:
+        value = float(e)
+    except (TypeError, ValueError, ArithmeticError):
+        return np.nan
+    return value if np.isfinite(value) else np.nan
+
+
 def _parameter_values(model: ResolvedModel) -> np.ndarray:
-    """Values of the simple parameters (each a number, or an expression of earlier ones)."""
-    vals: dict[sympy.Symbol, float] = {}
-    syms = [symbol(n) for n in model.parameters]
-    for s, (name, expr) in zip(syms, model.parameters.items(), strict=True):
-        e = as_expr(expr).xreplace(vals)
-        if e.free_symbols:
-            raise CompileError(f"parameter {name!r} must have a numeric value",
-                               model.location_of(f"parameters.{name}"))
-        vals[s] = float(e)
-    return np.array([vals[s] for s in syms], dtype=float)
+    """Values of the simple parameters (each a number, or an expression of earlier ones),
+    every simple and derived parameter finite and real, or a located error."""
+    return parameter_values(model, [symbol(n) for n in model.parameters])
 
 
 def _pair_infos(model: ResolvedModel, pairs: tuple[ResolvedPair, ...], closing: set[int],

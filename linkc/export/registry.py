@@ -155,15 +155,17 @@ def exporter_for(path: str | Path, format: str | None = None,
 
 
 def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Path]]) -> None:
-    """Render every output, then write each atomically, in order (``-``: text to standard
+    """Render every output, then write them all as one transaction (every temporary file
+    first, then the renames; nothing replaced when one fails; ``-``: text to standard
     output)."""
-    from linkc.export.atomic import write_bytes_atomic, write_text_atomic
+    from linkc.export.atomic import OutputSet
 
     rendered = [(path, exporter.render(request, path)) for exporter, path in outputs]
-    for path, content in rendered:
-        if str(path) == "-" and isinstance(content, str):
-            sys.stdout.write(content)
-        elif isinstance(content, bytes):
-            write_bytes_atomic(path, content)
-        else:
-            write_text_atomic(path, content)
+    with OutputSet() as files:
+        for path, content in rendered:
+            if str(path) == "-" and isinstance(content, str):
+                sys.stdout.write(content)
+            elif isinstance(content, bytes):
+                files.write_bytes(path, content)
+            else:
+                files.write_text(path, content)

@@ -33,8 +33,10 @@ from functools import cached_property
 
 import numpy as np
 
+from linkc import budgets
 from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
+from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
 from linkc.numeric.blocks import motion_system
 from linkc.numeric.core import newton, single_threaded_blas
@@ -109,6 +111,8 @@ def resolutions(
     for v in values:
         if v < 1:
             raise err(f"{what} must be at least 1, got {v}", where)
+    budgets.check_frames(sum(values) + 1, where, usage=usage,
+                         what=f"{what}: the motion has too many frames")
     return tuple(int(v) for v in values)
 
 
@@ -117,6 +121,7 @@ def distribute_frames(linkage: Linkage, keyframes: Sequence[Mapping[str, float]]
     """Split ``frames - 1`` intervals over the segments in proportion to their scaled
     driver distance (at least one each; largest remainders)."""
     segments = len(keyframes) - 1
+    budgets.check_frames(frames, usage=True, what=f"`frames` {frames}")
     if frames - 1 < segments:
         raise ArgumentError(f"`frames` {frames} is too small for {segments} segments "
                          f"(needs at least {segments + 1})")
@@ -228,10 +233,11 @@ def motion_from_document(
     if cycle_time is None:
         cycle_time = DEFAULT_CYCLE_TIME
         if m.cycle_time is not None:
-            cycle_time = float(evaluate(m.cycle_time, values, m.cycle_time_location))
-            if not cycle_time > 0:
-                raise SemanticError(f"cycle_time must be positive, got {cycle_time:g}",
-                                    m.cycle_time_location)
+            cycle_time = budgets.check_cycle_time(
+                float(evaluate(m.cycle_time, values, m.cycle_time_location)),
+                m.cycle_time_location)
+    else:
+        cycle_time = budgets.check_cycle_time(cycle_time, usage=True, what="`cycle_time`")
     return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time),
                       m.location, tuple(m.keyframe_locations))
 
@@ -259,8 +265,7 @@ def motion_from_keyframes(
     else:
         res = resolutions(resolution, segments, usage=True)
     ct = DEFAULT_CYCLE_TIME if cycle_time is None else float(cycle_time)
-    if not ct > 0:
-        raise ArgumentError(f"`cycle_time` must be positive, got {ct:g}")
+    budgets.check_cycle_time(ct, usage=True, what="`cycle_time`")
     return MotionSpec(name, tuple(dict(k) for k in keyframes), res, tuple(traces), ct,
                       Location(linkage.path))
 
@@ -529,6 +534,8 @@ class _Solver:
         return np.nonzero(self.solved)[0]
 
 
+@np.errstate(all="ignore")  # NaN/inf frames are detected and reported
+@linalg_boundary(SolveError)
 def solve_motion(
     linkage: Linkage,
     spec: MotionSpec,

@@ -16,6 +16,7 @@ import numpy as np
 
 from linkc.compiler.constraints import generated_rows, spurious
 from linkc.compiler.model import DROPPED_TOL, Linkage, State
+from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SolveError
 from linkc.numeric.core import continuation, newton
 
@@ -83,6 +84,8 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
     return p
 
 
+@np.errstate(all="ignore")  # NaN/inf states are detected and reported
+@linalg_boundary(SolveError)
 def solve_pose(
     linkage: Linkage,
     values: Mapping[str, float] | None = None,
