@@ -1,18 +1,38 @@
-"""Shared fixtures: compiled bundled models (compiled once per session)."""
+"""Shared fixtures: compiled bundled models (compiled once per session), the in-process
+command line (``run_cli``) and the isolation that makes in-process runs safe.
+
+Import helpers from here as ``from conftest import ...`` (never ``tests.conftest``: that
+would be a second module with a second model cache).
+"""
 
 from __future__ import annotations
 
 import functools
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
 
+#: environment variables that change what the command line prints (GitHub annotations,
+#: colours, terminal width) or where it looks; unset in every test so that a run inside CI
+#: or a coloured terminal gives the same output as anywhere else
+OUTPUT_ENVIRONMENT = ("GITHUB_ACTIONS", "FORCE_COLOR", "NO_COLOR", "CLICOLOR_FORCE", "COLUMNS",
+                      "LINES", "TERM", "TTY_COMPATIBLE", "TTY_INTERACTIVE", "JUPYTER_COLUMNS",
+                      "JUPYTER_LINES", "DASK_SCHEDULER_ADDRESS")
+
+# Reproducible property tests: the same examples on every run and every machine.
+settings.register_profile("linkc", derandomize=True, print_blob=True, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "linkc"))
+
 
 @functools.cache
 def compiled(name: str):
+    """The bundled model ``models/<name>`` compiled once per session (a Linkage is
+    immutable, so tests share it)."""
     import linkc
 
     return linkc.compile_file(MODELS / name)
@@ -23,12 +43,37 @@ def models_dir() -> Path:
     return MODELS
 
 
-def run_cli(args: list[str], env: dict[str, str] | None = None):
+@pytest.fixture(autouse=True)
+def _isolated(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every test starts in the repository root with a neutral environment and the command
+    line's module state at its defaults; monkeypatch restores all of it afterwards (also the
+    working directory, should a test or the command line change it)."""
+    for name in OUTPUT_ENVIRONMENT:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.chdir(ROOT)
+    _reset_cli_state(monkeypatch)
+
+
+def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Put the command line's module-level state (``--debug``) back to its defaults, wherever
+    it lives (``linkc.cli`` or a module of the ``linkc/cli/`` package)."""
+    import sys
+
+    for name, module in list(sys.modules.items()):
+        if name == "linkc.cli" or name.startswith("linkc.cli."):
+            state = getattr(module, "_state", None)
+            if isinstance(state, dict) and "debug" in state:
+                monkeypatch.setitem(state, "debug", False)
+
+
+def run_cli(args: list[str], env: dict[str, str] | None = None, input: str | None = None):
     """Run the ``linkc`` command line in this process (typer's CliRunner); the result has
-    ``exit_code``, ``stdout`` and ``stderr``. Subprocess tests are kept for start-up and
-    exit-status behaviour only."""
+    ``exit_code``, ``stdout`` and ``stderr``. Exceptions other than the command line's own
+    exits propagate (a traceback is a bug). Subprocess tests are kept for start-up and
+    exit-status behaviour only (tests/test_cli_process.py)."""
     from typer.testing import CliRunner
 
     from linkc.cli import app
 
-    return CliRunner(env=env).invoke(app, [str(a) for a in args], catch_exceptions=False)
+    return CliRunner(env=env).invoke(app, [str(a) for a in args], input=input,
+                                     catch_exceptions=False)

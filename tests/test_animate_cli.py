@@ -9,10 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled
-from typer.testing import CliRunner
+from conftest import MODELS, compiled, run_cli
 
-from linkc.cli import app
 from linkc.numeric.pose import solve_pose
 
 FOURBAR = str(MODELS / "fourbar.yaml")
@@ -20,7 +18,7 @@ LOCKING = ["--drive", "theta1=45deg..405deg", "--frames", "361", "--param", "l1=
 
 
 def invoke(*args: str):
-    return CliRunner().invoke(app, list(args))
+    return run_cli(list(args))
 
 
 @pytest.mark.parametrize(

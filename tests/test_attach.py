@@ -4,13 +4,12 @@ located errors (missing file, cycle, missing common name, name clash), --name/--
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy
+from conftest import run_cli
 
 import linkc
 from linkc.errors import LinkcError
@@ -215,19 +214,19 @@ def test_errors_inside_the_attached_file_point_into_it(tmp_path: Path) -> None:
     assert message.startswith("undefined name 'll'")
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
-                          text=True, check=False)
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_cli_name_and_placement(tmp_path: Path) -> None:
     path = host(tmp_path, TWO)
     result = _linkc("compile", str(path), "--name", "Renamed")
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.stderr
     assert json.loads(result.stdout)["name"] == "Renamed"
     result = _linkc("pose", str(path), "--json", "--placement",
                     "{rotate: {axis: z, angle: 90deg}, translate: [0, 0, z0]}")
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.stderr
     links = json.loads(result.stdout)["links"]
     np.testing.assert_allclose(links["Workbench"], [[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 5],
                                                     [0, 0, 0, 1]], atol=1e-12)
@@ -236,8 +235,8 @@ def test_cli_name_and_placement(tmp_path: Path) -> None:
                     "{translate: [1, 0, 0]}")
     assert np.array(json.loads(result.stdout)["links"]["Workbench"])[0, 3] == 1.0
     result = _linkc("compile", str(path), "--placement", "{translate: [0, 0, zz]}")
-    assert result.returncode == 1
+    assert result.exit_code == 1
     assert result.stderr.strip() == ("<--placement>:1:20: error: undefined name 'zz' in "
                                      "--placement (only parameters and derived names)")
     result = _linkc("compile", str(path), "--name", "bad name")
-    assert result.returncode == 2
+    assert result.exit_code == 2

@@ -1,23 +1,21 @@
 """Hostile model files through `linkc check`: each is a located error and nothing runs.
 
-The subprocess timeout only guards against hangs; it is not a timing assertion.
+The command runs in-process in the test's own folder, where the attacks would write their
+sentinel file.
 """
 
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 
-HANG_GUARD_SECONDS = 60
 
-
-def linkc(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=HANG_GUARD_SECONDS)
+def linkc(*args: str, cwd: Path, monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.chdir(cwd)
+    return run_cli(list(args))
 
 
 def model_with(expression: str) -> str:
@@ -56,11 +54,11 @@ LOCATED = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): error: \S")
 
 
 @pytest.mark.parametrize("name", sorted(ATTACKS))
-def test_attack_is_a_located_error(name: str, tmp_path: Path) -> None:
+def test_attack_is_a_located_error(name: str, tmp_path: Path, monkeypatch) -> None:
     path = tmp_path / "attack.yaml"
     path.write_text(ATTACKS[name], encoding="utf-8")
-    result = linkc("check", str(path), cwd=tmp_path)
-    assert result.returncode == 1, (result.stdout, result.stderr[:500])
+    result = linkc("check", str(path), cwd=tmp_path, monkeypatch=monkeypatch)
+    assert result.exit_code == 1, (result.stdout, result.stderr[:500])
     first = result.stderr.splitlines()[0]
     match = LOCATED.match(first)
     assert match and match["file"] == str(path) and int(match["line"]) >= 1, first[:300]
@@ -69,28 +67,10 @@ def test_attack_is_a_located_error(name: str, tmp_path: Path) -> None:
     assert not (tmp_path / "SENTINEL").exists()
 
 
-def test_expression_errors_point_into_the_line(tmp_path: Path) -> None:
+def test_expression_errors_point_into_the_line(tmp_path: Path, monkeypatch) -> None:
     path = tmp_path / "attack.yaml"
     path.write_text(ATTACKS["import"], encoding="utf-8")
-    first = linkc("check", str(path), cwd=tmp_path).stderr.splitlines()[0]
+    first = linkc("check", str(path), cwd=tmp_path, monkeypatch=monkeypatch).stderr.splitlines()[0]
     match = LOCATED.match(first)
     assert match and int(match["line"]) == 4 and int(match["col"]) >= 7
 
-
-def test_help_does_not_import_heavy_libraries(tmp_path: Path) -> None:
-    code = (
-        "import sys\n"
-        "from linkc.cli import app\n"
-        "try:\n"
-        "    app(['--help'], standalone_mode=False)\n"
-        "except SystemExit:\n"
-        "    pass\n"
-        "heavy = sorted(m for m in ('sympy', 'scipy', 'numpy', 'trimesh', 'pydantic')"
-        " if m in sys.modules)\n"
-        "print('HEAVY=' + ','.join(heavy))\n"
-    )
-    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=HANG_GUARD_SECONDS)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.splitlines()[-1] == "HEAVY="
-    assert "check" in result.stdout and "schema" in result.stdout

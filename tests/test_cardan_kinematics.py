@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import MODELS, compiled
 
 from linkc.api import compile_file
 from linkc.numeric import rates as R
-from tests.conftest import MODELS, compiled
 
 MISALIGNED = {"phi2": math.radians(30), "psi1": math.radians(-31)}
 

@@ -6,10 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from conftest import run_cli
 
 from linkc import check
-from linkc.cli import app
 from linkc.errors import Diagnostic, Location
 
 GOOD = (
@@ -21,7 +20,7 @@ BAD = "linkc: 1\nname: Bad\npairs:\n  - {type: hinge, lower: Workbench, upper: a
 
 def invoke(*args: str, env: dict[str, str] | None = None):
     environment = {"GITHUB_ACTIONS": "false", **(env or {})}
-    return CliRunner().invoke(app, list(args), env=environment)
+    return run_cli(list(args), env=environment)
 
 
 @pytest.fixture()

@@ -5,12 +5,10 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled
+from conftest import MODELS, compiled, run_cli
 
 from linkc.errors import SolveError, UsageError
 from linkc.expr import evaluate, parse_expression
@@ -28,9 +26,9 @@ def crank_slider():
     return ClosedFormLinkage(compiled("crank_slider.yaml"))
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
-                          text=True, timeout=600, check=False)
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_fourbar_closed_form_gives_the_manual_two_branches(fourbar):
@@ -127,7 +125,7 @@ def test_without_a_closed_form_it_says_why():
 
 def test_compile_closed_form_json_records_explicit_branches(fourbar):
     proc = _linkc("compile", str(MODELS / "fourbar.yaml"), "--closed-form")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     top = doc["closed_form"]
     assert top["available"] and top["fallback"] is None
@@ -148,7 +146,7 @@ def test_compile_closed_form_json_records_explicit_branches(fourbar):
 def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
     proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
                   "--branch", "1", "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["closed_form"] == {"branch": 1, "used": True}
     other = json.loads(_linkc("pose", str(MODELS / "crank_slider.yaml"), "--set",
@@ -157,11 +155,11 @@ def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
                    round(other["variables"]["theta3"], 6)])
     assert round(math.asin(0.25), 6) in pair
     fallback = _linkc("pose", str(MODELS / "cardan_shaft.yaml"), "--branch", "0", "--json")
-    assert fallback.returncode == 0, fallback.stderr
+    assert fallback.exit_code == 0, fallback.stderr
     assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
     assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}
     bad = _linkc("pose", str(MODELS / "fourbar.yaml"), "--branch", "7")
-    assert bad.returncode == 2 and "out of range" in bad.stderr
+    assert bad.exit_code == 2 and "out of range" in bad.stderr
     assert "Traceback" not in bad.stderr
 
 
@@ -169,7 +167,7 @@ def test_animate_branch_evaluates_every_frame_in_closed_form(tmp_path):
     out = tmp_path / "frames.json"
     proc = _linkc("animate", str(MODELS / "fourbar.yaml"), "--motion", "crank", "--branch",
                   "1", "--json", str(out))
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     frames = json.loads(out.read_text())["frames"]
     assert len(frames) == 73
     assert max(f["residual"] for f in frames) < 1e-10

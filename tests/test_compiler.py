@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
 import pytest
-from conftest import MODELS, ROOT, compiled
+from conftest import MODELS, compiled, run_cli
 
 import linkc
 from linkc.errors import CompileError, SolveError
@@ -162,12 +160,9 @@ def test_unassemblable_is_located(tmp_path):
 
 
 def test_unreachable_pose_exits_1_without_traceback():
-    out = subprocess.run(
-        [sys.executable, "-m", "linkc", "pose", str(MODELS / "fourbar.yaml"),
-         "--param", "l1=12", "--set", "theta1=180deg"],
-        capture_output=True, text=True, cwd=ROOT,
-    )
-    assert out.returncode == 1, out.stderr
+    out = run_cli(["pose", MODELS / "fourbar.yaml", "--param", "l1=12", "--set",
+                   "theta1=180deg"])
+    assert out.exit_code == 1, out.stderr
     assert "Traceback" not in out.stderr
     assert "cannot close at theta1 = 180deg" in out.stderr
     assert "RotationalJoint-4" in out.stderr and "residual" in out.stderr
@@ -181,13 +176,11 @@ def test_unreachable_pose_api():
 
 
 def test_compile_output_is_deterministic():
-    runs = [
-        subprocess.run([sys.executable, "-m", "linkc", "compile", str(MODELS / name)],
-                       capture_output=True, cwd=ROOT, check=True).stdout
-        for name in ("fourbar.yaml", "fourbar.yaml")
-    ]
-    assert runs[0] == runs[1]
-    assert b'"mobility": 1' in runs[0]
+    """Two compilations from scratch (not the shared cached model) print the same bytes."""
+    runs = [run_cli(["compile", MODELS / name]) for name in ("fourbar.yaml", "fourbar.yaml")]
+    assert [r.exit_code for r in runs] == [0, 0]
+    assert runs[0].stdout_bytes == runs[1].stdout_bytes
+    assert b'"mobility": 1' in runs[0].stdout_bytes
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in MODELS.glob("*.yaml")))
@@ -276,10 +269,7 @@ def test_non_rigid_marker_is_located_at_its_pair(tmp_path):
     ],
 )
 def test_bad_pose_options_are_usage_errors(option, expected):
-    out = subprocess.run(
-        [sys.executable, "-m", "linkc", "pose", str(MODELS / "fourbar.yaml"), "--set", option],
-        capture_output=True, text=True, cwd=ROOT,
-    )
-    assert out.returncode == 2
+    out = run_cli(["pose", MODELS / "fourbar.yaml", "--set", option])
+    assert out.exit_code == 2
     assert expected in out.stderr
     assert "Traceback" not in out.stderr

@@ -4,18 +4,17 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 
 import pytest
-from conftest import MODELS
+from conftest import MODELS, run_cli
 
 import linkc
 from linkc.export.graph import graph_text, linkage_graph
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
-                          text=True, check=False)
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_crank_slider_graph_has_the_manuals_5_links_and_5_pairs() -> None:
@@ -42,7 +41,7 @@ def test_mermaid_clusters_for_attached_instances() -> None:
 def test_delta_robot_dot_has_five_dashed_edges_and_graphviz_accepts_it(tmp_path) -> None:
     result = _linkc("graph", str(MODELS / "delta_robot.yaml"), "--format", "dot",
                     "-o", str(tmp_path / "delta.dot"))
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.stderr
     text = (tmp_path / "delta.dot").read_text()
     assert text.startswith('graph "DeltaRobot" {')
     assert text.count("style=dashed") == 5
@@ -68,5 +67,5 @@ def test_graphviz_accepts_nested_clusters() -> None:
 
 def test_bad_format_is_a_usage_error() -> None:
     result = _linkc("graph", str(MODELS / "fourbar.yaml"), "--format", "png")
-    assert result.returncode == 2
+    assert result.exit_code == 2
     assert "--format must be one of mermaid, dot, not 'png'" in result.stderr

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled
+from conftest import MODELS, compiled, run_cli
 
 from linkc.errors import ExpressionError, UsageError
 from linkc.expr import evaluate, parse_expression
@@ -22,9 +22,9 @@ MILL = str(MODELS / "five_axis_mill.yaml")
 Q_GEN = {"q1": 0.3, "q2": -0.5, "q3": 0.8, "q4": 0.4, "q5": 1.1, "q6": -0.6}
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
-                          text=True, timeout=600, check=False)
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def _relative(linkage, values, base: str, end: str) -> np.ndarray:
@@ -48,7 +48,7 @@ def puma_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("ik") / "puma_ik.py"
     proc = _linkc("ik", PUMA, "--end", "link6", "--base", "link0", "--json",
                   "--target", _numbers(target), "--emit", "python", "-o", str(out))
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     return json.loads(proc.stdout), target, out
 
 
@@ -125,7 +125,7 @@ def test_generated_module_imports_with_numpy_alone_and_agrees_with_target(puma_r
 def test_unreachable_target_exits_1_with_the_failing_condition():
     proc = _linkc("ik", PUMA, "--end", "link6", "--base", "link0", "--samples", "10",
                   "--target", "5000,0,0,0,0,0")
-    assert proc.returncode == 1
+    assert proc.exit_code == 1
     assert "Traceback" not in proc.stderr
     assert "out of reach" in proc.stderr
     line = proc.stderr.strip().splitlines()[0]
@@ -137,7 +137,7 @@ def test_unreachable_target_exits_1_with_the_failing_condition():
 
 def test_five_axis_mill_inverse_kinematics_in_closed_form(tmp_path):
     proc = _linkc("ik", MILL, "--end", "tool", "--base", "Table", "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["solved"] and doc["unknowns"] == ["x", "y", "z", "a", "c"]
     assert doc["verification"]["ok"] and doc["verification"]["generating_found"] == 1000
@@ -147,7 +147,7 @@ def test_five_axis_mill_inverse_kinematics_in_closed_form(tmp_path):
     target = _relative(compiled("five_axis_mill.yaml"), gen, "Table", "tool")
     again = _linkc("ik", MILL, "--end", "tool", "--base", "Table", "--json", "--samples",
                    "50", "--target", _numbers(target))
-    assert again.returncode == 0, again.stderr
+    assert again.exit_code == 0, again.stderr
     (hit,) = [b for b in json.loads(again.stdout)["target"]["branches"] if b is not None]
     assert hit["fk_error"] < 1e-12
     for name, v in gen.items():
@@ -156,13 +156,13 @@ def test_five_axis_mill_inverse_kinematics_in_closed_form(tmp_path):
 
 def test_table_output_names_templates_and_branches():
     proc = _linkc("ik", MILL, "--end", "tool", "--base", "Table", "--samples", "20")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     assert "T12" in proc.stdout and "verified on 20 random reachable targets" in proc.stdout
 
 
 def test_unsolvable_chain_reports_the_remaining_unknowns():
     proc = _linkc("ik", MILL, "--end", "tool", "--base", "Table", "--no-base-templates")
-    assert proc.returncode == 1
+    assert proc.exit_code == 1
     assert "Traceback" not in proc.stderr
     assert "cannot solve x, y, z, a, c in closed form: no template matches" in proc.stderr
     assert proc.stderr.startswith(f"{MILL}:")
@@ -170,11 +170,11 @@ def test_unsolvable_chain_reports_the_remaining_unknowns():
 
 def test_usage_errors_exit_2():
     bad_link = _linkc("ik", PUMA, "--end", "link7", "--base", "link0")
-    assert bad_link.returncode == 2 and "did you mean 'link6'" in bad_link.stderr
+    assert bad_link.exit_code == 2 and "did you mean 'link6'" in bad_link.stderr
     no_out = _linkc("ik", PUMA, "--end", "link6", "--base", "link0", "--emit", "python")
-    assert no_out.returncode == 2 and "needs -o" in no_out.stderr
+    assert no_out.exit_code == 2 and "needs -o" in no_out.stderr
     bad_unknown = _linkc("ik", PUMA, "--end", "link3", "--base", "link0", "--unknowns", "q5")
-    assert bad_unknown.returncode == 2 and "does not occur in the chain" in bad_unknown.stderr
+    assert bad_unknown.exit_code == 2 and "does not occur in the chain" in bad_unknown.stderr
 
 
 def test_transform_text_forms():

@@ -9,18 +9,14 @@ import math
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from conftest import MODELS, run_cli
+from test_cardan_kinematics import timed_cardan
 
-from linkc.cli import app
-from tests.conftest import MODELS
-from tests.test_cardan_kinematics import timed_cardan
-
-runner = CliRunner()
 CRANK = str(MODELS / "crank_slider.yaml")
 
 
 def invoke(*args: str):
-    return runner.invoke(app, ["kinematics", *args])
+    return run_cli(["kinematics", *args])
 
 
 def test_json_single_pose() -> None:

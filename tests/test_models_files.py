@@ -7,17 +7,15 @@ The numbers of the ``expect:`` blocks are the manual's (mobility, loops, driving
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 import yaml
+from conftest import MODELS, run_cli
 
-MODELS = Path(__file__).resolve().parent.parent / "models"
 SCHEMA_LINE = "# yaml-language-server: $schema=../schemas/linkc-1.schema.json"
 
-#: model file stem -> (mobility, loops, driving variables), as the manual states them
+#: model file stem -> (mobility, loops, driving variables), as the manual states them (the
+#: strut rocker is not the manual's: a four-bar, one loop, driven by its crank)
 MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "fourbar": (1, 1, ["theta1"]),
     "crank_slider": (1, 1, ["theta1"]),
@@ -34,6 +32,7 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rotary_test_in_place": (1, 0, ["q1"]),
     "rotary_test_dh": (1, 0, ["q1"]),
     "v_engine": (1, 4, ["theta1"]),
+    "strut_rocker": (1, 1, ["phi"]),
 }
 
 ROTARY = ["rotary_test_out_of_place", "rotary_test_in_place", "rotary_test_dh"]
@@ -44,14 +43,9 @@ def _load(stem: str) -> dict:
         return yaml.safe_load(handle)
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "linkc", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_the_folder_holds_exactly_the_bundled_models() -> None:
@@ -100,7 +94,7 @@ def test_delta_robot_loop_variables_are_those_of_section_5_2_2() -> None:
 
 def test_linkc_check_accepts_every_bundled_model() -> None:
     result = _linkc("check", str(MODELS))
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1] == (
         f"{len(MANUAL_EXPECT)} files checked, 0 with errors"
     )
@@ -112,7 +106,7 @@ def test_the_three_rotary_test_scenarios_give_the_same_linkage() -> None:
     want = [[c, s, 0.0, 0.0], [s, -c, 0.0, 0.0], [0.0, 0.0, -1.0, 6.2], [0.0, 0.0, 0.0, 1.0]]
     for stem in ROTARY:
         result = _linkc("pose", str(MODELS / f"{stem}.yaml"), "--set", "q1=40deg", "--json")
-        assert result.returncode == 0, result.stderr
+        assert result.exit_code == 0, result.stderr
         got = json.loads(result.stdout)["links"]["link2"]
         for row_got, row_want in zip(got, want, strict=True):
             assert row_got == pytest.approx(row_want, abs=1e-12), stem

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
+from conftest import MODELS, compiled
 
 from linkc.api import compile_file
 from linkc.errors import SemanticError, UsageError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
-from tests.conftest import MODELS, compiled
 
 L1, L2 = 5.0, 10.0  # crank and rod of models/crank_slider.yaml (p1 = loffs = 0)
 

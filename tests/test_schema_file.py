@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
+
+from conftest import run_cli
 
 from linkc.schema import json_schema, json_schema_text
 
@@ -35,8 +35,9 @@ def test_checked_in_schema_is_current() -> None:
 
 
 def test_schema_command_prints_the_same_text() -> None:
-    out = subprocess.run([sys.executable, "-m", "linkc", "schema"], capture_output=True,
-                         text=True, check=True).stdout
+    result = run_cli(["schema"])
+    assert result.exit_code == 0
+    out = result.stdout
     assert out == json_schema_text() and out.endswith("}\n")
     assert json.loads(out)["$schema"] == "http://json-schema.org/draft-07/schema#"
 

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled
+from conftest import MODELS, compiled, run_cli
 
 OFFSETS = (0.0, 70.0, 140.0, 210.0)  # 0, d, 2d, 3d
 PHI = (-45.0, 45.0, -45.0, 45.0)  # In[74], degrees
@@ -89,10 +87,8 @@ def test_one_crank_angle_drives_four_crank_sliders(theta1_deg: float) -> None:
 
 
 def test_cli_compile_reports_the_v_engine() -> None:
-    result = subprocess.run([sys.executable, "-m", "linkc", "compile",
-                             str(MODELS / "v_engine.yaml")], capture_output=True, text=True,
-                            check=False)
-    assert result.returncode == 0, result.stderr
+    result = run_cli(["compile", MODELS / "v_engine.yaml"])
+    assert result.exit_code == 0, result.stderr
     doc = json.loads(result.stdout)
     assert doc["name"] == "V-Engine" and doc["mobility"] == 1 and len(doc["loops"]) == 4
     assert list(doc["parameters"])[5:9] == [f"piston{k}.p1" for k in range(1, 5)]
@@ -100,11 +96,9 @@ def test_cli_compile_reports_the_v_engine() -> None:
 
 def test_animates_through_310_degrees_to_vrml_and_gltf(tmp_path) -> None:
     out = [str(tmp_path / n) for n in ("v.wrl", "v.glb", "v.json")]
-    result = subprocess.run([sys.executable, "-m", "linkc", "animate",
-                             str(MODELS / "v_engine.yaml"), "--motion", "run", "--vrml", out[0],
-                             "--gltf", out[1], "--json", out[2]], capture_output=True, text=True,
-                            check=False)
-    assert result.returncode == 0, result.stderr
+    result = run_cli(["animate", MODELS / "v_engine.yaml", "--motion", "run", "--vrml", out[0],
+                      "--gltf", out[1], "--json", out[2]])
+    assert result.exit_code == 0, result.stderr
     assert (tmp_path / "v.wrl").read_text().startswith("#VRML V2.0 utf8")
     assert (tmp_path / "v.glb").read_bytes()[:4] == b"glTF"
     frames = json.loads((tmp_path / "v.json").read_text())["frames"]

@@ -1,0 +1,126 @@
+"""The command line as a real process: start-up cost, ``python -m linkc``, the console
+script, exit statuses 0/1/2 and Ctrl-C (SIGINT -> 130).
+
+Everything else runs the CLI in-process (``run_cli``). The timeouts only guard against hangs;
+they are not timing assertions.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import MODELS, ROOT, run_cli
+
+HANG_GUARD_SECONDS = 120
+HEAVY = ("sympy", "scipy", "numpy", "trimesh", "pydantic", "matplotlib")
+
+
+def linkc(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
+    """``python -m linkc ARGS`` in a fresh interpreter."""
+    return subprocess.run([sys.executable, "-m", "linkc", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=HANG_GUARD_SECONDS, check=False)
+
+
+def test_help_does_not_import_heavy_libraries(tmp_path: Path) -> None:
+    """``python -m linkc --help`` exactly as the interpreter runs it (runpy), then a look at
+    what it imported."""
+    code = (
+        "import runpy, sys\n"
+        "sys.argv = ['linkc', '--help']\n"
+        "try:\n"
+        "    runpy.run_module('linkc', run_name='__main__', alter_sys=True)\n"
+        "except SystemExit as exit:\n"
+        "    status = exit.code\n"
+        f"heavy = sorted(m for m in {HEAVY!r} if m in sys.modules)\n"
+        "print(f'STATUS={status} HEAVY=' + ','.join(heavy))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=HANG_GUARD_SECONDS, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines()[-1] == "STATUS=0 HEAVY="
+    assert "check" in result.stdout and "schema" in result.stdout and "pose" in result.stdout
+
+
+def test_python_dash_m_linkc() -> None:
+    version = linkc("--version")
+    assert version.returncode == 0, version.stderr
+    assert version.stdout.startswith("linkc ")
+    bare = linkc()  # no command: the help, as a usage error
+    assert bare.returncode == 2
+    assert "Usage: python -m linkc [OPTIONS] COMMAND [ARGS]..." in bare.stdout + bare.stderr
+    unknown = linkc("nosuch")
+    assert unknown.returncode == 2 and "No such command 'nosuch'" in unknown.stderr
+
+
+def test_console_script() -> None:
+    script = Path(sys.executable).parent / "linkc"
+    if not script.exists():
+        pytest.skip(f"no console script next to {sys.executable} (not installed with pip)")
+    result = subprocess.run([str(script), "--version"], capture_output=True, text=True,
+                            timeout=HANG_GUARD_SECONDS, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("linkc ")
+
+
+def test_exit_0_and_the_same_output_as_in_process() -> None:
+    result = linkc("compile", str(MODELS / "fourbar.yaml"))
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    assert result.stdout == run_cli(["compile", MODELS / "fourbar.yaml"]).stdout
+
+
+def test_exit_1_on_an_error_of_the_model() -> None:
+    result = linkc("pose", str(MODELS / "fourbar.yaml"), "--param", "l1=12", "--set",
+                   "theta1=180deg")
+    assert result.returncode == 1
+    assert result.stdout == ""
+    assert "Traceback" not in result.stderr
+    assert result.stderr.startswith(f"{MODELS / 'fourbar.yaml'}:")
+    assert "cannot close at theta1 = 180deg" in result.stderr
+
+
+def test_exit_2_on_a_usage_error() -> None:
+    result = linkc("pose", str(MODELS / "fourbar.yaml"), "--set", "theta2=1")
+    assert result.returncode == 2
+    assert result.stdout == ""
+    assert result.stderr == ("linkc: error: 'theta2' is a loop variable, determined by the loop "
+                             "closed by pair 'RotationalJoint-4'; set a driving variable instead\n")
+
+
+def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
+    """Ctrl-C while the command works: ``linkc check`` blocks reading a FIFO (a model file
+    that never finishes arriving); SIGINT then interrupts it inside the command."""
+    fifo = tmp_path / "model.yaml"
+    os.mkfifo(fifo)
+    proc = subprocess.Popen([sys.executable, "-m", "linkc", "check", str(fifo)], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    writer = -1
+    try:
+        deadline = time.monotonic() + HANG_GUARD_SECONDS
+        while writer < 0:  # a writer can open the FIFO once the command has it open to read
+            try:
+                writer = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+            except OSError as error:
+                if error.errno != errno.ENXIO or proc.poll() is not None \
+                        or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
+        os.write(writer, b"linkc: 1\n")  # part of a file: the reader waits for the rest
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=HANG_GUARD_SECONDS)
+    finally:
+        if writer >= 0:
+            os.close(writer)
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert out == ""
