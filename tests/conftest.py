@@ -25,7 +25,7 @@ OUTPUT_ENVIRONMENT = ("GITHUB_ACTIONS", "FORCE_COLOR", "NO_COLOR", "CLICOLOR_FOR
                       "JUPYTER_LINES", "DASK_SCHEDULER_ADDRESS")
 
 # Reproducible property tests: the same examples on every run and every machine.
-settings.register_profile("linkc", derandomize=True, print_blob=True, deadline=None)
+settings.register_profile("linkc", derandomize=True, database=None, print_blob=True, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "linkc"))
 
 
@@ -54,16 +54,24 @@ def _isolated(monkeypatch: pytest.MonkeyPatch) -> None:
     _reset_cli_state(monkeypatch)
 
 
-def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Put the command line's module-level state (``--debug``) back to its defaults, wherever
-    it lives (``linkc.cli`` or a module of the ``linkc/cli/`` package)."""
+def cli_states() -> list[dict]:
+    """The command line's module-level state dicts (``_state``, holding ``debug``), wherever
+    they live: ``linkc.cli`` or modules of the ``linkc/cli/`` package."""
     import sys
 
+    out = []
     for name, module in list(sys.modules.items()):
         if name == "linkc.cli" or name.startswith("linkc.cli."):
             state = getattr(module, "_state", None)
-            if isinstance(state, dict) and "debug" in state:
-                monkeypatch.setitem(state, "debug", False)
+            if isinstance(state, dict) and "debug" in state and state not in out:
+                out.append(state)
+    return out
+
+
+def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Put the command line's module-level state (``--debug``) back to its defaults."""
+    for state in cli_states():
+        monkeypatch.setitem(state, "debug", False)
 
 
 def run_cli(args: list[str], env: dict[str, str] | None = None, input: str | None = None):
