@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import textwrap
 
@@ -273,3 +274,48 @@ def test_bad_pose_options_are_usage_errors(option, expected):
     assert out.exit_code == 2
     assert expected in out.stderr
     assert "Traceback" not in out.stderr
+
+
+BARELY_REACHING = """
+    linkc: 1
+    name: BarelyReaching
+    parameters: {a: 5, b: 10, c: 15.000000001, d: 30}
+    pairs:
+      - {type: rotational, variables: [t1], lower: Workbench, upper: crank}
+      - type: rotational
+        variables: [t2]
+        lower: {link: crank, marker: {translate: [a, 0, 0]}}
+        upper: coupler
+      - type: rotational
+        variables: [t3]
+        lower: {link: coupler, marker: {translate: [b, 0, 0]}}
+        upper: rocker
+      - type: rotational
+        variables: [t4]
+        lower: {link: Workbench, marker: {translate: [d, 0, 0]}}
+        upper: {link: rocker, marker: {translate: [c, 0, 0]}}
+    drive: {t1: 0, t2: -0.00003, t3: 0.00005}
+"""
+
+
+def test_redundancy_check_is_unchecked_when_no_sample_recloses(tmp_path):
+    """A four-bar whose links barely reach across the frame (a + b + c = d + 1e-9) closes
+    only for |t1| <= sqrt(2e-9 (d - a) / (a d)) = 1.8e-5 rad, less than the redundancy
+    check's random move of the driver: no sample re-closes, so the dropped equations are
+    never evaluated and the residual is unknown (null), not 0."""
+    path = write(tmp_path, BARELY_REACHING)
+    lk = linkc.compile_file(path)
+    (loop,) = lk.loops
+    assert len(loop.selected) == 2 and len(loop.dropped) == 3
+    assert loop.redundancy_residual is None
+    t1_max = math.sqrt(2e-9 * (30 - 5) / (5 * 30))
+    with pytest.raises(SolveError):
+        solve_pose(lk, {"t1": 2 * t1_max})
+    assert solve_pose(lk, {"t1": t1_max / 2}).residual < 1e-10
+    result = run_cli(["compile", path])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["loops"][0]["redundancy_residual"] is None
+    # an ordinary four-bar is checked: its dropped equations vanish at the sampled poses
+    checked = json.loads(run_cli(["compile", MODELS / "fourbar.yaml"]).stdout)["loops"][0]
+    assert isinstance(checked["redundancy_residual"], float)
+    assert checked["redundancy_residual"] < 1e-9

@@ -547,6 +547,7 @@ class _Compiler:
         rng = np.random.default_rng(7)
         drivers = np.array([i for i in free if i not in set(unknown.tolist())], dtype=int)
         worst = np.zeros(len(loops))
+        checked = False  # no sample re-closed: the dropped equations were never evaluated
         for s in samples:
             x = s.copy()
             if drivers.size:
@@ -554,6 +555,7 @@ class _Compiler:
             res = newton(square, x[None], unknown, tol=CLOSE_TOL, col_scale=col_scale)
             if not res.converged[0]:
                 continue
+            checked = True
             f, _, es = kernel.closure(res.x[:, :n_tree], p0, gen_rows, jacobian=False)
             r0 = 0
             for li, lp in enumerate(loops):
@@ -570,7 +572,8 @@ class _Compiler:
                     f"do not vanish when the linkage moves (residual {worst[li]:.3g}): the rank "
                     "decision at the sampled poses was wrong; check the markers or use "
                     "enforce_dof", lp.location)
-            out.append(Loop(**{**lp.__dict__, "redundancy_residual": float(worst[li])}))
+            residual = float(worst[li]) if checked else None
+            out.append(Loop(**{**lp.__dict__, "redundancy_residual": residual}))
         return out
 
     def _assembly_error(self, kernel, x, p0, full, loops_pairs, n_tree, implicit) -> None:

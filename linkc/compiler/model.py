@@ -50,7 +50,7 @@ class Loop:
     equations_generated: tuple[Equation, ...]
     selected: tuple[int, ...]  # indices into equations_generated, the non-redundant ones
     dropped: tuple[int, ...]  # redundant ones (checked to vanish at sampled poses)
-    redundancy_residual: float  # largest |dropped equation| seen in the check
+    redundancy_residual: float | None  # largest |dropped equation| seen; None: unchecked
     loop_variables: tuple[str, ...]
     closing_variables: tuple[str, ...]  # the closing pair's own joint variables
     location: Location

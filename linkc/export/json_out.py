@@ -43,7 +43,8 @@ def compile_document(linkage: Linkage, *, equations: bool = True) -> dict[str, A
             "equations_non_redundant": len(lp.selected),
             "non_redundant": [lp.equations_generated[i].label for i in lp.selected],
             "redundant": [lp.equations_generated[i].label for i in lp.dropped],
-            "redundancy_residual": _f(lp.redundancy_residual),
+            "redundancy_residual": (None if lp.redundancy_residual is None
+                                    else _f(lp.redundancy_residual)),
         }
         if sym is not None:
             entry["equations"] = [f"{to_text(e)} = 0" for e in sym.equations(li)]
