@@ -4,8 +4,10 @@ throw-away virtualenv (``LINKC_BENCH_VENV``, default ``/tmp/benchvenv``; never a
 dependency), Robotics Toolbox for Python's analytic ``ikine_a`` on ``DH.Puma560()`` and
 pylinkage 1.3's ``step_fast`` on the same four-bar.
 
-Run: ``.venv/bin/python bench/bench_ik.py`` (rewrites the "## Closed form (issue 5)" section of
-``bench/RESULTS.md``; other sections are left as they are).
+Run: ``.venv/bin/python bench/bench_ik.py`` prints the results; ``--write`` also replaces the
+"## Closed form (issue 5)" section of ``bench/RESULTS.md`` (other sections are left as they
+are). The generated module's batched time per target is measured here (it used to be printed
+by a test); its ratio to the interpreted program is measured in the same run.
 """
 
 from __future__ import annotations
@@ -173,7 +175,7 @@ def write_section(text: str) -> None:
         new = old.rstrip("\n") + "\n\n" + text
     else:
         nxt = old.find("\n## ", start + len(SECTION))
-        new = old[:start] + text + (old[nxt + 1:] if nxt >= 0 else "")
+        new = old[:start] + text.rstrip("\n") + "\n" + ("\n" + old[nxt + 1:] if nxt >= 0 else "")
     RESULTS.write_text(new)
 
 
@@ -206,7 +208,8 @@ def main() -> None:
         + (f"RTB `ikine_a` (one branch per call, {rtb['targets']} targets): "
            f"{rtb['per_target_us']:.0f} us" if rtb else "-") + " |",
         f"| same, `IKSolution.evaluate` (interpreted program) | "
-        f"{puma['interpreted_us']:.2f} us | |",
+        f"{puma['interpreted_us']:.2f} us "
+        f"(generated module {puma['interpreted_us'] / puma['generated_us']:.1f}x faster) | |",
         f"| four-bar closed form: resolve (solve loop + verify branches) | "
         f"{four['resolve_s']:.2f} s | |",
         f"| four-bar 3,600-frame turn, joint values (`ClosedFormLinkage.solve`) | "
@@ -224,8 +227,9 @@ def main() -> None:
         "",
     ]
     text = "\n".join(lines)
-    write_section(text)
     print(text)
+    if "--write" in sys.argv[1:]:
+        write_section(text)
 
 
 if __name__ == "__main__":

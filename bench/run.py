@@ -3,7 +3,8 @@
 Run with ``make bench`` (or ``.venv/bin/python bench/run.py``). Prints a Markdown section;
 ``--write`` replaces the section "## Start-up, compile and pose" in ``bench/RESULTS.md``.
 Wall times include the machine's load at the time: RESULTS.md records it (``os.getloadavg``).
-Then runs the other ``bench/bench_*.py`` scripts, if any.
+Then runs the other ``bench/bench_*.py`` scripts, if any (with ``--write`` too when given:
+each replaces its own section; without it nothing is written).
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def main() -> None:
     lines += ["", f"Load average at end {os.getloadavg()[0]:.1f}.", "", " ".join(NOTE.split()), ""]
     text = "\n".join(lines)
     print(text)
-    if "--write" in sys.argv:
+    if "--write" in sys.argv[1:]:
         path = ROOT / "bench" / "RESULTS.md"
         old = path.read_text() if path.exists() else "# Benchmark results\n\n"
         pattern = re.compile(re.escape(HEADING) + r".*?(?=^## |\Z)", re.S | re.M)
@@ -91,7 +92,8 @@ def main() -> None:
         path.write_text(new)
     for script in sorted((ROOT / "bench").glob("bench_*.py")):
         print(f"\n### {script.name}\n", flush=True)
-        subprocess.run([sys.executable, str(script)], cwd=ROOT, check=False)
+        write = ["--write"] if "--write" in sys.argv[1:] else []
+        subprocess.run([sys.executable, str(script), *write], cwd=ROOT, check=False)
 
 
 if __name__ == "__main__":

@@ -1,15 +1,16 @@
-"""Generated numpy IK modules: standalone (no sympy) and equal to IKSolution.evaluate."""
+"""Generated numpy IK modules: standalone (no sympy) and equal to IKSolution.evaluate.
+
+Their speed is measured in bench/bench_ik.py, never here.
+"""
 
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
-import sympy as sp
 from test_ik_puma import PARAMS, Q, puma_chain
 
 from linkc.symbolic.codegen import emit_python
@@ -78,19 +79,3 @@ def test_generated_module_branches_metadata_and_nan(puma, module_path):
     far[:3, 3] = [0.0, 0.0, 9000.0]
     assert np.isnan(namespace["solve"](far)).all()
 
-
-def test_batched_evaluation_speed_is_measured(puma, module_path):
-    """Measures (never asserts) the batched time per target over 100,000 targets."""
-    namespace: dict = {}
-    exec(compile(module_path.read_text(), str(module_path), "exec"), namespace)
-    _, targets = _targets(puma, 100_000, seed=9)
-    namespace["solve"](targets[:10])
-    best = min(_timed(namespace["solve"], targets) for _ in range(3))
-    print(f"\ngenerated PUMA IK: {best / 1e5 * 1e6:.2f} us per target (8 branches, 100k batch)")
-    assert sp.__name__ == "sympy"
-
-
-def _timed(func, arg) -> float:
-    start = time.perf_counter()
-    func(arg)
-    return time.perf_counter() - start

@@ -1,15 +1,19 @@
-"""Hypothesis: arbitrary and mutated documents give a LinkcError or a model, nothing else."""
+"""Hypothesis: arbitrary and mutated documents go through the whole front end (load, validate,
+resolve) and the compiler; each gives a compiled Linkage or a LinkcError, nothing else."""
 
 from __future__ import annotations
 
+import collections
 import copy
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from linkc.compiler.compile import compile_linkage
 from linkc.compiler.resolve import resolve
 from linkc.errors import LinkcError
 from linkc.schema import validate_document
@@ -42,13 +46,25 @@ NODES = st.recursive(
 )
 
 
-def run(data: Any) -> None:
+#: outcome -> count over this session's fuzzed documents (see test_the_fuzzers_reach_...)
+OUTCOMES: collections.Counter[str] = collections.Counter()
+
+
+def run(data: Any) -> str:
+    """Load, validate, resolve and compile ``data`` (attachments and meshes relative to
+    models/); the outcome: "compiled" or the LinkcError subclass raised. Any other exception
+    propagates and fails the test."""
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
     try:
         source = load_text(text, "fuzz.yaml")
-        resolve(validate_document(source), source)
-    except LinkcError:
-        pass
+        model = resolve(validate_document(source), source, base_dir=ROOT / "models")
+        compile_linkage(model)
+        outcome = "compiled"
+    except LinkcError as error:
+        assert error.diagnostics and all(d.location.file for d in error.diagnostics)
+        outcome = type(error).__name__
+    OUTCOMES[outcome] += 1
+    return outcome
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -104,6 +120,77 @@ def test_mutated_models(data: st.DataObject) -> None:
         mutated = _mutate(mutated, path, action, data.draw(NODES),
                           data.draw(st.sampled_from(KEYS)))
     run(mutated)
+
+
+#: replacement numbers: ordinary, zero, negative, tiny, huge
+NUMBERS = st.one_of(
+    st.sampled_from([0, 1, -1, 2, 0.5, 1e-9, -1e-9, 1e9, 1e300, -1e300]),
+    st.integers(-1000, 1000), st.floats(-1000, 1000, allow_nan=False),
+)
+#: replacement texts besides the document's own strings (names, expressions)
+TEXTS = ["0", "1/0", "0/0", "sqrt(-1)", "acos(2)", "log(0)", "1e308*10", "pi/2", "-90deg",
+         "360deg", "1e-12", "x", "t", "l1*0", "sin(q1)", "atan2(0, 0)", "Workbench", "Ground"]
+
+
+def _leaves(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    return [p for p in _paths(node, prefix) if not isinstance(_at(node, p), dict | list)]
+
+
+def _at(node: Any, path: tuple[Any, ...]) -> Any:
+    for element in path:
+        node = node[element]
+    return node
+
+
+def _edit(data: Any, draw: Any) -> Any:
+    """One schema-respecting edit: a number, a text or a flag changed in place, or a list
+    entry deleted, duplicated or moved (pairs, markers, keyframes)."""
+    data = copy.deepcopy(data)
+    kind = draw(st.sampled_from(["leaf", "leaf", "list"]))
+    if kind == "list":
+        lists = [p for p in _paths(data) if isinstance(_at(data, p), list) and _at(data, p)]
+        if not lists:
+            return data
+        items = _at(data, draw(st.sampled_from(lists)))
+        i = draw(st.integers(0, len(items) - 1))
+        action = draw(st.sampled_from(["delete", "duplicate", "move"]))
+        if action == "delete":
+            del items[i]
+        elif action == "duplicate":
+            items.insert(i, copy.deepcopy(items[i]))
+        else:
+            items.insert(draw(st.integers(0, len(items) - 1)), items.pop(i))
+        return data
+    leaves = _leaves(data)
+    path = draw(st.sampled_from(leaves))
+    old = _at(data, path)
+    parent = _at(data, path[:-1])
+    if isinstance(old, bool):
+        new: Any = not old
+    elif isinstance(old, int | float):
+        new = draw(NUMBERS)
+    else:
+        own = sorted({v for p in leaves if isinstance(v := _at(data, p), str)})
+        new = draw(st.sampled_from(own + TEXTS))
+    parent[path[-1]] = new
+    return data
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_edited_models_compile_or_fail_located(data: st.DataObject) -> None:
+    mutated = data.draw(st.sampled_from(SEEDS))
+    for _ in range(data.draw(st.integers(1, 3))):
+        mutated = _edit(mutated, data.draw)
+    run(mutated)
+
+
+def test_the_fuzzers_reach_the_compiler() -> None:
+    """Not vacuous: in this session the fuzzed documents both compiled and failed in the
+    compiler (skipped when the fuzz tests above did not run)."""
+    if sum(OUTCOMES.values()) == 0:
+        pytest.skip("no fuzz test ran in this session")
+    assert OUTCOMES["compiled"] > 0 and OUTCOMES["CompileError"] > 0, dict(OUTCOMES)
 
 
 def test_seeds_are_valid() -> None:

@@ -12,7 +12,7 @@ import pytest
 from test_vrml import crank_scene, four_link_scene
 from validators import gltf_problems, requires_gltf_validator
 
-from linkc.errors import UsageError
+from linkc.errors import LinkcError, UsageError
 from linkc.export.gltf import gltf_bytes, srgb_to_linear, write_gltf
 from linkc.export.scene import LinkVisual, Scene
 from linkc.geometry import build_shapes
@@ -192,7 +192,7 @@ def test_bad_suffix_and_failing_writer_leave_no_file(tmp_path: Path, monkeypatch
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(atomic.os, "fsync", failing_fsync)
-    with pytest.raises(Exception) as err:
+    with pytest.raises(LinkcError) as err:
         write_gltf(crank_scene(2), target)
     monkeypatch.setattr(atomic.os, "fsync", real_fsync)
     assert "No space left on device" in str(err.value)

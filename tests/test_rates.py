@@ -11,7 +11,7 @@ import sympy
 from conftest import MODELS, compiled
 
 from linkc.api import compile_file
-from linkc.errors import SemanticError, UsageError
+from linkc.errors import SemanticError, SolveError, UsageError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
 
@@ -111,7 +111,7 @@ def test_dead_point_is_reported() -> None:
     x[lk.index["theta2"]] = -x[lk.index["theta1"]] - math.pi / 2
     xd = np.zeros((2, 1, x.size))
     xd[0, 0], xd[1, 0, lk.index["theta1"]] = x, 1.0
-    with pytest.raises(Exception, match="singular"):
+    with pytest.raises(SolveError, match="singular"):
         R.coordinate_derivatives(lk, xd, lk.reference.p)
 
 
@@ -155,6 +155,6 @@ def test_time_driven_drive_and_its_errors(tmp_path: Path) -> None:
     assert (d.location.line, d.location.column) == (42, 9)
     loop = _variant(tmp_path, "drive: {theta1: 30deg}", "drive: {theta1: 30deg, theta2: t}",
                     "loop.yaml")
-    with pytest.raises(Exception, match="not a driving variable") as info2:
+    with pytest.raises(SolveError, match="not a driving variable") as info2:
         R.driver_law(compile_file(loop))
     assert (info2.value.location.line, info2.value.location.column) == (41, 24)
