@@ -1,13 +1,20 @@
 """Attack corpus against the library: hostile expressions and YAML documents.
 
-Each input must raise linkc's own error (located) quickly, and a sentinel file proves that
-nothing was executed. The one-second bound is a hang guard, not a benchmark.
+Each input must raise linkc's own error (located) after a bounded amount of work, and a
+sentinel file proves that nothing was executed. The bound is a step counter, not a clock:
+the number of function calls (Python and C, counted with ``sys.setprofile``) while the input
+is read, the same on every machine. A single C call that never returns (say, an evaluated
+power tower) is not counted: the big-number attacks also run in a child process whose
+generous timeout only guards against such a hang.
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
+import contextlib
+import json
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -16,7 +23,35 @@ from linkc.errors import ExpressionError, LinkcError, SourceError
 from linkc.expr import parse_equation, parse_expression
 from linkc.source import load_source, load_text
 
-HANG_GUARD_SECONDS = 1.0
+#: function calls allowed for reading one hostile input; the costliest, the alias bomb (9^12
+#: nodes if expanded), is refused after about 0.45 million
+STEP_BUDGET = 5_000_000
+HANG_GUARD_SECONDS = 120
+
+
+class StepBudgetExceeded(BaseException):
+    """Raised inside the code under test when it exceeds :data:`STEP_BUDGET` (a
+    BaseException, so that no ``except Exception`` in linkc can swallow it)."""
+
+
+@contextlib.contextmanager
+def step_counter(budget: int = STEP_BUDGET) -> Iterator[list[int]]:
+    """Count function calls inside the block (``[count]``); raise StepBudgetExceeded
+    when they exceed ``budget``. Any previous profile function is restored."""
+    count = [0]
+
+    def profile(frame, event, arg) -> None:
+        if event in ("call", "c_call"):
+            count[0] += 1
+            if count[0] > budget:
+                raise StepBudgetExceeded(f"more than {budget} function calls")
+
+    previous = sys.getprofile()
+    sys.setprofile(profile)
+    try:
+        yield count
+    finally:
+        sys.setprofile(previous)
 
 
 def command(sentinel: Path) -> str:
@@ -74,24 +109,54 @@ def yaml_attacks(sentinel: Path) -> dict[str, str]:
     }
 
 
-def timed(call: Callable[[], object]) -> tuple[LinkcError, float]:
-    start = time.perf_counter()
-    with pytest.raises(LinkcError) as info:
+def bounded(call: Callable[[], object]) -> tuple[LinkcError, int]:
+    """The LinkcError ``call`` raises and the function calls it took."""
+    with pytest.raises(LinkcError) as info, step_counter() as steps:
         call()
-    return info.value, time.perf_counter() - start
+    return info.value, steps[0]
+
+
+BIG_NUMBERS = ("power_tower", "power_tower_stars", "big_power", "long_number",
+               "huge_literal_exponent", "megabyte")
+CHILD = r"""
+import json, sys
+from linkc.errors import ExpressionError
+from linkc.expr import parse_expression
+out = {}
+for text in json.loads(sys.stdin.read()):
+    try:
+        parse_expression(text)
+        out[text[:20]] = "parsed"
+    except ExpressionError as error:
+        out[text[:20]] = error.message
+print(json.dumps(out))
+"""
+
+
+def test_big_numbers_are_refused_in_a_child_that_does_not_hang(tmp_path: Path) -> None:
+    """First in the file: if a big number were ever evaluated (one C call that does not
+    return), this fails on its timeout instead of the suite hanging in the tests below."""
+    texts = [expression_attacks(tmp_path / "SENTINEL")[name] for name in BIG_NUMBERS]
+    proc = subprocess.run([sys.executable, "-c", CHILD], input=json.dumps(texts),
+                          capture_output=True, text=True, timeout=HANG_GUARD_SECONDS,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    messages = json.loads(proc.stdout)
+    assert len(messages) == len(BIG_NUMBERS)
+    assert "parsed" not in messages.values(), messages
 
 
 @pytest.mark.parametrize("name", sorted(expression_attacks(Path("s"))))
 def test_expression_attack(name: str, tmp_path: Path) -> None:
     sentinel = tmp_path / "SENTINEL"
     text = expression_attacks(sentinel)[name]
-    error, seconds = timed(lambda: parse_expression(text))
+    error, steps = bounded(lambda: parse_expression(text))
     assert isinstance(error, ExpressionError)
     assert error.location.line == 1 and error.location.column >= 1
-    assert seconds < HANG_GUARD_SECONDS
-    error, seconds = timed(lambda: parse_equation(f"y = {text}"))
+    assert steps < STEP_BUDGET
+    error, steps = bounded(lambda: parse_equation(f"y = {text}"))
     assert isinstance(error, ExpressionError)
-    assert seconds < HANG_GUARD_SECONDS
+    assert steps < STEP_BUDGET
     assert not sentinel.exists()
 
 
@@ -99,22 +164,22 @@ def test_expression_attack(name: str, tmp_path: Path) -> None:
 def test_yaml_attack(name: str, tmp_path: Path) -> None:
     sentinel = tmp_path / "SENTINEL"
     text = yaml_attacks(sentinel)[name]
-    error, seconds = timed(lambda: load_text(text, "attack.yaml"))
+    error, steps = bounded(lambda: load_text(text, "attack.yaml"))
     assert isinstance(error, SourceError)
     assert error.location.file == "attack.yaml"
     assert error.location.line >= 1 and error.location.column >= 1
-    assert seconds < HANG_GUARD_SECONDS
+    assert steps < STEP_BUDGET
     path = tmp_path / "attack.yaml"
     path.write_text(text)
-    error, seconds = timed(lambda: load_source(path))
+    error, steps = bounded(lambda: load_source(path))
     assert isinstance(error, SourceError)
-    assert seconds < HANG_GUARD_SECONDS
+    assert steps < STEP_BUDGET
     assert not sentinel.exists()
 
 
 def test_python_tag_is_located_at_the_tag(tmp_path: Path) -> None:
     sentinel = tmp_path / "SENTINEL"
-    error, _ = timed(lambda: load_text(yaml_attacks(sentinel)["apply_system"], "m.yaml"))
+    error, _ = bounded(lambda: load_text(yaml_attacks(sentinel)["apply_system"], "m.yaml"))
     assert (error.location.line, error.location.column) == (2, 4)
     assert "!!python/object/apply:os.system" in error.message
     assert not sentinel.exists()
