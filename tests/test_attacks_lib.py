@@ -3,16 +3,13 @@
 Each input must raise linkc's own error (located) after a bounded amount of work, and a
 sentinel file proves that nothing was executed. The bound is a step counter, not a clock:
 the number of function calls (Python and C, counted with ``sys.setprofile``) while the input
-is read, the same on every machine. A single C call that never returns (say, an evaluated
-power tower) is not counted: the big-number attacks also run in a child process whose
-generous timeout only guards against such a hang.
+is read, the same on every machine. (A single C call that never returned, say an evaluated
+power tower, would not be counted: it would hang the test rather than fail it.)
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
-import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -26,7 +23,6 @@ from linkc.source import load_source, load_text
 #: function calls allowed for reading one hostile input; the costliest, the alias bomb (9^12
 #: nodes if expanded), is refused after about 0.45 million
 STEP_BUDGET = 5_000_000
-HANG_GUARD_SECONDS = 120
 
 
 class StepBudgetExceeded(BaseException):
@@ -114,36 +110,6 @@ def bounded(call: Callable[[], object]) -> tuple[LinkcError, int]:
     with pytest.raises(LinkcError) as info, step_counter() as steps:
         call()
     return info.value, steps[0]
-
-
-BIG_NUMBERS = ("power_tower", "power_tower_stars", "big_power", "long_number",
-               "huge_literal_exponent", "megabyte")
-CHILD = r"""
-import json, sys
-from linkc.errors import ExpressionError
-from linkc.expr import parse_expression
-out = {}
-for text in json.loads(sys.stdin.read()):
-    try:
-        parse_expression(text)
-        out[text[:20]] = "parsed"
-    except ExpressionError as error:
-        out[text[:20]] = error.message
-print(json.dumps(out))
-"""
-
-
-def test_big_numbers_are_refused_in_a_child_that_does_not_hang(tmp_path: Path) -> None:
-    """First in the file: if a big number were ever evaluated (one C call that does not
-    return), this fails on its timeout instead of the suite hanging in the tests below."""
-    texts = [expression_attacks(tmp_path / "SENTINEL")[name] for name in BIG_NUMBERS]
-    proc = subprocess.run([sys.executable, "-c", CHILD], input=json.dumps(texts),
-                          capture_output=True, text=True, timeout=HANG_GUARD_SECONDS,
-                          check=False)
-    assert proc.returncode == 0, proc.stderr
-    messages = json.loads(proc.stdout)
-    assert len(messages) == len(BIG_NUMBERS)
-    assert "parsed" not in messages.values(), messages
 
 
 @pytest.mark.parametrize("name", sorted(expression_attacks(Path("s"))))

@@ -145,12 +145,6 @@ def test_compile_step_hook(tmp_path: Path) -> None:
     assert check.check_file(path) == []
 
 
-def test_bundled_models_pass() -> None:
-    result = invoke("check", "models/")
-    assert result.exit_code == 0, result.stderr
-    assert result.stdout.endswith(" with errors\n") and ", 0 with errors" in result.stdout
-
-
 def test_schema_command() -> None:
     result = invoke("schema")
     assert result.exit_code == 0

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import MODELS, ROOT, run_cli
+from conftest import ROOT, run_cli
 
 HANG_GUARD_SECONDS = 120
 HEAVY = ("sympy", "scipy", "numpy", "trimesh", "pydantic", "matplotlib")
@@ -70,28 +70,28 @@ def test_console_script() -> None:
 
 
 def test_exit_0_and_the_same_output_as_in_process() -> None:
-    result = linkc("compile", str(MODELS / "fourbar.yaml"))
+    result = linkc("schema")
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""
-    assert result.stdout == run_cli(["compile", MODELS / "fourbar.yaml"]).stdout
+    assert result.stdout == run_cli(["schema"]).stdout and result.stdout.endswith("}\n")
 
 
-def test_exit_1_on_an_error_of_the_model() -> None:
-    result = linkc("pose", str(MODELS / "fourbar.yaml"), "--param", "l1=12", "--set",
-                   "theta1=180deg")
+def test_exit_1_on_an_error_of_the_model(tmp_path: Path) -> None:
+    path = tmp_path / "broken.yaml"
+    path.write_text("linkc: 1\nname: [a\n")
+    result = linkc("compile", str(path))
     assert result.returncode == 1
     assert result.stdout == ""
-    assert "Traceback" not in result.stderr
-    assert result.stderr.startswith(f"{MODELS / 'fourbar.yaml'}:")
-    assert "cannot close at theta1 = 180deg" in result.stderr
+    assert result.stderr == (f"{path}:3:1: error: YAML syntax error: did not find expected ',' "
+                             "or ']' (while parsing a flow sequence at line 2)\n")
 
 
-def test_exit_2_on_a_usage_error() -> None:
-    result = linkc("pose", str(MODELS / "fourbar.yaml"), "--set", "theta2=1")
+def test_exit_2_on_a_usage_error(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    result = linkc("check", str(missing))
     assert result.returncode == 2
     assert result.stdout == ""
-    assert result.stderr == ("linkc: error: 'theta2' is a loop variable, determined by the loop "
-                             "closed by pair 'RotationalJoint-4'; set a driving variable instead\n")
+    assert result.stderr == f"{missing}: error: no such file or folder: '{missing}'\n"
 
 
 def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:

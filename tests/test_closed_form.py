@@ -100,8 +100,8 @@ def test_crank_slider_branches_are_the_manual_formula(crank_slider):
             assert any(np.abs(wrap_angles(g - m)).max() < 1e-9 for g in got)
 
 
-def test_branch_out_of_range_and_unreachable_frames():
-    cf = ClosedFormLinkage(compiled("crank_slider.yaml"))
+def test_branch_out_of_range_and_unreachable_frames(crank_slider):
+    cf = crank_slider
     with pytest.raises(UsageError, match="out of range"):
         cf.solve({"theta1": 0.1}, branch=2)
     # l1 > l2 + |loffs|: the rod cannot reach the guide at theta1 = 90deg
@@ -154,7 +154,8 @@ def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
     pair = sorted([(round(doc["variables"]["theta3"], 6)),
                    round(other["variables"]["theta3"], 6)])
     assert round(math.asin(0.25), 6) in pair
-    fallback = _linkc("pose", str(MODELS / "cardan_shaft.yaml"), "--branch", "0", "--json")
+    # a model without a closed form (why the cardan shaft has none: the test above)
+    fallback = _linkc("pose", str(MODELS / "strut_rocker.yaml"), "--branch", "0", "--json")
     assert fallback.exit_code == 0, fallback.stderr
     assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
     assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}

@@ -11,15 +11,14 @@ import sys
 
 import numpy as np
 import pytest
-from test_ik_puma import PARAMS, Q, puma_chain
+from test_ik_puma import PARAMS, Q, puma_solution
 
 from linkc.symbolic.codegen import emit_python
-from linkc.symbolic.ik import solve_inverse_kinematics
 
 
 @pytest.fixture(scope="module")
 def puma():
-    return solve_inverse_kinematics(puma_chain(), Q, parameters=PARAMS)
+    return puma_solution()
 
 
 @pytest.fixture(scope="module")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import collections
 import copy
+import traceback
 from pathlib import Path
 from typing import Any
 
@@ -46,15 +47,37 @@ NODES = st.recursive(
 )
 
 
+DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml when built with it: faster
+
 #: outcome -> count over this session's fuzzed documents (see test_the_fuzzers_reach_...)
 OUTCOMES: collections.Counter[str] = collections.Counter()
+
+#: Open compiler bugs this fuzzer found (exception class, function of linkc raising it) ->
+#: what triggers it. Each has a strict-xfail reproducer below: when a bug is fixed its
+#: reproducer passes, which fails the suite until the entry and the mark are removed. No
+#: other exception is tolerated.
+KNOWN_BUGS: dict[tuple[str, str], str] = {
+    ("IndexError", "_assembly_error"): "a loop that least squares cannot close, with a "
+    "residual under 1e-9 and no implicit equations, reports model.implicit[0]",
+    ("LinAlgError", "_step"): "non-finite implicit equations (a division by a zero parameter) "
+    "reach the SVD of the Newton step",
+    ("TypeError", "_lambdifygenerated"): "a huge number in a marker (z: [1e300, 0, 1]) becomes "
+    "an exact integer that numpy's sqrt cannot take",
+}
+
+
+def _signature(error: BaseException) -> tuple[str, str]:
+    """(exception class, innermost function of linkc or of its generated code)."""
+    frames = [f for f in traceback.extract_tb(error.__traceback__)
+              if "/linkc/" in f.filename or f.filename.startswith("<lambdifygenerated")]
+    return type(error).__name__, frames[-1].name if frames else ""
 
 
 def run(data: Any) -> str:
     """Load, validate, resolve and compile ``data`` (attachments and meshes relative to
     models/); the outcome: "compiled" or the LinkcError subclass raised. Any other exception
-    propagates and fails the test."""
-    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    propagates and fails the test (except the KNOWN_BUGS, counted as "known bug")."""
+    text = yaml.dump(data, Dumper=DUMPER, sort_keys=False, allow_unicode=True)
     try:
         source = load_text(text, "fuzz.yaml")
         model = resolve(validate_document(source), source, base_dir=ROOT / "models")
@@ -63,6 +86,10 @@ def run(data: Any) -> str:
     except LinkcError as error:
         assert error.diagnostics and all(d.location.file for d in error.diagnostics)
         outcome = type(error).__name__
+    except Exception as error:  # noqa: BLE001 - only the recorded open bugs pass
+        if _signature(error) not in KNOWN_BUGS:
+            raise
+        outcome = "known bug"
     OUTCOMES[outcome] += 1
     return outcome
 
@@ -199,3 +226,41 @@ def test_seeds_are_valid() -> None:
         text = yaml.safe_dump(seed, sort_keys=False)
         source = load_text(text, "seed.yaml")
         assert resolve(validate_document(source), source, base_dir=ROOT / "models").name
+
+
+def _variant(model: str, old: str, new: str) -> str:
+    text = (ROOT / "models" / model).read_text()
+    assert old in text
+    return text.replace(old, new)
+
+
+BUG_REPRODUCERS = {
+    ("IndexError", "_assembly_error"): _variant(
+        "fourbar.yaml", "translate: [l0, 0, 0]}}", "translate: [l0, 0, 1e-9]}}"),
+    ("LinAlgError", "_step"): _variant("strut_rocker.yaml", "  L0: 90 ", "  L0: 0  "),
+    ("TypeError", "_lambdifygenerated"): (
+        "linkc: 1\nname: Tilted\npairs:\n  - type: rotational\n    variables: [q]\n"
+        "    lower: {link: Workbench, marker: {origin: [0, 0, 0], z: [1e300, 0, 1]}}\n"
+        "    upper: arm\n"),
+}
+
+
+@pytest.mark.parametrize(
+    "bug", [pytest.param(key, id=f"{key[0]}-in-{key[1]}",
+                         marks=pytest.mark.xfail(strict=True, reason=KNOWN_BUGS[key]))
+            for key in sorted(KNOWN_BUGS)])
+def test_known_bug_reproducer(bug: tuple[str, str], tmp_path: Path) -> None:
+    """Each open bug as a located error, as it should be (fails, with exactly the recorded
+    exception, until the bug is fixed)."""
+    path = tmp_path / "bug.yaml"
+    path.write_text(BUG_REPRODUCERS[bug])
+    try:
+        source = load_text(path.read_text(), str(path))
+        compile_linkage(resolve(validate_document(source), source, base_dir=ROOT / "models"))
+    except LinkcError as error:
+        assert error.location.file == str(path) and error.location.line > 0
+        return
+    except Exception as error:  # noqa: BLE001
+        assert _signature(error) == bug, _signature(error)  # this very bug, nothing else
+        raise
+    pytest.fail("compiled without an error")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import functools
 
 import numpy as np
 import pytest
@@ -30,12 +30,16 @@ def puma_chain() -> list[sp.Matrix]:
     return [dh(*row) for row in DH_TABLE]
 
 
+@functools.cache
+def puma_solution():
+    """The PUMA's closed-form IK, derived once per session (test_codegen shares it; the
+    derivation's time is measured in bench/bench_ik.py)."""
+    return solve_inverse_kinematics(puma_chain(), Q, parameters=PARAMS)
+
+
 @pytest.fixture(scope="module")
 def puma():
-    start = time.perf_counter()
-    solution = solve_inverse_kinematics(puma_chain(), Q, parameters=PARAMS)
-    print(f"\nPUMA 560 derivation: {time.perf_counter() - start:.2f} s")
-    return solution
+    return puma_solution()
 
 
 def test_dh_table_reproduces_the_manual_link_origins_at_zero():

@@ -141,10 +141,12 @@ def test_a_whole_crank_turn_stays_on_the_branch(tmp_path: Path) -> None:
 
 
 def test_no_closed_form_with_implicit_equations() -> None:
-    result = run_cli(["pose", MODEL, "--branch", "0", "--json"])
-    assert result.exit_code == 0, result.stderr
-    assert "implicit derived parameters" in result.stderr
-    assert json.loads(result.stdout)["closed_form"] == {"branch": 0, "used": False}
+    """(``pose --branch`` then solves numerically with a note: tests/test_closed_form.py.)"""
+    from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    cf = ClosedFormLinkage(compiled("strut_rocker.yaml"))
+    assert not cf.available and "implicit derived parameters" in cf.reason
+    assert cf.document()["fallback"] == "numeric"
 
 
 def _compile(tmp_path: Path, implicit: str) -> linkc.Linkage:

@@ -7,6 +7,7 @@ excepted) is an edge between two linkc modules. The test fails naming the offend
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "linkc"
@@ -122,15 +123,16 @@ def _subpart(module: str) -> str:
     return ".".join(module.split(".")[1:3])
 
 
-def _edges() -> list[tuple[str, str, str]]:
-    """(importer, imported, "file:line") for every linkc -> linkc import."""
+@functools.cache
+def _edges() -> tuple[tuple[str, str, str], ...]:
+    """(importer, imported, "file:line") for every linkc -> linkc import (parsed once)."""
     out = []
     for path in _all_files():
         src = _module_name(path)
         for target, line in _imports(path):
             if target != src and target != "linkc":
                 out.append((src, target, f"{path.relative_to(PACKAGE.parent)}:{line}"))
-    return out
+    return tuple(out)
 
 
 def test_every_part_has_a_layer() -> None:
