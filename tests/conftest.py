@@ -24,9 +24,19 @@ OUTPUT_ENVIRONMENT = ("GITHUB_ACTIONS", "FORCE_COLOR", "NO_COLOR", "CLICOLOR_FOR
                       "LINES", "TERM", "TTY_COMPATIBLE", "TTY_INTERACTIVE", "JUPYTER_COLUMNS",
                       "JUPYTER_LINES", "DASK_SCHEDULER_ADDRESS")
 
-# Reproducible property tests: the same examples on every run and every machine.
+# Property tests: by default reproducible (the same examples on every run and every machine);
+# HYPOTHESIS_PROFILE=thorough draws fresh random examples, ten times as many in the fuzzers
+# (see examples()), to look for new failures.
 settings.register_profile("linkc", derandomize=True, database=None, print_blob=True, deadline=None)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "linkc"))
+settings.register_profile("thorough", derandomize=False, database=None, print_blob=True,
+                          deadline=None)
+PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "linkc")
+settings.load_profile(PROFILE)
+
+
+def examples(routine: int) -> int:
+    """A fuzzer's example count: ``routine`` by default, ten times that when thorough."""
+    return routine * (10 if PROFILE == "thorough" else 1)
 
 
 @functools.cache

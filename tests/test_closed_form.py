@@ -143,16 +143,17 @@ def test_compile_closed_form_json_records_explicit_branches(fourbar):
     assert float(wrap_angles(np.array(values["theta3"]))) == pytest.approx(-2.21875, abs=5e-6)
 
 
-def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note():
+def test_pose_branch_uses_the_closed_form_and_falls_back_with_a_note(crank_slider):
     proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
                   "--branch", "1", "--json")
     assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["closed_form"] == {"branch": 1, "used": True}
-    other = json.loads(_linkc("pose", str(MODELS / "crank_slider.yaml"), "--set",
-                              "theta1=30deg", "--branch", "0", "--json").stdout)
-    pair = sorted([(round(doc["variables"]["theta3"], 6)),
-                   round(other["variables"]["theta3"], 6)])
+    # branch 1 on the command line is branch 1 of the library's closed form
+    x, _ = crank_slider.solve({"theta1": math.radians(30)}, branch=1)
+    assert doc["variables"]["theta3"] == pytest.approx(float(x[0, 2]), abs=1e-12)
+    other, _ = crank_slider.solve({"theta1": math.radians(30)}, branch=0)
+    pair = sorted([round(doc["variables"]["theta3"], 6), round(float(other[0, 2]), 6)])
     assert round(math.asin(0.25), 6) in pair
     # a model without a closed form (why the cardan shaft has none: the test above)
     fallback = _linkc("pose", str(MODELS / "strut_rocker.yaml"), "--branch", "0", "--json")

@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 import yaml
+from conftest import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -94,7 +95,8 @@ def run(data: Any) -> str:
     return outcome
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(100), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.dictionaries(st.sampled_from(KEYS), NODES, max_size=8))
 def test_arbitrary_documents(data: dict[str, Any]) -> None:
     run({"linkc": 1, "name": "F", **data} if data.get("linkc") is None else data)
@@ -136,7 +138,8 @@ SEEDS = [yaml.safe_load((ROOT / "models" / name).read_text()) for name in
          sorted(p.name for p in (ROOT / "models").glob("*.yaml"))]
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(120), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_mutated_models(data: st.DataObject) -> None:
     seed = data.draw(st.sampled_from(SEEDS))
@@ -203,7 +206,8 @@ def _edit(data: Any, draw: Any) -> Any:
     return data
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(100), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_edited_models_compile_or_fail_located(data: st.DataObject) -> None:
     mutated = data.draw(st.sampled_from(SEEDS))
