@@ -33,7 +33,7 @@ class StepBudgetExceeded(BaseException):
 @contextlib.contextmanager
 def step_counter(budget: int = STEP_BUDGET) -> Iterator[list[int]]:
     """Count function calls inside the block (``[count]``); raise StepBudgetExceeded
-    when they exceed ``budget``. Any previous profile function is restored."""
+    when they exceed ``budget``."""
     count = [0]
 
     def profile(frame, event, arg) -> None:
@@ -42,12 +42,13 @@ def step_counter(budget: int = STEP_BUDGET) -> Iterator[list[int]]:
             if count[0] > budget:
                 raise StepBudgetExceeded(f"more than {budget} function calls")
 
-    previous = sys.getprofile()
+    if sys.getprofile() is not None:  # a profiler (cProfile) owns the hook: do not break it
+        pytest.skip("another profiler is installed (sys.setprofile): steps cannot be counted")
     sys.setprofile(profile)
     try:
         yield count
     finally:
-        sys.setprofile(previous)
+        sys.setprofile(None)
 
 
 def command(sentinel: Path) -> str:
