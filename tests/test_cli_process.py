@@ -94,9 +94,18 @@ def test_exit_2_on_a_usage_error(tmp_path: Path) -> None:
     assert result.stderr == f"{missing}: error: no such file or folder: '{missing}'\n"
 
 
+def _asleep_reading_a_pipe(pid: int) -> bool:
+    """True when the main thread of ``pid`` sleeps in a pipe/FIFO read (Linux /proc)."""
+    with open(f"/proc/{pid}/wchan", encoding="ascii") as handle:
+        return "pipe" in handle.read()
+
+
 def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
     """Ctrl-C while the command works: ``linkc check`` blocks reading a FIFO (a model file
-    that never finishes arriving); SIGINT then interrupts it inside the command."""
+    that never arrives). SIGINT is sent once the command sleeps in that read (a signal
+    arriving just before a blocking read would only be handled after it returns)."""
+    if not Path("/proc/self/wchan").exists():
+        pytest.skip("needs Linux /proc/PID/wchan to see where the command waits")
     fifo = tmp_path / "model.yaml"
     os.mkfifo(fifo)
     proc = subprocess.Popen([sys.executable, "-m", "linkc", "check", str(fifo)], cwd=tmp_path,
@@ -112,7 +121,9 @@ def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
                         or time.monotonic() > deadline:
                     raise
                 time.sleep(0.02)
-        os.write(writer, b"linkc: 1\n")  # part of a file: the reader waits for the rest
+        while not _asleep_reading_a_pipe(proc.pid):  # the writer stays open: no end of file
+            assert proc.poll() is None and time.monotonic() < deadline, "never blocked reading"
+            time.sleep(0.02)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=HANG_GUARD_SECONDS)
     finally:
