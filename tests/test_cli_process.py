@@ -94,6 +94,13 @@ def test_exit_2_on_a_usage_error(tmp_path: Path) -> None:
     assert result.stderr == f"{missing}: error: no such file or folder: '{missing}'\n"
 
 
+def _as_a_foreground_job() -> None:
+    """In the child before exec: SIGINT at its default, as a shell starts a foreground job
+    (a test run started in the background, ``pytest &``, ignores SIGINT, and an ignored
+    signal stays ignored across exec)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _asleep_reading_a_pipe(pid: int) -> bool:
     """True when the main thread of ``pid`` sleeps in a pipe/FIFO read (Linux /proc)."""
     with open(f"/proc/{pid}/wchan", encoding="ascii") as handle:
@@ -109,7 +116,8 @@ def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
     fifo = tmp_path / "model.yaml"
     os.mkfifo(fifo)
     proc = subprocess.Popen([sys.executable, "-m", "linkc", "check", str(fifo)], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_as_a_foreground_job)
     writer = -1
     try:
         deadline = time.monotonic() + HANG_GUARD_SECONDS
