@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import MODELS, compiled
 
 from linkc.api import compile_file
 from linkc.numeric import rates as R
 from linkc.symbolic.derivatives import closed_form_rates
-from tests.conftest import MODELS, compiled
 
 MISALIGNED = {"phi2": math.radians(30), "psi1": math.radians(-31)}
 

@@ -6,10 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from conftest import run_cli
 
 from linkc import check
-from linkc.cli import app
 from linkc.errors import Diagnostic, Location
 
 GOOD = (
@@ -21,7 +20,7 @@ BAD = "linkc: 1\nname: Bad\npairs:\n  - {type: hinge, lower: Workbench, upper: a
 
 def invoke(*args: str, env: dict[str, str] | None = None):
     environment = {"GITHUB_ACTIONS": "false", **(env or {})}
-    return CliRunner().invoke(app, list(args), env=environment)
+    return run_cli(list(args), env=environment)
 
 
 @pytest.fixture()
@@ -144,12 +143,6 @@ def test_compile_step_hook(tmp_path: Path) -> None:
         (2, 7, "mobility is 1, expected 2")
     ]
     assert check.check_file(path) == []
-
-
-def test_bundled_models_pass() -> None:
-    result = invoke("check", "models/")
-    assert result.exit_code == 0, result.stderr
-    assert result.stdout.endswith(" with errors\n") and ", 0 with errors" in result.stdout
 
 
 def test_schema_command() -> None:

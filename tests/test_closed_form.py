@@ -6,12 +6,10 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled
+from conftest import MODELS, compiled, run_cli
 
 import linkc
 from linkc.errors import ArgumentError, SolveError
@@ -30,9 +28,9 @@ def crank_slider():
     return ClosedFormLinkage(compiled("crank_slider.yaml"))
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "linkc", *args], capture_output=True,
-                          text=True, timeout=600, check=False)
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_fourbar_closed_form_gives_the_manual_two_branches(fourbar):
@@ -147,7 +145,7 @@ def test_the_cardan_shaft_is_solved_by_the_template_fallback():
 
 def test_compile_closed_form_json_records_explicit_branches(fourbar):
     proc = _linkc("compile", str(MODELS / "fourbar.yaml"), "--closed-form")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     top = doc["closed_form"]
     assert top["available"] and top["fallback"] is None
@@ -168,29 +166,30 @@ def test_compile_closed_form_json_records_explicit_branches(fourbar):
     assert float(wrap_angles(np.array(values["theta3"]))) == pytest.approx(-2.21875, abs=5e-6)
 
 
-def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed(tmp_path):
+def test_pose_branch_uses_the_closed_form_and_falls_back_only_when_allowed(tmp_path, crank_slider):
     proc = _linkc("pose", str(MODELS / "crank_slider.yaml"), "--set", "theta1=30deg",
                   "--branch", "1", "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["closed_form"] == {"branch": 1, "used": True}
-    other = json.loads(_linkc("pose", str(MODELS / "crank_slider.yaml"), "--set",
-                              "theta1=30deg", "--branch", "0", "--json").stdout)
-    pair = sorted([(round(doc["variables"]["theta3"], 6)),
-                   round(other["variables"]["theta3"], 6)])
+    # branch 1 on the command line is branch 1 of the library's closed form
+    x, _ = crank_slider.solve({"theta1": math.radians(30)}, branch=1)
+    assert doc["variables"]["theta3"] == pytest.approx(float(x[0, 2]), abs=1e-12)
+    other, _ = crank_slider.solve({"theta1": math.radians(30)}, branch=0)
+    pair = sorted([round(doc["variables"]["theta3"], 6), round(float(other[0, 2]), 6)])
     assert round(math.asin(0.25), 6) in pair
     from resolved_checks import shuffled_stephenson
 
     triad = str(shuffled_stephenson(tmp_path, {}))
     refused = _linkc("pose", triad, "--branch", "0", "--json")
-    assert refused.returncode == 1 and "loops left numeric" in refused.stderr
+    assert refused.exit_code == 1 and "loops left numeric" in refused.stderr
     assert refused.stdout == ""
     fallback = _linkc("pose", triad, "--branch", "0", "--json", "--allow-numeric")
-    assert fallback.returncode == 0, fallback.stderr
+    assert fallback.exit_code == 0, fallback.stderr
     assert "no closed form" in fallback.stderr and "solving numerically" in fallback.stderr
     assert json.loads(fallback.stdout)["closed_form"] == {"branch": 0, "used": False}
     bad = _linkc("pose", str(MODELS / "fourbar.yaml"), "--branch", "7")
-    assert bad.returncode == 2 and "out of range" in bad.stderr
+    assert bad.exit_code == 2 and "out of range" in bad.stderr
     assert "Traceback" not in bad.stderr
 
 
@@ -198,7 +197,7 @@ def test_animate_branch_evaluates_every_frame_in_closed_form(tmp_path):
     out = tmp_path / "frames.json"
     proc = _linkc("animate", str(MODELS / "fourbar.yaml"), "--motion", "crank", "--branch",
                   "1", "--json", str(out))
-    assert proc.returncode == 0, proc.stderr
+    assert proc.exit_code == 0, proc.stderr
     frames = json.loads(out.read_text())["frames"]
     assert len(frames) == 73
     assert max(f["residual"] for f in frames) < 1e-10

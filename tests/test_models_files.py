@@ -7,17 +7,15 @@ The numbers of the ``expect:`` blocks are the manual's (mobility, loops, driving
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 import yaml
+from conftest import MODELS, run_cli
 
-MODELS = Path(__file__).resolve().parent.parent / "models"
 SCHEMA_LINE = "# yaml-language-server: $schema=../schemas/linkc-1.schema.json"
 
-#: model file stem -> (mobility, loops, driving variables), as the manual states them
+#: model file stem -> (mobility, loops, driving variables), as the manual states them (the
+#: strut rocker is not the manual's: a four-bar, one loop, driven by its crank)
 MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "fourbar": (1, 1, ["theta1"]),
     "crank_slider": (1, 1, ["theta1"]),
@@ -37,6 +35,7 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     # not from the manual: the parallel mechanisms of the README (actuated: joints)
     "rrr3": (3, 2, ["t1", "t2", "t3"]),
     "stewart": (6, 5, ["s1", "s2", "s3", "s4", "s5", "s6"]),
+    "strut_rocker": (1, 1, ["phi"]),
 }
 #: arms beyond the manual (issue 16), from public data: stem -> (mobility, loops, driving)
 ARM_EXPECT: dict[str, tuple[int, int, list[str]]] = {
@@ -64,14 +63,9 @@ def _load(stem: str) -> dict:
         return yaml.safe_load(handle)
 
 
-def _linkc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "linkc", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
+def _linkc(*args: str):
+    """``linkc ARGS`` in-process."""
+    return run_cli(list(args))
 
 
 def test_the_folder_holds_exactly_the_bundled_models() -> None:
@@ -121,7 +115,7 @@ def test_delta_robot_loop_variables_are_those_of_section_5_2_2() -> None:
 
 def test_linkc_check_accepts_every_bundled_model() -> None:
     result = _linkc("check", str(MODELS))
-    assert result.returncode == 0, result.stderr
+    assert result.exit_code == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1] == (
         f"{len(MANUAL_EXPECT)} files checked, 0 with errors"
     )
@@ -133,7 +127,7 @@ def test_the_three_rotary_test_scenarios_give_the_same_linkage() -> None:
     want = [[c, s, 0.0, 0.0], [s, -c, 0.0, 0.0], [0.0, 0.0, -1.0, 6.2], [0.0, 0.0, 0.0, 1.0]]
     for stem in ROTARY:
         result = _linkc("pose", str(MODELS / f"{stem}.yaml"), "--set", "q1=40deg", "--json")
-        assert result.returncode == 0, result.stderr
+        assert result.exit_code == 0, result.stderr
         got = json.loads(result.stdout)["links"]["link2"]
         for row_got, row_want in zip(got, want, strict=True):
             assert row_got == pytest.approx(row_want, abs=1e-12), stem

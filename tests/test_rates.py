@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
+from conftest import MODELS, compiled
 
 from linkc.api import compile_file
-from linkc.errors import ArgumentError, SemanticError
+from linkc.errors import ArgumentError, SemanticError, SolveError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
 from linkc.symbolic.derivatives import closed_form_rates
-from tests.conftest import MODELS, compiled
 
 L1, L2 = 5.0, 10.0  # crank and rod of models/crank_slider.yaml (p1 = loffs = 0)
 
@@ -112,7 +112,7 @@ def test_dead_point_is_reported() -> None:
     x[lk.index["theta2"]] = -x[lk.index["theta1"]] - math.pi / 2
     xd = np.zeros((2, 1, x.size))
     xd[0, 0], xd[1, 0, lk.index["theta1"]] = x, 1.0
-    with pytest.raises(Exception, match="singular"):
+    with pytest.raises(SolveError, match="singular"):
         R.coordinate_derivatives(lk, xd, lk.reference.p)
 
 
@@ -156,6 +156,6 @@ def test_time_driven_drive_and_its_errors(tmp_path: Path) -> None:
     assert (d.location.line, d.location.column) == (42, 9)
     loop = _variant(tmp_path, "drive: {theta1: 30deg}", "drive: {theta1: 30deg, theta2: t}",
                     "loop.yaml")
-    with pytest.raises(Exception, match="not a driving variable") as info2:
+    with pytest.raises(SolveError, match="not a driving variable") as info2:
         R.driver_law(compile_file(loop))
     assert (info2.value.location.line, info2.value.location.column) == (41, 24)

@@ -134,8 +134,12 @@ def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndar
     a = jac[:, :, unknown] * scale[unknown]
     if a.size == 0:
         return np.zeros(x.shape[0], dtype=int)
-    sv = np.linalg.svd(a, compute_uv=False)
-    return np.sum(sv > 1e-8 * np.maximum(sv[:, :1], 1.0), axis=1)
+    finite = np.all(np.isfinite(a), axis=(1, 2))  # a non-finite point has no rank (0)
+    out = np.zeros(x.shape[0], dtype=int)
+    if finite.any():
+        sv = np.linalg.svd(a[finite], compute_uv=False)
+        out[finite] = np.sum(sv > 1e-8 * np.maximum(sv[:, :1], 1.0), axis=1)
+    return out
 
 
 class _Candidates:

@@ -273,6 +273,7 @@ class _Analysis:
         unknown = set(choice.unknown.tolist())
         drivers = np.array([i for i in free if i not in unknown], dtype=int)
         worst = np.zeros(len(choice.loops))
+        checked = False  # no sample re-closed: the dropped equations were never evaluated
         gen = self.system(self.gen_rows)
         fn, linear = self.square(choice, free)
         for s in samples:
@@ -283,6 +284,7 @@ class _Analysis:
                          max_step=0.5, line_search=0, linear=linear)
             if not res.converged[0]:
                 continue
+            checked = True
             f = gen(res.x)[0]
             r0 = 0
             for li, lp in enumerate(choice.loops):
@@ -299,7 +301,8 @@ class _Analysis:
                     f"do not vanish when the linkage moves (residual {worst[li]:.3g}): the rank "
                     "decision at the sampled poses was wrong; check the markers or use "
                     "enforce_dof", lp.location)
-            out.append(Loop(**{**lp.__dict__, "redundancy_residual": float(worst[li])}))
+            residual = float(worst[li]) if checked else None
+            out.append(Loop(**{**lp.__dict__, "redundancy_residual": residual}))
         return out
 
     # -- 5. the reference state

@@ -63,99 +63,109 @@ def _cse_layer(
     return [*repl, *zip(names, reduced, strict=True)]
 
 
+class _ProgramBuilder:
+    """Assignments of a layered program, with cos/sin of computed angles shared."""
+
+    def __init__(self) -> None:
+        self.assignments: list[tuple[sp.Symbol, sp.Expr]] = []
+        self.value_symbol: dict[tuple[sp.Symbol, tuple[int, ...]], sp.Symbol] = {}
+        self.defs: dict[sp.Symbol, sp.Expr] = {}
+        self.trig: dict[sp.Symbol, tuple[sp.Expr, sp.Expr]] = {}
+        self.counter = 0
+
+    def fresh(self) -> sp.Symbol:
+        self.counter += 1
+        return sp.Symbol(f"_v{self.counter - 1}", real=True)
+
+    def earlier(self, prefix: tuple[int, ...]) -> dict[sp.Symbol, sp.Symbol]:
+        """Values of the unknowns solved on the branch path ``prefix``."""
+        return {u: sym for (u, p), sym in self.value_symbol.items() if prefix[: len(p)] == p}
+
+    def emit(self, pairs: list[tuple[sp.Symbol, sp.Expr]]) -> None:
+        self.assignments.extend(pairs)
+        self.defs.update(pairs)
+
+    def cos_sin(self, expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+        """cos and sin of ``expr`` without trig calls where it is built of atan2 terms."""
+        if expr.is_Symbol:
+            if expr in self.defs:
+                return self.trig_of(expr)
+            return sp.cos(expr), sp.sin(expr)
+        if expr.is_Add:
+            c, s_ = sp.Integer(1), sp.Integer(0)
+            for term in expr.args:
+                ct, st = self.cos_sin(term)
+                c, s_ = c * ct - s_ * st, s_ * ct + c * st
+            return c, s_
+        if expr.is_Mul and len(expr.args) == 2 and expr.args[0] == -1:
+            c, s_ = self.cos_sin(expr.args[1])
+            return c, -s_
+        if isinstance(expr, sp.atan2):
+            y, x = expr.args
+            r = self.fresh()
+            self.emit([(r, sp.sqrt(x**2 + y**2))])
+            return x / r, y / r
+        return sp.cos(expr), sp.sin(expr)
+
+    def trig_of(self, sym: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
+        if sym not in self.trig:
+            c, s_ = self.cos_sin(self.defs[sym])
+            cs, ss = self.fresh(), self.fresh()
+            self.emit([(cs, c), (ss, s_)])
+            self.trig[sym] = (cs, ss)
+        return self.trig[sym]
+
+    def untrig(self, expr: sp.Expr) -> sp.Expr:
+        """Replace cos/sin of already computed values by their (trig-free) symbols."""
+        mapping = {}
+        for f in expr.atoms(sp.sin, sp.cos):
+            arg = f.args[0]
+            if arg.is_Symbol and arg in self.defs:
+                c, s_ = self.trig_of(arg)
+                mapping[f] = c if isinstance(f, sp.cos) else s_
+        return expr.xreplace(mapping) if mapping else expr
+
+    def add_step(self, s: int, step, prefixes: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
+        """Emit step ``s`` for every prefix; return the prefixes extended by its branches."""
+        coef_syms: dict[tuple[tuple[int, ...], sp.Symbol], sp.Symbol] = {}
+        exprs, names = [], []
+        for prefix in prefixes:
+            subs = self.earlier(prefix)
+            for sym, expr in step.coefficients:
+                exprs.append(self.untrig(expr.xreplace(subs)))
+                names.append(self.fresh())
+                coef_syms[(prefix, sym)] = names[-1]
+        if exprs:
+            self.emit(_cse_layer(exprs, names, f"_c{s}_k_"))
+        new_prefixes = [(*p, k) for p in prefixes for k in range(len(step.branches))]
+        for position in range(len(step.branches[0])):
+            unknown = step.branches[0][position][0]
+            exprs, names = [], []
+            for prefix in new_prefixes:
+                subs = self.earlier(prefix)
+                subs.update({sym: coef_syms[(prefix[:-1], sym)] for sym, _ in step.coefficients})
+                exprs.append(self.untrig(step.branches[prefix[-1]][position][1].xreplace(subs)))
+                names.append(self.fresh())
+                self.value_symbol[(unknown, prefix)] = names[-1]
+            self.emit(_cse_layer(exprs, names, f"_c{s}_{position}_"))
+        return new_prefixes
+
+
 def build_program(solution: SteppedSolution) -> Program:
     """Layered CSE program of a solution's branches (targets read by their matrix position).
 
     For every step and every distinct choice of the earlier steps' branches (a *prefix*), the
     step's coefficients are computed once, then each of its unknowns for every branch.
     """
-    assignments: list[tuple[sp.Symbol, sp.Expr]] = []
-    value_symbol: dict[tuple[sp.Symbol, tuple[int, ...]], sp.Symbol] = {}
-    counter = 0
-
-    def fresh() -> sp.Symbol:
-        nonlocal counter
-        counter += 1
-        return sp.Symbol(f"_v{counter - 1}", real=True)
-
-    def earlier(prefix: tuple[int, ...]) -> dict[sp.Symbol, sp.Symbol]:
-        return {u: sym for (u, p), sym in value_symbol.items() if prefix[: len(p)] == p}
-
-    defs: dict[sp.Symbol, sp.Expr] = {}
-    trig: dict[sp.Symbol, tuple[sp.Expr, sp.Expr]] = {}
-
-    def emit(pairs: list[tuple[sp.Symbol, sp.Expr]]) -> None:
-        assignments.extend(pairs)
-        defs.update(pairs)
-
-    def cos_sin(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-        """cos and sin of ``expr`` without trig calls where it is built of atan2 terms."""
-        if expr.is_Symbol:
-            if expr in defs:
-                return trig_of(expr)
-            return sp.cos(expr), sp.sin(expr)
-        if expr.is_Add:
-            c, s_ = sp.Integer(1), sp.Integer(0)
-            for term in expr.args:
-                ct, st = cos_sin(term)
-                c, s_ = c * ct - s_ * st, s_ * ct + c * st
-            return c, s_
-        if expr.is_Mul and len(expr.args) == 2 and expr.args[0] == -1:
-            c, s_ = cos_sin(expr.args[1])
-            return c, -s_
-        if isinstance(expr, sp.atan2):
-            y, x = expr.args
-            r = fresh()
-            emit([(r, sp.sqrt(x**2 + y**2))])
-            return x / r, y / r
-        return sp.cos(expr), sp.sin(expr)
-
-    def trig_of(sym: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
-        if sym not in trig:
-            c, s_ = cos_sin(defs[sym])
-            cs, ss = fresh(), fresh()
-            emit([(cs, c), (ss, s_)])
-            trig[sym] = (cs, ss)
-        return trig[sym]
-
-    def untrig(expr: sp.Expr) -> sp.Expr:
-        """Replace cos/sin of already computed values by their (trig-free) symbols."""
-        mapping = {}
-        for f in expr.atoms(sp.sin, sp.cos):
-            arg = f.args[0]
-            if arg.is_Symbol and arg in defs:
-                c, s_ = trig_of(arg)
-                mapping[f] = c if isinstance(f, sp.cos) else s_
-        return expr.xreplace(mapping) if mapping else expr
-
+    builder = _ProgramBuilder()
     prefixes: list[tuple[int, ...]] = [()]
     for s, step in enumerate(solution.steps):
-        coef_syms: dict[tuple[tuple[int, ...], sp.Symbol], sp.Symbol] = {}
-        exprs, names = [], []
-        for prefix in prefixes:
-            subs = earlier(prefix)
-            for sym, expr in step.coefficients:
-                exprs.append(untrig(expr.xreplace(subs)))
-                names.append(fresh())
-                coef_syms[(prefix, sym)] = names[-1]
-        if exprs:
-            emit(_cse_layer(exprs, names, f"_c{s}_k_"))
-        new_prefixes = [(*p, k) for p in prefixes for k in range(len(step.branches))]
-        for position in range(len(step.branches[0])):
-            unknown = step.branches[0][position][0]
-            exprs, names = [], []
-            for prefix in new_prefixes:
-                subs = earlier(prefix)
-                subs.update({sym: coef_syms[(prefix[:-1], sym)] for sym, _ in step.coefficients})
-                exprs.append(untrig(step.branches[prefix[-1]][position][1].xreplace(subs)))
-                names.append(fresh())
-                value_symbol[(unknown, prefix)] = names[-1]
-            emit(_cse_layer(exprs, names, f"_c{s}_{position}_"))
-        prefixes = new_prefixes
+        prefixes = builder.add_step(s, step, prefixes)
     outputs = []
     for prefix in prefixes:
-        found = earlier(prefix)
+        found = builder.earlier(prefix)
         outputs.append(tuple(found.get(u, sp.nan) for u in solution.unknowns))
+    assignments = builder.assignments
     defined = {sym for sym, _ in assignments}
     free: set[sp.Symbol] = set()
     for _, expr in assignments:

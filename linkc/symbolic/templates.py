@@ -346,6 +346,32 @@ def template_from_data(data: Mapping, locate=None) -> Template:
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise SchemaError("template needs a 'name' string", where("name"))
+    equations = _template_equations(data, name, where)
+    names = {s.name for e in equations for s in e.free_symbols}
+    variables = _name_list(data.get("variables"), "variables", name, where("variables"))
+    if not variables:
+        raise SchemaError(f"template {name}: 'variables' must name the unknowns",
+                          where("variables"))
+    for v in variables:
+        if v not in names:
+            raise SchemaError(f"template {name}: variable {v!r} is not in the equations",
+                              where("variables"))
+    if data.get("parameters") is None:
+        parameters = sorted(names - set(variables))
+    else:
+        parameters = _name_list(data.get("parameters"), "parameters", name, where("parameters"))
+    optional = _name_list(data.get("optional", []), "optional", name, where("optional"))
+    branches = _template_branches(data, name, variables, where)
+    real, nonzero = _template_conditions(data, where)
+    tpl = Template(name, tuple(equations), tuple(_sym(v) for v in variables),
+                   tuple(_sym(p) for p in parameters), tuple(branches), tuple(real),
+                   tuple(nonzero), tuple(_sym(o) for o in optional), where())
+    _ = tpl.patterns  # validate the pattern shape now, with the template's location
+    return tpl
+
+
+def _template_equations(data: Mapping, name: str, where) -> list[sp.Expr]:
+    """The template's equations as expressions equal to zero (``lhs - rhs``)."""
     eq_key = "equations" if "equations" in data else "pattern"
     raw_eqs = data.get(eq_key)
     if isinstance(raw_eqs, str):
@@ -363,20 +389,11 @@ def template_from_data(data: Mapping, locate=None) -> Template:
         else:
             eq = parse_template_expression(text, loc)
         equations.append(eq)
-    names = {s.name for e in equations for s in e.free_symbols}
-    variables = _name_list(data.get("variables"), "variables", name, where("variables"))
-    if not variables:
-        raise SchemaError(f"template {name}: 'variables' must name the unknowns",
-                          where("variables"))
-    for v in variables:
-        if v not in names:
-            raise SchemaError(f"template {name}: variable {v!r} is not in the equations",
-                              where("variables"))
-    if data.get("parameters") is None:
-        parameters = sorted(names - set(variables))
-    else:
-        parameters = _name_list(data.get("parameters"), "parameters", name, where("parameters"))
-    optional = _name_list(data.get("optional", []), "optional", name, where("optional"))
+    return equations
+
+
+def _template_branches(data: Mapping, name: str, variables: list[str], where) -> list[tuple]:
+    """Solution branches: one tuple of (variable symbol, expression) per branch."""
     sol_key = "solutions" if "solutions" in data else "solution"
     raw_sol = data.get(sol_key)
     if isinstance(raw_sol, Mapping):
@@ -392,6 +409,11 @@ def template_from_data(data: Mapping, locate=None) -> Template:
                 f"({', '.join(variables)})", loc)
         branches.append(tuple((_sym(v), parse_template_expression(branch[v], where(sol_key, i, v)))
                               for v in branch))
+    return branches
+
+
+def _template_conditions(data: Mapping, where) -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """``(real, nonzero)``: expressions that must be >= 0, and that must not vanish."""
     cond_key = "conditions" if "conditions" in data else "condition"
     raw_cond = data.get(cond_key, [])
     if isinstance(raw_cond, str):
@@ -407,11 +429,7 @@ def template_from_data(data: Mapping, locate=None) -> Template:
             nonzero.append(expr)
         else:
             real.append(expr if op == ">=" else -expr)
-    tpl = Template(name, tuple(equations), tuple(_sym(v) for v in variables),
-                   tuple(_sym(p) for p in parameters), tuple(branches), tuple(real),
-                   tuple(nonzero), tuple(_sym(o) for o in optional), where())
-    _ = tpl.patterns  # validate the pattern shape now, with the template's location
-    return tpl
+    return real, nonzero
 
 
 def _name_list(value, key: str, name: str, loc: Location) -> list[str]:
