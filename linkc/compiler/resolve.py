@@ -687,6 +687,8 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
                             "the placement (only parameters and derived names)")
     if doc.placement is not None:
         r.remember(("placement",))
+    if "units" in doc.model_fields_set:  # exporters of robot formats then write metres
+        r.remember(("units",))
     implicit = r.resolve_implicit()
     pairs = r.resolve_pairs()
     drive = r.resolve_drive()

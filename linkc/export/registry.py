@@ -7,9 +7,9 @@ plus one line in :data:`EXPORTERS`; callers (the command line) find it with
 :func:`exporter_for` and write with :func:`write_all`, which renders every output before it
 writes any, so a failure while rendering leaves every target untouched.
 
-Formats planned next plug in the same way: robot descriptions (``.xml``/``.mjcf``,
-``.urdf``, ``.sdf``) need ``("linkage",)`` and read :attr:`ExportRequest.state`; a
-self-contained viewer page (``.html``) needs ``("linkage", "motion")``.
+Robot descriptions (``.xml``/``.mjcf``, ``.urdf``, ``.sdf``) need ``("linkage",)`` and read
+:attr:`ExportRequest.state`; they render a :class:`RenderedFiles` (the description and
+its STL meshes). A self-contained viewer page (``.html``) needs ``("linkage", "motion")``.
 """
 
 from __future__ import annotations
@@ -32,8 +32,20 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.numeric.motion import Motion, TracePoint
     from linkc.numeric.pose import Pose
 
-#: What an exporter renders: text (UTF-8, ``\n`` line ends) or bytes.
-Rendered = str | bytes
+
+
+@dataclass(frozen=True)
+class RenderedFiles:
+    """What an exporter of several files renders: the ``main`` file's content and its
+    ``companions`` (file name beside the main file, bytes), e.g. the STL meshes a robot
+    description refers to by relative paths. All are written, or none."""
+
+    main: str | bytes
+    companions: tuple[tuple[str, bytes], ...] = ()
+
+
+#: What an exporter renders: text (UTF-8, ``\n`` line ends), bytes, or several files.
+Rendered = str | bytes | RenderedFiles
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +139,12 @@ EXPORTERS: tuple[Exporter, ...] = (
              "linkc.export.graph:render_dot"),
     Exporter("mermaid", "kinematic graph (Mermaid)", (".mmd", ".mermaid"), ("model",),
              "linkc.export.graph:render_mermaid"),
+    Exporter("mjcf", "MJCF (MuJoCo) robot description", (".xml", ".mjcf"), ("linkage",),
+             "linkc.export.mjcf:render"),
+    Exporter("urdf", "URDF robot description", (".urdf",), ("linkage",),
+             "linkc.export.urdf:render"),
+    Exporter("sdf", "SDFormat 1.9 robot description", (".sdf",), ("linkage",),
+             "linkc.export.sdf:render"),
 )
 
 
@@ -156,14 +174,35 @@ def exporter_for(path: str | Path, format: str | None = None,
 
 def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Path]]) -> None:
     """Render every output, then write each atomically, in order (``-``: text to standard
-    output)."""
+    output). The files of a :class:`RenderedFiles` are committed together: each goes to
+    a temporary file first, and only when all are written are they renamed into place."""
     from linkc.export.atomic import write_bytes_atomic, write_text_atomic
 
     rendered = [(path, exporter.render(request, path)) for exporter, path in outputs]
     for path, content in rendered:
-        if str(path) == "-" and isinstance(content, str):
+        if isinstance(content, RenderedFiles):
+            if str(path) == "-":
+                raise ArgumentError("`path`: this format writes several files; give a file "
+                                    "name, not '-'")
+            _write_set(Path(path), content)
+        elif str(path) == "-" and isinstance(content, str):
             sys.stdout.write(content)
         elif isinstance(content, bytes):
             write_bytes_atomic(path, content)
         else:
             write_text_atomic(path, content)
+
+
+def _write_set(path: Path, files: RenderedFiles) -> None:
+    """Write ``files`` (the main one at ``path``, companions beside it): all or nothing."""
+    import contextlib
+
+    from linkc.export.atomic import atomic_open
+
+    entries = [(path.parent / name, data) for name, data in files.companions]
+    entries.append((path, files.main))
+    with contextlib.ExitStack() as stack:
+        for target, data in entries:
+            handle = stack.enter_context(atomic_open(target, "w" if isinstance(data, str)
+                                                     else "wb"))
+            handle.write(data)

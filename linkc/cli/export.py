@@ -1,0 +1,67 @@
+"""``linkc export``: the linkage as a robot description (MJCF, URDF, SDFormat) at a pose."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from linkc.cli.app import app
+from linkc.cli.linkage import compile_model
+from linkc.cli.options import ModelArg, ParamOpt, parse_assignments
+from linkc.cli.run import run, warn
+
+#: the option of each library parameter an error may name
+OPTIONS = {"format": "--format", "path": "-o"}
+#: the robot description formats (export registry names)
+ROBOT_FORMATS = ("mjcf", "urdf", "sdf")
+
+
+@app.command("export")
+def export_command(
+    model: ModelArg,
+    output: Annotated[
+        str, typer.Option("-o", "--output", help="Output file: .xml or .mjcf (MJCF), .urdf, "
+                          ".sdf (SDFormat 1.9). Meshes are written beside it as STL.")
+    ],
+    output_format: Annotated[
+        str | None, typer.Option("--format", help="Force the format: mjcf, urdf or sdf.")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Export at this driving value: VAR=EXPR (repeatable); "
+                     "default: the model's assembled drive: pose."),
+    ] = None,
+    param: ParamOpt = None,
+    from_guess: Annotated[
+        bool, typer.Option("--from-guess", help="Solve --set values directly from the model's "
+                           "pose, without continuation (the assembly branch may change).")
+    ] = False,
+) -> None:
+    """Write the linkage as a robot description with its loops closed (MJCF equalities,
+    URDF closing frames, SDFormat closing joints)."""
+
+    def action() -> int:
+        from linkc.errors import UsageError
+        from linkc.export.registry import ExportRequest, exporter_for
+
+        if output_format is not None and output_format not in ROBOT_FORMATS:
+            raise UsageError(f"--format must be one of {', '.join(ROBOT_FORMATS)}, "
+                             f"not {output_format!r}")
+        exporter = exporter_for(output, output_format)
+        if exporter.name not in ROBOT_FORMATS:
+            raise UsageError(f"-o {output!r}: linkc export writes robot descriptions "
+                             "(.xml/.mjcf, .urdf, .sdf); use linkc pose or animate for "
+                             f"{exporter.description}")
+        linkage = compile_model(model, param)
+        pose = None
+        values = parse_assignments(set_, "--set", linkage.parameter_values())
+        if values:
+            from linkc.numeric.pose import solve_pose
+
+            pose = solve_pose(linkage, values, from_guess=from_guess)
+            warn(pose.warnings)
+        exporter.write(ExportRequest(linkage, pose=pose), output)
+        return 0
+
+    run(action, OPTIONS)
