@@ -40,6 +40,11 @@ CLOSABLE = ("spherical", "rotational", "fixed")
 #: MuJoCo's name of the world body: a workbench of that name is the world body itself, any
 #: other workbench a static body of its own name in it (so that every site is on a body)
 WORLD = "world"
+#: simulation time step (s) and the equalities' constraint time constant (MuJoCo's
+#: ``solref``, at least twice the step): stiffer than MuJoCo's defaults (2 ms, 20 ms) so
+#: that driven loops stay closed to about 1e-4
+TIMESTEP = 0.001
+SOLREF = "0.004 1"
 #: natural frequency (rad/s) the position actuators' gain is chosen for
 ACTUATOR_OMEGA = 2 * np.pi * 5.0
 _RANK_TOL = 1e-9
@@ -58,7 +63,7 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
     inertia = inertials(linkage, tree, visuals)
     root = ET.Element("mujoco", model=linkage.name)
     sub(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
-    sub(root, "option", integrator="implicitfast")
+    sub(root, "option", timestep=num(TIMESTEP), integrator="implicitfast")
     _assets(root, visuals)
     sites = _sites(tree, linkage)
     world = sub(root, "worldbody")
@@ -186,13 +191,14 @@ def _equalities(tree: RobotTree, sites: dict[str, list[tuple[str, np.ndarray]]]
     for j in tree.joints():
         if j.mimics:
             sub(equality, "joint", name=f"{j.name}_couple", joint1=j.name, joint2=j.mimics,
-                polycoef="0 1 0 0 0")
+                polycoef="0 1 0 0 0", solref=SOLREF)
     for c in tree.closures:
         kind = "weld" if c.type == "fixed" else "connect"
-        sub(equality, kind, name=c.pair, site1=f"{c.pair}_lower", site2=f"{c.pair}_upper")
+        sub(equality, kind, name=c.pair, site1=f"{c.pair}_lower", site2=f"{c.pair}_upper",
+            solref=SOLREF)
         if f"{c.pair}_lower_axis" in names:
             sub(equality, "connect", name=f"{c.pair}_axis", site1=f"{c.pair}_lower_axis",
-                site2=f"{c.pair}_upper_axis")
+                site2=f"{c.pair}_upper_axis", solref=SOLREF)
     return equality
 
 

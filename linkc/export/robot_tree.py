@@ -415,15 +415,30 @@ def pair_steps_matrix(linkage: Linkage, values: dict[str, float]) -> np.ndarray:
 def _closure(linkage: Linkage, k: int, values: dict[str, float], scale: float,
              link_body: dict[str, int], bodies: list[Body]) -> Closure:
     info = linkage.pairs[k]
-    groups = _merged(pair_steps(linkage, k, True, values))
-    lower_marker = _scaled(groups[0][0], scale)
-    upper_marker = rigid_inverse(_scaled(groups[-1][0], scale))
+    pair = resolved_pair(linkage, k)
+    if pair.dh is None:
+        lower_marker = _scaled(_numeric(pair.lower_marker, values), scale)
+        upper_marker = _scaled(_numeric(pair.upper_marker, values), scale)
+    else:  # the DH factors before and after the joint's motion
+        groups = _merged(pair_steps(linkage, k, True, values))
+        lower_marker = _scaled(groups[0][0], scale)
+        upper_marker = rigid_inverse(_scaled(groups[-1][0], scale))
     lo, up = link_body[info.lower], link_body[info.upper]
     chain = chain_bodies(linkage, k, True, lo, bodies[lo].frame, info.upper, values, scale)
     fixed = [Body(b.name, b.link, lo if j == 0 else -1, b.frame, b.joint, b.pair)
              for j, b in enumerate(chain)]
     return Closure(info.name, info.type, bodies[lo].name, bodies[up].name, lower_marker,
                    upper_marker, tuple(info.variables), tuple(fixed))
+
+
+def _numeric(matrix, values: dict[str, float]) -> np.ndarray:
+    """A resolved 4x4 sympy matrix in numbers at ``values``."""
+    import sympy
+
+    from linkc.expr import symbol
+
+    subs = {symbol(k): v for k, v in values.items()}
+    return np.array(sympy.Matrix(matrix).xreplace(subs).evalf(), dtype=float)
 
 
 def _check_frames(linkage: Linkage, state: State, bodies: list[Body],

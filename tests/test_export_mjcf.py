@@ -1,0 +1,187 @@
+"""MJCF export checked by MuJoCo and Pinocchio: every loop mechanism loads, MuJoCo's
+equality residuals vanish and its bodies sit where linkc puts the links at five driver
+values, a driven 5-second simulation stays on linkc's branch, Pinocchio reads as many
+loop constraints as the file has (and they close where both sides move)."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from robot_clients import requires_mujoco, requires_pinocchio
+from robot_helpers import LOOPS, driver_poses, export, linkage, scale_of, scaled, variable_of
+
+NAMES = sorted(LOOPS)
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("mjcf")
+    return {name: export(LOOPS[name], folder / f"{name}.xml") for name in NAMES}
+
+
+def _load(path):
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(path))
+    return model, mujoco.MjData(model)
+
+
+def _set_pose(model, data, values, scale):
+    """qpos from linkc's variable values (slides in output lengths)."""
+    import mujoco
+
+    for j in range(model.njnt):
+        factor = scale if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else 1.0
+        data.qpos[model.jnt_qposadr[j]] = factor * values[variable_of(model.joint(j).name)]
+    mujoco.mj_forward(model, data)
+
+
+@requires_mujoco
+@pytest.mark.parametrize("name", NAMES)
+def test_mujoco_closes_loops_at_linkc_poses(exported, name):
+    import mujoco
+
+    lk = linkage(name)
+    model, data = _load(exported[name])
+    scale = scale_of(lk)
+    assert model.neq >= len(lk.loops)
+    for pose in driver_poses(lk):
+        _set_pose(model, data, pose.variables, scale)
+        rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        assert rows.sum() >= 3 * len(lk.loops)
+        assert np.abs(data.efc_pos[: data.nefc][rows]).max() < 1e-9
+        for i, link in enumerate(lk.links):
+            if link == lk.ground:
+                continue
+            body = 0 if link == "world" else model.body(link).id
+            expected = scaled(pose.links[i], scale)
+            assert np.abs(data.xpos[body] - expected[:3, 3]).max() < 1e-9, link
+            assert np.abs(data.xmat[body].reshape(3, 3) - expected[:3, :3]).max() < 1e-9
+
+
+@requires_mujoco
+@pytest.mark.parametrize("name", NAMES)
+def test_driven_simulation_stays_on_linkc_branch(exported, name):
+    """5 s with the position actuator of the first driver following a sine (the others
+    held at their values): every link's origin stays within 5e-3 length scales of where
+    linkc puts it at the simulated driver values, on the model's branch (linkc continues
+    from its assembled pose). Origins, not axes: the spin of a rod between two spherical
+    pairs (the Delta's idle freedoms) is no branch and drifts a little in the dynamics."""
+    import mujoco
+
+    from linkc.numeric.pose import solve_pose
+
+    lk = linkage(name)
+    model, data = _load(exported[name])
+    scale = scale_of(lk)
+    ref = lk.variable_values(lk.reference)
+    _set_pose(model, data, ref, scale)
+    target = {model.actuator(a).name: a for a in range(model.nu)}
+    assert set(target) == set(lk.driving_variables)
+    factor = {d: scale if _slide(model, d) else 1.0 for d in target}
+    for act, a in target.items():
+        data.ctrl[a] = ref[act] * factor[act]
+    driver = lk.driving_variables[0]
+    amp = 0.03 * lk.length_scale * scale if _slide(model, driver) else 0.3
+    joints = {d: model.joint(d).id for d in lk.driving_variables}
+    bodies = {i: model.body(n).id for i, n in enumerate(lk.links)
+              if n not in (lk.ground, "world")}
+    steps = int(round(5.0 / model.opt.timestep))
+    worst = 0.0
+    for step in range(1, steps + 1):
+        t = step * model.opt.timestep
+        data.ctrl[target[driver]] = (ref[driver] * factor[driver]
+                                     + amp * np.sin(2 * np.pi * t / 5.0))
+        mujoco.mj_step(model, data)
+        if step % (steps // 20):
+            continue
+        pose = solve_pose(lk, {d: data.qpos[model.jnt_qposadr[j]] / factor[d]
+                               for d, j in joints.items()})
+        for i, b in bodies.items():
+            expected = scaled(pose.links[i], scale)
+            worst = max(worst, np.abs(data.xpos[b] - expected[:3, 3]).max()
+                        / (5e-3 * lk.length_scale * scale))
+    assert worst < 1.0
+
+
+def _slide(model, variable: str) -> bool:
+    import mujoco
+
+    for j in range(model.njnt):
+        if variable_of(model.joint(j).name) == variable:
+            return model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
+    return False
+
+
+@requires_mujoco
+def test_cut_moves_off_a_prismatic_closing_pair(exported):
+    """The crank-slider and the fresh press close their loop with the slider: MJCF cannot
+    close a prismatic pair, so another pair of the loop (a rotational one, free of the
+    driver) is cut and the slider is a slide joint of the tree."""
+    for name, slider in (("crank_slider", "s"), ("press", "u")):
+        root = ET.parse(exported[name]).getroot()
+        joints = {j.get("name"): j.get("type") for j in root.iter("joint")
+                  if j.get("type") is not None}
+        assert joints[slider] == "slide"
+        lk = linkage(name)
+        connects = [c.get("name") for c in root.find("equality")]
+        closing = lk.pairs[lk.loops[0].pair_index].name
+        assert closing not in connects and len(connects) == 1
+        cut = next(p for p in lk.pairs if p.name == connects[0])
+        assert cut.type == "rotational" and not set(cut.variables) & set(lk.driving_variables)
+        assert cut.variables[0] not in joints
+
+
+def test_connect_count_follows_the_non_redundant_equations(exported):
+    """A planar loop closed by a rotational pair needs one connect (its axis rows are
+    redundant); the cardan shaft's closing pair has rotation rows among its 4 and needs
+    the second connect on its axis; a spherical pair one each; a weld one."""
+    def kinds(name):
+        return sorted((e.tag, e.get("name")) for e in ET.parse(exported[name]).getroot()
+                      .find("equality"))
+
+    assert kinds("fourbar") == [("connect", "RotationalJoint-4")]
+    assert kinds("cardan_shaft") == [("connect", "RotationalJoint-4"),
+                                     ("connect", "RotationalJoint-4_axis")]
+    assert kinds("quad") == [("connect", "BallB")]
+    assert kinds("welded") == [("weld", "weld")]
+    assert [t for t, _ in kinds("delta_robot")] == ["connect"] * 5
+    v = kinds("v_engine")
+    assert [t for t, _ in v].count("joint") == 3  # the shared crank angle, coupled
+    assert [t for t, _ in v].count("connect") == 4
+
+
+@requires_pinocchio
+@pytest.mark.parametrize("name", NAMES)
+def test_pinocchio_reads_the_loop_constraints(exported, name):
+    """Pinocchio's buildModelAndConstraintsFromMJCF: one point constraint per connect,
+    one frame constraint per weld; where both sides move, the constraint closes at
+    linkc's poses (Pinocchio 3-4 drops sites on bodies fixed to the world)."""
+    import pinocchio as pin
+
+    built = pin.buildModelAndConstraintsFromMJCF(str(exported[name]))
+    model, points, frames = built
+    # copy the constraints at once (the bindings' vectors do not own their elements)
+    anchors = [(c.joint1_id, c.joint2_id, np.array(c.joint1_placement.homogeneous),
+                np.array(c.joint2_placement.homogeneous)) for c in list(points)]
+    root = ET.parse(exported[name]).getroot()
+    tags = [e.tag for e in root.find("equality")]
+    assert len(anchors) == tags.count("connect")
+    assert len(frames) == tags.count("weld")
+    lk = linkage(name)
+    assert model.nq == sum(1 for j in root.iter("joint") if j.get("type") is not None)
+    data = model.createData()
+    scale = scale_of(lk)
+    for pose in driver_poses(lk, 2):
+        q = np.array([pose.variables[variable_of(model.names[i])]
+                      * (scale if model.joints[i].shortname().startswith("JointModelP")
+                         else 1.0) for i in range(1, model.njoints)])
+        pin.forwardKinematics(model, data, q)
+        for j1, j2, p1, p2 in anchors:
+            if j1 == 0 or j2 == 0:
+                continue
+            a = data.oMi[j1].homogeneous @ p1
+            b = data.oMi[j2].homogeneous @ p2
+            assert np.abs(a[:3, 3] - b[:3, 3]).max() < 1e-9
