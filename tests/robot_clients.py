@@ -57,3 +57,15 @@ requires_sdf_checker = pytest.mark.skipif(
     reason=f"ign/gz sdf (Debian ignition-tools + libsdformat-dev) not found: {HINT}")
 requires_robot_data = pytest.mark.skipif(
     robot_data() is None, reason=f"example-robot-data (PyPI) not found: {HINT}")
+
+
+def pinocchio(request: dict) -> dict:
+    """Run ``tests/pinocchio_probe.py`` on ``request`` in a fresh Python process."""
+    import json
+    import sys
+
+    probe = Path(__file__).resolve().parent / "pinocchio_probe.py"
+    proc = subprocess.run([sys.executable, str(probe)], input=json.dumps(request),
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout)

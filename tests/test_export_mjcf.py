@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from robot_clients import requires_mujoco, requires_pinocchio
+from robot_clients import pinocchio, requires_mujoco, requires_pinocchio
 from robot_helpers import LOOPS, driver_poses, export, linkage, scale_of, scaled, variable_of
 
 NAMES = sorted(LOOPS)
@@ -156,32 +156,20 @@ def test_connect_count_follows_the_non_redundant_equations(exported):
 @requires_pinocchio
 @pytest.mark.parametrize("name", NAMES)
 def test_pinocchio_reads_the_loop_constraints(exported, name):
-    """Pinocchio's buildModelAndConstraintsFromMJCF: one point constraint per connect,
-    one frame constraint per weld; where both sides move, the constraint closes at
-    linkc's poses (Pinocchio 3-4 drops sites on bodies fixed to the world)."""
-    import pinocchio as pin
-
-    built = pin.buildModelAndConstraintsFromMJCF(str(exported[name]))
-    model, points, frames = built
-    # copy the constraints at once (the bindings' vectors do not own their elements)
-    anchors = [(c.joint1_id, c.joint2_id, np.array(c.joint1_placement.homogeneous),
-                np.array(c.joint2_placement.homogeneous)) for c in list(points)]
+    """Pinocchio's buildModelAndConstraintsFromMJCF: as many joints as the file, one point
+    constraint per connect and one frame constraint per weld; where both sides move, the
+    point constraints close at linkc's poses (Pinocchio 4.1 drops sites on bodies fixed
+    to the world, so those are not compared; it does not read joint equalities)."""
     root = ET.parse(exported[name]).getroot()
     tags = [e.tag for e in root.find("equality")]
-    assert len(anchors) == tags.count("connect")
-    assert len(frames) == tags.count("weld")
     lk = linkage(name)
-    assert model.nq == sum(1 for j in root.iter("joint") if j.get("type") is not None)
-    data = model.createData()
     scale = scale_of(lk)
-    for pose in driver_poses(lk, 2):
-        q = np.array([pose.variables[variable_of(model.names[i])]
-                      * (scale if model.joints[i].shortname().startswith("JointModelP")
-                         else 1.0) for i in range(1, model.njoints)])
-        pin.forwardKinematics(model, data, q)
-        for j1, j2, p1, p2 in anchors:
-            if j1 == 0 or j2 == 0:
-                continue
-            a = data.oMi[j1].homogeneous @ p1
-            b = data.oMi[j2].homogeneous @ p2
-            assert np.abs(a[:3, 3] - b[:3, 3]).max() < 1e-9
+    joints = {j.get("name"): j.get("type") for j in root.iter("joint") if j.get("type")}
+    configs = [{n: pose.variables[variable_of(n)] * (scale if t == "slide" else 1.0)
+                for n, t in joints.items()} for pose in driver_poses(lk, 2)]
+    answer = pinocchio({"file": str(exported[name]), "format": "mjcf", "configs": configs})
+    assert sorted(answer["joints"]) == sorted(joints)
+    assert answer["points"] == tags.count("connect")
+    assert answer["frames_constraints"] == tags.count("weld")
+    for gap in answer["residuals"]:
+        assert gap is None or gap < 1e-9
