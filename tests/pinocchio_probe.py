@@ -53,7 +53,7 @@ def main() -> None:
                              - (data.oMi[b].homogeneous @ pb)[:3, 3]).max())
                 for a, b, pa, pb in anchors if a and b]
         residuals.append(max(gaps) if gaps else None)
-        placements.append({f: data.oMf[model.getFrameId(f)].homogeneous.tolist()
+        placements.append({f: data.oMf[model.getFrameId(f, pin.FrameType.BODY)].homogeneous.tolist()
                            for f in request.get("frames", [])})
     json.dump({"nq": model.nq, "joints": [model.names[i] for i in range(1, model.njoints)],
                "points": len(anchors), "frames_constraints": n_frames,

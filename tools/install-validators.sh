@@ -2,7 +2,9 @@
 # Install the real validators used by the export tests (idempotent):
 #   - tovrmlx3d (Castle Game Engine, Debian package view3dscene) for VRML97 files;
 #   - the Khronos glTF validator (npm package gltf-validator) into .validators/ (git-ignored);
-#   - Graphviz's dot, which checks the output of linkc graph --format dot.
+#   - Graphviz's dot, which checks the output of linkc graph --format dot;
+#   - urdfdom's check_urdf (liburdfdom-tools) for URDF and Gazebo's SDFormat checker
+#     (ign sdf -k: ignition-tools with libsdformat-dev, which provides its sdf command).
 # Each step is skipped when the tool is already there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,6 +29,16 @@ apt_install() {
 
 apt_install tovrmlx3d view3dscene
 apt_install dot graphviz
+apt_install check_urdf liburdfdom-tools
+if ! ign sdf --help >/dev/null 2>&1 && ! gz sdf --help >/dev/null 2>&1; then
+    apt_install ign ignition-tools
+    sudo_cmd=""
+    if [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1; then sudo_cmd="sudo"; fi
+    DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y --no-install-recommends \
+        libsdformat-dev
+else
+    echo "ign sdf already installed"
+fi
 
 if [ ! -f .validators/node_modules/gltf-validator/package.json ]; then
     mkdir -p .validators

@@ -136,7 +136,9 @@ def _geom(element: ET.Element, visual: Visual) -> None:
     else:
         attrs.update(type="sphere", size=num(visual.size[0]))
     attrs.update(_frame_attrs(visual.origin))
-    attrs.update(rgba=vec(visual.rgba), contype="0", conaffinity="0", group="1")
+    if visual.rgba is not None:
+        attrs["rgba"] = vec(visual.rgba)
+    attrs.update(contype="0", conaffinity="0", group="1")
     sub(element, "geom", **attrs)
 
 

@@ -184,7 +184,7 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
             if str(path) == "-":
                 raise ArgumentError("`path`: this format writes several files; give a file "
                                     "name, not '-'")
-            _write_set(Path(path), content)
+            write_set(Path(path), content)
         elif str(path) == "-" and isinstance(content, str):
             sys.stdout.write(content)
         elif isinstance(content, bytes):
@@ -193,7 +193,7 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
             write_text_atomic(path, content)
 
 
-def _write_set(path: Path, files: RenderedFiles) -> None:
+def write_set(path: Path, files: RenderedFiles) -> None:
     """Write ``files`` (the main one at ``path``, companions beside it): all or nothing."""
     import contextlib
 

@@ -46,12 +46,12 @@ class Visual:
     """One solid of a link: ``kind`` ``box`` / ``cylinder`` / ``sphere`` (``size``: full
     edge lengths; radius and height; radius) or ``mesh`` (``mesh`` in the visual's frame,
     ``file`` its STL name beside the output, ``mesh_scale`` per axis), placed by
-    ``origin`` (4x4 in the body frame); ``rgba`` colour."""
+    ``origin`` (4x4 in the body frame); ``rgba`` colour (None: the item gives none)."""
 
     name: str
     kind: str
     origin: np.ndarray
-    rgba: tuple[float, float, float, float]
+    rgba: tuple[float, float, float, float] | None
     size: tuple[float, ...] = ()
     mesh: trimesh.Trimesh | None = None
     file: str = ""
@@ -110,7 +110,8 @@ def item_visual(item: GeometryItem, k: int, link: str, values: dict[str, float],
     placement = evaluate_transform(item.data.get("transform", []), values, item.location)
     factors = _scale_of(item, values)
     bare = build_shape(_bare(item), values)
-    rgba = (*bare.color, bare.opacity)
+    rgba = ((*bare.color, bare.opacity) if "color" in item.data or "opacity" in item.data
+            else None)
     origin = placement.copy()
     origin[:3, 3] *= scale
     name = f"{link}_{k}"

@@ -101,9 +101,10 @@ def _link(model: ET.Element, body: Body, visuals: list[Visual],
             text_element(cyl, "length", vec(v.size[1:]))
         else:
             text_element(sub(geometry, "sphere"), "radius", vec(v.size))
-        material = sub(el, "material")
-        text_element(material, "ambient", vec(v.rgba))
-        text_element(material, "diffuse", vec(v.rgba))
+        if v.rgba is not None:
+            material = sub(el, "material")
+            text_element(material, "ambient", vec(v.rgba))
+            text_element(material, "diffuse", vec(v.rgba))
 
 
 def _joint(model: ET.Element, parent: str, body: Body) -> None:

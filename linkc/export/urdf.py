@@ -39,10 +39,12 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
     robot = ET.Element("robot", name=linkage.name)
     links: list[ET.Element] = []
     joints: list[ET.Element] = []
-    for index, body in enumerate(tree.bodies):
+    order = {p.name: k for k, p in enumerate(linkage.pairs)}
+    for body in tree.bodies:
         links.append(_link(body.name, visuals.get(body.name, []), inertia.get(body.name)))
-        if index:
-            _joint(tree, body, links, joints)
+    # joints in pair definition order (a pair's several joints in chain order)
+    for body in sorted(tree.bodies[1:], key=lambda b: order[b.pair]):
+        _joint(tree, body, links, joints)
     for c in tree.closures:
         for k, (owner, marker) in enumerate(((c.lower, c.lower_marker),
                                              (c.upper, c.upper_marker)), start=1):
@@ -93,8 +95,9 @@ def _link(name: str, visuals: list[Visual], inertia: Inertial | None) -> ET.Elem
             sub(geometry, "cylinder", radius=num(v.size[0]), length=num(v.size[1]))
         else:
             sub(geometry, "sphere", radius=num(v.size[0]))
-        material = sub(el, "material", name=v.name)
-        sub(material, "color", rgba=vec(v.rgba))
+        if v.rgba is not None:
+            material = sub(el, "material", name=v.name)
+            sub(material, "color", rgba=vec(v.rgba))
     return link
 
 
