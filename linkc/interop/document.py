@@ -106,15 +106,40 @@ def translate_rotate(xyz: list[float], rpy: list[float]) -> list[dict[str, Any]]
     return steps
 
 
-def axis_frame(axis: list[float], where: Location) -> dict[str, Any] | None:
-    """The marker rotation taking z onto ``axis`` (None when it is z)."""
+def rpy_of(r: Any) -> list[float]:
+    """(roll, pitch, yaw) with ``r = Rz(yaw) Ry(pitch) Rx(roll)`` (3x3 nested lists or an
+    array)."""
+    pitch = math.atan2(-r[2][0], math.hypot(r[0][0], r[1][0]))
+    if math.hypot(r[0][0], r[1][0]) < 1e-12:
+        return [math.atan2(-r[1][2], r[1][1]), pitch, 0.0]
+    return [math.atan2(r[2][1], r[2][2]), pitch, math.atan2(r[1][0], r[0][0])]
+
+
+def frame_from_z(axis: list[float]) -> list[list[float]]:
+    """linkc's ``{origin, z}`` rotation: z = axis, x = normalize(e_z x z) (e_x when z is
+    along e_z), y = z x x; columns x, y, z as rows of a nested list (r[i][j])."""
+    length = math.sqrt(sum(a * a for a in axis))
+    z = [a / length for a in axis]
+    x = [-z[1], z[0], 0.0]
+    n = math.hypot(x[0], x[1])
+    x = [x[0] / n, x[1] / n, 0.0] if n > 1e-12 else [1.0, 0.0, 0.0]
+    y = [z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]]
+    return [[x[i], y[i], z[i]] for i in range(3)]
+
+
+def axis_frame(axis: list[float], where: Location) -> list[dict[str, Any]]:
+    """The marker rotation taking z onto ``axis`` (no steps when it is z): a principal
+    axis as ``{origin: [0, 0, 0], z: axis}``, any other as rotations about z, y, x (no
+    square roots of long decimals for the compiler to take)."""
     length = math.sqrt(sum(a * a for a in axis))
     if length < 1e-12:
         raise SemanticError(f"joint axis {axis} has no direction", where)
     unit = [a / length for a in axis]
     if unit == [0.0, 0.0, 1.0]:
-        return None
-    return {"origin": [0, 0, 0], "z": [clean(a) for a in unit]}
+        return []
+    if sorted(abs(a) for a in unit) == [0.0, 0.0, 1.0]:
+        return [{"origin": [0, 0, 0], "z": [clean(a) for a in unit]}]
+    return translate_rotate([0, 0, 0], rpy_of(frame_from_z(unit)))
 
 
 def as_transform(steps: list[dict[str, Any]]) -> dict[str, Any] | list[dict[str, Any]] | None:

@@ -195,9 +195,8 @@ class _Reader:
                 axis = numbers(axis_el, "xyz", 3, [1, 0, 0]) if axis_el is not None else [
                     1.0, 0.0, 0.0]
                 frame = axis_frame(axis, (axis_el or j).location)
-                if frame is not None:
-                    steps.append(frame)
-                    upper_marker = frame
+                steps.extend(frame)
+                upper_marker = as_transform(frame)
                 self._limits(j, pair, var, drive)
                 if j.find("mimic") is not None:
                     self.result.warn(f"joint {raw!r} mimics another joint: linkc imports it as "
