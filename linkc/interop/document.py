@@ -71,10 +71,12 @@ def clean(value: float) -> float | int:
 
 # ----------------------------------------------------------------------------- names
 def sanitized(raw: str, pattern: re.Pattern[str], taken: set[str]) -> str:
-    """``raw`` made a valid name of ``pattern`` (other characters become ``_``, no ``__``,
-    a leading ``_`` before a digit), unique among ``taken`` (which it joins)."""
+    """``raw`` made a valid name of ``pattern`` (other characters become ``_``, no ``__``
+    in an identifier, a leading ``_`` before a digit), unique among ``taken`` (which it joins)."""
     name = re.sub(r"[^A-Za-z0-9_.\-]" if pattern is _LINK else r"[^A-Za-z0-9_]", "_", raw)
-    name = re.sub(r"_{2,}", "_", name)[:_MAX_NAME] or "_"
+    if pattern is _IDENTIFIER:  # variables and parameters may not contain "__"
+        name = re.sub(r"_{2,}", "_", name)
+    name = name[:_MAX_NAME] or "_"
     if not pattern.fullmatch(name):
         name = f"_{name}"[:_MAX_NAME]
     base, k = name, 1
