@@ -83,10 +83,11 @@ def test_arm_imports_and_matches_pinocchio(tmp_path, arm):
 
 
 @requires_robot_data
-@pytest.mark.xfail(reason="closed-form IK of the imported UR5 (its URDF frames: offset "
-                   "shoulder and elbow axes along y) needs the arm-IK work in progress on "
-                   "another branch: linkc ik reports no template for shoulder_lift/elbow/"
-                   "wrist_1 here", strict=True)
+@pytest.mark.xfail(reason="closed-form IK of the imported UR5 (its URDF frames: shoulder, "
+                   "elbow and wrist-1 axes parallel along y, offsets in y and z) needs the "
+                   "serial-arm subproblem solver of the arm-IK work, not on this branch yet: "
+                   "here linkc ik finds no template for shoulder_lift/elbow/wrist_1",
+                   strict=False)
 def test_imported_ur5_gets_closed_form_ik_with_8_branches(tmp_path):
     import json
 
@@ -94,7 +95,10 @@ def test_imported_ur5_gets_closed_form_ik_with_8_branches(tmp_path):
     _import(robot_data() / ARMS["ur5"], out)
     result = run_cli(["ik", out, "--end", "wrist_3_link", "--base", "base_link", "--json"])
     assert result.exit_code == 0, result.stderr
-    assert len(json.loads(result.stdout)["branches"]) == 8
+    answer = json.loads(result.stdout)
+    assert answer["solved"] and len(answer["branches"]) == 8
+    assert all(b["verified"] for b in answer["branches"])
+    assert answer["verification"]["ok"]
 
 
 # ----------------------------------------------------------------------------- fresh URDF

@@ -194,15 +194,41 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
 
 
 def write_set(path: Path, files: RenderedFiles) -> None:
-    """Write ``files`` (the main one at ``path``, companions beside it): all or nothing."""
+    """Write ``files`` (the main one at ``path``, companions beside it): all or nothing.
+    Every file goes to a temporary file in its folder first; only when all are written and
+    no target is a folder are they renamed into place."""
     import contextlib
+    import os
+    import tempfile
 
-    from linkc.export.atomic import atomic_open
+    from linkc.errors import LinkcError, Location
 
     entries = [(path.parent / name, data) for name, data in files.companions]
     entries.append((path, files.main))
-    with contextlib.ExitStack() as stack:
+    mask = os.umask(0)
+    os.umask(mask)
+    temps: list[tuple[str, Path]] = []
+    target = path
+    try:
         for target, data in entries:
-            handle = stack.enter_context(atomic_open(target, "w" if isinstance(data, str)
-                                                     else "wb"))
-            handle.write(data)
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                                       dir=target.parent if str(target.parent) else ".")
+            temps.append((tmp, target))
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(data.encode("utf-8") if isinstance(data, str) else data)
+                handle.flush()
+                os.fsync(handle.fileno())
+            os.chmod(tmp, 0o666 & ~mask)
+        for _, target in temps:
+            if target.is_dir():
+                raise IsADirectoryError(21, "a folder is in the way", str(target))
+        for tmp, target in temps:
+            os.replace(tmp, target)
+    except BaseException as exc:
+        for tmp, _ in temps:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise LinkcError(f"cannot write {target}: {exc.strerror or exc}",
+                             Location(str(target))) from exc
+        raise
