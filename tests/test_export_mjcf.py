@@ -173,3 +173,57 @@ def test_pinocchio_reads_the_loop_constraints(exported, name):
     assert answer["frames_constraints"] == tags.count("weld")
     for gap in answer["residuals"]:
         assert gap is None or gap < 1e-9
+
+
+SERIAL = ["puma560", "five_axis_mill", "rotary_test_dh", "rotary_test_in_place",
+          "rotary_test_out_of_place"]
+
+
+@requires_mujoco
+@pytest.mark.parametrize("name", SERIAL)
+def test_serial_models_bodies_at_linkc_links(tmp_path, name):
+    """Tree models (DH pairs, in-place pairs, prismatic axes, fixed pairs): at 5 driver
+    values MuJoCo's bodies are linkc's links."""
+    from conftest import MODELS
+
+    import linkc
+
+    lk = linkc.compile_file(MODELS / f"{name}.yaml")
+    model, data = _load(export(MODELS / f"{name}.yaml", tmp_path / f"{name}.xml"))
+    scale = scale_of(lk)
+    for pose in driver_poses(lk):
+        _set_pose(model, data, pose.variables, scale)
+        for i, link in enumerate(lk.links):
+            if link == lk.ground:
+                continue
+            expected = scaled(pose.links[i], scale)
+            body = model.body(link).id
+            assert np.abs(data.xpos[body] - expected[:3, 3]).max() < 1e-9, link
+            assert np.abs(data.xmat[body].reshape(3, 3) - expected[:3, :3]).max() < 1e-9
+
+
+def test_placeholder_inertia_is_the_bounding_box_at_density_1(exported):
+    """The crank-slider's Slider is one 8 x 8 x 1 box (no units: the model's numbers):
+    mass 64, the solid box's moments; the cardan shaft states mm, so its masses are in
+    metres cubed (link1's bounding box, from linkc's own shapes, in m^3, at least 5 % of
+    the length scale thick)."""
+    from linkc.geometry import build_shapes
+
+    root = ET.parse(exported["crank_slider"]).getroot()
+    slider = next(b for b in root.iter("body") if b.get("name") == "Slider")
+    inertial = slider.find("inertial")
+    assert float(inertial.get("mass")) == pytest.approx(64.0)
+    assert [float(v) for v in inertial.get("diaginertia").split()] == pytest.approx(
+        [64 / 12 * (64 + 1), 64 / 12 * (64 + 1), 64 / 12 * (64 + 64)])
+    assert [float(v) for v in inertial.get("pos").split()] == pytest.approx([2, 0, -0.3])
+    root = ET.parse(exported["cardan_shaft"]).getroot()
+    link1 = next(b for b in root.iter("body") if b.get("name") == "link1")
+    mass = float(link1.find("inertial").get("mass"))
+    lk = linkage("cardan_shaft")
+    shapes = build_shapes(lk.geometry["link1"], lk.expression_values())
+    points = np.vstack([np.asarray(s.mesh.vertices) for s in shapes])
+    thinnest = 0.05 * lk.length_scale  # the documented floor: 5 % of the length scale
+    size = np.maximum(np.ptp(points, axis=0), thinnest) * 1e-3
+    assert size[0] > np.ptp(points[:, 0]) * 1e-3  # the shaft is thinner than the floor
+    assert mass == pytest.approx(np.prod(size), rel=1e-9)
+    assert mass < 1e-3
