@@ -97,3 +97,14 @@ def test_mjcf_cut_avoids_driving_variables():
     lk = linkage("press")
     cuts = choose_cuts(lk, closable, ("spherical", "rotational", "fixed"), "MJCF")
     assert [lk.pairs[k].name for k in cuts] == ["wrist"]
+
+
+def test_a_link_named_like_an_intermediate_body_is_a_model_error(tmp_path):
+    model = tmp_path / "clash.yaml"
+    model.write_text(
+        "linkc: 1\nname: Clash\npairs:\n"
+        "  - {type: universal, name: U, variables: [a, b], lower: Workbench, upper: L1}\n"
+        "  - {type: rotational, variables: [c], lower: L1, upper: U__a}\n")
+    result = run_cli(["export", model, "-o", tmp_path / "clash.urdf"])
+    assert result.exit_code == 1 and "'U__a' is used twice" in result.stderr
+    assert _files(tmp_path) == ["clash.yaml"]

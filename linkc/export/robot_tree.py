@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from linkc.errors import ArgumentError, LinkcError
+from linkc.errors import LinkcError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.compiler.model import Linkage, PairInfo, State
@@ -398,8 +398,9 @@ def build_tree(linkage: Linkage, state: State, *, closable: Callable[[PairInfo],
     names = [b.name for b in bodies] + [b.name for c in closures for b in c.chain[:-1]]
     clash = sorted({n for n in names if names.count(n) > 1})
     if clash:
-        raise ArgumentError(f"`linkage`: body name {clash[0]!r} is used twice (a link is named "
-                            "like an intermediate body <pair>__<variable>)")
+        raise LinkcError(f"body name {clash[0]!r} is used twice: a link is named like the "
+                         "intermediate body <pair>__<variable> of a pair of several freedoms; "
+                         "rename the link", linkage.location_of("name"))
     return RobotTree(linkage.name, tuple(bodies), closures, link_body, scale, unit,
                      tuple(linkage.driving_variables))
 
