@@ -70,13 +70,3 @@ AllowNumericOpt = Annotated[
     typer.Option("--allow-numeric", help="With --branch: when a loop has no closed form, "
                  "solve numerically (with a note) instead of failing."),
 ]
-ModeOpt = Annotated[
-    int | None,
-    typer.Option("--mode", help="Start from assembly mode K at the driving values (as "
-                 "`linkc modes` numbers them, from 0)."),
-]
-TargetBaseOpt = Annotated[
-    str | None,
-    typer.Option("--target-base", help="The link whose frame the target is given in "
-                 "(default: the model's drive_by: base, else the Ground)."),
-]

@@ -7,9 +7,9 @@ plus one line in :data:`EXPORTERS`; callers (the command line) find it with
 :func:`exporter_for` and write with :func:`write_all`, which renders every output before it
 writes any, so a failure while rendering leaves every target untouched.
 
-Formats planned next plug in the same way: robot descriptions (``.xml``/``.mjcf``,
-``.urdf``, ``.sdf``) need ``("linkage",)`` and read :attr:`ExportRequest.state`; a
-self-contained viewer page (``.html``) needs ``("linkage", "motion")``.
+Robot descriptions (``.xml``/``.mjcf``, ``.urdf``, ``.sdf``) need ``("linkage",)`` and read
+:attr:`ExportRequest.state`; they render a :class:`RenderedFiles` (the description and
+its STL meshes). A self-contained viewer page (``.html``) needs ``("linkage", "motion")``.
 """
 
 from __future__ import annotations
@@ -32,8 +32,20 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.numeric.motion import Motion, TracePoint
     from linkc.numeric.pose import Pose
 
-#: What an exporter renders: text (UTF-8, ``\n`` line ends) or bytes.
-Rendered = str | bytes
+
+
+@dataclass(frozen=True)
+class RenderedFiles:
+    """What an exporter of several files renders: the ``main`` file's content and its
+    ``companions`` (file name beside the main file, bytes), e.g. the STL meshes a robot
+    description refers to by relative paths. All are written, or none."""
+
+    main: str | bytes
+    companions: tuple[tuple[str, bytes], ...] = ()
+
+
+#: What an exporter renders: text (UTF-8, ``\n`` line ends), bytes, or several files.
+Rendered = str | bytes | RenderedFiles
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +139,12 @@ EXPORTERS: tuple[Exporter, ...] = (
              "linkc.export.graph:render_dot"),
     Exporter("mermaid", "kinematic graph (Mermaid)", (".mmd", ".mermaid"), ("model",),
              "linkc.export.graph:render_mermaid"),
+    Exporter("mjcf", "MJCF (MuJoCo) robot description", (".xml", ".mjcf"), ("linkage",),
+             "linkc.export.mjcf:render"),
+    Exporter("urdf", "URDF robot description", (".urdf",), ("linkage",),
+             "linkc.export.urdf:render"),
+    Exporter("sdf", "SDFormat 1.9 robot description", (".sdf",), ("linkage",),
+             "linkc.export.sdf:render"),
 )
 
 
@@ -157,15 +175,41 @@ def exporter_for(path: str | Path, format: str | None = None,
 def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Path]]) -> None:
     """Render every output, then write them all as one transaction (every temporary file
     first, then the renames; nothing replaced when one fails; ``-``: text to standard
-    output)."""
+    output). The companions of a :class:`RenderedFiles` (meshes) go beside its main file,
+    in the same transaction."""
     from linkc.export.atomic import OutputSet
 
     rendered = [(path, exporter.render(request, path)) for exporter, path in outputs]
+    for path, content in rendered:
+        if isinstance(content, RenderedFiles) and str(path) == "-":
+            raise ArgumentError("`path`: this format writes several files; give a file "
+                                "name, not '-'")
     with OutputSet() as files:
         for path, content in rendered:
-            if str(path) == "-" and isinstance(content, str):
+            if isinstance(content, RenderedFiles):
+                add_rendered_files(files, Path(path), content)
+            elif str(path) == "-" and isinstance(content, str):
                 sys.stdout.write(content)
             elif isinstance(content, bytes):
                 files.write_bytes(path, content)
             else:
                 files.write_text(path, content)
+
+
+def add_rendered_files(files, path: Path, rendered: RenderedFiles) -> None:
+    """Stage ``rendered`` into the :class:`~linkc.export.atomic.OutputSet` ``files``: the
+    companions beside ``path``, then the main file at ``path``."""
+    for name, data in (*((path.parent / n, d) for n, d in rendered.companions),
+                       (path, rendered.main)):
+        if isinstance(data, bytes):
+            files.write_bytes(name, data)
+        else:
+            files.write_text(name, data)
+
+
+def write_set(path: Path, rendered: RenderedFiles) -> None:
+    """Write ``rendered`` (the main file at ``path``, companions beside it): all or nothing."""
+    from linkc.export.atomic import OutputSet
+
+    with OutputSet() as files:
+        add_rendered_files(files, path, rendered)
