@@ -8,21 +8,25 @@ Poses are ``T_ground_link`` (F, L, 4, 4) in ``linkage.links`` order; lengths in 
 from __future__ import annotations
 
 import difflib
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from linkc.compiler.model import Linkage
-from linkc.errors import ArgumentError, SemanticError
+from linkc.compiler.model import Linkage, State
+from linkc.compiler.kinematics import rigid_inverse
+from linkc.errors import ArgumentError, Location, SemanticError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.geometry.defaults import JointSite
     from linkc.numeric.motion import Motion, TracePoint
     from linkc.numeric.pose import Pose
 
 #: Colour of trace curves (magenta, as LinkageDesigner's default trace style).
 TRACE_COLOR = (1.0, 0.0, 1.0)
+#: Thickness of default link pictures, as a fraction of the extent of the joint markers.
+DEFAULT_SIZE_FRACTION = 0.025
 
 
 def marker_links(linkage: Linkage, markers: str | Sequence[str] | None) -> list[str]:
@@ -45,22 +49,98 @@ def marker_links(linkage: Linkage, markers: str | Sequence[str] | None) -> list[
     return out
 
 
-def link_shapes(linkage: Linkage) -> dict[str, tuple[Shape, ...]]:
-    """Shapes of every link with ``geometry:`` in the model (LLRF, model units)."""
+def link_shapes(linkage: Linkage, state: State | None = None) -> dict[str, tuple[Shape, ...]]:
+    """Shapes of every link (LLRF, model units) at ``state`` (default: the reference): its
+    ``geometry:`` (an attached model's own geometry included), else the default drawn from
+    its joint markers (:mod:`linkc.geometry.defaults`). A link with neither is left out."""
+    from linkc.compiler.attach import attached_geometry
     from linkc.geometry import build_shapes
 
-    if not linkage.geometry:
-        return {}
-    values = linkage.expression_values()
+    geometry = attached_geometry(linkage.resolved)
+    values = linkage.expression_values(state)
     out: dict[str, tuple[Shape, ...]] = {}
-    for link, items in linkage.geometry.items():
+    for link, items in geometry.items():
         if link not in linkage.link_index:
             close = difflib.get_close_matches(link, linkage.links, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise SemanticError(f"geometry for {link!r}, which is not a link of "
                                 f"{linkage.name}{hint}", linkage.location_of(f"geometry.{link}"))
         out[link] = build_shapes(items, values)
+    missing = [n for n in linkage.links if n not in out]
+    if missing:
+        out.update(default_shapes_of(linkage, missing, state or linkage.reference, values))
     return out
+
+
+def joint_sites(linkage: Linkage, state: State, values: Mapping[str, float]
+                ) -> dict[str, list[JointSite]]:
+    """Every link's joint markers (LLRF, model units, at ``state``) with the glyph of its
+    pair. Denavit-Hartenberg pairs meet the lower link at its LLRF and the upper one where
+    that frame is at ``state``."""
+    from linkc.geometry.defaults import JointSite, glyphs_of_motions
+    from linkc.joint_types import get
+
+    t = linkage.link_transforms(state)
+    index = linkage.link_index
+    sites: dict[str, list[JointSite]] = {}
+    for pair in linkage.resolved.pairs:
+        kinds = [(m.kind, m.axis) for _, m in get(pair.type).motions]
+        if pair.dh is not None:
+            lower = np.eye(4)
+            upper = rigid_inverse(t[index[pair.upper]]) @ t[index[pair.lower]]
+        else:
+            lower = _matrix(pair.lower_marker, values, pair.location)
+            upper = _matrix(pair.upper_marker, values, pair.location)
+        for link, frame, is_lower in ((pair.lower, lower, True), (pair.upper, upper, False)):
+            glyph, axis = glyphs_of_motions(kinds, is_lower)
+            sites.setdefault(link, []).append(JointSite(frame, glyph, axis, is_lower))
+    return sites
+
+
+def default_shapes_of(linkage: Linkage, links: Sequence[str], state: State,
+                      values: Mapping[str, float]) -> dict[str, tuple[Shape, ...]]:
+    """The default shapes of ``links`` (those with joint markers), sized from the extent of
+    every joint marker of the linkage at ``state``; the ground, the workbench and the links
+    fixed to them in grey, the others coloured in turn."""
+    from linkc.geometry.defaults import FRAME_COLOR, PALETTE, default_link_shapes
+
+    sites = joint_sites(linkage, state, values)
+    t = linkage.link_transforms(state)
+    world = [t[linkage.link_index[k]] @ s.frame[:, 3] for k, ss in sites.items() for s in ss]
+    extent = float(np.ptp(np.array(world)[:, :3], axis=0).max()) if world else 0.0
+    size = DEFAULT_SIZE_FRACTION * (extent if extent > 0 else linkage.length_scale)
+    frame = frame_links(linkage)
+    out: dict[str, tuple[Shape, ...]] = {}
+    for k, name in enumerate(linkage.links):
+        if name not in links or not sites.get(name):
+            continue
+        color = FRAME_COLOR if name in frame else PALETTE[k % len(PALETTE)]
+        shapes = default_link_shapes(sites[name], size, color)
+        if shapes:
+            out[name] = shapes
+    return out
+
+
+def frame_links(linkage: Linkage) -> set[str]:
+    """The ground, the workbench and every link fixed to them by fixed pairs."""
+    out = {linkage.ground, linkage.workbench}
+    grew = True
+    while grew:
+        grew = False
+        for pair in linkage.pairs:
+            if pair.type == "fixed" and (pair.lower in out) != (pair.upper in out):
+                out |= {pair.lower, pair.upper}
+                grew = True
+    return out
+
+
+def _matrix(m: Any, values: Mapping[str, float], where: Location) -> np.ndarray:
+    """A 4x4 sympy matrix of the model evaluated with ``values``."""
+    from linkc.geometry.numbers import evaluate_number
+
+    rows = [[evaluate_number(m[i, j], values, where, "joint marker") for j in range(4)]
+            for i in range(4)]
+    return np.array(rows, dtype=float)
 
 
 def _trace_name(trace: TracePoint) -> str:
@@ -79,16 +159,19 @@ def build_scene(
     marker_size: float = 0.0,
     traces: Sequence[TracePoint] = (),
     loop: bool = True,
+    state: State | None = None,
 ) -> Scene:
-    """The scene of ``poses`` (F, L, 4, 4) at ``times`` (F,). Links without geometry keep
-    no shapes, so each exporter draws its default (name text in VRML, a small triad in
-    glTF); Ground is left out unless it has geometry or a marker. ``markers`` adds axis
+    """The scene of ``poses`` (F, L, 4, 4) at ``times`` (F,), shapes sized at ``state``
+    (default: the reference state; its parameters are the poses'). Links without geometry
+    get the default drawn from their joint markers (:func:`link_shapes`); a link without
+    either keeps no shapes, so each exporter draws its own default (name text in VRML, a
+    small triad in glTF); Ground is left out unless it has shapes or a marker. ``markers`` adds axis
     triads of ``marker_size`` (<= 0: automatic). With several frames each trace point is
     drawn as its curve; with one frame, as a triad at the point."""
     from linkc.geometry import marker_shape
 
     poses = np.asarray(poses, dtype=float)
-    shapes = link_shapes(linkage)
+    shapes = link_shapes(linkage, state)
     with_marker = set(marker_links(linkage, markers))
     single = poses.shape[0] == 1
     extra: dict[str, list[Shape]] = {}
@@ -143,6 +226,7 @@ def motion_scene(
         markers=markers,
         marker_size=marker_size,
         traces=tuple(motion.spec.traces) + tuple(traces),
+        state=motion.frames[0] if motion.frame_count else None,
     )
 
 
@@ -156,4 +240,4 @@ def pose_scene(
 ) -> Scene:
     """The scene of one solved pose (a static world)."""
     return build_scene(linkage, pose.links[None], np.zeros(1), markers=markers,
-                       marker_size=marker_size, traces=traces)
+                       marker_size=marker_size, traces=traces, state=pose.state)

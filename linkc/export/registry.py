@@ -8,8 +8,8 @@ plus one line in :data:`EXPORTERS`; callers (the command line) find it with
 writes any, so a failure while rendering leaves every target untouched.
 
 Formats planned next plug in the same way: robot descriptions (``.xml``/``.mjcf``,
-``.urdf``, ``.sdf``) need ``("linkage",)`` and read :attr:`ExportRequest.state`; a
-self-contained viewer page (``.html``) needs ``("linkage", "motion")``.
+``.urdf``, ``.sdf``) need ``("linkage",)`` and read :attr:`ExportRequest.state`. The
+self-contained viewer page (``.html``) needs a linkage and plays the request's motion.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ class ExportRequest:
     resolved model (graphs need no compile); ``ik``: a closed-form IK solution. Scene
     options: ``markers`` (``"all"`` or link names), ``marker_size`` (model units, <= 0:
     automatic), extra ``traces``, VRML ``viewpoints``. ``extra``: top-level entries added
-    to JSON documents."""
+    to JSON documents. ``closed_form``: the linkage's resolved closed form
+    (:class:`linkc.symbolic.closed_form.ClosedFormLinkage`), for exact poses in a page."""
 
     linkage: Linkage | None = None
     pose: Pose | None = None
@@ -55,6 +56,7 @@ class ExportRequest:
     traces: Sequence[TracePoint] = ()
     viewpoints: Sequence[Viewpoint] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
+    closed_form: Any = None
 
     @property
     def state(self) -> State:
@@ -123,6 +125,8 @@ EXPORTERS: tuple[Exporter, ...] = (
              "linkc.export.json_out:render"),
     Exporter("python", "closed-form IK Python module", (".py",), ("linkage", "ik"),
              "linkc.export.python_module:render"),
+    Exporter("html", "viewer page (self-contained HTML)", (".html", ".htm"), ("linkage",),
+             "linkc.export.html:render"),
     Exporter("dot", "kinematic graph (Graphviz DOT)", (".dot", ".gv"), ("model",),
              "linkc.export.graph:render_dot"),
     Exporter("mermaid", "kinematic graph (Mermaid)", (".mmd", ".mermaid"), ("model",),

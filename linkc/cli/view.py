@@ -1,0 +1,103 @@
+"""``linkc view``: one self-contained HTML page that poses and plays the linkage."""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from linkc.cli.app import app
+from linkc.cli.linkage import compile_model
+from linkc.cli.options import MarkersOpt, ModelArg, ParamOpt, TraceOpt, parse_trace
+from linkc.cli.run import run, write_exports
+from linkc.errors import UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
+    from linkc.numeric.motion import MotionSpec
+
+#: the option of each library parameter an error may name
+OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
+           "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
+           "markers": "--markers"}
+#: frames of the motion solved for the page at least (its traces and table)
+PAGE_FRAMES = 361
+
+MotionOpt = Annotated[str | None, typer.Option("--motion", help="A motion of the model's "
+                                               "motions: to play (default: the first one).")]
+DriveOpt = Annotated[list[str] | None, typer.Option("--drive", help="Play VAR from A to B: "
+                                                    "VAR=A..B (repeatable).")]
+KeyframeOpt = Annotated[list[str] | None, typer.Option("--keyframe", help="Play keyframes "
+                                                       "\"VAR=EXPR,...\" (repeat, at least 2).")]
+CycleOpt = Annotated[float | None, typer.Option("--cycle-time", help="Seconds of one play.")]
+
+
+def page_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
+                keyframe: list[str] | None, cycle_time: float | None) -> MotionSpec | None:
+    """The motion the page plays: the one chosen, else the model's first (None without
+    one), with at least :data:`PAGE_FRAMES` frames."""
+    from linkc.cli.animate import motion_spec
+    from linkc.numeric.motion import motion_names
+
+    if not (motion or drive or keyframe):
+        names = motion_names(linkage)
+        if not names:
+            return None
+        motion = names[0]
+    spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=None,
+                       resolution=None, cycle_time=cycle_time)
+    if spec.frame_count < PAGE_FRAMES:
+        spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe,
+                           frames=PAGE_FRAMES, resolution=None, cycle_time=cycle_time)
+    return spec
+
+
+@app.command("view")
+def view_command(
+    model: ModelArg,
+    output: Annotated[str, typer.Option("-o", "--output", help="The page to write (.html).")],
+    motion: MotionOpt = None,
+    drive: DriveOpt = None,
+    keyframe: KeyframeOpt = None,
+    cycle_time: CycleOpt = None,
+    param: ParamOpt = None,
+    trace: TraceOpt = None,
+    markers: MarkersOpt = None,
+    numeric: Annotated[bool, typer.Option("--numeric", help="Do not look for a closed form: "
+                                          "the page solves by Newton from the last pose.")
+                       ] = False,
+) -> None:
+    """Write one self-contained HTML page (three.js, no network) that poses the linkage
+    with a slider per driving variable and plays its motion."""
+
+    def action() -> int:
+        from pathlib import Path
+
+        from linkc.cli.linkage import closed_form
+        from linkc.export.registry import ExportRequest
+        from linkc.numeric.motion import solve_motion
+
+        if Path(output).suffix.lower() not in (".html", ".htm"):
+            raise UsageError(f"-o must name an .html page, got {output!r}")
+        linkage = compile_model(model, param)
+        spec = page_motion(linkage, motion=motion, drive=drive, keyframe=keyframe,
+                           cycle_time=cycle_time)
+        known = linkage.expression_values()
+        traces = [parse_trace(t, linkage, known) for t in trace or []]
+        cf = None if numeric or not linkage.loops else closed_form(linkage, None)
+        solved = None
+        if spec is not None:
+            if cf is not None:
+                from linkc.symbolic.closed_form import closed_form_motion
+
+                solved = closed_form_motion(cf, spec)
+            else:
+                solved = solve_motion(linkage, spec)
+        request = ExportRequest(linkage, motion=solved, closed_form=cf, traces=traces,
+                                markers=markers or None)
+        write_exports(request, [("html", output)])
+        print(f"wrote {output}", file=sys.stderr)
+        return 0
+
+    run(action, OPTIONS)

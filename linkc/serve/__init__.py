@@ -1,0 +1,1 @@
+"""linkc.serve: the local page server of ``linkc serve`` (standard library only)."""
