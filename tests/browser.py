@@ -1,0 +1,91 @@
+"""A real browser for the viewer-page tests: Debian's ``chromium`` driven by Playwright
+(PyPI ``playwright``; browser downloads are impossible here, so it is launched with
+``executable_path``). Both are installed by ``make test`` (tools/install-validators.sh and
+the dev extra); tests marked ``requires_browser`` skip with the reason without them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import shutil
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import pytest
+
+CHROMIUM = os.environ.get("LINKC_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+def missing() -> str | None:
+    """Why the browser tests cannot run, or None."""
+    if importlib.util.find_spec("playwright") is None:
+        return "the Python package playwright is not installed: pip install -e '.[dev]'"
+    if not os.path.isfile(CHROMIUM) or not os.access(CHROMIUM, os.X_OK):
+        return "Debian's chromium is not installed: run tools/install-validators.sh"
+    return None
+
+
+requires_browser = pytest.mark.skipif(missing() is not None, reason=str(missing()))
+
+
+@contextlib.contextmanager
+def chromium() -> Iterator[Any]:
+    """A headless chromium (Playwright ``Browser``), closed on exit."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+@dataclass
+class PageLog:
+    """What a page did: console ``errors`` and uncaught page errors, every ``request`` URL."""
+
+    errors: list[str] = field(default_factory=list)
+    requests: list[str] = field(default_factory=list)
+
+
+def open_page(browser: Any, url: str, *, block_other: bool = True,
+              size: tuple[int, int] = (800, 600)) -> tuple[Any, PageLog]:
+    """Open ``url`` in a new page and wait for ``window.linkc.ready``. Every request is
+    logged; with ``block_other`` any request to another URL than the page's origin is
+    aborted (and still logged)."""
+    page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+    log = PageLog()
+    page.on("console", lambda m: log.errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: log.errors.append(f"page error: {e}"))
+    origin = url if url.startswith("file:") else url.split("/", 3)[:3]
+
+    def route(r: Any) -> None:
+        log.requests.append(r.request.url)
+        same = (r.request.url == url) if url.startswith("file:") else (
+            r.request.url.split("/", 3)[:3] == origin)
+        if block_other and not same:
+            r.abort()
+        else:
+            r.continue_()
+
+    page.route("**/*", route)
+    page.goto(url)
+    page.evaluate("window.linkc.ready")
+    return page, log
+
+
+def screenshot_pixels(page: Any) -> Any:
+    """The page's screenshot as an (H, W, 3) uint8 array."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    image = Image.open(io.BytesIO(page.screenshot())).convert("RGB")
+    return np.asarray(image)
