@@ -219,7 +219,7 @@ def test_moving_the_slider_changes_pose_and_picture(browser, tmp_path: Path) -> 
     slider = page.locator('input[type=range][data-variable="theta1"]')
     assert slider.get_attribute("min") == "0" and slider.get_attribute("max") == "360"
     slider.fill("200")  # degrees: fires the input event as a user's drag does
-    page.evaluate("window.linkc.set({})")  # wait until the queued move is drawn
+    page.evaluate("window.linkc.idle()")  # wait until the queued move is drawn
     page.wait_for_timeout(200)
     after_pose = page.evaluate("window.linkc.pose()")
     after = screenshot_pixels(page)

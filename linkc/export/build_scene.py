@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from linkc.compiler.model import Linkage, State
 from linkc.compiler.kinematics import rigid_inverse
+from linkc.compiler.model import Linkage, State
 from linkc.errors import ArgumentError, Location, SemanticError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 

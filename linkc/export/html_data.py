@@ -100,12 +100,12 @@ def driver_ranges(linkage: Linkage, motion: Motion | None, x: np.ndarray
 
 
 def parameter_ranges(linkage: Linkage, p: np.ndarray) -> list[dict[str, Any]]:
-    """One slider per simple parameter: ``name``, ``value`` and a ``min``/``max`` of half
-    and one and a half times it (+-1 about zero)."""
+    """One slider per simple parameter: ``name``, ``value`` and a ``min``/``max`` from a
+    tenth to twice it (+-1 about zero)."""
     out = []
     for name, value in zip(linkage.parameter_names, map(float, p), strict=True):
-        span = abs(value) * 0.5 if value != 0 else 1.0
-        out.append({"name": name, "value": value, "min": value - span, "max": value + span})
+        lo, hi = sorted((0.1 * value, 2.0 * value)) if value != 0 else (-1.0, 1.0)
+        out.append({"name": name, "value": value, "min": lo, "max": hi})
     return out
 
 

@@ -355,14 +355,15 @@
   const camera = new THREE.PerspectiveCamera(40, 1, 1e-4, 1e4);
   const controls = new THREE.OrbitControls(camera, canvas);
   controls.enableDamping = false;
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x707480, 1.6));
-  const headlight = new THREE.DirectionalLight(0xffffff, 1.4);
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x5b606b, 0.9));
+  const headlight = new THREE.DirectionalLight(0xffffff, 1.5);
   camera.add(headlight);
   headlight.position.set(0.3, 0.5, 1);
   scene.add(camera);
-  const sun = new THREE.DirectionalLight(0xffffff, 1.2);
+  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
   scene.add(sun);
-  let root = null; // the glTF's root (z-up Ground frame, metres)
+  let root = null; // the glTF's scene
+  let ground = null; // its root node: the z-up Ground frame, in metres
   const linkNodes = new Map(); // link index -> three object
   const markerObjects = [];
   const traceObjects = [];
@@ -397,11 +398,11 @@
     markerObjects.splice(0).forEach((o) => o.parent && o.parent.remove(o));
     const size = 0.12 * data.bounds.radius * mpu;
     for (const m of data.markers) {
-      const node = linkNodes.get(data.links.indexOf(m.link)) || root;
+      const node = linkNodes.get(data.links.indexOf(m.link)) || ground;
       if (!node) continue;
       const o = axesObject(m.frame, size);
       o.visible = $("toggle-markers").checked;
-      if (node === root) o.applyMatrix4(toThree(state.links[data.links.indexOf(m.link)]));
+      if (node === ground) o.applyMatrix4(toThree(state.links[data.links.indexOf(m.link)]));
       node.add(o);
       markerObjects.push(o);
     }
@@ -417,15 +418,25 @@
   }
   function buildTraces() {
     traceObjects.splice(0).forEach((o) => o.parent && o.parent.remove(o));
-    if (!root) return;
+    if (!ground) return;
     for (const curve of traceCurves()) {
       const g = new THREE.BufferGeometry();
       g.setAttribute("position", new THREE.Float32BufferAttribute(curve.flat(), 3));
       const line = new THREE.Line(g, new THREE.LineBasicMaterial({ color: 0xd000d0 }));
       line.visible = $("toggle-traces").checked;
-      root.add(line);
+      ground.add(line);
       traceObjects.push(line);
     }
+  }
+  function gridObject() {
+    // a floor grid under the whole motion, in the Ground frame's xy-plane
+    const b = data.bounds;
+    const size = 2.4 * b.radius * mpu;
+    const grid = new THREE.GridHelper(size, 12, 0xb8bdc7, 0xd5d9e0);
+    grid.rotation.x = Math.PI / 2;
+    grid.position.set(b.center[0] * mpu, b.center[1] * mpu, (b.min[2] - 0.02 * b.radius) * mpu);
+    grid.userData.floor = true;
+    return grid;
   }
   function frameCamera() {
     const b = data.bounds;
@@ -467,6 +478,7 @@
         root.traverse((o) => {
           const assoc = gltf.parser.associations.get(o);
           if (!assoc || assoc.nodes === undefined) return;
+          if (assoc.nodes === 0) ground = o;
           const k = assoc.nodes - 1; // node 0 is the root; then the drawn links in order
           if (k < 0 || k >= data.drawn.length) return;
           const i = data.links.indexOf(data.drawn[k]);
@@ -475,6 +487,7 @@
           linkNodes.set(i, o);
         });
         scene.add(root);
+        if (ground) ground.add(gridObject());
         buildMarkers();
         buildTraces();
         resolve();
@@ -616,6 +629,7 @@
   }
 
   const ready = (async () => {
+    if (/picture/.test(window.location.hash)) document.body.classList.add("picture");
     buildControls();
     await loadModel(data.gltf);
     resize();
@@ -632,6 +646,7 @@
     set: (values) => enqueue(() => setDrivers(values)),
     setParameters: (values) => enqueue(() => setParameters(values)),
     pose,
+    idle: () => queue.then(() => true, () => true),
     play: start,
     pause,
     data,
