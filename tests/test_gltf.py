@@ -60,9 +60,10 @@ def test_crank_glb_nodes_samplers_and_first_last_keyframes(tmp_path: Path) -> No
     write_gltf(scene, path)
     assert path.read_bytes()[:4] == b"glTF"
     gltf = load(path)
-    # root (z-up -> y-up), Ground, crank, trace
-    assert [n.name for n in gltf.nodes] == ["Crank", "Ground", "crank", "trace tip"]
-    assert gltf.nodes[0].children == [1, 2, 3]
+    # root (z-up -> y-up), Ground, crank, trace, the sun and the default camera
+    assert [n.name for n in gltf.nodes] == ["Crank", "Ground", "crank", "trace tip", "sun",
+                                            "camera"]
+    assert gltf.nodes[0].children == [1, 2, 3, 4, 5]
     np.testing.assert_allclose(gltf.nodes[0].rotation, [-math.sqrt(0.5), 0, 0, math.sqrt(0.5)])
     assert gltf.scenes[gltf.scene].nodes == [0]
     np.testing.assert_allclose(gltf.nodes[2].translation, [0.001, 0.002, 0], rtol=1e-6)
@@ -128,7 +129,7 @@ def test_meshes_materials_units_and_lines(tmp_path: Path) -> None:
 def test_four_links_and_static_pose(tmp_path: Path) -> None:
     write_gltf(four_link_scene(73), tmp_path / "four.glb")
     gltf = load(tmp_path / "four.glb")
-    assert len(gltf.nodes) == 5
+    assert len(gltf.nodes) == 7  # root, 4 links, sun, camera
     (anim,) = gltf.animations
     assert len(anim.samplers) == 6
     assert all(gltf.accessors[s.input].count == 73 for s in anim.samplers)
@@ -136,7 +137,7 @@ def test_four_links_and_static_pose(tmp_path: Path) -> None:
     write_gltf(crank_scene(1), tmp_path / "pose.glb")
     gltf = load(tmp_path / "pose.glb")
     assert gltf.animations == []
-    assert len(gltf.nodes) == 4
+    assert len(gltf.nodes) == 6
 
 
 def test_repeated_times_are_dropped_for_strictly_increasing_input(tmp_path: Path) -> None:
@@ -157,7 +158,7 @@ def test_embedded_gltf_matches_glb(tmp_path: Path) -> None:
     assert '"uri":"data:application/octet-stream;base64,' in text
     gltf = load(tmp_path / "c.gltf")
     glb = load_bytes(gltf_bytes(scene), tmp_path)
-    assert len(gltf.nodes) == len(glb.nodes) == 4
+    assert len(gltf.nodes) == len(glb.nodes) == 6
     a = gltf.animations[0].samplers[1]
     np.testing.assert_array_equal(accessor_data(gltf, a.output), accessor_data(glb, a.output))
 

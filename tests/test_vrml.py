@@ -236,8 +236,8 @@ def test_traces_materials_markers_and_lines(tmp_path: Path) -> None:
     np.testing.assert_allclose(pts[18], [1, 7, 0], atol=1e-5)
     assert toks.count("IndexedLineSet") == 3  # marker triad, polyline, trace
     assert toks.count("IndexedFaceSet") == 2
-    assert "diffuseColor 0 0 1 transparency 0.5" in text
-    assert "diffuseColor 1 1 0 transparency 0" in text
+    assert "diffuseColor 0 0 1 specularColor 0.25 0.25 0.25 shininess 0.3 transparency 0.5" in text
+    assert "diffuseColor 1 1 0 specularColor 0.25 0.25 0.25 shininess 0.3 transparency 0" in text
     assert "color Color { color [ 1 0 0, 0 1 0, 0 0 1 ] }" in text
     assert "point [ 0 0 0, 2 0 0, 0 2 0, 0 0 2 ]" in text  # marker of size 2
 

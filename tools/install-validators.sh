@@ -2,7 +2,9 @@
 # Install the real validators used by the export tests (idempotent):
 #   - tovrmlx3d (Castle Game Engine, Debian package view3dscene) for VRML97 files;
 #   - the Khronos glTF validator (npm package gltf-validator) into .validators/ (git-ignored);
-#   - Graphviz's dot, which checks the output of linkc graph --format dot.
+#   - Graphviz's dot, which checks the output of linkc graph --format dot;
+#   - Debian's chromium, the real browser the viewer-page tests drive through Playwright
+#     (the Python package playwright comes with the dev extra: make install).
 # Each step is skipped when the tool is already there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,6 +29,7 @@ apt_install() {
 
 apt_install tovrmlx3d view3dscene
 apt_install dot graphviz
+apt_install chromium chromium
 
 if [ ! -f .validators/node_modules/gltf-validator/package.json ]; then
     mkdir -p .validators

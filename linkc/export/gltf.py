@@ -5,8 +5,11 @@ y-up frame (-90 deg about x); under it, one node per link (``T_ground_link`` as 
 and xyzw rotation, one mesh with a primitive per shape) and one node per trace. For more
 than one frame, one animation has a LINEAR translation and rotation sampler per moving
 link, times in seconds. Lengths are converted to metres. Text shapes are not exported
-(glTF has no text); links without geometry get a small axis triad. Output bytes depend
-only on the scene.
+(glTF has no text); links without any shape get a small axis triad. Surfaces are shaded
+(PBR, slightly rough), lines unlit (``KHR_materials_unlit``); the root also holds a sun
+(a ``KHR_lights_punctual`` directional light from above and behind the default view) and
+a perspective camera framing the whole motion (the VRML export's first default
+viewpoint). Output bytes depend only on the scene.
 """
 
 from __future__ import annotations
@@ -30,6 +33,12 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 Z_UP_TO_Y_UP = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))
 #: Automatic marker size as a fraction of the scene's bounding radius.
 AUTO_MARKER_FRACTION = 0.1
+#: Direction the sun shines in (Ground frame, from above, behind the viewer's left).
+SUN_DIRECTION = (0.35, 0.55, -1.0)
+#: Intensity of the sun (lux, KHR_lights_punctual).
+SUN_INTENSITY = 3.0
+LIGHTS = "KHR_lights_punctual"
+UNLIT = "KHR_materials_unlit"
 
 _FLOAT, _USHORT, _UINT = 5126, 5123, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -53,6 +62,7 @@ class _Builder:
         self.accessors: list[pygltflib.Accessor] = []
         self.materials: list[pygltflib.Material] = []
         self._material_index: dict[tuple, int] = {}
+        self.used: set[str] = set()  # extensions used
 
     def accessor(
         self, data: ndarray, kind: str, target: int | None = None, minmax: bool = False
@@ -93,11 +103,15 @@ class _Builder:
         mat = self.g.Material(
             name=f"material_{len(self.materials)}",
             pbrMetallicRoughness=self.g.PbrMetallicRoughness(
-                baseColorFactor=rgba, metallicFactor=0.0, roughnessFactor=0.8
+                baseColorFactor=rgba, metallicFactor=0.0 if unlit else 0.1,
+                roughnessFactor=1.0 if unlit else 0.55,
             ),
             doubleSided=True,
             alphaMode="BLEND" if opacity < 1.0 else "OPAQUE",
         )
+        if unlit:
+            mat.extensions = {UNLIT: {}}
+            self.used.add(UNLIT)
         self.materials.append(mat)
         self._material_index[key] = len(self.materials) - 1
         return len(self.materials) - 1
@@ -220,6 +234,7 @@ def build_gltf(scene: Scene) -> pygltflib.GLTF2:
                    primitives=[_line_primitive(b, pts, _LINE_STRIP, trace.color, 1.0)])
         )
         nodes.append(g.Node(name=f"trace {trace.name}", mesh=len(meshes) - 1))
+    nodes += _sun_and_camera(scene, metres)
     nodes[0].children = list(range(1, len(nodes)))
 
     animations = _animations(b, scene, poses, link_nodes, metres)
@@ -235,9 +250,64 @@ def build_gltf(scene: Scene) -> pygltflib.GLTF2:
         bufferViews=b.views,
         buffers=[g.Buffer(byteLength=len(b.blob))],
         animations=animations,
+        cameras=[_camera(scene)],
+        extensionsUsed=sorted(b.used | {LIGHTS}),
+        extensions={LIGHTS: {"lights": [{"type": "directional", "name": "sun",
+                                         "color": [1.0, 1.0, 1.0],
+                                         "intensity": SUN_INTENSITY}]}},
     )
     asset.set_binary_blob(bytes(b.blob))
     return asset
+
+
+def _rotation_node(name: str, rotation: ndarray, position: ndarray) -> pygltflib.Node:
+    """A node at ``position`` (metres) turned by the 3x3 ``rotation`` (xyzw quaternion)."""
+    import numpy as np
+    import pygltflib as g
+
+    from linkc.geometry.rotations import quaternions_from_matrices
+
+    quat = quaternions_from_matrices(np.asarray(rotation, float)[None])[0]
+    return g.Node(name=name, rotation=[_json_number(v) for v in np.float32(quat)],
+                  translation=[_json_number(v) for v in np.float32(position)])
+
+
+def _sun_and_camera(scene: Scene, metres: float) -> list[pygltflib.Node]:
+    """The sun's node (its -z shines along :data:`SUN_DIRECTION`) at the centre of the
+    motion, and the camera's node at the first default viewpoint (Ground frame)."""
+    import numpy as np
+
+    from linkc.export.vrml import default_viewpoints
+    from linkc.geometry.rotations import look_at
+
+    view = default_viewpoints(scene)[0]
+    target = np.asarray(view.target, float)
+    shine = np.asarray(SUN_DIRECTION, float)
+    sun = _rotation_node("sun", look_at(target - shine, target, np.array([0.0, 0.0, 1.0])),
+                         target * metres)
+    sun.extensions = {LIGHTS: {"light": 0}}
+    eye = np.asarray(view.position, float)
+    camera = _rotation_node("camera", look_at(eye, target, np.asarray(view.up, float)),
+                            eye * metres)
+    camera.camera = 0
+    return [sun, camera]
+
+
+def _camera(scene: Scene) -> pygltflib.Camera:
+    """The perspective camera of the default viewpoint (its field of view; near and far
+    planes about the scene's distance)."""
+    import numpy as np
+    import pygltflib as g
+
+    from linkc.export.vrml import default_viewpoints
+
+    view = default_viewpoints(scene)[0]
+    distance = float(np.linalg.norm(np.asarray(view.position) - np.asarray(view.target)))
+    distance = max(distance * scene.metres_per_unit, 1e-6)
+    return g.Camera(type="perspective", name="default view", perspective=g.Perspective(
+        yfov=_json_number(np.float32(view.field_of_view)),
+        znear=_json_number(np.float32(distance / 100)),
+        zfar=_json_number(np.float32(distance * 100))))
 
 
 def _animations(b: _Builder, scene: Scene, poses, link_nodes: list[int], metres: float

@@ -5,7 +5,9 @@ static pose; more frames animate every moving link with one ``TimeSensor`` and, 
 one ``PositionInterpolator`` and one ``OrientationInterpolator``. Orientation keys are
 inserted so that consecutive key orientations differ by at most ``MAX_ORIENTATION_STEP``
 (< pi), so viewers never flip the interpolation to the other way round. The text is
-deterministic: definition order, ``%.6g`` numbers, no dates.
+deterministic: definition order, ``%.6g`` numbers, no dates. The world is lit by the
+viewer's headlight and a sun (a ``DirectionalLight`` from above, :data:`SUN_DIRECTION`);
+surfaces have a soft specular highlight; the first viewpoint frames the whole motion.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ FIELD_OF_VIEW = math.pi / 4
 #: Automatic sizes, as fractions of the scene's bounding radius.
 AUTO_TEXT_FRACTION = 0.05
 AUTO_MARKER_FRACTION = 0.1
+#: Direction the sun shines in (Ground frame, as the glTF export's).
+SUN_DIRECTION = (0.35, 0.55, -1.0)
 
 
 @dataclass(frozen=True)
@@ -176,7 +180,8 @@ class _Writer:
         if lines:
             mat = f"diffuseColor 0 0 0 emissiveColor {rgb} transparency {transparency}"
         else:
-            mat = f"diffuseColor {rgb} transparency {transparency}"
+            mat = (f"diffuseColor {rgb} specularColor 0.25 0.25 0.25 shininess 0.3 "
+                   f"transparency {transparency}")
         return f"appearance Appearance {{ material Material {{ {mat} }} }}"
 
     def shape(self, shape: Shape, indent: str) -> str:
@@ -329,6 +334,8 @@ def vrml_text(scene: Scene, *, viewpoint: Viewpoint | Sequence[Viewpoint] | None
         f"avatarSize [ {fmt(0.01 * w.radius)} {fmt(0.016 * w.radius)} "
         f"{fmt(0.0075 * w.radius)} ] speed {fmt(0.2 * w.radius)} }}",
         "Background { skyColor [ 1 1 1 ] }",
+        f"DirectionalLight {{ direction {_numbers(np.asarray(SUN_DIRECTION))} "
+        "intensity 0.7 ambientIntensity 0.25 }",
     ]
     user: list[Viewpoint] = []
     if isinstance(viewpoint, Viewpoint):
