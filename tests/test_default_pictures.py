@@ -99,9 +99,8 @@ def test_default_pictures_replace_text_labels(tmp_path: Path) -> None:
 
 
 def test_attached_models_bring_their_geometry() -> None:
-    from linkc.export.build_scene import link_shapes
-
     import linkc
+    from linkc.export.build_scene import link_shapes
 
     engine = linkc.compile_file(MODELS / "v_engine.yaml")
     piston = linkc.compile_file(MODELS / "piston.yaml")
