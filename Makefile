@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install validators test lint demo schemas bench clean
+.PHONY: install validators test lint demo schemas bench pictures clean
 
 install: $(STAMP)
 
@@ -36,6 +36,10 @@ demo: install
 
 schemas: install
 	$(BIN)/linkc schema > schemas/linkc-1.schema.json
+
+# every bundled model rendered by linkc view in headless chromium (README shows them)
+pictures: install validators
+	$(BIN)/python tools/pictures.py --out docs/pictures
 
 bench: install
 	$(BIN)/python bench/run.py --write

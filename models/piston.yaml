@@ -6,7 +6,8 @@ linkc: 1
 # crankSliderMechanism1; here the loop stays implicit and linkc solves it (same branch:
 # theta3 = atan2((l1 sin(p1 + theta1) - loffs)/l2, +sqrt(...))).
 # The CAD meshes of the manual (PistonCrank.stl, ...) are not available: simple shapes in
-# the manual's colours stand in for them. Section 4.2 places the piston upright
+# the manual's colours stand in for them (crank with counterweight and pin, rod, piston head,
+# wrist pin, a see-through cylinder liner and the main bearing). Section 4.2 places the piston upright
 # (PlaceLinkageTo[piston, RotationMatrix[{0, -1, 0}, pi/2]]: the cylinder axis along z, the
 # crank axis along -x) and then inclines it about the crank axis by phi
 # (RotationMatrix[{-1, 0, 0}, phi], AbsolutePlacement -> False) and appends d, the distance
@@ -49,12 +50,26 @@ pairs:
     upper: Pin
 drive: {theta1: 0deg, theta2: -p1, theta3: 0}   # the rod along the cylinder: the +sqrt branch
 geometry:
+  Workbench:                    # the cylinder liner (see-through) and the main bearing
+    - cylinder: {radius: 33, height: 2*l1 + 65}
+      transform: {rotate: {axis: y, angle: 90deg}, translate: [l2 + 22.5, loffs, 20]}
+      color: [0.72, 0.76, 0.82]
+      opacity: 0.3
+    - cylinder: {radius: 14, height: 20}
+      transform: {translate: [0, 0, -16]}
+      color: [0.6, 0.6, 0.6]
   Crank:                        # RGBColor[0.332036, 0.664073, 0.664073]
     - cylinder: {radius: 30, height: 12}
       color: [0.332036, 0.664073, 0.664073]
     - link_shape: {length: l1, r1: 20, r2: 12, width: 12}
       transform: {translate: [0, 0, 10]}
       color: [0.332036, 0.664073, 0.664073]
+    - link_shape: {length: 0.5*l1, r1: 20, r2: 26, width: 12}   # the counterweight
+      transform: {rotate: {axis: z, angle: 180deg}, translate: [0, 0, 10]}
+      color: [0.332036, 0.664073, 0.664073]
+    - cylinder: {radius: 8, height: 26}                          # the crank pin
+      transform: {translate: [l1, 0, 17]}
+      color: [0.5, 0.5, 0.5]
   ConnectingRod:                # RGBColor[0.5, 0.5, 1]
     - link_shape: {length: l2, r1: 14, r2: 10, width: 8}
       transform: {translate: [0, 0, 20]}
