@@ -63,11 +63,12 @@ def open_page(browser: Any, url: str, *, block_other: bool = True,
     log = PageLog()
     page.on("console", lambda m: log.errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: log.errors.append(f"page error: {e}"))
-    origin = url if url.startswith("file:") else url.split("/", 3)[:3]
+    origin = url.split("/", 3)[:3]
+    document = url.split("#", 1)[0]
 
     def route(r: Any) -> None:
         log.requests.append(r.request.url)
-        same = (r.request.url == url) if url.startswith("file:") else (
+        same = (r.request.url == document) if url.startswith("file:") else (
             r.request.url.split("/", 3)[:3] == origin)
         if block_other and not same:
             r.abort()

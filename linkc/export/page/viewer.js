@@ -439,19 +439,29 @@
     return grid;
   }
   function frameCamera() {
+    // look at the centre of the whole motion's box from above (flat mechanisms) or at an
+    // angle; back off until every corner of the box is inside the view, with a margin
     const b = data.bounds;
-    const c = new THREE.Vector3(b.center[0], b.center[2], -b.center[1]).multiplyScalar(mpu);
+    const toThreeAxes = (p) => new THREE.Vector3(p[0], p[2], -p[1]).multiplyScalar(mpu);
+    const c = toThreeAxes(b.center);
     const r = b.radius * mpu;
     const extent = [0, 1, 2].map((k) => b.max[k] - b.min[k]);
     const flat = extent[2] <= 0.2 * Math.max(...extent);
-    const dir = flat ? new THREE.Vector3(0.25, 1, 0.55) : new THREE.Vector3(1, 0.8, 1.1);
-    dir.normalize();
-    const fov = camera.fov * Math.PI / 180;
+    const dir = (flat ? new THREE.Vector3(0.25, 1, 0.55) : new THREE.Vector3(1, 0.8, 1.1)).normalize();
+    const right = new THREE.Vector3().crossVectors(new THREE.Vector3(0, 1, 0), dir).normalize();
+    const up = new THREE.Vector3().crossVectors(dir, right);
     const aspect = Math.max(canvas.clientWidth / Math.max(canvas.clientHeight, 1), 1e-3);
-    const fit = Math.min(Math.sin(fov / 2), Math.sin(Math.atan(Math.tan(fov / 2) * aspect)));
-    const dist = 1.05 * r / fit;
+    const tanV = Math.tan(camera.fov * Math.PI / 360) * 0.88;
+    const tanH = tanV * aspect;
+    let dist = 1e-9;
+    for (const i of [0, 1]) for (const j of [0, 1]) for (const k of [0, 1]) {
+      const q = toThreeAxes([i ? b.max[0] : b.min[0], j ? b.max[1] : b.min[1],
+        k ? b.max[2] : b.min[2]]).sub(c);
+      const depth = q.dot(dir); // towards the camera
+      dist = Math.max(dist, depth + Math.abs(q.dot(right)) / tanH, depth + Math.abs(q.dot(up)) / tanV);
+    }
     camera.position.copy(c).addScaledVector(dir, dist);
-    camera.near = dist / 100; camera.far = dist * 100;
+    camera.near = Math.max(dist - 2 * r, dist / 1000) / 2; camera.far = dist + 4 * r;
     camera.updateProjectionMatrix();
     controls.target.copy(c);
     controls.update();
