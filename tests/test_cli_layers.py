@@ -73,14 +73,14 @@ def test_exporters_are_found_by_suffix_or_name() -> None:
     found = {s: exporter_for(f"out/x{s}").name for s in registry.known_suffixes()}
     assert found == {".wrl": "vrml", ".glb": "gltf", ".gltf": "gltf", ".json": "json",
                      ".py": "python", ".dot": "dot", ".gv": "dot", ".mmd": "mermaid",
-                     ".mermaid": "mermaid"}
+                     ".mermaid": "mermaid", ".html": "html", ".htm": "html"}
     assert exporter_for("X.GLB").name == "gltf"
     assert exporter_for("world.txt", "vrml").name == "vrml"  # the format wins
     with pytest.raises(ArgumentError) as info:
         exporter_for("robot.urdf")
     assert info.value.message == (
         "`path` 'robot.urdf': no export format has suffix '.urdf' (known suffixes: .dot, "
-        ".glb, .gltf, .gv, .json, .mermaid, .mmd, .py, .wrl)")
+        ".glb, .gltf, .gv, .htm, .html, .json, .mermaid, .mmd, .py, .wrl)")
     with pytest.raises(ArgumentError, match="no suffix"):
         exporter_for("README")
     with pytest.raises(ArgumentError, match=r"'obj' is not an export format \(formats: vrml, "):

@@ -34,6 +34,9 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rotary_test_in_place": (1, 0, ["q1"]),
     "rotary_test_dh": (1, 0, ["q1"]),
     "v_engine": (1, 4, ["theta1"]),
+    # the manual pictures the Abdank-Abakanowicz integrator without numbers: these are
+    # its model's (the rolling wheel's Y stays a driver: a non-holonomic constraint)
+    "integrator": (3, 3, ["x", "y", "Y"]),
 }
 
 ROTARY = ["rotary_test_out_of_place", "rotary_test_in_place", "rotary_test_dh"]

@@ -162,8 +162,13 @@ def test_pose_api_rejects_bad_requests(delta: Served) -> None:
                                        {"Content-Type": "application/json"})
         assert status == 400, body
         assert json.loads(answer)["ok"] is False
-    status, _ = delta.request("POST", "/api/pose", b"x" * (2 << 20))
-    assert status == 413
+    host, port = delta.server.server_address[:2]
+    conn = http.client.HTTPConnection(host, port, timeout=60)
+    conn.putrequest("POST", "/api/pose")
+    conn.putheader("Content-Length", str(2 << 20))  # announced, never sent: refused unread
+    conn.endheaders()
+    assert conn.getresponse().status == 413
+    conn.close()
 
 
 def test_pose_api_is_linkc_pose(delta: Served) -> None:

@@ -273,3 +273,42 @@ def test_fresh_open_chain_page(browser, tmp_path: Path) -> None:
     assert "cm" in page.locator("#linkc-drivers").inner_text()
     assert log.errors == []
     page.close()
+
+
+@requires_browser
+def test_play_hover_and_toggles(browser, tmp_path: Path) -> None:
+    model = MODELS / "fourbar.yaml"
+    page, log = open_page(browser, _view(model, tmp_path / "fb.html", "--motion",
+                                         "quick_tour").as_uri())
+    assert page.evaluate("window.linkc.data.traces.length") == 1  # the motion's trace point
+    assert page.locator("#toggle-traces").is_checked()
+    before = page.evaluate("window.linkc.pose().coordinates.theta1")
+    page.locator("#linkc-play").click()
+    page.wait_for_timeout(700)
+    page.locator("#linkc-play").click()  # pause
+    page.evaluate("window.linkc.idle()")
+    playing = page.evaluate("window.linkc.pose()")
+    theta1 = playing["coordinates"]["theta1"]
+    assert theta1 != before
+    # the drawn pose is the linkage's pose at the played driver value
+    expected = _pose_links(model, "--set", f"theta1={theta1!r}")
+    assert _difference(playing, expected) < 1e-9 * _model_size(model)
+    slider = float(page.locator('input[data-variable="theta1"]').input_value())
+    assert slider == pytest.approx(math.degrees(theta1) % 360, abs=0.1)
+    # link names on hover
+    names = set(page.evaluate("window.linkc.data.drawn"))
+    found = None
+    for y in range(120, 520, 20):
+        for x in range(120, 700, 20):
+            page.mouse.move(x, y)
+            tip = page.locator("#linkc-hover")
+            if tip.is_visible():
+                found = tip.inner_text()
+                break
+        if found:
+            break
+    assert found in names
+    page.locator("#toggle-markers").check()
+    assert page.evaluate("window.linkc.data.markers.length") == 8  # 4 pairs, 2 markers each
+    assert log.errors == []
+    page.close()

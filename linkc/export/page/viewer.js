@@ -609,8 +609,8 @@
     if (state.playing && !busy) {
       state.time = (state.time + (now - state.last) / 1000) % data.motion.cycleTime;
       state.last = now;
-      const values = Object.fromEntries(data.drivers.map((d, k) => [d.name, 0]));
-      driversAt(state.time).forEach((v, k) => { values[data.drivers[k].name] = v; });
+      const at = driversAt(state.time);
+      const values = Object.fromEntries(data.drivers.map((d, k) => [d.name, at[k]]));
       busy = true;
       enqueue(() => setDrivers(values)).finally(() => { busy = false; });
     }
