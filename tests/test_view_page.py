@@ -312,3 +312,28 @@ def test_play_hover_and_toggles(browser, tmp_path: Path) -> None:
     assert page.evaluate("window.linkc.data.markers.length") == 8  # 4 pairs, 2 markers each
     assert log.errors == []
     page.close()
+
+
+#: a four-bar with an implicit derived parameter (solved with the loops): the page cannot
+#: solve it itself and interpolates the dense table of its solved motion
+IMPLICIT = ROCKER.replace("name: Rocker", "name: RockerImplicit").replace(
+    "pairs:\n", "implicit:\n  - variables: [kappa]\n    equations: [\"sin(kappa) = 0.5*sin(beta)\"]"
+    "\npairs:\n", 1)
+
+
+@requires_browser
+def test_table_page_interpolates_the_motion(browser, tmp_path: Path) -> None:
+    model = _write(tmp_path, "implicit.yaml", IMPLICIT)
+    page, log = open_page(browser, _view(model, tmp_path / "implicit.html").as_uri())
+    assert page.evaluate("window.linkc.data.solver") == "table"
+    assert len(page.evaluate("window.linkc.data.table.x")) >= 361
+    for alpha in (-1.7, 0.3, 1.9):
+        assert page.evaluate(f"window.linkc.set({{alpha: {alpha}}})") == {"ok": True}
+        expected = _pose_links(model, "--set", f"alpha={alpha}")
+        error = _difference(page.evaluate("window.linkc.pose()"), expected)
+        assert error < 1e-4 * _model_size(model)
+    # outside the solved motion (-120..120 deg) the table has nothing to offer
+    answer = page.evaluate("window.linkc.set({alpha: 2.3})")
+    assert answer["ok"] is False and "outside the solved motion" in answer["message"]
+    assert log.errors == []
+    page.close()

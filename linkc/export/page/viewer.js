@@ -298,8 +298,11 @@
       if (x) { state.x = x; state.links = forward(x); }
     }
     if (!x) {
-      message = message || `${data.name} cannot close at ${describe(target)}: out of reach ` +
-        "(the last pose that closed is kept)";
+      message = message || (data.solver === "table"
+        ? `${describe(target)} is outside the solved motion this page holds (linkc serve ` +
+          "solves any value; the last pose is kept)"
+        : `${data.name} cannot close at ${describe(target)}: out of reach ` +
+          "(the last pose that closed is kept)");
       showMessage(message);
       updateReadout();
       return { ok: false, message };
