@@ -18,7 +18,7 @@ itself from
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -232,8 +232,3 @@ def page_data(linkage: Linkage, state: State, *, scene: Scene, motion: Motion | 
     }
     return data, functions
 
-
-def links_of(linkage: Linkage, transforms: np.ndarray) -> Mapping[str, list[list[float]]]:
-    """``{link: 4x4 rows}`` of ``T_ground_link`` (L, 4, 4), as ``pose()`` gives them."""
-    return {n: np.asarray(t, dtype=float).tolist() for n, t in
-            zip(linkage.links, transforms, strict=True)}
