@@ -36,6 +36,9 @@ MANUAL_EXPECT: dict[str, tuple[int, int, list[str]]] = {
     "rrr3": (3, 2, ["t1", "t2", "t3"]),
     "stewart": (6, 5, ["s1", "s2", "s3", "s4", "s5", "s6"]),
     "strut_rocker": (1, 1, ["phi"]),
+    # the manual pictures the Abdank-Abakanowicz integrator without numbers: these are
+    # its model's (the rolling wheel's Y stays a driver: a non-holonomic constraint)
+    "integrator": (3, 3, ["x", "y", "Y"]),
 }
 #: arms beyond the manual (issue 16), from public data: stem -> (mobility, loops, driving)
 ARM_EXPECT: dict[str, tuple[int, int, list[str]]] = {

@@ -5,6 +5,8 @@
 #   - Graphviz's dot, which checks the output of linkc graph --format dot;
 #   - urdfdom's check_urdf (liburdfdom-tools) for URDF and Gazebo's SDFormat checker
 #     (ign sdf -k: ignition-tools with libsdformat-dev, which provides its sdf command).
+#   - Debian's chromium, the real browser the viewer-page tests drive through Playwright
+#     (the Python package playwright comes with the dev extra: make install).
 # Each step is skipped when the tool is already there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,6 +41,7 @@ if ! ign sdf --help >/dev/null 2>&1 && ! gz sdf --help >/dev/null 2>&1; then
 else
     echo "ign sdf already installed"
 fi
+apt_install chromium chromium
 
 if [ ! -f .validators/node_modules/gltf-validator/package.json ]; then
     mkdir -p .validators

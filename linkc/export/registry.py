@@ -55,7 +55,8 @@ class ExportRequest:
     resolved model (graphs need no compile); ``ik``: a closed-form IK solution. Scene
     options: ``markers`` (``"all"`` or link names), ``marker_size`` (model units, <= 0:
     automatic), extra ``traces``, VRML ``viewpoints``. ``extra``: top-level entries added
-    to JSON documents."""
+    to JSON documents. ``closed_form``: the linkage's resolved closed form
+    (:class:`linkc.symbolic.closed_form.ClosedFormLinkage`), for exact poses in a page."""
 
     linkage: Linkage | None = None
     pose: Pose | None = None
@@ -67,6 +68,7 @@ class ExportRequest:
     traces: Sequence[TracePoint] = ()
     viewpoints: Sequence[Viewpoint] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
+    closed_form: Any = None
 
     @property
     def state(self) -> State:
@@ -135,6 +137,8 @@ EXPORTERS: tuple[Exporter, ...] = (
              "linkc.export.json_out:render"),
     Exporter("python", "closed-form IK Python module", (".py",), ("linkage", "ik"),
              "linkc.export.python_module:render"),
+    Exporter("html", "viewer page (self-contained HTML)", (".html", ".htm"), ("linkage",),
+             "linkc.export.html:render"),
     Exporter("dot", "kinematic graph (Graphviz DOT)", (".dot", ".gv"), ("model",),
              "linkc.export.graph:render_dot"),
     Exporter("mermaid", "kinematic graph (Mermaid)", (".mmd", ".mermaid"), ("model",),
