@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, lru_cache
 from typing import Any
@@ -253,6 +253,14 @@ def evaluate(
 
 
 # -- printing -------------------------------------------------------------------------------
+#
+# The printer follows the grammar above level by level: a sum's terms are products, a
+# product's factors are powers or atoms (a sign is written once, in front of the product; a
+# denominator of more than one factor is parenthesised), a power's base is an atom and its
+# exponent a power or an atom without a sign. Everything else is parenthesised, so the parser
+# reads the text back as the same tree. The tree printed is the *evaluated* one: an
+# unevaluated sympy tree (``Mul(-1, -l2, evaluate=False)``) is rebuilt by sympy's own
+# constructors first, which is what the parser does with the text anyway.
 
 _ADD, _MUL, _NEG, _POW, _ATOM = 10, 20, 25, 30, 40
 _PRINT_NAMES: dict[str, str] = {
@@ -271,36 +279,57 @@ _PRINT_NAMES: dict[str, str] = {
 }
 
 
-def to_text(expr: sympy.Expr) -> str:
-    """``expr`` in linkc syntax; ``parse_expression(to_text(e)) == e`` (floats via ``repr``).
+def to_text(expr: sympy.Expr | int | float) -> str:
+    """``expr`` in linkc syntax, read back by :func:`parse_expression` as the same expression.
 
-    Raises :class:`ExpressionError` for objects the language cannot write (``I``, ``oo``, ...).
+    ``parse_expression(to_text(e)) == e`` for evaluated sympy expressions of the language
+    without floats; floats are written with ``repr`` (the shortest text of the same double,
+    which the parser reads as that decimal, exactly). Unevaluated trees are evaluated first.
+    Names are written as they are (the qualified names of attached instances, such as
+    ``piston1.p1``, do not parse). Raises :class:`ExpressionError` for what the language
+    cannot write (``I``, ``oo``, ``zoo``, unknown functions, floats beyond 1e300).
     """
-    return _print(expr)[0]
+    return _print(canonical(as_expr(expr)))[0]
+
+
+def canonical(expr: sympy.Expr) -> sympy.Expr:
+    """``expr`` rebuilt bottom-up by sympy's evaluating constructors (``abs``, ``min`` and
+    ``max`` as the parser builds them): the tree the parser makes of its printed text."""
+    memo: dict[Any, Any] = {}
+
+    def rebuild(node: Any) -> Any:
+        if not node.args or isinstance(node, sympy.Rational | sympy.Float):
+            return node
+        known = memo.get(node)
+        if known is not None:
+            return known
+        result = rebuilt_node(node, [rebuild(arg) for arg in node.args])
+        memo[node] = result
+        return result
+
+    with sympy.evaluate(True):
+        return rebuild(expr)
+
+
+def rebuilt_node(node: sympy.Basic, args: Sequence[Any]) -> Any:
+    """``node``'s kind built (evaluated) from new ``args``, as the parser builds it."""
+    if isinstance(node, sympy.Abs):
+        return _abs(args[0])
+    if isinstance(node, sympy.Min | sympy.Max):
+        try:
+            return _lattice(type(node), tuple(args))
+        except _TooManyArguments:
+            return type(node)(*args, evaluate=False)
+    return node.func(*args)
 
 
 def _print(expr: Any) -> tuple[str, int]:
     """Text of ``expr`` and the precedence of its outermost operator."""
-    if isinstance(expr, sympy.Integer):
-        value = int(expr)
-        text, precedence = _print_natural(abs(value))
-        if value < 0:
-            return "-" + (text if precedence > _ADD else f"({text})"), _NEG
-        return text, precedence
-    if isinstance(expr, sympy.Rational):
-        top, top_precedence = _print_natural(abs(int(expr.p)))
-        bottom, bottom_precedence = _print_natural(int(expr.q))
-        top = top if top_precedence > _ADD else f"({top})"
-        bottom = bottom if bottom_precedence > _MUL else f"({bottom})"
-        text = f"{top}/{bottom}"
-        return ("-" + text, _NEG) if expr < 0 else (text, _MUL)
-    if isinstance(expr, sympy.Float):
-        value = float(expr)
-        if not math.isfinite(value):
-            raise ExpressionError(f"cannot write {value!r} as a linkc expression")
-        text = repr(value)
-        return text, (_NEG if value < 0 else _ATOM)
+    if isinstance(expr, sympy.Number):
+        return _print_number(expr)
     if isinstance(expr, sympy.Symbol):
+        # written as it is: the names of attached instances (``piston1.p1``) are not names
+        # of the language, and their texts do not parse
         return expr.name, _ATOM
     if expr is sympy.pi:
         return "pi", _ATOM
@@ -322,32 +351,83 @@ def _print(expr: Any) -> tuple[str, int]:
     raise ExpressionError(f"cannot write {expr} as a linkc expression")
 
 
+def _print_number(expr: sympy.Number) -> tuple[str, int]:
+    """A number: integers (long ones in Horner form), ``p/q``, floats by ``repr``."""
+    if isinstance(expr, sympy.Integer):
+        value = int(expr)
+        text, precedence = _print_natural(abs(value))
+        if value < 0:
+            return "-" + (text if precedence >= _MUL else f"({text})"), _NEG
+        return text, precedence
+    if isinstance(expr, sympy.Rational):
+        top, top_precedence = _print_natural(abs(int(expr.p)))
+        bottom, bottom_precedence = _print_natural(int(expr.q))
+        top = top if top_precedence > _ADD else f"({top})"
+        bottom = bottom if bottom_precedence > _MUL else f"({bottom})"
+        text = f"{top}/{bottom}"
+        return ("-" + text, _NEG) if expr < 0 else (text, _MUL)
+    if isinstance(expr, sympy.Float):
+        value = float(expr)
+        if not math.isfinite(value):
+            raise ExpressionError(f"cannot write {value!r} as a linkc expression")
+        if value == 0:
+            return "0.0", _ATOM
+        text = repr(abs(value))
+        mantissa, _, exponent = text.partition("e")
+        digits = mantissa.replace(".", "").lstrip("0")
+        if exponent and (
+            abs(int(exponent)) > MAX_LITERAL_EXPONENT
+            or abs(int(exponent)) + len(digits) > MAX_POWER_DIGITS
+        ):
+            raise ExpressionError(f"cannot write {value!r}: beyond the numbers of linkc")
+        return ("-" + text, _NEG) if value < 0 else (text, _ATOM)
+    raise ExpressionError(f"cannot write {expr} as a linkc expression")
+
+
 def _print_natural(value: int) -> tuple[str, int]:
-    """A natural number; beyond the literal limit of 40 digits in Horner form over 10^40."""
+    """A natural number; beyond the literal limit of 40 digits in Horner form over 10^40
+    (``(d1*10^40 + d2)*10^40 + d3``, groups of zeros left out)."""
     digits = str(value)
     if len(digits) <= MAX_DIGITS:
         return digits, _ATOM
     head = len(digits) % MAX_DIGITS or MAX_DIGITS
-    text = digits[:head]
-    for index, start in enumerate(range(head, len(digits), MAX_DIGITS)):
-        group = digits[start : start + MAX_DIGITS].lstrip("0") or "0"
-        scaled = f"{text}*10^{MAX_DIGITS}" if index == 0 else f"({text})*10^{MAX_DIGITS}"
-        text = f"{scaled} + {group}"
-    return text, _ADD
+    text, precedence = digits[:head], _ATOM
+    for start in range(head, len(digits), MAX_DIGITS):
+        group = digits[start : start + MAX_DIGITS].lstrip("0")
+        text = (text if precedence >= _MUL else f"({text})") + f"*10^{MAX_DIGITS}"
+        precedence = _MUL
+        if group:
+            text, precedence = f"{text} + {group}", _ADD
+    return text, precedence
 
 
-def _wrap(expr: Any, above: int) -> str:
-    """Text of ``expr``, parenthesised unless its precedence is above ``above``."""
+def _wrap(expr: Any, least: int, signed: bool = False) -> str:
+    """Text of ``expr``, parenthesised unless its precedence is at least ``least`` and (unless
+    ``signed``, for a leading term) it does not begin with a sign: no ``a*-b``, no ``a - -b``."""
     text, precedence = _print(expr)
-    return text if precedence > above else f"({text})"
+    if precedence >= least and (signed or not text.startswith("-")):
+        return text
+    return f"({text})"
+
+
+def _is_negative(term: Any) -> bool:
+    """Whether ``term`` is written with a leading minus (a negative number or coefficient)."""
+    if isinstance(term, sympy.Number):
+        return bool(term < 0)
+    if isinstance(term, sympy.Mul):
+        coefficient = term.args[0]
+        return isinstance(coefficient, sympy.Number) and bool(coefficient < 0)
+    return False
 
 
 def _print_add(expr: sympy.Add) -> str:
     parts: list[str] = []
     for term in expr.as_ordered_terms():
-        coefficient, _ = term.as_coeff_Mul()
-        negative = coefficient.is_negative is True
-        text = _wrap(-term if negative else term, _ADD)
+        negative = _is_negative(term)
+        if negative:
+            text = _wrap(_negated(term), _MUL)
+        else:
+            text = _wrap(term, _MUL, signed=not parts)
         if not parts:
             parts.append("-" + text if negative else text)
         else:
@@ -355,36 +435,72 @@ def _print_add(expr: sympy.Add) -> str:
     return "".join(parts)
 
 
+def _negated(term: Any) -> Any:
+    """``-term`` for a negative number or product (its coefficient negated, nothing else)."""
+    if isinstance(term, sympy.Number):
+        return -term
+    coefficient, *rest = term.args
+    if coefficient == -1:
+        return rest[0] if len(rest) == 1 else sympy.Mul._from_args(rest)
+    return sympy.Mul._from_args((-coefficient, *rest))
+
+
 def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
-    coefficient, rest = expr.as_coeff_Mul()
-    if coefficient.is_negative:
-        return "-" + _wrap(-expr, _ADD), _NEG
-    numerator: list[str] = []
-    denominator: list[Any] = []
-    if coefficient != 1:
-        if isinstance(coefficient, sympy.Rational) and coefficient.q != 1:
-            if coefficient.p != 1:
-                numerator.append(_wrap(sympy.Integer(coefficient.p), _MUL))
-            denominator.append(sympy.Integer(coefficient.q))
-        else:
-            numerator.append(_wrap(coefficient, _MUL))
-    for factor in rest.as_ordered_factors():
-        if (
-            isinstance(factor, sympy.Pow)
-            and isinstance(factor.exp, sympy.Rational)
-            and factor.exp.is_negative
-        ):
-            denominator.append(sympy.Pow(factor.base, -factor.exp))
-        else:
-            numerator.append(_wrap(factor, _MUL))
-    top = "*".join(numerator) if numerator else "1"
+    if _is_negative(expr):
+        positive = _negated(expr)
+        text = _wrap(positive, _MUL)
+        first = _numerator(positive)[:1] if isinstance(positive, sympy.Mul) else []
+        if first and isinstance(first[0], sympy.Add):
+            # the parser binds '-' to the first factor, and -(a + b) is distributed there
+            text = f"({text})"
+        return "-" + text, _NEG
+    numerator, denominator = _numerator(expr), _denominator(expr)
+    # a long integer (d*10^40) needs no parentheses in a product's numerator
+    top = "*".join(_wrap(f, _MUL if f.is_Integer else _POW) for f in numerator) or "1"
     if not denominator:
         return top, _MUL
     if len(denominator) == 1:
-        bottom = _wrap(denominator[0], _MUL)
+        bottom = _wrap(denominator[0], _POW)
+    elif len(denominator) == 2 and denominator[0].is_Number and denominator[1].is_Add:
+        # not /(2*(a + b)): the parser distributes a number over a sum, 2*(a + b) = 2*a + 2*b
+        bottom = f"{_wrap(denominator[1], _POW)}/{_wrap(denominator[0], _POW)}"
     else:
-        bottom = "(" + "*".join(_wrap(d, _MUL) for d in denominator) + ")"
+        bottom = "(" + "*".join(_wrap(d, _POW) for d in denominator) + ")"
     return f"{top}/{bottom}", _MUL
+
+
+def _numerator(expr: sympy.Mul) -> list[Any]:
+    """Factors written before the '/' of a product with a positive coefficient, in order."""
+    coefficient, rest = expr.as_coeff_Mul()
+    factors: list[Any] = []
+    if coefficient != 1:
+        if isinstance(coefficient, sympy.Rational):
+            if coefficient.p != 1:
+                factors.append(sympy.Integer(coefficient.p))
+        else:
+            factors.append(coefficient)
+    factors.extend(f for f in rest.as_ordered_factors() if not _in_denominator(f))
+    return factors
+
+
+def _denominator(expr: sympy.Mul) -> list[Any]:
+    """Factors written after the '/' (positive powers), in order."""
+    coefficient, rest = expr.as_coeff_Mul()
+    factors: list[Any] = []
+    if isinstance(coefficient, sympy.Rational) and coefficient.q != 1:
+        factors.append(sympy.Integer(coefficient.q))
+    factors.extend(
+        sympy.Pow(f.base, -f.exp) for f in rest.as_ordered_factors() if _in_denominator(f)
+    )
+    return factors
+
+
+def _in_denominator(factor: Any) -> bool:
+    return (
+        isinstance(factor, sympy.Pow)
+        and isinstance(factor.exp, sympy.Rational)
+        and bool(factor.exp.is_negative)
+    )
 
 
 def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
@@ -392,13 +508,8 @@ def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
     if exponent == sympy.Rational(1, 2):
         return f"sqrt({_print(base)[0]})", _ATOM
     if isinstance(exponent, sympy.Rational) and exponent.is_negative:
-        return "1/" + _wrap(sympy.Pow(base, -exponent), _MUL), _MUL
-    return f"{_wrap(base, _POW)}^{_exponent(exponent)}", _POW
-
-
-def _exponent(exponent: Any) -> str:
-    text, precedence = _print(exponent)
-    return text if precedence >= _POW and not text.startswith("-") else f"({text})"
+        return "1/" + _wrap(sympy.Pow(base, -exponent), _POW), _MUL
+    return f"{_wrap(base, _ATOM)}^{_wrap(exponent, _POW)}", _POW
 
 
 # -- parsing ---------------------------------------------------------------------------------

@@ -498,7 +498,7 @@ class ClosedFormLinkage:
 
     def loop_document(self, k: int) -> dict[str, Any]:
         """JSON-ready closed form of loop ``k`` (``loops[k].closed_form``)."""
-        from linkc.expr import to_text
+        from .printing import branch_listing, branch_text
 
         cf = self.loops[k]
         doc: dict[str, Any] = {"solved": cf.solved, "unknowns": list(cf.unknowns),
@@ -513,7 +513,8 @@ class ClosedFormLinkage:
                 "index": b,
                 "valid": bool(check and check.valid),
                 "reference": cf.reference == b,
-                "values": {u.name: to_text(e) for u, e in br.values.items()},
+                "values": branch_text(br.values),
+                "listing": branch_listing(br.values),
                 "templates": list(br.templates),
                 "conditions": [condition_text(c) for c in br.conditions],
                 "verification": None if check is None else {
@@ -527,9 +528,9 @@ class ClosedFormLinkage:
 
 def condition_text(c: Condition) -> str:
     """``"expr >= 0"`` / ``"expr != 0"`` in linkc syntax."""
-    from linkc.expr import to_text
+    from .printing import condition_text as text
 
-    return f"{to_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+    return text(c.kind, c.expr)
 
 
 def resolve_closed_form(linkage: Linkage, **options: Any) -> ClosedFormLinkage:

@@ -571,14 +571,15 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
 
 def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
     """JSON-ready data of a solution (expressions in linkc syntax)."""
-    from linkc.expr import to_text
+    from .printing import branch_listing, branch_text, condition_text
+    from .printing import readable as to_text
 
     sol = model.solution
     ver = sol.verification
     verified = model.verified
 
     def cond(c: Condition) -> str:
-        return f"{to_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+        return condition_text(c.kind, c.expr)
 
     steps = []
     for s in sol.steps:
@@ -595,7 +596,8 @@ def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
                  "verified": verified[b],
                  "conditions": [cond(c) for c in br.conditions]}
         if expressions:
-            entry["values"] = {u.name: to_text(e) for u, e in br.values.items()}
+            entry["values"] = branch_text(br.values)
+            entry["listing"] = branch_listing(br.values)
         if ver is not None:
             entry["verification"] = {"real": ver.real[b], "failures": ver.failures[b],
                                      "max_error": ver.max_error[b]}
