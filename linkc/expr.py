@@ -312,7 +312,11 @@ def canonical(expr: sympy.Expr) -> sympy.Expr:
 
 
 def rebuilt_node(node: sympy.Basic, args: Sequence[Any]) -> Any:
-    """``node``'s kind built (evaluated) from new ``args``, as the parser builds it."""
+    """``node``'s kind built (evaluated) from new ``args``, as the parser builds it from the
+    node's text: ``-X`` by negation (sympy keeps ``Mul(-1, (1/2)**x)`` so, while its ``Mul``
+    constructor makes ``-2**(-x)``), ``abs``, ``min`` and ``max`` by the parser's builders."""
+    if isinstance(node, sympy.Mul) and len(args) == 2 and args[0] is sympy.S.NegativeOne:
+        return -args[1]
     if isinstance(node, sympy.Abs):
         return _abs(args[0])
     if isinstance(node, sympy.Min | sympy.Max):
@@ -341,6 +345,8 @@ def _print(expr: Any) -> tuple[str, int]:
         return _print_mul(expr)
     if isinstance(expr, sympy.Pow):
         return _print_pow(expr)
+    if isinstance(expr, sympy.cot):
+        return _print_cot(expr.args[0])
     if isinstance(expr, sympy.Function | sympy.Min | sympy.Max):
         name = _PRINT_NAMES.get(type(expr).__name__)
         if name is not None:
@@ -384,6 +390,16 @@ def _print_number(expr: sympy.Number) -> tuple[str, int]:
     raise ExpressionError(f"cannot write {expr} as a linkc expression")
 
 
+def _print_cot(angle: Any) -> tuple[str, int]:
+    """``cot``, which sympy makes of a tan shifted by pi/2 (``tan(x - 30deg)`` is
+    ``-cot(x + pi/3)``), as the tan that sympy turns back into the same cot: ``tan(pi/2 - u)``
+    when ``u`` has no multiple of pi, else ``-tan(u - pi/2)`` (sympy's cot(u) has pi/2 peeled
+    off ``u``, leaving ``c*pi`` with ``0 <= c < 1/2``, and peels it off ``u - pi/2`` again)."""
+    if not angle.has(sympy.pi):
+        return f"tan({_print(sympy.pi / 2 - angle)[0]})", _ATOM
+    return f"-tan({_print(angle - sympy.pi / 2)[0]})", _NEG
+
+
 def _print_natural(value: int) -> tuple[str, int]:
     """A natural number; beyond the literal limit of 40 digits in Horner form over 10^40
     (``(d1*10^40 + d2)*10^40 + d3``, groups of zeros left out)."""
@@ -423,15 +439,16 @@ def _is_negative(term: Any) -> bool:
 def _print_add(expr: sympy.Add) -> str:
     parts: list[str] = []
     for term in expr.as_ordered_terms():
-        negative = _is_negative(term)
-        if negative:
-            text = _wrap(_negated(term), _MUL)
-        else:
-            text = _wrap(term, _MUL, signed=not parts)
-        if not parts:
-            parts.append("-" + text if negative else text)
-        else:
-            parts.append((" - " if negative else " + ") + text)
+        if not parts:  # the first term carries its own sign
+            parts.append(_wrap(term, _MUL, signed=True))
+            continue
+        sign = "-" if _is_negative(term) else "+"
+        text, precedence = _print(_negated(term) if sign == "-" else term)
+        if precedence == _NEG:  # only a cot written as -tan(...): its sign joins this one
+            sign, text = ("+" if sign == "-" else "-"), text[1:]
+        elif precedence < _MUL:
+            text = f"({text})"
+        parts.append(f" {sign} {text}")
     return "".join(parts)
 
 
@@ -446,27 +463,39 @@ def _negated(term: Any) -> Any:
 
 
 def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
-    if _is_negative(expr):
-        positive = _negated(expr)
-        text = _wrap(positive, _MUL)
-        first = _numerator(positive)[:1] if isinstance(positive, sympy.Mul) else []
-        if first and isinstance(first[0], sympy.Add):
-            # the parser binds '-' to the first factor, and -(a + b) is distributed there
-            text = f"({text})"
-        return "-" + text, _NEG
-    numerator, denominator = _numerator(expr), _denominator(expr)
-    # a long integer (d*10^40) needs no parentheses in a product's numerator
-    top = "*".join(_wrap(f, _MUL if f.is_Integer else _POW) for f in numerator) or "1"
-    if not denominator:
-        return top, _MUL
+    # a cot of an angle with pi in it is written -tan(u - pi/2): its sign joins the product's
+    shifted = [f for f in expr.args if isinstance(f, sympy.cot) and f.args[0].has(sympy.pi)]
+    negative = _is_negative(expr) != (len(shifted) % 2 == 1)
+    positive = _negated(expr) if _is_negative(expr) else expr
+    if not isinstance(positive, sympy.Mul):
+        if shifted:  # -cot(u) itself
+            return f"tan({_print(positive.args[0] - sympy.pi / 2)[0]})", _ATOM
+        return "-" + _wrap(positive, _MUL), _NEG
+    numerator, denominator = _numerator(positive), _denominator(positive)
+    texts = [
+        f"tan({_print(f.args[0] - sympy.pi / 2)[0]})" if f in shifted
+        # a long integer (d*10^40) needs no parentheses in a product's numerator
+        else _wrap(f, _MUL if f.is_Integer else _POW)
+        for f in numerator
+    ]
+    text = "*".join(texts) or "1"
+    if denominator:
+        text = f"{text}/{_print_denominator(denominator)}"
+    if not negative:
+        return text, _MUL
+    if numerator and isinstance(numerator[0], sympy.Add):
+        # the parser binds '-' to the first factor, and -(a + b) is distributed there
+        text = f"({text})"
+    return "-" + text, _NEG
+
+
+def _print_denominator(denominator: list[Any]) -> str:
     if len(denominator) == 1:
-        bottom = _wrap(denominator[0], _POW)
-    elif len(denominator) == 2 and denominator[0].is_Number and denominator[1].is_Add:
+        return _wrap(denominator[0], _POW)
+    if len(denominator) == 2 and denominator[0].is_Number and denominator[1].is_Add:
         # not /(2*(a + b)): the parser distributes a number over a sum, 2*(a + b) = 2*a + 2*b
-        bottom = f"{_wrap(denominator[1], _POW)}/{_wrap(denominator[0], _POW)}"
-    else:
-        bottom = "(" + "*".join(_wrap(d, _POW) for d in denominator) + ")"
-    return f"{top}/{bottom}", _MUL
+        return f"{_wrap(denominator[1], _POW)}/{_wrap(denominator[0], _POW)}"
+    return "(" + "*".join(_wrap(d, _POW) for d in denominator) + ")"
 
 
 def _numerator(expr: sympy.Mul) -> list[Any]:

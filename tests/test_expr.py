@@ -481,7 +481,7 @@ def _compose(children: st.SearchStrategy[str]) -> st.SearchStrategy[str]:
 EXPRESSIONS = st.recursive(LEAVES, _compose, max_leaves=12)
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=3000, deadline=None)
 @given(EXPRESSIONS)
 def test_to_text_round_trip(text: str) -> None:
     try:
@@ -491,18 +491,7 @@ def test_to_text_round_trip(text: str) -> None:
     printed = to_text(expr)
     assert to_text(expr) == printed  # deterministic
     back = parse_expression(printed)
-    if back != expr:
-        # sympy re-normalises some printed forms on construction (``2*(1 + pi)`` becomes
-        # ``2 + 2*pi``): then the two must still be the same function of the names
-        names = sorted(free_names(expr) | free_names(back))
-        rng = random.Random(text)
-        for _ in range(3):
-            values = {n: rng.uniform(0.1, 0.9) for n in names}
-            try:
-                a, b = evaluate(expr, values), evaluate(back, values)
-            except ExpressionError:
-                continue
-            assert b == pytest.approx(a, rel=1e-9, abs=1e-9)
+    assert back == expr, printed
 
 
 @settings(max_examples=500, deadline=None)

@@ -28,7 +28,7 @@ x, y, t1, l2, a = (symbol(n) for n in NAMES)
 _MATH = {
     "sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin, "acos": math.acos,
     "atan": math.atan, "exp": math.exp, "log": math.log, "Abs": abs, "atan2": math.atan2,
-    "Min": min, "Max": max,
+    "Min": min, "Max": max, "cot": lambda u: math.cos(u) / math.sin(u),
 }
 
 
@@ -102,6 +102,7 @@ EXPONENTS = st.one_of(
 )
 ONE_ARGUMENT = [BUILDERS[n][0] for n in
                 ("sin", "cos", "tan", "asin", "acos", "atan", "exp", "log", "sqrt", "abs")]
+ONE_ARGUMENT += [lambda u: sympy.tan(u + sympy.pi / 3)]  # sympy makes cot of shifted tan
 TWO_ARGUMENTS = [BUILDERS[n][0] for n in ("atan2", "min", "max")]
 
 
@@ -187,8 +188,29 @@ def rebuilt(expr: sympy.Expr, exact: bool = False) -> sympy.Expr:
     if not expr.args or isinstance(expr, sympy.Number):
         return expr
     args = [rebuilt(arg, exact) for arg in expr.args]
+    if isinstance(expr, sympy.Mul) and len(args) == 2 and args[0] == -1:
+        return -args[1]  # the text '-X' is a negation, which sympy does not flatten
     builder = {"Abs": "abs", "Min": "min", "Max": "max"}.get(type(expr).__name__)
     return BUILDERS[builder][0](*args) if builder else expr.func(*args)
+
+
+def shape(expr: sympy.Basic) -> tuple:
+    """The tree with its number-valued parts (the numeric factors of a product, the numeric
+    terms of a sum, numeric arguments) replaced by their values to 12 digits."""
+    def number(value: sympy.Expr) -> tuple:
+        v = complex(value.evalf(30))
+        return ("number", f"{v.real:.12e}", f"{v.imag:.12e}")
+
+    if expr.is_number:
+        return number(expr)
+    if isinstance(expr, sympy.Symbol):
+        return ("symbol", expr.name)
+    if isinstance(expr, sympy.Add | sympy.Mul):
+        numbers = [a for a in expr.args if a.is_number]
+        value = expr.func(*numbers) if numbers else expr.func.identity
+        rest = sorted(repr(shape(a)) for a in expr.args if not a.is_number)
+        return (type(expr).__name__, number(value), tuple(rest))
+    return (type(expr).__name__, tuple(shape(a) for a in expr.args))
 
 
 def round_trip(expr: sympy.Expr) -> sympy.Expr:
@@ -214,7 +236,12 @@ def test_parse_of_printed_is_the_same_expression(expr: sympy.Expr) -> None:
     same = rebuilt(expr)
     if same != expr:
         event("sympy's tree is not its own evaluated form")
-    assert back == same, sympy.srepr(expr)
+    if back != same:
+        # products of radicals of different numbers come out of sympy in forms that depend
+        # on the order of construction (-2*2**(1/10)*3**(1/5)*3**(7/10)/9 from the text of
+        # -2**(9/10)*3**(3/10)*54**(1/5)/9): the same tree up to the values of its numbers
+        event("same tree up to the numbers' forms")
+        assert shape(back) == shape(same), sympy.srepr(expr)
     agree(expr, back, to_text(expr))
 
 
@@ -226,7 +253,8 @@ def test_printed_floats_are_their_exact_repr(expr: sympy.Expr) -> None:
     # both sides normalised: sympy's trees depend on the path (-(Rational(1, 2)**x) keeps
     # (1/2)**x, Mul(-1, Pow(Rational(1, 2), x)) makes 2**(-x)), and replacing floats by
     # rationals takes another path than parsing their text
-    assert rebuilt(back) == rebuilt(expr, exact=True), sympy.srepr(expr)
+    want = rebuilt(expr, exact=True)
+    assert rebuilt(back) == want or shape(back) == shape(want), sympy.srepr(expr)
     agree(expr, back, to_text(expr))
 
 
@@ -276,7 +304,7 @@ def test_negative_denominator_of_a_spherical_four_bar_branch() -> None:
         (x ** (-y), "x^(-y)"),
         ((-x) ** sympy.Rational(1, 3), "(-x)^(1/3)"),
         (-(x**2), "-x^2"),
-        (-(sympy.Rational(1, 2) ** x), "-2^(-x)"),
+        (-(sympy.Rational(1, 2) ** x), "-(1/2)^x"),
         (sympy.Integer(-2) ** x, "(-2)^x"),
         (2 ** (x**2), "2^x^2"),
         (sympy.Float(2.5) * x - sympy.Float(1e-7), "2.5*x - 1e-07"),
@@ -285,6 +313,9 @@ def test_negative_denominator_of_a_spherical_four_bar_branch() -> None:
         (-(sympy.Integer(7) ** 48), "-(3*10^40 + 6703368217294125441230211032033660188801)"),
         (-sympy.Rational(2, 3) * x / y, "-2*x/(3*y)"),
         (sympy.atan2(-x, -y - 1), "atan2(-x, -y - 1)"),
+        (sympy.tan(x - sympy.pi / 6), "tan(x - pi/6)"),  # sympy: -cot(x + pi/3)
+        (y - sympy.cot(x + sympy.pi / 5), "y + tan(x - 3*pi/10)"),
+        (sympy.cot(x), "tan(-x + pi/2)"),
     ],
 )
 def test_printed_forms(expr: sympy.Expr, text: str) -> None:
