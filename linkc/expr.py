@@ -292,10 +292,16 @@ def to_text(expr: sympy.Expr | int | float) -> str:
     return _print(canonical(as_expr(expr)))[0]
 
 
+def evaluated_text(expr: sympy.Expr) -> str:
+    """:func:`to_text` of an expression already evaluated (built by sympy's evaluating
+    constructors or by :func:`canonical`), without rebuilding it first."""
+    return _print(expr)[0]
+
+
 def canonical(expr: sympy.Expr) -> sympy.Expr:
     """``expr`` rebuilt bottom-up by sympy's evaluating constructors (``abs``, ``min`` and
     ``max`` as the parser builds them): the tree the parser makes of its printed text."""
-    memo: dict[Any, Any] = {}
+    memo = _CANONICAL
 
     def rebuild(node: Any) -> Any:
         if not node.args or isinstance(node, sympy.Rational | sympy.Float):
@@ -304,11 +310,16 @@ def canonical(expr: sympy.Expr) -> sympy.Expr:
         if known is not None:
             return known
         result = rebuilt_node(node, [rebuild(arg) for arg in node.args])
+        if len(memo) >= _PRINTED_LIMIT:
+            memo.clear()
         memo[node] = result
         return result
 
     with sympy.evaluate(True):
         return rebuild(expr)
+
+
+_CANONICAL: dict[Any, Any] = {}  # trees already rebuilt (the result of an expression only)
 
 
 def rebuilt_node(node: sympy.Basic, args: Sequence[Any]) -> Any:
@@ -327,8 +338,20 @@ def rebuilt_node(node: sympy.Basic, args: Sequence[Any]) -> Any:
     return node.func(*args)
 
 
+_PRINTED: dict[Any, tuple[str, int]] = {}  # texts of sums and products already printed
+_PRINTED_LIMIT = 50000
+
+
 def _print(expr: Any) -> tuple[str, int]:
     """Text of ``expr`` and the precedence of its outermost operator."""
+    if isinstance(expr, sympy.Add | sympy.Mul):
+        known = _PRINTED.get(expr)
+        if known is None:
+            known = _print_add(expr) if isinstance(expr, sympy.Add) else _print_mul(expr)
+            if len(_PRINTED) >= _PRINTED_LIMIT:
+                _PRINTED.clear()
+            _PRINTED[expr] = known
+        return known
     if isinstance(expr, sympy.Number):
         return _print_number(expr)
     if isinstance(expr, sympy.Symbol):
@@ -339,10 +362,6 @@ def _print(expr: Any) -> tuple[str, int]:
         return "pi", _ATOM
     if expr is sympy.E:
         return "exp(1)", _ATOM
-    if isinstance(expr, sympy.Add):
-        return _print_add(expr), _ADD
-    if isinstance(expr, sympy.Mul):
-        return _print_mul(expr)
     if isinstance(expr, sympy.Pow):
         return _print_pow(expr)
     if isinstance(expr, sympy.cot):
@@ -436,7 +455,7 @@ def _is_negative(term: Any) -> bool:
     return False
 
 
-def _print_add(expr: sympy.Add) -> str:
+def _print_add(expr: sympy.Add) -> tuple[str, int]:
     parts: list[str] = []
     for term in expr.as_ordered_terms():
         if not parts:  # the first term carries its own sign
@@ -449,7 +468,7 @@ def _print_add(expr: sympy.Add) -> str:
         elif precedence < _MUL:
             text = f"({text})"
         parts.append(f" {sign} {text}")
-    return "".join(parts)
+    return "".join(parts), _ADD
 
 
 def _negated(term: Any) -> Any:
@@ -538,7 +557,28 @@ def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
         return f"sqrt({_print(base)[0]})", _ATOM
     if isinstance(exponent, sympy.Rational) and exponent.is_negative:
         return "1/" + _wrap(sympy.Pow(base, -exponent), _POW), _MUL
+    if isinstance(exponent, sympy.Rational) and exponent.q > MAX_DENOMINATOR:
+        return _print_nested_root(base, exponent)
     return f"{_wrap(base, _ATOM)}^{_wrap(exponent, _POW)}", _POW
+
+
+def _print_nested_root(base: Any, exponent: sympy.Rational) -> tuple[str, int]:
+    """``x^(p/q)`` with ``q`` beyond the literal limit (sympy makes ``x^(1/250000)`` of
+    ``(x^(1/500))^(1/500)``) as the nested roots that sympy combines back:
+    ``(x^(1/500))^(1/500)``, each denominator a divisor of ``q`` within the limit."""
+    roots: list[int] = []
+    rest = int(exponent.q)
+    while rest > MAX_DENOMINATOR:
+        divisor = next((d for d in range(MAX_DENOMINATOR, 1, -1) if rest % d == 0), None)
+        if divisor is None:  # a prime factor beyond the limit: one literal (it does not parse)
+            return f"{_wrap(base, _ATOM)}^({exponent.p}/{exponent.q})", _POW
+        roots.append(divisor)
+        rest //= divisor
+    text = _wrap(base, _ATOM) + f"^(1/{roots[0]})"
+    for divisor in roots[1:]:
+        text = f"({text})^(1/{divisor})"
+    last = sympy.Rational(exponent.p, rest)
+    return f"({text})^{_wrap(last, _POW)}", _POW
 
 
 # -- parsing ---------------------------------------------------------------------------------

@@ -316,6 +316,8 @@ def test_negative_denominator_of_a_spherical_four_bar_branch() -> None:
         (sympy.tan(x - sympy.pi / 6), "tan(x - pi/6)"),  # sympy: -cot(x + pi/3)
         (y - sympy.cot(x + sympy.pi / 5), "y + tan(x - 3*pi/10)"),
         (sympy.cot(x), "tan(-x + pi/2)"),
+        # sympy combines (x^(1/500))^(1/500); the parser takes denominators up to 1000 only
+        (-(x ** sympy.Rational(1, 250000)), "-(x^(1/1000))^(1/250)"),
     ],
 )
 def test_printed_forms(expr: sympy.Expr, text: str) -> None:
@@ -642,3 +644,45 @@ def test_printed_puma_branches_reach_their_targets(models_dir) -> None:
             distances.append(max(abs(_wrapped(env[u] - generating[u])) for u in unknowns))
             found += 1
         assert found >= 2 and min(distances) < 1e-9
+
+
+FRESH_ROCKER = """\
+linkc: 1
+name: FreshRocker
+workbench: frame
+parameters: {d: 12, a: 4, b: 11, c: 9}
+pairs:
+  - {type: rotational, variables: [alpha], lower: frame, upper: crank}
+  - type: rotational
+    variables: [beta]
+    lower: {link: crank, marker: {translate: [a, 0, 0]}}
+    upper: coupler
+  - type: rotational
+    variables: [gamma]
+    lower: {link: coupler, marker: {translate: [b, 0, 0]}}
+    upper: rocker
+  - type: rotational
+    variables: [delta]
+    lower: {link: frame, marker: {translate: [d, 0, 0]}}
+    upper: {link: rocker, marker: {translate: [c, 0, 0]}}
+    loop_variables: [beta, gamma]
+drive: {alpha: 60deg, beta: 0.3, gamma: -2.0}
+"""
+
+
+def test_printed_branches_of_a_fresh_four_bar_read_back(tmp_path) -> None:
+    model = tmp_path / "rocker.yaml"
+    model.write_text(FRESH_ROCKER)
+    drivers = [{"alpha": v} for v in (0.05, 1.0, 2.2, -2.9)]
+    assert _check_loop_branches(model, drivers) == 2 * len(drivers)
+
+
+def test_printing_is_deterministic_whatever_the_cache() -> None:
+    from linkc.symbolic import printing
+
+    u1, u2 = symbol("u1"), symbol("u2")
+    values = {u1: sympy.atan2(x * sympy.sin(y) + a * sympy.cos(y), (x - a) ** 2 + 1),
+              u2: sympy.sqrt(1 - (x * sympy.sin(y) + a * sympy.cos(y)) ** 2) * sympy.cos(u1)}
+    first = printing.branch_listing(values), printing.branch_text(values)
+    printing._CACHE.clear()
+    assert (printing.branch_listing(values), printing.branch_text(values)) == first

@@ -25,12 +25,12 @@ import sympy as sp
 from sympy.polys.polyerrors import BasePolynomialError
 
 from linkc.errors import ExpressionError
-from linkc.expr import FUNCTION_NAMES, canonical, rebuilt_node, to_text
+from linkc.expr import FUNCTION_NAMES, canonical, evaluated_text, rebuilt_node, to_text
 
 #: pieces of at most this many nodes are simplified as a whole
 PIECE_NODES = 48
 #: ``trigsimp`` (the costly rewrite) only on pieces of at most this many nodes
-TRIGSIMP_NODES = 0
+TRIGSIMP_NODES = 16
 #: intermediates smaller than this many nodes are inlined
 MIN_INTERMEDIATE_NODES = 12
 
@@ -49,10 +49,11 @@ def size(expr: sp.Basic) -> int:
 
 
 def simplify_small(expr: sp.Expr, piece_nodes: int = PIECE_NODES) -> sp.Expr:
-    """``expr`` rewritten shorter without changing its value. Bottom-up, every sum or product
-    of at most ``piece_nodes`` nodes is replaced by the shortest (printed length, then nodes)
-    of a few rewrites of it that evaluate to the same numbers at seeded sample points; larger
-    products only get their sign moved into a sum (``-(a - b)/c`` -> ``(b - a)/c``).
+    """``expr`` rewritten shorter without changing its value. Bottom-up, every sum of at most
+    ``piece_nodes`` nodes is replaced by the shortest (printed length, then minus signs, then
+    nodes) of a few rewrites of it that evaluate to the same numbers at seeded sample points;
+    products and powers of any size get their signs moved (``-(a - b)/c`` -> ``(b - a)/c``,
+    ``x/(-a - b)`` -> ``-x/(a + b)``, ``(-a + b)^2`` -> ``(a - b)^2``) when that is shorter.
     Deterministic: the bounds are node counts."""
     return _simplify(canonical(expr), piece_nodes)
 
@@ -128,7 +129,7 @@ def _shortest(expr: sp.Expr, candidates: Sequence[Any]) -> sp.Expr:
 def _length(expr: sp.Expr) -> tuple[float, float, float]:
     """Printed length, then minus signs, then nodes (the order of preference)."""
     try:
-        text = to_text(expr)
+        text = evaluated_text(expr)
     except ExpressionError:
         return math.inf, math.inf, math.inf
     return len(text), text.count("-"), size(expr)
@@ -144,9 +145,8 @@ def _writable(candidate: Any, original: sp.Expr) -> bool:
         if isinstance(node, sp.Function | sp.Min | sp.Max):
             if type(node).__name__ not in _LANGUAGE:
                 return False
-        elif not isinstance(node, sp.Number | sp.Symbol | sp.Add | sp.Mul | sp.Pow) and node not in (
-            sp.pi, sp.E
-        ):
+        elif not (isinstance(node, sp.Number | sp.Symbol | sp.Add | sp.Mul | sp.Pow)
+                  or node in (sp.pi, sp.E)):
             return False
     return True
 
