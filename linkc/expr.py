@@ -491,6 +491,12 @@ def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
             return f"tan({_print(positive.args[0] - sympy.pi / 2)[0]})", _ATOM
         return "-" + _wrap(positive, _MUL), _NEG
     numerator, denominator = _numerator(positive), _denominator(positive)
+    if negative and numerator and isinstance(numerator[0], sympy.Add):
+        # the parser binds '-' to the first factor, and -(a + b) is distributed there: a
+        # factor that is not a sum goes first (-c*(a + b)), or the whole product is grouped
+        plain = next((f for f in numerator if not isinstance(f, sympy.Add)), None)
+        if plain is not None:
+            numerator = [plain, *(f for f in numerator if f is not plain)]
     texts = [
         f"tan({_print(f.args[0] - sympy.pi / 2)[0]})" if f in shifted
         # a long integer (d*10^40) needs no parentheses in a product's numerator
@@ -503,7 +509,6 @@ def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
     if not negative:
         return text, _MUL
     if numerator and isinstance(numerator[0], sympy.Add):
-        # the parser binds '-' to the first factor, and -(a + b) is distributed there
         text = f"({text})"
     return "-" + text, _NEG
 
