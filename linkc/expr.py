@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, lru_cache, partial
 from typing import Any
@@ -255,6 +255,14 @@ def evaluate(
 
 
 # -- printing -------------------------------------------------------------------------------
+#
+# The printer follows the grammar above level by level: a sum's terms are products, a
+# product's factors are powers or atoms (a sign is written once, in front of the product; a
+# denominator of more than one factor is parenthesised), a power's base is an atom and its
+# exponent a power or an atom without a sign. Everything else is parenthesised, so the parser
+# reads the text back as the same tree. The tree printed is the *evaluated* one: an
+# unevaluated sympy tree (``Mul(-1, -l2, evaluate=False)``) is rebuilt by sympy's own
+# constructors first, which is what the parser does with the text anyway.
 
 _ADD, _MUL, _NEG, _POW, _ATOM = 10, 20, 25, 30, 40
 _PRINT_NAMES: dict[str, str] = {
@@ -273,21 +281,110 @@ _PRINT_NAMES: dict[str, str] = {
 }
 
 
-def to_text(expr: sympy.Expr) -> str:
-    """``expr`` in linkc syntax; ``parse_expression(to_text(e)) == e`` (floats via ``repr``).
+def to_text(expr: sympy.Expr | int | float) -> str:
+    """``expr`` in linkc syntax, read back by :func:`parse_expression` as the same expression.
 
-    Raises :class:`ExpressionError` for objects the language cannot write (``I``, ``oo``, ...).
+    ``parse_expression(to_text(e)) == e`` for evaluated sympy expressions of the language
+    without floats; floats are written with ``repr`` (the shortest text of the same double,
+    which the parser reads as that decimal, exactly). Unevaluated trees are evaluated first.
+    Names are written as they are (the qualified names of attached instances, such as
+    ``piston1.p1``, do not parse). Raises :class:`ExpressionError` for what the language
+    cannot write (``I``, ``oo``, ``zoo``, unknown functions, floats beyond 1e300).
     """
+    return _print(canonical(as_expr(expr)))[0]
+
+
+def evaluated_text(expr: sympy.Expr) -> str:
+    """:func:`to_text` of an expression already evaluated (built by sympy's evaluating
+    constructors or by :func:`canonical`), without rebuilding it first."""
     return _print(expr)[0]
+
+
+def canonical(expr: sympy.Expr) -> sympy.Expr:
+    """``expr`` rebuilt bottom-up by sympy's evaluating constructors (``abs``, ``min`` and
+    ``max`` as the parser builds them): the tree the parser makes of its printed text."""
+    memo = _CANONICAL
+
+    def rebuild(node: Any) -> Any:
+        if not node.args or isinstance(node, sympy.Rational | sympy.Float):
+            return node
+        known = memo.get(node)
+        if known is not None:
+            return known
+        result = rebuilt_node(node, [rebuild(arg) for arg in node.args])
+        if len(memo) >= _PRINTED_LIMIT:
+            memo.clear()
+        memo[node] = result
+        return result
+
+    with sympy.evaluate(True):
+        return rebuild(expr)
+
+
+_CANONICAL: dict[Any, Any] = {}  # trees already rebuilt (the result of an expression only)
+
+
+def rebuilt_node(node: sympy.Basic, args: Sequence[Any]) -> Any:
+    """``node``'s kind built (evaluated) from new ``args``, as the parser builds it from the
+    node's text: ``-X`` by negation (sympy keeps ``Mul(-1, (1/2)**x)`` so, while its ``Mul``
+    constructor makes ``-2**(-x)``), ``abs``, ``min`` and ``max`` by the parser's builders."""
+    if isinstance(node, sympy.Mul) and len(args) == 2 and args[0] is sympy.S.NegativeOne:
+        return -args[1]
+    if isinstance(node, sympy.Abs):
+        return _abs(args[0])
+    if isinstance(node, sympy.Min | sympy.Max):
+        try:
+            return _lattice(type(node), tuple(args))
+        except _TooManyArguments:
+            return type(node)(*args, evaluate=False)
+    return node.func(*args)
+
+
+_PRINTED: dict[Any, tuple[str, int]] = {}  # texts of sums and products already printed
+_PRINTED_LIMIT = 50000
 
 
 def _print(expr: Any) -> tuple[str, int]:
     """Text of ``expr`` and the precedence of its outermost operator."""
+    if isinstance(expr, sympy.Add | sympy.Mul):
+        known = _PRINTED.get(expr)
+        if known is None:
+            known = _print_add(expr) if isinstance(expr, sympy.Add) else _print_mul(expr)
+            if len(_PRINTED) >= _PRINTED_LIMIT:
+                _PRINTED.clear()
+            _PRINTED[expr] = known
+        return known
+    if isinstance(expr, sympy.Number):
+        return _print_number(expr)
+    if isinstance(expr, sympy.Symbol):
+        # written as it is: the names of attached instances (``piston1.p1``) are not names
+        # of the language, and their texts do not parse
+        return expr.name, _ATOM
+    if expr is sympy.pi:
+        return "pi", _ATOM
+    if expr is sympy.E:
+        return "exp(1)", _ATOM
+    if isinstance(expr, sympy.Pow):
+        return _print_pow(expr)
+    if isinstance(expr, sympy.cot):
+        return _print_cot(expr.args[0])
+    if isinstance(expr, sympy.Function | sympy.Min | sympy.Max):
+        name = _PRINT_NAMES.get(type(expr).__name__)
+        if name is not None:
+            arguments = expr.args
+            if name in ("min", "max"):
+                arguments = tuple(sorted(arguments, key=sympy.default_sort_key))
+            return f"{name}({', '.join(_print(a)[0] for a in arguments)})", _ATOM
+    raise ExpressionError(f"cannot write {expr} as a linkc expression")
+
+
+def _print_number(expr: sympy.Number) -> tuple[str, int]:
+    """A number: integers (long ones in Horner form), ``p/q``, floats by ``repr``."""
     if isinstance(expr, sympy.Integer):
         value = int(expr)
         text, precedence = _print_natural(abs(value))
         if value < 0:
-            return "-" + (text if precedence > _ADD else f"({text})"), _NEG
+            return "-" + (text if precedence >= _MUL else f"({text})"), _NEG
         return text, precedence
     if isinstance(expr, sympy.Rational):
         top, top_precedence = _print_natural(abs(int(expr.p)))
@@ -300,93 +397,165 @@ def _print(expr: Any) -> tuple[str, int]:
         value = float(expr)
         if not math.isfinite(value):
             raise ExpressionError(f"cannot write {value!r} as a linkc expression")
-        text = repr(value)
-        return text, (_NEG if value < 0 else _ATOM)
-    if isinstance(expr, sympy.Symbol):
-        return expr.name, _ATOM
-    if expr is sympy.pi:
-        return "pi", _ATOM
-    if expr is sympy.E:
-        return "exp(1)", _ATOM
-    if isinstance(expr, sympy.Add):
-        return _print_add(expr), _ADD
-    if isinstance(expr, sympy.Mul):
-        return _print_mul(expr)
-    if isinstance(expr, sympy.Pow):
-        return _print_pow(expr)
-    if isinstance(expr, sympy.Function | sympy.Min | sympy.Max):
-        name = _PRINT_NAMES.get(type(expr).__name__)
-        if name is not None:
-            arguments = expr.args
-            if name in ("min", "max"):
-                arguments = tuple(sorted(arguments, key=sympy.default_sort_key))
-            return f"{name}({', '.join(_print(a)[0] for a in arguments)})", _ATOM
+        if value == 0:
+            return "0.0", _ATOM
+        text = repr(abs(value))
+        mantissa, _, exponent = text.partition("e")
+        digits = mantissa.replace(".", "").lstrip("0")
+        if exponent and (
+            abs(int(exponent)) > MAX_LITERAL_EXPONENT
+            or abs(int(exponent)) + len(digits) > MAX_POWER_DIGITS
+        ):
+            raise ExpressionError(f"cannot write {value!r}: beyond the numbers of linkc")
+        return ("-" + text, _NEG) if value < 0 else (text, _ATOM)
     raise ExpressionError(f"cannot write {expr} as a linkc expression")
 
 
+def _print_cot(angle: Any) -> tuple[str, int]:
+    """``cot``, which sympy makes of a tan shifted by pi/2 (``tan(x - 30deg)`` is
+    ``-cot(x + pi/3)``), as the tan that sympy turns back into the same cot: ``tan(pi/2 - u)``
+    when ``u`` has no multiple of pi, else ``-tan(u - pi/2)`` (sympy's cot(u) has pi/2 peeled
+    off ``u``, leaving ``c*pi`` with ``0 <= c < 1/2``, and peels it off ``u - pi/2`` again)."""
+    if not angle.has(sympy.pi):
+        return f"tan({_print(sympy.pi / 2 - angle)[0]})", _ATOM
+    return f"-tan({_print(angle - sympy.pi / 2)[0]})", _NEG
+
+
 def _print_natural(value: int) -> tuple[str, int]:
-    """A natural number; beyond the literal limit of 40 digits in Horner form over 10^40."""
+    """A natural number; beyond the literal limit of 40 digits in Horner form over 10^40
+    (``(d1*10^40 + d2)*10^40 + d3``, groups of zeros left out)."""
     digits = str(value)
     if len(digits) <= MAX_DIGITS:
         return digits, _ATOM
     head = len(digits) % MAX_DIGITS or MAX_DIGITS
-    text = digits[:head]
-    for index, start in enumerate(range(head, len(digits), MAX_DIGITS)):
-        group = digits[start : start + MAX_DIGITS].lstrip("0") or "0"
-        scaled = f"{text}*10^{MAX_DIGITS}" if index == 0 else f"({text})*10^{MAX_DIGITS}"
-        text = f"{scaled} + {group}"
-    return text, _ADD
+    text, precedence = digits[:head], _ATOM
+    for start in range(head, len(digits), MAX_DIGITS):
+        group = digits[start : start + MAX_DIGITS].lstrip("0")
+        text = (text if precedence >= _MUL else f"({text})") + f"*10^{MAX_DIGITS}"
+        precedence = _MUL
+        if group:
+            text, precedence = f"{text} + {group}", _ADD
+    return text, precedence
 
 
-def _wrap(expr: Any, above: int) -> str:
-    """Text of ``expr``, parenthesised unless its precedence is above ``above``."""
+def _wrap(expr: Any, least: int, signed: bool = False) -> str:
+    """Text of ``expr``, parenthesised unless its precedence is at least ``least`` and (unless
+    ``signed``, for a leading term) it does not begin with a sign: no ``a*-b``, no ``a - -b``."""
     text, precedence = _print(expr)
-    return text if precedence > above else f"({text})"
+    if precedence >= least and (signed or not text.startswith("-")):
+        return text
+    return f"({text})"
 
 
-def _print_add(expr: sympy.Add) -> str:
+def _is_negative(term: Any) -> bool:
+    """Whether ``term`` is written with a leading minus (a negative number or coefficient)."""
+    if isinstance(term, sympy.Number):
+        return bool(term < 0)
+    if isinstance(term, sympy.Mul):
+        coefficient = term.args[0]
+        return isinstance(coefficient, sympy.Number) and bool(coefficient < 0)
+    return False
+
+
+def _print_add(expr: sympy.Add) -> tuple[str, int]:
     parts: list[str] = []
     for term in expr.as_ordered_terms():
-        coefficient, _ = term.as_coeff_Mul()
-        negative = coefficient.is_negative is True
-        text = _wrap(-term if negative else term, _ADD)
-        if not parts:
-            parts.append("-" + text if negative else text)
-        else:
-            parts.append((" - " if negative else " + ") + text)
-    return "".join(parts)
+        if not parts:  # the first term carries its own sign
+            parts.append(_wrap(term, _MUL, signed=True))
+            continue
+        sign = "-" if _is_negative(term) else "+"
+        text, precedence = _print(_negated(term) if sign == "-" else term)
+        if precedence == _NEG:  # only a cot written as -tan(...): its sign joins this one
+            sign, text = ("+" if sign == "-" else "-"), text[1:]
+        elif precedence < _MUL:
+            text = f"({text})"
+        parts.append(f" {sign} {text}")
+    return "".join(parts), _ADD
+
+
+def _negated(term: Any) -> Any:
+    """``-term`` for a negative number or product (its coefficient negated, nothing else)."""
+    if isinstance(term, sympy.Number):
+        return -term
+    coefficient, *rest = term.args
+    if coefficient == -1:
+        return rest[0] if len(rest) == 1 else sympy.Mul._from_args(rest)
+    return sympy.Mul._from_args((-coefficient, *rest))
 
 
 def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
-    coefficient, rest = expr.as_coeff_Mul()
-    if coefficient.is_negative:
-        return "-" + _wrap(-expr, _ADD), _NEG
-    numerator: list[str] = []
-    denominator: list[Any] = []
-    if coefficient != 1:
-        if isinstance(coefficient, sympy.Rational) and coefficient.q != 1:
-            if coefficient.p != 1:
-                numerator.append(_wrap(sympy.Integer(coefficient.p), _MUL))
-            denominator.append(sympy.Integer(coefficient.q))
-        else:
-            numerator.append(_wrap(coefficient, _MUL))
-    for factor in rest.as_ordered_factors():
-        if (
-            isinstance(factor, sympy.Pow)
-            and isinstance(factor.exp, sympy.Rational)
-            and factor.exp.is_negative
-        ):
-            denominator.append(sympy.Pow(factor.base, -factor.exp))
-        else:
-            numerator.append(_wrap(factor, _MUL))
-    top = "*".join(numerator) if numerator else "1"
-    if not denominator:
-        return top, _MUL
+    # a cot of an angle with pi in it is written -tan(u - pi/2): its sign joins the product's
+    shifted = [f for f in expr.args if isinstance(f, sympy.cot) and f.args[0].has(sympy.pi)]
+    negative = _is_negative(expr) != (len(shifted) % 2 == 1)
+    positive = _negated(expr) if _is_negative(expr) else expr
+    if not isinstance(positive, sympy.Mul):
+        if shifted:  # -cot(u) itself
+            return f"tan({_print(positive.args[0] - sympy.pi / 2)[0]})", _ATOM
+        return "-" + _wrap(positive, _MUL), _NEG
+    numerator, denominator = _numerator(positive), _denominator(positive)
+    if negative and numerator and isinstance(numerator[0], sympy.Add):
+        # the parser binds '-' to the first factor, and -(a + b) is distributed there: a
+        # factor that is not a sum goes first (-c*(a + b)), or the whole product is grouped
+        plain = next((f for f in numerator if not isinstance(f, sympy.Add)), None)
+        if plain is not None:
+            numerator = [plain, *(f for f in numerator if f is not plain)]
+    texts = [
+        f"tan({_print(f.args[0] - sympy.pi / 2)[0]})" if f in shifted
+        # a long integer (d*10^40) needs no parentheses in a product's numerator
+        else _wrap(f, _MUL if f.is_Integer else _POW)
+        for f in numerator
+    ]
+    text = "*".join(texts) or "1"
+    if denominator:
+        text = f"{text}/{_print_denominator(denominator)}"
+    if not negative:
+        return text, _MUL
+    if numerator and isinstance(numerator[0], sympy.Add):
+        text = f"({text})"
+    return "-" + text, _NEG
+
+
+def _print_denominator(denominator: list[Any]) -> str:
     if len(denominator) == 1:
-        bottom = _wrap(denominator[0], _MUL)
-    else:
-        bottom = "(" + "*".join(_wrap(d, _MUL) for d in denominator) + ")"
-    return f"{top}/{bottom}", _MUL
+        return _wrap(denominator[0], _POW)
+    if len(denominator) == 2 and denominator[0].is_Number and denominator[1].is_Add:
+        # not /(2*(a + b)): the parser distributes a number over a sum, 2*(a + b) = 2*a + 2*b
+        return f"{_wrap(denominator[1], _POW)}/{_wrap(denominator[0], _POW)}"
+    return "(" + "*".join(_wrap(d, _POW) for d in denominator) + ")"
+
+
+def _numerator(expr: sympy.Mul) -> list[Any]:
+    """Factors written before the '/' of a product with a positive coefficient, in order."""
+    coefficient, rest = expr.as_coeff_Mul()
+    factors: list[Any] = []
+    if coefficient != 1:
+        if isinstance(coefficient, sympy.Rational):
+            if coefficient.p != 1:
+                factors.append(sympy.Integer(coefficient.p))
+        else:
+            factors.append(coefficient)
+    factors.extend(f for f in rest.as_ordered_factors() if not _in_denominator(f))
+    return factors
+
+
+def _denominator(expr: sympy.Mul) -> list[Any]:
+    """Factors written after the '/' (positive powers), in order."""
+    coefficient, rest = expr.as_coeff_Mul()
+    factors: list[Any] = []
+    if isinstance(coefficient, sympy.Rational) and coefficient.q != 1:
+        factors.append(sympy.Integer(coefficient.q))
+    factors.extend(
+        sympy.Pow(f.base, -f.exp) for f in rest.as_ordered_factors() if _in_denominator(f)
+    )
+    return factors
+
+
+def _in_denominator(factor: Any) -> bool:
+    return (
+        isinstance(factor, sympy.Pow)
+        and isinstance(factor.exp, sympy.Rational)
+        and bool(factor.exp.is_negative)
+    )
 
 
 def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
@@ -394,13 +563,29 @@ def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
     if exponent == sympy.Rational(1, 2):
         return f"sqrt({_print(base)[0]})", _ATOM
     if isinstance(exponent, sympy.Rational) and exponent.is_negative:
-        return "1/" + _wrap(sympy.Pow(base, -exponent), _MUL), _MUL
-    return f"{_wrap(base, _POW)}^{_exponent(exponent)}", _POW
+        return "1/" + _wrap(sympy.Pow(base, -exponent), _POW), _MUL
+    if isinstance(exponent, sympy.Rational) and exponent.q > MAX_DENOMINATOR:
+        return _print_nested_root(base, exponent)
+    return f"{_wrap(base, _ATOM)}^{_wrap(exponent, _POW)}", _POW
 
 
-def _exponent(exponent: Any) -> str:
-    text, precedence = _print(exponent)
-    return text if precedence >= _POW and not text.startswith("-") else f"({text})"
+def _print_nested_root(base: Any, exponent: sympy.Rational) -> tuple[str, int]:
+    """``x^(p/q)`` with ``q`` beyond the literal limit (sympy makes ``x^(1/250000)`` of
+    ``(x^(1/500))^(1/500)``) as the nested roots that sympy combines back:
+    ``(x^(1/500))^(1/500)``, each denominator a divisor of ``q`` within the limit."""
+    roots: list[int] = []
+    rest = int(exponent.q)
+    while rest > MAX_DENOMINATOR:
+        divisor = next((d for d in range(MAX_DENOMINATOR, 1, -1) if rest % d == 0), None)
+        if divisor is None:  # a prime factor beyond the limit: one literal (it does not parse)
+            return f"{_wrap(base, _ATOM)}^({exponent.p}/{exponent.q})", _POW
+        roots.append(divisor)
+        rest //= divisor
+    text = _wrap(base, _ATOM) + f"^(1/{roots[0]})"
+    for divisor in roots[1:]:
+        text = f"({text})^(1/{divisor})"
+    last = sympy.Rational(exponent.p, rest)
+    return f"({text})^{_wrap(last, _POW)}", _POW
 
 
 # -- parsing ---------------------------------------------------------------------------------

@@ -211,13 +211,18 @@ def template_unit(index: int, loop: int, unknowns: Sequence[str], location: Loca
                             "branches": len(s.branches)} for s in solution.steps]}
 
     def describe(b: int, names: set[str]) -> dict[str, Any]:
+        from .printing import branch_assignments
+
         br = solution.branches[b]
+        mine = {u: e for u, e in br.values.items() if u.name in names}
+        listing = branch_assignments(mine)
         return {
             "choices": [{"what": f"step {k + 1} ({t})", "option": str(c)}
                         for k, (t, c) in enumerate(zip(br.templates, br.choices, strict=True))],
-            "intermediates": [],
-            "unknowns": {u.name: print_expression(e) for u, e in br.values.items()
-                         if u.name in names},
+            "intermediates": [{"name": s.name, "value": print_expression(e),
+                               "meaning": "a common subexpression of the branch"}
+                              for s, e in listing if s not in mine],
+            "unknowns": {s.name: print_expression(e) for s, e in listing if s in mine},
             "closing": {},
             "impossible": None,
             "templates": list(br.templates),
@@ -233,5 +238,7 @@ def template_unit(index: int, loop: int, unknowns: Sequence[str], location: Loca
 
 
 def condition_text(c) -> str:
-    """``"expr >= 0"`` / ``"expr != 0"`` in linkc syntax."""
-    return f"{print_expression(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+    """``"expr >= 0"`` / ``"expr != 0"`` in linkc syntax (simplified where short)."""
+    from .printing import condition_text as text
+
+    return text(c.kind, c.expr)

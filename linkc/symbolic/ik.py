@@ -687,7 +687,9 @@ SUBPROBLEM_NAMES = ("SP1", "SP3", "SP4", "SP3P", "LIN", "SUM")
 
 
 def _condition_text(c: Condition) -> str:
-    return f"{expression_text(c.expr)} {'>=' if c.kind == 'real' else '!='} 0"
+    from .printing import condition_text
+
+    return condition_text(c.kind, c.expr)
 
 
 def readable_condition(sol: IKSolution, c: Condition, limit: int = 160) -> str:
