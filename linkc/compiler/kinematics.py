@@ -143,6 +143,19 @@ class Kernel:
             self._cache[key] = hit
         return hit
 
+    def constants_batch(self, ps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The constants of many parameter vectors ``ps`` (N, P) at once: matrices
+        (N, M, 4, 4) and scalar offsets (N, S) (row ``i`` equals ``constants(ps[i])``)."""
+        ps = np.asarray(ps, dtype=float).reshape(len(ps), -1)
+        batch = getattr(self._constants_fn, "batch", None)
+        if batch is not None:
+            return batch(ps)
+        rows = [self.constants(p) for p in ps]
+        if not rows:
+            return np.zeros((0, 0, 4, 4)), np.zeros((0, 0))
+        mats = np.array([np.stack(m) if m else np.zeros((0, 4, 4)) for m, _ in rows])
+        return mats, np.array([np.asarray(s, dtype=float) for _, s in rows])
+
     def forward(
         self, x: np.ndarray, p: np.ndarray, *, twists: bool = False, per_motion: bool = False
     ) -> tuple[np.ndarray, np.ndarray | None]:

@@ -179,6 +179,20 @@ class _ConstantTable:
                 ms[m][i, j] = v
             return ms, values[n_entries:]
 
+        def constants_batch(ps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """Rows of parameter vectors ``ps`` (N, P) -> matrices (N, M, 4, 4) and scalar
+            offsets (N, S), the same numbers as ``constants_fn`` row by row."""
+            rows = ps.shape[0]
+            ms = np.repeat(np.stack(base)[None] if base else np.zeros((1, 0, 4, 4)), rows, 0)
+            values = fn(*ps.T) if fn is not None else []
+            cols = [np.broadcast_to(np.asarray(v, dtype=float), (rows,)) for v in values]
+            for (m, i, j), v in zip(where, cols[:n_entries], strict=True):
+                ms[:, m, i, j] = v
+            scalars = np.stack(cols[n_entries:], axis=1) if len(cols) > n_entries else (
+                np.zeros((rows, 0)))
+            return ms, scalars
+
+        constants_fn.batch = constants_batch  # type: ignore[attr-defined]
         return constants_fn
 
     def structure(self) -> list[np.ndarray]:
