@@ -12,7 +12,8 @@ import importlib
 from linkc.cli.app import app
 
 #: the command modules, in the order ``linkc --help`` lists them (each registers itself)
-COMMANDS = ("check", "schema", "compile", "pose", "graph", "kinematics", "animate", "ik")
+COMMANDS = ("check", "schema", "compile", "pose", "graph", "kinematics", "animate", "ik",
+            "sweep")
 for _command in COMMANDS:
     importlib.import_module(f"linkc.cli.{_command}")
 

@@ -253,3 +253,35 @@ def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, f
         else:
             out[name] = None
     return out
+
+
+def parse_sweep_param(text: str, values: Mapping[str, float]) -> tuple[str, Any]:
+    """``sweep --param``: ``NAME=A..B:N`` (a grid axis of N values) -> (NAME, Axis),
+    ``NAME=A..B`` (an interval to sample) -> (NAME, Axis with count 0), ``NAME=EXPR`` (a
+    fixed value) -> (NAME, float)."""
+    from linkc.design.space import Axis
+
+    name, sep, rest = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not rest.strip():
+        raise UsageError(f"--param expects NAME=A..B:N, NAME=A..B or NAME=EXPR, got {text!r}")
+    if ".." not in rest:
+        where = Location(f"<--param {name}>", 1, len(name) + 2)
+        return name, evaluate_text(rest, values, where)
+    body, colon, count_text = rest.rpartition(":")
+    if not colon:
+        body, count_text = rest, ""
+    count = 0
+    if count_text.strip():
+        try:
+            count = int(count_text.strip())
+        except ValueError:
+            raise UsageError(f"--param {name}: the number of values after ':' must be a "
+                             f"whole number, got {count_text.strip()!r}") from None
+        if count < 1:
+            raise UsageError(f"--param {name}: the number of values must be at least 1, "
+                             f"got {count}")
+    got = _range(body, len(name) + 1, f"<--param {name}>", values)
+    if got is None:
+        raise UsageError(f"--param expects NAME=A..B:N (for example l1=2..8:13), got {text!r}")
+    return name, Axis(name, got[0], got[1], count)
