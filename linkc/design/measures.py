@@ -79,7 +79,17 @@ def _where(text: str) -> Location:
 
 
 def parse_measure(text: str, linkage: Linkage) -> Measure:
-    """The measure of ``text`` (see the module docstring); bad text is an ArgumentError."""
+    """The measure of ``text`` (see the module docstring); bad text is an ArgumentError
+    (expression errors located in ``<--measure TEXT>``)."""
+    from linkc.errors import ExpressionError
+
+    try:
+        return _parse_measure(text, linkage)
+    except ExpressionError as error:
+        raise ArgumentError(diagnostics=error.diagnostics) from None
+
+
+def _parse_measure(text: str, linkage: Linkage) -> Measure:
     text = text.strip()
     if not text:
         raise ArgumentError("`measure`: empty measure")
