@@ -294,7 +294,10 @@ name: PivotsAlongY
 workbench: Base
 parameters: {g: 12, a: 3, b: 10, k: 9}
 pairs:
-  - {type: revolute, variables: [q1], lower: Base, upper: {link: In, marker: {rotate: {axis: z, angle: 90deg}}}}
+  - type: revolute
+    variables: [q1]
+    lower: Base
+    upper: {link: In, marker: {rotate: {axis: z, angle: 90deg}}}
   - type: revolute
     variables: [q2]
     lower: {link: In, marker: {translate: [0, a, 0]}}

@@ -35,6 +35,7 @@ class Bound:
         self._s = _columns(scalars)
         pattern = linkage.pose_system.pattern
         self._flat = pattern[:, 0] * (self.n + 1) + pattern[:, 1]
+        self._flat_n = pattern[:, 0] * self.n + pattern[:, 1]
 
     @property
     def rows(self) -> int:
@@ -49,24 +50,36 @@ class Bound:
     def system(self, xe: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(F (r, m), J (r, m, n + 1))`` of the pose system (selected closure rows, then
         the implicit equations) at rows ``xe`` (coordinates plus design index)."""
-        ids = xe[:, -1].astype(np.intp)
-        x = xe[:, :-1]
+        return self.evaluate(xe[:, :-1], xe[:, -1].astype(np.intp), self.n + 1)
+
+    def evaluate(self, x: np.ndarray, ids: np.ndarray | None, width: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """``(F (r, m), J (r, m, width))`` at coordinates ``x`` (r, n) of designs ``ids``
+        (None: every design, in order); J's columns past n are zero."""
         lk = self.lk
+        width = self.n if width is None else width
         r = x.shape[0]
+        if ids is None:
+            ids = np.arange(r)
+            consts = (self._c, self._s)
+        else:
+            consts = None
         pad = r == 1  # the generated code's one-row path works on floats
-        xx = np.concatenate([x, x]) if pad else x
-        ii = np.concatenate([ids, ids]) if pad else ids
-        f, vals = lk.pose_system.evaluate_sparse(xx, consts=self.consts(ii))
         if pad:
-            f, vals = f[:1], vals[:1]
-        jac = np.zeros((r, f.shape[1] * (self.n + 1)))
-        jac[:, self._flat] = vals
-        jac = jac.reshape(r, f.shape[1], self.n + 1)
+            x, ids, consts = np.concatenate([x, x]), np.concatenate([ids, ids]), None
+        f, vals = lk.pose_system.evaluate_sparse(x, consts or self.consts(ids))
+        if pad:
+            f, vals, x, ids = f[:1], vals[:1], x[:1], ids[:1]
+        flat = self._flat if width == self.n + 1 else self._flat_n
+        jac = np.zeros((r, f.shape[1] * width))
+        jac[:, flat] = vals
+        jac = jac.reshape(r, f.shape[1], width)
         if lk.implicit is not None:
             fi, ji = lk.implicit.fn(x, self.P[ids].T)
             f = np.concatenate([f, fi], axis=1)
-            jac = np.concatenate([jac, np.concatenate([ji, np.zeros((r, ji.shape[1], 1))],
-                                                      axis=2)], axis=1)
+            if width > self.n:
+                ji = np.concatenate([ji, np.zeros((r, ji.shape[1], width - self.n))], axis=2)
+            jac = np.concatenate([jac, ji], axis=1)
         return f, jac
 
     def forward(self, x: np.ndarray, ids: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:

@@ -40,7 +40,7 @@ NEWTON_ITER = 4
 JUMP = 0.5
 
 
-def _linear(lk: Linkage, scale: np.ndarray) -> DenseLinear:
+def _linear(lk: Linkage, scale: np.ndarray) -> SmallLinear:
     return SmallLinear(lk.unknown_index, lk.driving_index, scale)
 
 
@@ -117,20 +117,20 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
           counts: np.ndarray) -> Walk:
     """March rows from ``x0`` (R, n) (solved at ``nodes[:, 0]``) of designs ``ids`` (R,)
     of ``bound`` along their driver paths ``nodes`` (R, K + 1, m), row ``r`` over its first
-    ``counts[r]`` segments; see the module docstring. The predictor is the cubic Hermite
-    extrapolation of the last two states and their tangents where both lie on one straight
-    stretch of the path, else the tangent."""
+    ``counts[r]`` segments; see the module docstring. The predictor is the Hermite
+    extrapolation of the last (up to :data:`HISTORY`) states and their tangents where they
+    lie on one straight stretch of the path, else the tangent."""
     lk = bound.lk
     u, di = lk.unknown_index, lk.driving_index
     su, sd = lk.col_scale[u], lk.col_scale[di]
-    linear = _linear(lk, bound.scale)
+    linear = _linear(lk, bound.scale[:-1])
     rows, k_max = x0.shape[0], nodes.shape[1] - 1
     out = np.full((rows, k_max + 1, x0.shape[1]), np.nan)
     out[:, 0] = x0
-    st = _MarchState(x0, rows, len(u), len(di))
+    st = _MarchState(x0, u, di.size)
     done = counts <= 0
-    _, jac = bound.system(_with_ids(st.x, ids))
-    st.gains[:] = linear.gains(jac)
+    _, jac = bound.evaluate(st.x, ids)
+    st.start(linear.gains(jac))
     steps = 0
     while True:
         act = np.nonzero(~done)[0]
@@ -141,21 +141,20 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
         a = nodes[act, seg]
         delta = nodes[act, seg + 1] - a
         tangent = -np.einsum("rkm,rm->rk", st.gains[act], delta)
-        speed = np.maximum(np.max(np.abs(tangent / su), axis=1, initial=0.0),
-                           np.max(np.abs(delta / sd), axis=1, initial=0.0))
+        reach = np.max(np.abs(delta / sd), axis=1, initial=0.0)
+        speed = np.maximum(np.max(np.abs(tangent / su), axis=1, initial=0.0), reach)
         s0 = st.s[act]
         step = np.minimum(np.minimum(st.h[act], 1.0 - s0), STEP / np.maximum(speed, 1e-300))
         s_new = s0 + step
         s_new = np.where(1.0 - s_new < 1e-12, 1.0, s_new)
         step = s_new - s0
-        guess = st.x[act].copy()
+        guess = st.x[act]
         guess[:, di] = a + s_new[:, None] * delta
-        pred = _predict(st, act, nodes, delta, tangent, step, u)
+        pred = _predict(st, act, nodes, delta, tangent, step)
         guess[:, u] += pred
         xn, converged, jac = correct(bound, guess, ids[act], linear)
         dist = np.max(np.abs((xn[:, u] - guess[:, u]) / su), axis=1, initial=0.0)
-        size = np.maximum(np.max(np.abs(pred / su), axis=1, initial=0.0),
-                          step * np.max(np.abs(delta / sd), axis=1, initial=0.0))
+        size = np.maximum(np.max(np.abs(pred / su), axis=1, initial=0.0), step * reach)
         ok = converged & (dist <= np.minimum(0.5, 0.5 * size + 1e-9))
         good, bad = act[ok], act[~ok]
         st.advance(good, xn[ok], linear.gains(jac[ok]), s_new[ok], step[ok])
@@ -165,8 +164,7 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
         out[arrived, st.seg[arrived]] = st.x[arrived]
         done[arrived] = st.seg[arrived] >= counts[arrived]
         st.h[bad] = 0.5 * step[~ok]
-        reach = np.max(np.abs(delta[~ok] / sd), axis=1, initial=0.0)
-        stuck = bad[st.h[bad] * reach < LOCK_STEP]
+        stuck = bad[st.h[bad] * reach[~ok] < LOCK_STEP]
         st.locked[stuck] = True
         done[stuck] = True
     return Walk(out, st.seg + 1, st.locked, st.x, steps)
@@ -174,58 +172,80 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
 
 def correct(bound: Bound, guess: np.ndarray, ids: np.ndarray, linear: DenseLinear,
             max_iter: int = NEWTON_ITER) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Batched Newton from ``guess`` (r, n): ``(x, converged (r,), J at x (r, m, n + 1))``.
-    A row stops, unconverged, as soon as an iteration fails to halve its residual (a
-    prediction past a dead point or onto another branch fails in one or two iterations
-    instead of ``max_iter``); steps longer than 0.5 (scaled) are shortened."""
+    """Batched Newton from ``guess`` (r, n) of designs ``ids``: ``(x, converged (r,),
+    J at x (r, m, n))``. A row stops, unconverged, as soon as an iteration fails to halve
+    its residual (a prediction past a dead point or onto another branch fails in one or two
+    iterations instead of ``max_iter``); steps longer than 0.5 (scaled) are shortened."""
     u, su = linear.unknown, linear.su
-    x = _with_ids(guess, ids)
-    f, jac = bound.system(x)
+    x = guess
+    f, jac = bound.evaluate(x, ids)
     res = np.max(np.abs(f), axis=1, initial=0.0)
     res = np.where(np.isfinite(res), res, np.inf)
     failed = np.zeros(x.shape[0], dtype=bool)
     for _ in range(max_iter):
-        act = np.nonzero((res >= TOL) & ~failed)[0]
+        todo = (res >= TOL) & ~failed
+        act = np.nonzero(todo)[0]
         if act.size == 0:
             break
-        dx = linear.newton_step(jac[act], f[act])
+        every = act.size == x.shape[0]
+        ja, fa = (jac, f) if every else (jac[act], f[act])
+        dx = linear.newton_step(ja, fa)
         big = np.max(np.abs(dx), axis=1, initial=0.0)
         dx *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
-        xa = x[act]
+        xa = x.copy() if every else x[act]
         xa[:, u] += dx * su
-        fa, ja = bound.system(xa)
+        fa, ja = bound.evaluate(xa, ids if every else ids[act])
         ra = np.max(np.abs(fa), axis=1, initial=0.0)
         ra = np.where(np.isfinite(ra), ra, np.inf)
-        failed[act] = ~(ra < 0.5 * res[act])
-        x[act], f[act], jac[act], res[act] = xa, fa, ja, ra
-    return x[:, :-1], res < TOL, jac
+        if every:
+            failed = ~(ra < 0.5 * res)
+            x, f, jac, res = xa, fa, ja, ra
+        else:
+            failed[act] = ~(ra < 0.5 * res[act])
+            x[act], f[act], jac[act], res[act] = xa, fa, ja, ra
+    return x, res < TOL, jac
+
+
+#: States the march's predictor extrapolates from.
+HISTORY = 3
 
 
 class _MarchState:
     """Per-row state of :func:`march`: the current state ``x`` at path position
-    ``seg + s`` with its tangent gains, the previous accepted state, the step ``h``."""
+    ``seg + s`` with its tangent gains, the unknowns, gains and positions of the last
+    :data:`HISTORY` accepted states (newest last), the step ``h``."""
 
-    def __init__(self, x0: np.ndarray, rows: int, k: int, m: int) -> None:
+    def __init__(self, x0: np.ndarray, u: np.ndarray, m: int) -> None:
+        rows = x0.shape[0]
+        self.u = u
         self.x = x0.copy()
         self.seg = np.zeros(rows, dtype=np.intp)
         self.s = np.zeros(rows)
         self.h = np.ones(rows)
-        self.gains = np.zeros((rows, k, m))
+        self.gains = np.zeros((rows, u.size, m))
         self.locked = np.zeros(rows, dtype=bool)
-        self.prev_x = x0.copy()
-        self.prev_gains = np.zeros((rows, k, m))
-        self.prev_t = np.zeros(rows)
-        self.prev_seg = np.zeros(rows, dtype=np.intp)
-        self.has_prev = np.zeros(rows, dtype=bool)
+        self.hx = np.zeros((rows, HISTORY, u.size))
+        self.hg = np.zeros((rows, HISTORY, u.size, m))
+        self.ht = np.zeros((rows, HISTORY))
+        self.hseg = np.zeros((rows, HISTORY), dtype=np.intp)
+        self.count = np.zeros(rows, dtype=np.intp)
+
+    def start(self, gains: np.ndarray) -> None:
+        self.gains[:] = gains
+        self.hx[:, -1] = self.x[:, self.u]
+        self.hg[:, -1] = gains
+        self.count[:] = 1
 
     def advance(self, rows: np.ndarray, x: np.ndarray, gains: np.ndarray, s: np.ndarray,
                 step: np.ndarray) -> None:
         """Accept the new states of ``rows``."""
-        self.prev_x[rows] = self.x[rows]
-        self.prev_gains[rows] = self.gains[rows]
-        self.prev_t[rows] = self.seg[rows] + self.s[rows]
-        self.prev_seg[rows] = self.seg[rows]
-        self.has_prev[rows] = True
+        t = self.seg[rows] + s
+        for name, new in (("hx", x[:, self.u]), ("hg", gains), ("ht", t),
+                          ("hseg", self.seg[rows])):
+            arr = getattr(self, name)
+            arr[rows, :-1] = arr[rows, 1:]
+            arr[rows, -1] = new
+        self.count[rows] = np.minimum(self.count[rows] + 1, HISTORY)
         self.x[rows] = x
         self.gains[rows] = gains
         self.s[rows] = s
@@ -233,28 +253,57 @@ class _MarchState:
 
 
 def _predict(st: _MarchState, act: np.ndarray, nodes: np.ndarray, delta: np.ndarray,
-             tangent: np.ndarray, step: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Predicted change of the unknowns (r, k) over ``step`` of the current segment."""
+             tangent: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Predicted change of the unknowns (r, k) over ``step`` of the current segment: the
+    Hermite polynomial through the remembered states on the current straight stretch."""
     pred = tangent * step[:, None]
-    prev_seg = st.prev_seg[act]
-    prev_delta = nodes[act, prev_seg + 1] - nodes[act, prev_seg]
-    t1 = st.seg[act] + st.s[act]
-    h1 = t1 - st.prev_t[act]
-    use = st.has_prev[act] & (h1 > 0) & np.all(prev_delta == delta, axis=1)
-    if not use.any():
-        return pred
-    w = np.nonzero(use)[0]
-    h1w = h1[w][:, None]
-    sw = (1.0 + step[w] / h1[w])[:, None]
-    m0 = -np.einsum("rkm,rm->rk", st.prev_gains[act[w]], delta[w]) * h1w
-    m1 = tangent[w] * h1w
-    x0 = st.prev_x[act[w]][:, u]
-    x1 = st.x[act[w]][:, u]
-    s2, s3 = sw * sw, sw * sw * sw
-    cubic = ((2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + sw) * m0
-             + (-2 * s3 + 3 * s2) * x1 + (s3 - s2) * m1)
-    pred[w] = cubic - x1
+    count = st.count[act]
+    for q in range(HISTORY, 1, -1):
+        usable = count >= q
+        if not usable.any():
+            continue
+        w = np.nonzero(usable)[0]
+        rows = act[w]
+        segs = st.hseg[rows, HISTORY - q:]
+        deltas = nodes[rows[:, None], segs + 1] - nodes[rows[:, None], segs]
+        tol = 1e-9 * np.max(np.abs(delta[w]), axis=1, initial=0.0)[:, None, None]
+        same = np.all(np.abs(deltas - delta[w][:, None]) <= tol, axis=(1, 2))
+        ts = st.ht[rows, HISTORY - q:]
+        same &= np.all(np.diff(ts, axis=1) > 0, axis=1)
+        if not same.any():
+            count[w] = np.minimum(count[w], q - 1)
+            continue
+        w, rows, ts = w[same], rows[same], ts[same]
+        xs = st.hx[rows, HISTORY - q:]
+        ms = -np.einsum("rqkm,rm->rqk", st.hg[rows, HISTORY - q:], delta[w])
+        t_new = ts[:, -1] + step[w]
+        pred[w] = _hermite(ts, xs, ms, t_new) - xs[:, -1]
+        count[w] = 0  # done: no lower order for these rows
     return pred
+
+
+def _hermite(ts: np.ndarray, xs: np.ndarray, ms: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Value at ``t`` (r,) of the polynomial matching values ``xs`` (r, q, k) and slopes
+    ``ms`` at the nodes ``ts`` (r, q): confluent divided differences."""
+    q = ts.shape[1]
+    z = np.repeat(ts, 2, axis=1)  # (r, 2q)
+    table = [np.repeat(xs, 2, axis=1)]  # order 0: (r, 2q, k)
+    first = np.empty_like(table[0])
+    first[:, 0::2] = ms
+    first[:, 1::2] = ms
+    diff = (xs[:, 1:] - xs[:, :-1]) / (ts[:, 1:] - ts[:, :-1])[:, :, None]
+    first[:, 2::2] = diff
+    table.append(first[:, 1:])
+    for order in range(2, 2 * q):
+        prev = table[-1]
+        span = (z[:, order:] - z[:, :-order])[:, :, None]
+        table.append((prev[:, 1:] - prev[:, :-1]) / span)
+    out = table[0][:, 0].copy()
+    basis = np.ones(t.shape)
+    for order in range(1, 2 * q):
+        basis = basis * (t - z[:, order - 1])
+        out += table[order][:, 0] * basis[:, None]
+    return out
 
 
 def sigma_min(bound: Bound, x: np.ndarray, ids: np.ndarray) -> np.ndarray:
@@ -263,7 +312,7 @@ def sigma_min(bound: Bound, x: np.ndarray, ids: np.ndarray) -> np.ndarray:
     u = lk.unknown_index
     if u.size == 0 or x.shape[0] == 0:
         return np.full(x.shape[0], np.inf)
-    _, jac = bound.system(_with_ids(x, ids))
+    _, jac = bound.evaluate(x, ids)
     sv = np.linalg.svd(jac[:, :, u] * lk.col_scale[u], compute_uv=False)
     return sv[:, -1]
 
@@ -299,7 +348,7 @@ def dead_point(bound: Bound, x: np.ndarray, ids: np.ndarray, direction: np.ndarr
         return y, good
 
     def delta(xs: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        f, jac = bound.system(_with_ids(xs, ids[rows]))
+        f, jac = bound.evaluate(xs, ids[rows])
         return f, jac, _det(jac[:, :, u] * su)
 
     eps = 1e-7
