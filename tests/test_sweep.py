@@ -354,7 +354,7 @@ def test_parquet_has_the_csv_values(serial_table: Path, tmp_path: Path):
 def test_interrupt_keeps_finished_rows(tmp_path: Path, monkeypatch):
     from linkc.design import schedulers
 
-    real = schedulers.evaluate_chunk
+    real = schedulers.run_chunk
     calls = []
 
     def flaky(job, first, stop):
@@ -363,7 +363,7 @@ def test_interrupt_keeps_finished_rows(tmp_path: Path, monkeypatch):
             raise KeyboardInterrupt
         return real(job, first, stop)
 
-    monkeypatch.setattr(schedulers, "evaluate_chunk", flaky)
+    monkeypatch.setattr(schedulers, "run_chunk", flaky)
     out = tmp_path / "part.csv"
     result = run_cli(["sweep", FOURBAR, *GRID, "--measure", "full_rotation:theta1",
                       "--scheduler", "serial", "--batch", "20", "-o", out])

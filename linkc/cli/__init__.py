@@ -13,7 +13,7 @@ from linkc.cli.app import app
 
 #: the command modules, in the order ``linkc --help`` lists them (each registers itself)
 COMMANDS = ("check", "schema", "compile", "pose", "graph", "kinematics", "animate", "ik",
-            "sweep")
+            "sweep", "synth")
 for _command in COMMANDS:
     importlib.import_module(f"linkc.cli.{_command}")
 

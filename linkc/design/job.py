@@ -59,8 +59,44 @@ class Job:
         n, c = self.size, max(1, self.chunk)
         return [(i, min(n, i + c)) for i in range(0, n, c)]
 
+    def evaluate(self, first: int, stop: int) -> dict[str, np.ndarray]:
+        return evaluate_chunk(self, first, stop)
+
+
+def run_chunk(job, first: int, stop: int) -> dict[str, np.ndarray]:
+    """What a scheduler runs: chunk ``first .. stop - 1`` of any job (``job.evaluate``)."""
+    return job.evaluate(first, stop)
+
 
 _PLANS: dict[str, object] = {}
+_LINKAGES: dict[tuple, object] = {}
+
+
+def linkage_of(model: str, digest: str, fixed: tuple[tuple[str, float], ...] = ()):
+    """The model at ``model`` compiled with the ``fixed`` overrides, once per process; the
+    file must still have the text of ``digest``."""
+    key = (model, digest, fixed)
+    linkage = _LINKAGES.get(key)
+    if linkage is None:
+        from linkc.compiler.compile import compile_linkage
+        from linkc.compiler.load import load_model
+        from linkc.numeric.reparam import with_parameters
+
+        if file_digest(model) != digest:
+            raise LinkcError("the model file differs from the one the job was started "
+                             "with (changed since, or another file on this worker)",
+                             Location(model))
+        linkage = compile_linkage(load_model(model))
+        if fixed:
+            linkage = with_parameters(linkage, dict(fixed))
+        _LINKAGES[key] = linkage
+    return linkage
+
+
+def remember_linkage(model: str, digest: str, fixed: tuple[tuple[str, float], ...],
+                     linkage) -> None:
+    """Seed :func:`linkage_of`'s cache with a linkage compiled already."""
+    _LINKAGES[(model, digest, fixed)] = linkage
 
 
 def plan_of(job: Job, linkage=None):
@@ -73,20 +109,11 @@ def plan_of(job: Job, linkage=None):
 
 
 def _build_plan(job: Job, linkage=None):
-    from linkc.compiler.compile import compile_linkage
-    from linkc.compiler.load import load_model as load
     from linkc.design.evaluate import Plan
     from linkc.design.measures import parse_measure
-    from linkc.numeric.reparam import with_parameters
 
     if linkage is None:
-        if file_digest(job.model) != job.digest:
-            raise LinkcError("the model file differs from the one the sweep was started "
-                             "with (changed since, or another file on this worker)",
-                             Location(job.model))
-        linkage = compile_linkage(load(job.model))
-        if job.fixed:
-            linkage = with_parameters(linkage, dict(job.fixed))
+        linkage = linkage_of(job.model, job.digest, job.fixed)
     measures = tuple(parse_measure(m, linkage) for m in job.measures)
     return Plan(linkage, measures, job.motion)
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from linkc.design.job import Job, evaluate_chunk
+from linkc.design.job import Job, run_chunk
 from linkc.errors import ArgumentError
 
 #: Designs from which the default scheduler is ``dask-local``.
@@ -117,7 +117,7 @@ def run(job: Job, scheduler: Scheduler, progress: Progress | None = None) -> Out
 
 def _serial(job: Job, chunks, scheduler: Scheduler, out: Outcome, tick) -> None:
     for i, (a, b) in enumerate(chunks):
-        out.parts[i] = evaluate_chunk(job, a, b)
+        out.parts[i] = run_chunk(job, a, b)
         tick()
 
 
@@ -134,7 +134,7 @@ def _processes(job: Job, chunks, scheduler: Scheduler, out: Outcome, tick) -> No
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts,
                                mp_context=multiprocessing.get_context("spawn"))
     try:
-        pending = {pool.submit(evaluate_chunk, job, a, b): i
+        pending = {pool.submit(run_chunk, job, a, b): i
                    for i, (a, b) in enumerate(chunks)}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -165,7 +165,7 @@ def _dask(job: Job, chunks, scheduler: Scheduler, out: Outcome, tick) -> None:
         client = Client(scheduler.address, timeout=30)
     futures = []
     try:
-        futures = [client.submit(evaluate_chunk, job, a, b, key=f"linkc-{job.key[:16]}-{i}",
+        futures = [client.submit(run_chunk, job, a, b, key=f"linkc-{job.key[:16]}-{i}",
                                  pure=False)
                    for i, (a, b) in enumerate(chunks)]
         index = {f.key: i for i, f in enumerate(futures)}
