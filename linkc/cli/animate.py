@@ -37,6 +37,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 #: the option of each library parameter an error may name
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
+           "path": "--plot", "traces": "--trace",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
            "markers": "--markers", "branch": "--branch"}
 
@@ -106,6 +107,18 @@ def print_motion_summary(linkage: Linkage, motion: Motion, seconds: float) -> No
                   f"{motion.cycle_time:g} s")
 
 
+def _plot_traces(linkage: Linkage, motion: Motion, traces, path: str) -> None:
+    from linkc.export.plot import plot_traces
+    from linkc.export.traces import dead_frames, trace_paths
+
+    paths = trace_paths(motion, traces)
+    if not paths:
+        raise UsageError("--plot draws traced points: give --trace LINK:x,y,z (or a motion "
+                         "with trace:)")
+    plot_traces(path, paths, dead_frames(motion), f"{linkage.name}: motion "
+                f"{motion.spec.name!r}", linkage.length_unit)
+
+
 @app.command("animate")
 def animate_command(
     model: ModelArg,
@@ -138,6 +151,14 @@ def animate_command(
         str | None, typer.Option("--json", help="Write every frame's pose as JSON "
                                  "({\"frames\": [...]}; '-' for standard output).")
     ] = None,
+    csv_path: Annotated[
+        str | None, typer.Option("--csv", help="Write one CSV row per frame: time, every "
+                                 "variable, traced points' x, y, z ('-' for standard output).")
+    ] = None,
+    plot: Annotated[
+        str | None, typer.Option("--plot", help="Draw the traced points' curves into F.png "
+                                 "or F.svg (in their plane; dead points marked).")
+    ] = None,
     trace: TraceOpt = None,
     markers: MarkersOpt = None,
     marker_size: MarkerSizeOpt = 0.0,
@@ -165,6 +186,10 @@ def animate_command(
         views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
         if gltf:
             check_gltf_path(gltf, located=False)
+        if plot is not None:
+            from linkc.export.plot import plot_format
+
+            plot_format(plot)
         cf = closed_form(linkage, branch, allow_numeric) if branch is not None else None
         started = time.perf_counter()
         if cf is not None:  # closed form, all frames at once (issue 5)
@@ -177,11 +202,14 @@ def animate_command(
         warn(solved.warnings)
         request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
                                 marker_size=marker_size, traces=traces, viewpoints=views)
-        write_exports(request, [("vrml", vrml), ("gltf", gltf), ("json", json_path)])
-        for path in (vrml, gltf, json_path):
+        write_exports(request, [("vrml", vrml), ("gltf", gltf), ("json", json_path),
+                                ("csv", csv_path)])
+        if plot is not None:
+            _plot_traces(linkage, solved, traces, plot)
+        for path in (vrml, gltf, json_path, csv_path, plot):
             if path and path != "-":
                 print(f"wrote {path} ({solved.frame_count} frames)", file=sys.stderr)
-        if not (vrml or gltf or json_path):
+        if not (vrml or gltf or json_path or csv_path or plot):
             print_motion_summary(linkage, solved, seconds)
         return 0
 

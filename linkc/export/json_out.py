@@ -1,7 +1,8 @@
 """JSON documents of the command-line contract (DESIGN.md section 4).
 
 ``compile`` -> name, mobility, driving_variables, parameters, links, pairs, loops.
-``pose`` -> variables, links (4x4 T_ground_link), residual. Output is deterministic:
+``pose`` -> variables, links (4x4 T_ground_link), residual; a motion -> frames (and traces,
+label -> [x, y, z] per frame, in the Ground frame). Output is deterministic:
 definition order, floats by ``repr`` with -0.0 written as 0.0.
 """
 
@@ -103,9 +104,14 @@ def render(request: ExportRequest, path: Path) -> str:
     """The registry's JSON renderer: ``{"frames": [pose, ...]}`` of a motion, else the pose
     document; ``request.extra`` adds top-level entries."""
     if request.motion is not None:
+        from linkc.export.traces import trace_paths
+
         motion = request.motion
         doc = {"frames": [pose_document(motion.linkage, motion.pose(f))
                           for f in range(motion.frame_count)]}
+        paths = trace_paths(motion, request.traces)
+        if paths:
+            doc["traces"] = {label: matrix(points) for label, points in paths.items()}
     else:
         doc = pose_document(request.linkage, request.pose)
     doc.update(request.extra)

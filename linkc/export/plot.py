@@ -119,3 +119,76 @@ def plot_series(path: str | Path, x: np.ndarray, x_label: str, series: Sequence[
     fig.savefig(buffer, format=fmt, metadata={"Software": None} if fmt == "png" else
                 {"Date": None, "Creator": "linkc"})
     write_bytes_atomic(path, buffer.getvalue())
+
+
+# ----------------------------------------------------------------------------- traces
+#: Relative thickness below which the traced points lie in one plane (drawn in it).
+PLANAR_TOL = 1e-9
+_AXES = "xyz"
+
+
+def motion_plane(points: np.ndarray) -> tuple[np.ndarray, tuple[str, str]] | None:
+    """For points (N, 3) in one plane: the (2, 3) basis to draw them in and the axis
+    labels (``x``, ``y`` when the plane is a coordinate plane, else ``u``, ``v``); None
+    when they span space."""
+    pts = np.asarray(points, dtype=float)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if pts.shape[0] < 3:
+        return np.eye(3)[:2], ("x", "y")
+    centred = pts - pts.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    extent = max(float(sv[0]), 1e-300)
+    if sv[-1] > PLANAR_TOL * extent * max(1.0, np.sqrt(pts.shape[0])):
+        return None
+    normal = vt[-1]
+    k = int(np.argmax(np.abs(normal)))
+    if abs(abs(normal[k]) - 1.0) < 1e-9:
+        a, b = [i for i in range(3) if i != k]
+        return np.eye(3)[[a, b]], (_AXES[a], _AXES[b])
+    return vt[:2], ("u", "v")
+
+
+def plot_traces(path: str | Path, paths: dict[str, np.ndarray], dead: list[int],
+                title: str, unit: str) -> None:
+    """Draw traced curves (label -> (F, 3), Ground frame) in their plane of motion, or as
+    three projections (xy, xz, yz) when they span space; frames ``dead`` marked. Written
+    atomically as PNG or SVG (deterministic)."""
+    fmt = plot_format(path)
+    if not paths:
+        raise ArgumentError("`traces`: no traced point to draw")
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    from matplotlib.figure import Figure
+
+    from linkc.export.atomic import write_bytes_atomic
+
+    every = np.concatenate(list(paths.values()))
+    plane = motion_plane(every)
+    if plane is not None:
+        views = [(plane[0], plane[1])]
+        fig = Figure(figsize=(7.0, 6.0), dpi=100, layout="constrained")
+    else:
+        views = [(np.eye(3)[[a, b]], (_AXES[a], _AXES[b])) for a, b in ((0, 1), (0, 2), (1, 2))]
+        fig = Figure(figsize=(15.0, 5.2), dpi=100, layout="constrained")
+    for v, (basis, labels) in enumerate(views):
+        ax = fig.add_subplot(1, len(views), v + 1)
+        for i, (label, pts) in enumerate(paths.items()):
+            uv = np.asarray(pts, dtype=float) @ basis.T
+            color = COLORS[i % len(COLORS)]
+            ax.plot(uv[:, 0], uv[:, 1], "-", color=color, linewidth=1.8, label=label)
+            ax.plot(uv[:1, 0], uv[:1, 1], "o", color=color, markersize=5)
+            if dead:
+                ax.plot(uv[dead, 0], uv[dead, 1], "x", color="black", markersize=9,
+                        markeredgewidth=2, label="dead point" if i == 0 else None)
+        ax.set_xlabel(f"{labels[0]} ({unit})")
+        ax.set_ylabel(f"{labels[1]} ({unit})")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.4)
+        ax.set_title(title if len(views) == 1 else f"{title}: {labels[0]}{labels[1]}")
+        ax.legend(loc="best", fontsize="small", framealpha=0.85)
+    buffer = io.BytesIO()
+    with matplotlib.rc_context({"svg.hashsalt": "linkc"}):
+        fig.savefig(buffer, format=fmt, metadata={"Software": None} if fmt == "png" else
+                    {"Date": None, "Creator": "linkc"})
+    write_bytes_atomic(path, buffer.getvalue())

@@ -121,6 +121,8 @@ EXPORTERS: tuple[Exporter, ...] = (
              ("linkage", "pose|motion"), "linkc.export.gltf:render"),
     Exporter("json", "pose or motion JSON", (".json",), ("linkage", "pose|motion"),
              "linkc.export.json_out:render"),
+    Exporter("csv", "motion table (CSV, one row per frame)", (".csv",), ("linkage", "motion"),
+             "linkc.export.motion_csv:render"),
     Exporter("python", "closed-form IK Python module", (".py",), ("linkage", "ik"),
              "linkc.export.python_module:render"),
     Exporter("dot", "kinematic graph (Graphviz DOT)", (".dot", ".gv"), ("model",),
