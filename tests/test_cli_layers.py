@@ -73,7 +73,7 @@ def test_exporters_are_found_by_suffix_or_name() -> None:
     found = {s: exporter_for(f"out/x{s}").name for s in registry.known_suffixes()}
     assert found == {".wrl": "vrml", ".glb": "gltf", ".gltf": "gltf", ".json": "json",
                      ".py": "python", ".dot": "dot", ".gv": "dot", ".mmd": "mermaid",
-                     ".mermaid": "mermaid"}
+                     ".mermaid": "mermaid", ".csv": "csv"}
     assert exporter_for("X.GLB").name == "gltf"
     assert exporter_for("world.txt", "vrml").name == "vrml"  # the format wins
     with pytest.raises(ArgumentError) as info:
