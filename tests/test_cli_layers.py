@@ -79,7 +79,7 @@ def test_exporters_are_found_by_suffix_or_name() -> None:
     with pytest.raises(ArgumentError) as info:
         exporter_for("robot.urdf")
     assert info.value.message == (
-        "`path` 'robot.urdf': no export format has suffix '.urdf' (known suffixes: .dot, "
+        "`path` 'robot.urdf': no export format has suffix '.urdf' (known suffixes: .csv, .dot, "
         ".glb, .gltf, .gv, .json, .mermaid, .mmd, .py, .wrl)")
     with pytest.raises(ArgumentError, match="no suffix"):
         exporter_for("README")
