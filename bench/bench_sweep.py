@@ -8,10 +8,10 @@ over the model's ``crank`` motion (73 frames of a crank turn).
 The baseline is the four-bar's closed form written out in numpy for all designs and frames
 at once: the crank turns fully when the distance of the crank pin to the rocker pivot stays
 strictly between ``|l2 - l3|`` and ``l2 + l3``; theta3 = acos((l2^2 + l3^2 - BD^2) /
-(2 l2 l3)) - pi on the model's branch, over the frames reachable from the drive value
-(45 deg) without leaving the feasible band. The sweep solves every design by batched
-continuation (``linkc.design``), knowing nothing of four-bars; the bench checks that both
-give the same table.
+(2 l2 l3)) - pi on the model's branch, over the frames between the dead points (crank
+angles where BD = l2 + l3 or |l2 - l3|) nearest the drive value (45 deg) either way.
+The sweep solves every design by batched continuation (``linkc.design``), knowing nothing
+of four-bars; the bench checks that both give the same table.
 
 Run ``.venv/bin/python bench/bench_sweep.py [--designs N] [--write]`` (``--write`` replaces
 the section "## Sweep (issue 14)" of ``bench/RESULTS.md``).
@@ -37,11 +37,21 @@ def baseline(l1: np.ndarray, l2: np.ndarray, l0: float = 15.0, l3: float = 15.0,
     th = np.linspace(0.0, 2.0 * np.pi, frames)
     bd2 = l0 * l0 + l1[:, None] ** 2 - 2.0 * l0 * l1[:, None] * np.cos(th)[None]
     c = (l2[:, None] ** 2 + l3 * l3 - bd2) / (2.0 * l2[:, None] * l3)
-    feasible = np.abs(c) < 1.0
     theta3 = np.arccos(np.clip(c, -1.0, 1.0)) - np.pi
-    up = np.cumprod(feasible[:, start:], axis=1).astype(bool)
-    down = np.cumprod(feasible[:, start::-1], axis=1).astype(bool)
-    reach = np.concatenate([down[:, :0:-1], up], axis=1)
+    # dead points (coupler and rocker in line): the crank angles where |BD| = l2 + l3 or
+    # |l2 - l3|; the branch reaches the frames between the nearest one either way
+    t0 = th[start]
+    folds = []
+    for d in (l2 + l3, np.abs(l2 - l3)):
+        cf = (l0 * l0 + l1 * l1 - d * d) / (2.0 * l0 * l1)
+        a = np.where(np.abs(cf) <= 1.0, np.arccos(np.clip(cf, -1.0, 1.0)), np.nan)
+        folds += [a, 2.0 * np.pi - a]
+    folds = np.stack(folds, axis=1)  # (N, 4) in [0, 2 pi]
+    ahead = np.where(folds > t0, folds, folds + 2.0 * np.pi)
+    behind = np.where(folds < t0, folds, folds - 2.0 * np.pi)
+    hi = np.nanmin(np.where(np.isnan(folds), np.inf, ahead), axis=1)
+    lo = np.nanmax(np.where(np.isnan(folds), -np.inf, behind), axis=1)
+    reach = (th[None] < hi[:, None]) & (th[None] > lo[:, None])
     lo = np.where(reach, theta3, np.inf).min(axis=1)
     hi = np.where(reach, theta3, -np.inf).max(axis=1)
     band_lo, band_hi = np.abs(l0 - l1), l0 + l1
