@@ -74,13 +74,13 @@ def test_exporters_are_found_by_suffix_or_name() -> None:
     assert found == {".wrl": "vrml", ".glb": "gltf", ".gltf": "gltf", ".json": "json",
                      ".py": "python", ".dot": "dot", ".gv": "dot", ".mmd": "mermaid",
                      ".mermaid": "mermaid", ".xml": "mjcf", ".mjcf": "mjcf", ".urdf": "urdf",
-                     ".sdf": "sdf", ".html": "html", ".htm": "html"}
+                     ".sdf": "sdf", ".html": "html", ".htm": "html", ".csv": "csv"}
     assert exporter_for("X.GLB").name == "gltf"
     assert exporter_for("world.txt", "vrml").name == "vrml"  # the format wins
     with pytest.raises(ArgumentError) as info:
         exporter_for("robot.stl")
     assert info.value.message == (
-        "`path` 'robot.stl': no export format has suffix '.stl' (known suffixes: .dot, "
+        "`path` 'robot.stl': no export format has suffix '.stl' (known suffixes: .csv, .dot, "
         ".glb, .gltf, .gv, .htm, .html, .json, .mermaid, .mjcf, .mmd, .py, .sdf, .urdf, .wrl, "
         ".xml)")
     with pytest.raises(ArgumentError, match="no suffix"):

@@ -13,7 +13,8 @@ from linkc.cli.app import app
 
 #: the command modules, in the order ``linkc --help`` lists them (each registers itself)
 COMMANDS = ("check", "schema", "compile", "pose", "modes", "graph", "kinematics", "animate",
-            "ik", "export", "import_", "view", "serve")
+            "ik", "export", "import_", "view", "serve",
+            "sweep", "synth")
 for _command in COMMANDS:
     importlib.import_module(f"linkc.cli.{_command}")
 

@@ -40,6 +40,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 #: the option of each library parameter an error may name
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
+           "path": "--plot", "traces": "--trace",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
            "markers": "--markers", "branch": "--branch", "mode": "--mode",
            "target_keyframes": "--target-keyframe", "target": "--target-keyframe",
@@ -111,6 +112,19 @@ def print_motion_summary(linkage: Linkage, motion: Motion, seconds: float) -> No
                   f"{motion.cycle_time:g} s")
 
 
+def _plot_traces(linkage: Linkage, motion: Motion, traces, path: str) -> bytes:
+    """The traced curves of ``motion`` drawn for ``--plot path`` (PNG or SVG bytes)."""
+    from linkc.export.plot import render_traces
+    from linkc.export.traces import dead_frames, trace_paths
+
+    paths = trace_paths(motion, traces)
+    if not paths:
+        raise UsageError("--plot draws traced points: give --trace LINK:x,y,z (or a motion "
+                         "with trace:)")
+    return render_traces(path, paths, dead_frames(motion), f"{linkage.name}: motion "
+                         f"{motion.spec.name!r}", linkage.length_unit)
+
+
 @app.command("animate")
 def animate_command(
     model: ModelArg,
@@ -142,6 +156,14 @@ def animate_command(
     json_path: Annotated[
         str | None, typer.Option("--json", help="Write every frame's pose as JSON "
                                  "({\"frames\": [...]}; '-' for standard output).")
+    ] = None,
+    csv_path: Annotated[
+        str | None, typer.Option("--csv", help="Write one CSV row per frame: time, every "
+                                 "variable, traced points' x, y, z ('-' for standard output).")
+    ] = None,
+    plot: Annotated[
+        str | None, typer.Option("--plot", help="Draw the traced points' curves into F.png "
+                                 "or F.svg (in their plane; dead points marked).")
     ] = None,
     trace: TraceOpt = None,
     markers: MarkersOpt = None,
@@ -177,6 +199,10 @@ def animate_command(
         views = [parse_viewpoint(v, known, k) for k, v in enumerate(viewpoint or [])]
         if gltf:
             check_gltf_path(gltf, located=False)
+        if plot is not None:
+            from linkc.export.plot import plot_format
+
+            plot_format(plot)
         started = time.perf_counter()
         if target_keyframe:
             from linkc.cli.driving import target_motion
@@ -194,16 +220,18 @@ def animate_command(
                                             branch=branch, mode=mode,
                                             allow_partial=allow_partial,
                                             allow_numeric=allow_numeric,
-                                            outputs=(vrml, gltf, json_path))
+                                            outputs=(vrml, gltf, json_path, csv_path))
         seconds = time.perf_counter() - started
         warn(solved.warnings)
         request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
                                 marker_size=marker_size, traces=traces, viewpoints=views)
-        write_exports(request, [("vrml", vrml), ("gltf", gltf), ("json", json_path)])
-        for path in (vrml, gltf, json_path):
+        pictures = [(plot, _plot_traces(linkage, solved, traces, plot))] if plot else []
+        write_exports(request, [("vrml", vrml), ("gltf", gltf), ("json", json_path),
+                                ("csv", csv_path)], pictures)
+        for path in (vrml, gltf, json_path, csv_path, plot):
             if path and path != "-":
                 print(f"wrote {path} ({solved.frame_count} frames)", file=sys.stderr)
-        if not (vrml or gltf or json_path):
+        if not (vrml or gltf or json_path or csv_path or plot):
             print_motion_summary(linkage, solved, seconds)
         return 0
 

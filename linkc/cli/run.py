@@ -100,9 +100,12 @@ def check_gltf_path(path: str, *, located: bool) -> None:
                          Location(path) if located else None)
 
 
-def write_exports(request: ExportRequest, outputs: Sequence[tuple[str, str | None]]) -> None:
+def write_exports(request: ExportRequest, outputs: Sequence[tuple[str, str | None]],
+                  extra: Sequence[tuple[str, bytes]] = ()) -> None:
     """Write every ``(format, path)`` of ``outputs`` whose path is given, through the
-    export registry: all rendered first, then each written atomically."""
+    export registry, and the ``extra`` rendered files: all rendered first, then written as
+    one transaction."""
     from linkc.export.registry import exporter_for, write_all
 
-    write_all(request, [(exporter_for(path, fmt), path) for fmt, path in outputs if path])
+    write_all(request, [(exporter_for(path, fmt), path) for fmt, path in outputs if path],
+              extra)

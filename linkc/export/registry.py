@@ -135,6 +135,8 @@ EXPORTERS: tuple[Exporter, ...] = (
              ("linkage", "pose|motion"), "linkc.export.gltf:render"),
     Exporter("json", "pose or motion JSON", (".json",), ("linkage", "pose|motion"),
              "linkc.export.json_out:render"),
+    Exporter("csv", "motion table (CSV, one row per frame)", (".csv",), ("linkage", "motion"),
+             "linkc.export.motion_csv:render"),
     Exporter("python", "closed-form IK Python module", (".py",), ("linkage", "ik"),
              "linkc.export.python_module:render"),
     Exporter("html", "viewer page (self-contained HTML)", (".html", ".htm"), ("linkage",),
@@ -176,11 +178,12 @@ def exporter_for(path: str | Path, format: str | None = None,
                         f"suffixes: {', '.join(known_suffixes(exporters))})")
 
 
-def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Path]]) -> None:
+def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Path]],
+              extra: Sequence[tuple[str | Path, bytes]] = ()) -> None:
     """Render every output, then write them all as one transaction (every temporary file
     first, then the renames; nothing replaced when one fails; ``-``: text to standard
     output). The companions of a :class:`RenderedFiles` (meshes) go beside its main file,
-    in the same transaction."""
+    and the ``extra`` files already rendered (a plot), in the same transaction."""
     from linkc.export.atomic import OutputSet
 
     rendered = [(path, exporter.render(request, path)) for exporter, path in outputs]
@@ -198,6 +201,8 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
                 files.write_bytes(path, content)
             else:
                 files.write_text(path, content)
+        for path, data in extra:
+            files.write_bytes(path, data)
 
 
 def add_rendered_files(files, path: Path, rendered: RenderedFiles) -> None:
