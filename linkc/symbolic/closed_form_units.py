@@ -215,14 +215,14 @@ def template_unit(index: int, loop: int, unknowns: Sequence[str], location: Loca
 
         br = solution.branches[b]
         mine = {u: e for u, e in br.values.items() if u.name in names}
-        listing = branch_assignments(mine)
+        shared, values = _before_unknowns(branch_assignments(mine), set(mine))
         return {
             "choices": [{"what": f"step {k + 1} ({t})", "option": str(c)}
                         for k, (t, c) in enumerate(zip(br.templates, br.choices, strict=True))],
             "intermediates": [{"name": s.name, "value": print_expression(e),
                                "meaning": "a common subexpression of the branch"}
-                              for s, e in listing if s not in mine],
-            "unknowns": {s.name: print_expression(e) for s, e in listing if s in mine},
+                              for s, e in shared],
+            "unknowns": {s.name: print_expression(e) for s, e in values.items()},
             "closing": {},
             "impossible": None,
             "templates": list(br.templates),
@@ -235,6 +235,30 @@ def template_unit(index: int, loop: int, unknowns: Sequence[str], location: Loca
     return UnitClosedForm(index, "template", tuple(unknowns), (), (loop,), location,
                           ik.program, tuple(angles), structure, describe,
                           len(solution.branches), solution=solution)
+
+
+def _before_unknowns(assignments: Sequence[tuple[sp.Symbol, sp.Expr]], unknowns: set[sp.Symbol]
+                     ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], dict[sp.Symbol, sp.Expr]]:
+    """An ordered branch listing split as the JSON prints it: the intermediates that use no
+    unknown of the unit (renumbered k1, k2, ... in order), then the unknowns in terms of
+    them; an intermediate that uses an unknown is written back into the later values."""
+    inline: dict[sp.Symbol, sp.Expr] = {}
+    kept: list[tuple[sp.Symbol, sp.Expr]] = []
+    values: dict[sp.Symbol, sp.Expr] = {}
+    for name, expr in assignments:
+        expr = expr.xreplace(inline)
+        if name in unknowns:
+            values[name] = expr
+        elif expr.free_symbols & unknowns:
+            inline[name] = expr
+        else:
+            kept.append((name, expr))
+    if not inline:
+        return kept, values
+    prefix = kept[0][0].name.rstrip("0123456789") if kept else "k"
+    rename = {old: sp.Symbol(f"{prefix}{i + 1}", real=True) for i, (old, _) in enumerate(kept)}
+    return ([(rename[n], e.xreplace(rename)) for n, e in kept],
+            {u: e.xreplace(rename) for u, e in values.items()})
 
 
 def condition_text(c) -> str:
