@@ -15,6 +15,7 @@ _API = {
     "compile_linkage": "linkc.api",
     "compile_file": "linkc.api",
     "solve_pose": "linkc.api",
+    "forward": "linkc.api",
 }
 
 __all__ = ["__version__", *_API]

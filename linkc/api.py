@@ -11,11 +11,14 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 
+import numpy as np
+
 from linkc.compiler.model import Linkage
 from linkc.compiler.resolved import ResolvedModel
 from linkc.numeric.pose import Pose, solve_pose
 
-__all__ = ["Linkage", "Pose", "compile_file", "compile_linkage", "load", "solve_pose"]
+__all__ = ["Linkage", "Pose", "compile_file", "compile_linkage", "forward", "load",
+           "solve_pose"]
 
 
 def load(path: str | os.PathLike[str]) -> ResolvedModel:
@@ -43,3 +46,27 @@ def compile_file(
 
         linkage = with_parameters(linkage, parameters)
     return linkage
+
+
+def forward(linkage: Linkage, x: np.ndarray, p: np.ndarray | None = None, *,
+            out: np.ndarray | None = None) -> np.ndarray:
+    """Batched forward kinematics: ``T_ground_link`` (N, L, 4, 4) for N rows of coordinates
+    ``x`` (N, n), columns in ``linkage.coordinates`` order (radians, model lengths), links in
+    ``linkage.links`` order, at parameters ``p`` (P,) in ``linkage.parameter_names`` order
+    (default: the model's). Rows need not close the loops (use :func:`solve_pose` or the
+    motion solver for that). ``out``: a preallocated float64 array (N, L, 4, 4) that receives
+    the result and is returned."""
+    xs = np.asarray(x, dtype=float)
+    if xs.ndim != 2 or xs.shape[1] != len(linkage.coordinates):
+        raise ValueError(f"x must have shape (N, {len(linkage.coordinates)}), got {xs.shape}")
+    ps = linkage.reference.p if p is None else np.asarray(p, dtype=float)
+    if ps.shape != linkage.reference.p.shape:
+        raise ValueError(f"p must have shape {linkage.reference.p.shape}, got {ps.shape}")
+    shape = (xs.shape[0], len(linkage.links), 4, 4)
+    if out is not None and (out.shape != shape or out.dtype != np.float64):
+        raise ValueError(f"out must be a float64 array of shape {shape}")
+    t = linkage.forward(xs, ps)[0]
+    if out is None:
+        return t
+    out[...] = t
+    return out
