@@ -75,6 +75,15 @@ def pose_command(
     mode: ModeOpt = None,
     target: TargetOpt = None,
     target_base: TargetBaseOpt = None,
+    sets: Annotated[
+        str | None,
+        typer.Option("--sets", help="Solve one pose per row of a CSV file (columns: driving "
+                     "variables and simple parameters), by continuation in row order; JSON "
+                     "lines out, or -o F.csv / F.jsonl."),
+    ] = None,
+    output: Annotated[
+        str | None, typer.Option("-o", "--output", help="With --sets: write F.csv or F.jsonl.")
+    ] = None,
     force: ForceOpt = False,
 ) -> None:
     """Solve the linkage at given driving values (or a target placement) and print the
@@ -85,6 +94,13 @@ def pose_command(
 
         linkage = compile_model(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
+        if sets is not None or output is not None:
+            _check_sets_options(sets, output, vrml, gltf, as_json, branch, mode, target,
+                                from_guess)
+            from linkc.cli.pose_sets import pose_sets_command
+
+            pose_sets_command(linkage, sets, values, output, strict)
+            return 0
         pose, extra = _solve(linkage, values, branch=branch, mode=mode, target=target,
                              target_base=target_base, from_guess=from_guess, strict=strict,
                              allow_numeric=allow_numeric)
@@ -108,6 +124,17 @@ def pose_command(
         return 0
 
     run(action, OPTIONS, force=force)
+
+
+def _check_sets_options(sets: str | None, output: str | None, *others: object) -> None:
+    """``--sets`` stands alone: -o needs it; scene files, --json, --branch, --mode,
+    --target and --from-guess do not combine with it."""
+    if sets is None:
+        raise UsageError("-o writes the poses of --sets; give --sets FILE.csv (or use --json, "
+                         "--vrml, --gltf for one pose)")
+    if any(o not in (None, False) for o in others):
+        raise UsageError("--sets cannot be combined with --vrml, --gltf, --json, --branch, "
+                         "--mode, --target or --from-guess")
 
 
 def _solve(linkage: Linkage, values: dict[str, float], *, branch: int | None,

@@ -121,8 +121,11 @@ def solve_pose(
         fixed_fn = linkage.system(p1) if same_p else None
 
         def make(s: float):
-            fn = fixed_fn if fixed_fn is not None else linkage.system(p0 + s * (p1 - p0))
-            return fn, x0 + s * (x_target - x0)
+            fn = fixed_fn if fixed_fn is not None else linkage.system(
+                p1 if s >= 1.0 else p0 + s * (p1 - p0))
+            # at s = 1 the driving values are exactly the ones asked for (x0 + (x - x0)
+            # rounds: 0.1 from 0.785... came out as 0.09999999999999998)
+            return fn, (x0 + s * (x_target - x0)) if s < 1.0 else x_target.copy()
 
         def valid(x: np.ndarray, s: float) -> bool:
             return not linkage.false_roots(x[None], p0 + s * (p1 - p0))[0]
