@@ -114,3 +114,23 @@ def write_attached(folder: Path, n: int) -> Path:
     path = folder / f"attached{n}.yaml"
     path.write_text(attached_text(n))
     return path
+
+
+def serial_text(n: int) -> str:
+    """The baseline: a serial chain of ``n`` links (no loop), ``n`` rotational pairs, its
+    motion turning the first joint (1,000 frames)."""
+    lines = ["linkc: 1", f"name: Serial{n}", f"parameters: {{l: {CRANK}}}", "pairs:",
+             "  - {type: rotational, variables: [q1], lower: Workbench, upper: link1}"]
+    for k in range(2, n + 1):
+        lines.append(f"  - {{type: rotational, variables: [q{k}], lower: {{link: link{k - 1}, "
+                     f"marker: {{translate: [l, 0, 0]}}}}, upper: link{k}}}")
+    lines.append("drive: {" + ", ".join(f"q{k}: 0.1" for k in range(1, n + 1)) + "}")
+    lines.append("motions:")
+    lines.append(f"  turn: {{keyframes: [{{q1: {START}deg}}, {{q1: {END}deg}}], resolution: 999}}")
+    return "\n".join(lines) + "\n"
+
+
+def write_serial(folder: Path, n: int) -> Path:
+    path = folder / f"serial{n}.yaml"
+    path.write_text(serial_text(n))
+    return path
