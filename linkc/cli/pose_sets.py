@@ -53,9 +53,7 @@ def read_sets(path: str, linkage: Linkage, fixed: dict[str, float]) -> list[Pose
 def pose_sets_command(linkage: Linkage, path: str, fixed: dict[str, float],
                       output: str | None, strict: bool) -> None:
     """Solve every row of ``path`` and write the poses (see the module docstring)."""
-    import json
-
-    from linkc.export.json_out import pose_document
+    from linkc.export.json_out import dumps, pose_document
     from linkc.numeric.pose_sets import solve_pose_sets
 
     suffix = "" if output is None else output[output.rfind("."):].lower()
@@ -66,7 +64,7 @@ def pose_sets_command(linkage: Linkage, path: str, fixed: dict[str, float],
     if output is None:  # JSON lines, streamed row by row
         for number, pose in enumerate(poses, start=1):
             doc = {"set": number, **pose_document(linkage, pose)}
-            sys.stdout.write(json.dumps(doc, allow_nan=False, separators=(",", ":")) + "\n")
+            sys.stdout.write(dumps(doc, indent=False))
         return
     from linkc.export.atomic import OutputSet
 
@@ -74,8 +72,7 @@ def pose_sets_command(linkage: Linkage, path: str, fixed: dict[str, float],
     if suffix == ".csv":
         text = _csv_text(linkage, sets, solved)
     else:
-        text = "".join(json.dumps({"set": k, **pose_document(linkage, p)}, allow_nan=False,
-                                  separators=(",", ":")) + "\n"
+        text = "".join(dumps({"set": k, **pose_document(linkage, p)}, indent=False)
                        for k, p in enumerate(solved, start=1))
     with OutputSet() as files:
         files.write_text(output, text)

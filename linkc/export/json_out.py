@@ -3,7 +3,9 @@
 ``compile`` -> name, mobility, driving_variables, parameters, links, pairs, loops.
 ``pose`` -> variables, links (4x4 T_ground_link), residual; a motion -> frames (and traces,
 label -> [x, y, z] per frame, in the Ground frame). Output is deterministic:
-definition order, floats by ``repr`` with -0.0 written as 0.0.
+definition order, floats in their shortest round-trip form (exact: parsing gives the same
+float back) with -0.0 written as 0.0. Documents are written by orjson (numpy arrays directly,
+no per-float Python formatting); a NaN or infinity is an error, never ``null``.
 """
 
 from __future__ import annotations
@@ -106,15 +108,44 @@ def pose_document(linkage: Linkage, pose: Pose) -> dict[str, Any]:
     }
 
 
-def dumps(doc: Any) -> str:
-    """Deterministic JSON text with a trailing newline. A NaN or infinity (JSON has none) is
-    a :class:`SolveError` naming where it is in the document."""
+def motion_frames(motion) -> list[dict[str, Any]]:
+    """The pose document of every frame of ``motion``, link transforms as numpy (4, 4)
+    views of one (F, L, 4, 4) array (-0.0 written as 0.0)."""
+    links = motion.linkage.links
+    t = np.ascontiguousarray(motion.link_transforms, dtype=float) + 0.0
+    residuals = motion.residuals
+    return [{"variables": {n: _f(v) for n, v in variables.items()},
+             "links": dict(zip(links, t[f], strict=True)), "residual": _f(residuals[f])}
+            for f, variables in enumerate(motion.variables)]
+
+
+def dumps(doc: Any, *, indent: bool = True) -> str:
+    """Deterministic JSON text with a trailing newline (indented by 2, or one line with
+    ``indent=False``). Values may be numpy arrays. A NaN or infinity (JSON has none) is a
+    :class:`SolveError` naming where it is in the document."""
+    import orjson
+
+    option = orjson.OPT_SERIALIZE_NUMPY | (orjson.OPT_INDENT_2 if indent else 0)
     try:
-        return json.dumps(doc, indent=2, allow_nan=False) + "\n"
-    except ValueError:
-        where = _non_finite(doc, "")
-        raise SolveError(f"a result is not a finite number{' (' + where + ')' if where else ''}"
-                         "; are the inputs too large?") from None
+        data = orjson.dumps(doc, option=option)
+    except orjson.JSONEncodeError:  # an integer beyond 64 bits: the standard library's
+        data = json.dumps(doc, indent=2 if indent else None, allow_nan=False,
+                          default=_plain).encode()
+    # orjson writes a NaN or infinity as null: only a document with a null can hold one
+    where = _non_finite(doc, "") if b"null" in data else None
+    if where is not None:
+        raise SolveError(f"a result is not a finite number ({where}); are the inputs too "
+                         "large?")
+    return data.decode() + "\n"
+
+
+def _plain(value: Any) -> Any:
+    """numpy values for the standard library's encoder (the rare fallback)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} as JSON")
 
 
 def _non_finite(node: Any, path: str) -> str | None:
@@ -126,6 +157,10 @@ def _non_finite(node: Any, path: str) -> str | None:
         item, where = stack.pop()
         if isinstance(item, float) and not math.isfinite(item):
             return where or "the document"
+        if isinstance(item, np.ndarray) and item.dtype.kind == "f":
+            bad = np.argwhere(~np.isfinite(item))
+            if bad.size:
+                return f"{where}" + "".join(f"[{int(i)}]" for i in bad[0])
         if isinstance(item, dict):
             stack.extend((v, f"{where}.{k}" if where else str(k))
                          for k, v in reversed(list(item.items())))
@@ -141,11 +176,11 @@ def render(request: ExportRequest, path: Path) -> str:
         from linkc.export.traces import trace_paths
 
         motion = request.motion
-        doc = {"frames": [pose_document(motion.linkage, motion.pose(f))
-                          for f in range(motion.frame_count)]}
+        doc = {"frames": motion_frames(motion)}
         paths = trace_paths(motion, request.traces)
         if paths:
-            doc["traces"] = {label: matrix(points) for label, points in paths.items()}
+            doc["traces"] = {label: np.asarray(points, dtype=float) + 0.0
+                             for label, points in paths.items()}
     else:
         doc = pose_document(request.linkage, request.pose)
     doc.update(request.extra)
