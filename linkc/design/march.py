@@ -26,7 +26,7 @@ import numpy as np
 from linkc.compiler.model import Linkage
 from linkc.design.batch import Bound
 from linkc.design.linear import SmallLinear
-from linkc.numeric.core import DenseLinear, newton
+from linkc.numeric.core import CROSSING_TOL, DenseLinear, newton, orientation
 
 #: Newton tolerance on the scaled selected closure rows (as pose and motion solving).
 TOL = 1e-12
@@ -69,6 +69,8 @@ def assemble(linkage: Linkage, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     su = lk.col_scale[u]
     same = np.all(P == p0, axis=1)
     s[same] = 1.0
+    _, jac0 = Bound(lk, p0[None]).evaluate(x0[None], np.zeros(1, np.intp))
+    sign = np.full(rows, orientation(jac0[:, :, u])[0])  # the model's branch: kept
     while True:
         act = np.nonzero((s < 1.0) & ~failed)[0]
         if act.size == 0:
@@ -84,17 +86,26 @@ def assemble(linkage: Linkage, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                      max_step=0.5, line_search=0, linear=_linear(lk, bound.scale))
         xn = res.x[:, :-1]
         dist = np.max(np.abs((xn[:, u] - guess[:, u]) / su), axis=1, initial=0.0)
-        ok = res.converged & (dist < JUMP)
+        new_sign = orientation(bound.evaluate(xn, ids)[1][:, :, u])
+        ok = res.converged & (dist < JUMP) & _same_branch(new_sign, sign[act], dist)
         if ok.any():
             t, es = bound.forward(xn[ok], ids[ok])
             ok[ok] = ~bound.invalid(xn[ok], ids[ok], es)
         good, bad = act[ok], act[~ok]
+        sign[good] = np.where(new_sign[ok] != 0.0, new_sign[ok], sign[good])
         x_prev[good], s_prev[good], has_prev[good] = x[good], s[good], True
         x[good], s[good] = xn[ok], s_new[ok]
         h[good] = np.minimum(2.0 * h[good], 0.25)
         h[bad] *= 0.5
         failed[bad] |= h[bad] < 1e-7
     return x, ~failed
+
+
+def _same_branch(new: np.ndarray, old: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """(r,) True where sign(det J_u) is kept (or unknown: 0), or the corrected point is
+    within CROSSING_TOL of its prediction (a smooth pass through a singular point): a
+    change means the step jumped to another assembly branch."""
+    return (new == old) | (new == 0.0) | (old == 0.0) | (dist < CROSSING_TOL)
 
 
 # ----------------------------------------------------------------------------- march
@@ -131,6 +142,7 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
     done = counts <= 0
     _, jac = bound.evaluate(st.x, ids)
     st.start(linear.gains(jac))
+    sign = orientation(jac[:, :, u])
     steps = 0
     while True:
         act = np.nonzero(~done)[0]
@@ -155,8 +167,11 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
         xn, converged, jac = correct(bound, guess, ids[act], linear)
         dist = np.max(np.abs((xn[:, u] - guess[:, u]) / su), axis=1, initial=0.0)
         size = np.maximum(np.max(np.abs(pred / su), axis=1, initial=0.0), step * reach)
-        ok = converged & (dist <= np.minimum(0.5, 0.5 * size + 1e-9))
+        new_sign = orientation(jac[:, :, u])
+        ok = converged & (dist <= np.minimum(0.5, 0.5 * size + 1e-9)) & _same_branch(
+            new_sign, sign[act], dist)
         good, bad = act[ok], act[~ok]
+        sign[good] = np.where(new_sign[ok] != 0.0, new_sign[ok], sign[good])
         st.advance(good, xn[ok], linear.gains(jac[ok]), s_new[ok], step[ok])
         arrived = good[st.s[good] >= 1.0]
         st.seg[arrived] += 1

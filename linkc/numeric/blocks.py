@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linkc.numeric.core import DenseLinear, stacked_solve
+from linkc.numeric.core import DenseLinear, orientation, stacked_solve
 
 #: unknowns above which motions use the block solver (below, one dense solve is cheaper)
 BLOCK_MIN = 32
@@ -211,6 +211,18 @@ class BlockLinear:
         if self.driving.size == 0 or self.unknown.size == 0:
             return np.zeros((n, self.unknown.size, self.driving.size))
         return self.solve(vals, jd)
+
+    def orientation(self, vals: np.ndarray) -> np.ndarray:
+        """sign(det J_u) per row (N,), up to a sign fixed by the blocks' row order: the
+        product of the diagonal blocks' signs (0 where one is singular or not square)."""
+        out = np.ones(vals.shape[0])
+        for b in self.blocks:
+            kb = b.cols.size
+            a = np.zeros((vals.shape[0], kb, kb))
+            li, lj, vi = b.diag
+            a[:, li, lj] = vals[:, vi]
+            out = out * (orientation(a) if b.rows.size == kb else 0.0)
+        return out
 
 
 def _solve_many(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -131,6 +131,29 @@ class DenseLinear:
     def gains(self, jac: np.ndarray) -> np.ndarray:
         return tangent_gains(jac, self.unknown, self.driving)
 
+    def orientation(self, jac: np.ndarray) -> np.ndarray:
+        """sign(det J_u) per row (N,): -1, 1, or 0 where J_u is not square or singular."""
+        return orientation(jac[:, :, self.unknown])
+
+
+#: A step whose corrected point is this close (scaled) to its prediction may change
+#: sign(det J_u): it passes smoothly through a singular point rather than jumping branches.
+CROSSING_TOL = 1e-7
+
+
+def orientation(a: np.ndarray) -> np.ndarray:
+    """sign(det a) of stacked square matrices a (N, k, k); 0 where not square or not
+    finite. A continuous path of regular points keeps it: a change means the path crossed
+    a singular configuration, or jumped to another assembly branch."""
+    n = a.shape[0]
+    if a.ndim != 3 or a.shape[1] != a.shape[2]:
+        return np.zeros(n)
+    if a.shape[1] == 0:
+        return np.ones(n)
+    with np.errstate(all="ignore"):
+        sign, _ = np.linalg.slogdet(a)
+    return np.where(np.isfinite(sign), sign, 0.0)
+
 
 # ------------------------------------------------------------------------- Newton
 def newton(
@@ -290,6 +313,7 @@ def continuation(
     min_step: float = 1e-7,
     max_h: float = 0.25,
     valid: Callable[[np.ndarray, float], bool] | None = None,
+    keep_branch: bool = False,
 ) -> tuple[np.ndarray, float, float]:
     """Follow a homotopy from s = 0 to s = 1.
 
@@ -298,8 +322,12 @@ def continuation(
     s = 0. Steps are predicted by the secant of the last two points (the tangent on the
     first step), corrected by Newton, and halved when Newton fails or the corrected point
     jumps away from the prediction (a branch change), or when ``valid(x, s)`` refuses the
-    corrected point (a false root of the system). Returns ``(x, s_reached, residual)``:
-    ``s_reached < 1`` means the path could not be continued (no closure, or a dead point).
+    corrected point (a false root of the system). With ``keep_branch`` a corrected point
+    where sign(det J_u) differs from the last point's is refused too (the step jumped to
+    another assembly branch across a narrow gap, or crossed a singular point), unless it
+    lies within :data:`CROSSING_TOL` of a short step's prediction (a smooth pass through a
+    singular point). Returns ``(x, s_reached, residual)``: ``s_reached < 1`` means the path
+    could not be continued (no closure, or a dead point).
     """
     u = np.asarray(unknown, dtype=int)
     col = np.ones(x0.shape[0]) if scale is None else scale
@@ -308,6 +336,7 @@ def continuation(
     s, h, s_prev = 0.0, 1.0, 0.0
     halvings = 0
     residual = 0.0
+    sign = _sign_at(make_fn(0.0)[0], x, u) if keep_branch else 0.0
     while s < 1.0:
         s_new = min(1.0, s + h)
         fn, fixed = make_fn(s_new)
@@ -322,9 +351,13 @@ def continuation(
         res = newton(fn, guess[None], u, tol=tol, max_iter=10, scale=scale,
                      dampings=(0.0, 1e-2), line_search=4)
         dist = np.max(np.abs((res.x[0, u] - guess[u]) / col[u])) if u.size else 0.0
-        if res.converged[0] and dist < jump and (valid is None or valid(res.x[0], s_new)):
+        new_sign = _sign_at(fn, res.x[0], u) if keep_branch and res.converged[0] else sign
+        same_branch = new_sign == sign or 0.0 in (sign, new_sign) or dist < CROSSING_TOL
+        if res.converged[0] and dist < jump and same_branch and (
+                valid is None or valid(res.x[0], s_new)):
             x_prev, s_prev = x, s
             x, s, residual = res.x[0], s_new, float(res.residual[0])
+            sign = new_sign if new_sign != 0.0 else sign
             h = min(h * 2.0, max_h)
             halvings = 0
             continue
@@ -333,6 +366,12 @@ def continuation(
         if halvings > max_halvings or h < min_step:
             return x, s, float(res.residual[0])
     return x, 1.0, residual
+
+
+def _sign_at(fn: System, x: np.ndarray, u: np.ndarray) -> float:
+    """sign(det J_u) of ``fn`` at ``x`` (n,) (0 when J_u is not square or singular)."""
+    _, jac = fn(x[None])
+    return float(orientation(jac[:, :, u])[0])
 
 
 # ------------------------------------------------------------------------- BLAS threads

@@ -39,7 +39,7 @@ from linkc.compiler.model import Linkage, State
 from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
 from linkc.numeric.blocks import motion_system
-from linkc.numeric.core import newton, single_threaded_blas
+from linkc.numeric.core import CROSSING_TOL, newton, single_threaded_blas
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
 TOL = 1e-12
@@ -387,6 +387,8 @@ class _Solver:
         self.solved = np.zeros(n_frames, dtype=bool)
         self.polished = np.zeros(n_frames, dtype=bool)
         self.gain = np.zeros((n_frames, self.u.size, self.di.size))
+        #: sign(det J_u) of each solved frame: frames of one branch share it
+        self.orient = np.zeros(n_frames)
 
     def dd(self, f: int) -> np.ndarray:
         """Driver change per frame on the interval starting at frame ``f``."""
@@ -413,6 +415,14 @@ class _Solver:
         self.solved[frames] = True
         self.polished[frames] = polished
         self.gain[frames] = self.linear.gains(jac)
+        self.orient[frames] = self.linear.orientation(jac)
+
+    def same_branch(self, jac, reference: np.ndarray, moved: np.ndarray) -> np.ndarray:
+        """(N,) True where the solved points (Jacobians ``jac``) keep the orientation
+        ``reference`` (N,) of the frames they continue, or moved less than CROSSING_TOL
+        from their predictions (a smooth pass through a singular point)."""
+        new = self.linear.orientation(jac)
+        return (new == reference) | (new == 0.0) | (reference == 0.0) | (moved < CROSSING_TOL)
 
     # -- sequential march from frame a (solved) to frame b on the same segment
     def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:
@@ -431,6 +441,7 @@ class _Solver:
             curve = (tangent - back) * ((b - a) / (a - prev))
         s, h, halvings = 0.0, 1.0, 0
         jac_last = None
+        sign = self.orient[a:a + 1].copy()
         while s < 1.0:
             s_new = min(1.0, s + h)
             guess = x.copy()
@@ -444,8 +455,11 @@ class _Solver:
             size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
                        dscale * (s_new - s))
             if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9) and \
+                    self.same_branch(jac, sign, np.array([dist]))[0] and \
                     not self.lk.false_roots(xn, self.p)[0]:
                 x, s, jac_last = xn[0], s_new, jac
+                new_sign = self.linear.orientation(jac)
+                sign = new_sign if new_sign[0] != 0.0 else sign
                 new_tangent = -self.linear.gains(jac)[0] @ delta
                 curve = (new_tangent - tangent) / hs if hs > 0 else curve
                 tangent = new_tangent
@@ -484,6 +498,17 @@ class _Solver:
         pred[ext] = self.x[a[ext]][:, u] + ta[ext] * s[ext]
         return pred
 
+    def _neighbour_orientation(self, idx: np.ndarray, n_targets: int) -> np.ndarray:
+        """The orientation each of ``idx`` must keep: a target's nearest solved frame
+        before it (after it when none), a re-polished node's own."""
+        solved = np.nonzero(self.solved)[0]
+        out = self.orient[idx].copy()
+        if n_targets and solved.size:
+            t = idx[:n_targets]
+            pos = np.searchsorted(solved, t)
+            out[:n_targets] = self.orient[solved[np.clip(pos - 1, 0, solved.size - 1)]]
+        return out
+
     def refine(self, nodes: np.ndarray, spacing: float, jump: float,
                polish: bool = False, rounds: int = 3) -> np.ndarray:
         """Solve frames between consecutive ``nodes`` (spaced so that nothing moves more
@@ -518,7 +543,8 @@ class _Solver:
             x, res, jac = _batch_newton(self.fn, guess, self.linear, max_iter=6)
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
-            ok = (res < TOL) & (moved < jump)
+            ok = (res < TOL) & (moved < jump) & self.same_branch(
+                jac, self._neighbour_orientation(idx, targets.size), moved)
             if ok.any():
                 ok[ok] = ~self.lk.false_roots(x[ok], self.p)
             self.accept(idx[ok], x[ok], jac[ok])

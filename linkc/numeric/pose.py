@@ -133,7 +133,7 @@ def solve_pose(
         moving = not (np.allclose(x_target, x0) and np.allclose(p1, p0))
         if moving:
             x, reached, last = continuation(make, x0, u, tol=TOL, scale=linkage.col_scale,
-                                            valid=valid)
+                                            valid=valid, keep_branch=True)
         else:
             x, reached, last = x0.copy(), 1.0, np.inf
     if reached >= 1.0 and last * max(1.0, linkage.length_scale) > 1e-13:

@@ -187,7 +187,7 @@ def reach(linkage: Linkage, start: State, target: Target) -> tuple[np.ndarray, f
         return not linkage.false_roots(x[None], p)[0]
 
     x, reached, _ = continuation(make, start.x.copy(), u, tol=TOL, scale=linkage.col_scale,
-                                 valid=valid)
+                                 valid=valid, keep_branch=True)
     if reached >= 1.0:
         fn = target_system(linkage, p, target.moved(goal))
         res = newton(fn, x[None], u, tol=1e-15, max_iter=3, scale=linkage.col_scale,
