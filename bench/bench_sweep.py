@@ -29,6 +29,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 HEADING = "## Sweep (issue 14)"
 MEASURES = ("full_rotation:theta1", "range:theta3")
+NOTE = (
+    "The sweep is generic (no four-bar formula): per frame and design about 2.3 evaluations "
+    "of the generated kernel (6 sin/cos each) plus a 2x2 solve, a Hermite predictor, a "
+    "false-root check and the branch check (sign of det J_u), against about 25 numpy "
+    "operations of the closed form; designs are batched (one design per row, per-row "
+    "parameter constants), about 50x faster than looping `solve_motion` per design. Designs "
+    "next to their change point (l1 = l2 within 1e-3) used to jump to the other branch at "
+    "crank angles 0 and 180 deg (3.2 rad differences on 2 of 100,000 designs); continuation "
+    "now keeps the sign of det J_u. A closed-form path (evaluating the resolved closed form "
+    "over designs x frames) is the way to the 5x goal; not built yet.")
 
 
 def baseline(l1: np.ndarray, l2: np.ndarray, l0: float = 15.0, l3: float = 15.0,
@@ -125,7 +135,10 @@ def main(designs: int) -> str:
         "",
         f"Same table from both schedulers: {same}. Agreement with the closed form: "
         f"`full_rotation` identical for every design: {full_ok}; largest difference of "
-        f"`range:theta3` {err:.1e} rad. Goal: within 5x of numpy.",
+        f"`range:theta3` {err:.1e} rad. Goal: within 5x of numpy: "
+        f"{'met' if t_serial <= 5 * t_base else 'missed'}.",
+        "",
+        NOTE,
         "",
     ]
     return "\n".join(lines)
