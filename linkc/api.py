@@ -65,8 +65,9 @@ def forward(linkage: Linkage, x: np.ndarray, p: np.ndarray | None = None, *,
     shape = (xs.shape[0], len(linkage.links), 4, 4)
     if out is not None and (out.shape != shape or out.dtype != np.float64):
         raise ValueError(f"out must be a float64 array of shape {shape}")
-    t = linkage.forward(xs, ps)[0]
-    if out is None:
-        return t
-    out[...] = t
-    return out
+    target = np.empty(shape) if out is None else out
+    if linkage.pose_system is not None:  # the generated kernel, written straight into it
+        mats, scalars = linkage.kernel.constants(ps)
+        return linkage.pose_system.links_into(xs, mats, scalars, target)
+    target[...] = linkage.forward(xs, ps)[0]
+    return target

@@ -310,11 +310,18 @@ class Generated:
         c, s = consts
         if n == 1:
             return np.array(self._scalar(x[0, :k].tolist(), c, s), dtype=float)[None]
-        out = self._batch([x[:, i] for i in range(k)], c, s)
+        out = self.columns(x, consts)
         arr = np.empty((len(out), n))  # row by row: contiguous copies
         for i, v in enumerate(out):
             arr[i] = v
         return arr.T
+
+
+    def columns(self, x: np.ndarray, consts: tuple[list[float], list[float]]) -> list:
+        """The outputs of a batch ``x`` (N, n) as the generated code returns them: one
+        (N,) array per output, or a float where an output is constant."""
+        c, s = consts
+        return self._batch([x[:, i] for i in range(self.n_tree)], c, s)
 
 
 class PoseSystem:
@@ -343,6 +350,24 @@ class PoseSystem:
         jac = np.zeros((n, self.m * self.n_tree))
         jac[:, self._flat] = vals
         return f, jac.reshape(n, self.m, self.n_tree)
+
+    def links_into(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray,
+                   out: np.ndarray) -> np.ndarray:
+        """``T_ground_link`` (N, L, 4, 4) of coordinates ``x`` (N, n) written into ``out``
+        entry by entry from the generated outputs (no intermediate arrays)."""
+        if x.shape[0] < 2:  # the generated one-pose path works on floats
+            out[...] = self.forward(x, mats, scalars)[0]
+            return out
+        values = self.forward_fn.columns(x, Generated.bind(mats, scalars))
+        for link in range(self.n_links):
+            block = values[12 * link: 12 * link + 12]
+            for e in range(9):
+                out[:, link, e // 3, e % 3] = block[e]
+            for e in range(3):
+                out[:, link, e, 3] = block[9 + e]
+        out[:, :, 3, :3] = 0.0
+        out[:, :, 3, 3] = 1.0
+        return out
 
     def forward(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray):
         """``(T_ground_link (N, L, 4, 4), [E (N, 4, 4) per loop])``."""
