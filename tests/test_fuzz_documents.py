@@ -56,10 +56,7 @@ OUTCOMES: collections.Counter[str] = collections.Counter()
 #: what triggers it. Each has a strict-xfail reproducer below: when a bug is fixed its
 #: reproducer passes, which fails the suite until the entry and the mark are removed. No
 #: other exception is tolerated.
-KNOWN_BUGS: dict[tuple[str, str], str] = {
-    ("TypeError", "_lambdifygenerated"): "a huge number in a marker (z: [1e300, 0, 1]) becomes "
-    "an exact integer that numpy's sqrt cannot take",
-}
+KNOWN_BUGS: dict[tuple[str, str], str] = {}
 
 
 def _signature(error: BaseException) -> tuple[str, str]:
@@ -237,6 +234,11 @@ FIXED_REPRODUCERS = {
     "IndexError-in-_assembly_error": _variant(
         "fourbar.yaml", "translate: [l0, 0, 0]}}", "translate: [l0, 0, 1e-9]}}"),
     "LinAlgError-in-_step": _variant("strut_rocker.yaml", "  L0: 90 ", "  L0: 0  "),
+    # a huge number in a marker axis once became an exact integer numpy's sqrt refused
+    "TypeError-in-_lambdifygenerated": (
+        "linkc: 1\nname: Tilted\npairs:\n  - type: rotational\n    variables: [q]\n"
+        "    lower: {link: Workbench, marker: {origin: [0, 0, 0], z: [1e300, 0, 1]}}\n"
+        "    upper: arm\n"),
 }
 
 
@@ -252,18 +254,16 @@ def test_fixed_bug_stays_fixed(name: str, tmp_path: Path) -> None:
         assert error.location.file == str(path) and error.location.line > 0
 
 
-BUG_REPRODUCERS = {
-    ("TypeError", "_lambdifygenerated"): (
-        "linkc: 1\nname: Tilted\npairs:\n  - type: rotational\n    variables: [q]\n"
-        "    lower: {link: Workbench, marker: {origin: [0, 0, 0], z: [1e300, 0, 1]}}\n"
-        "    upper: arm\n"),
-}
+#: the reproducer of each KNOWN_BUGS entry (empty while no bug is open)
+BUG_REPRODUCERS: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize(
     "bug", [pytest.param(key, id=f"{key[0]}-in-{key[1]}",
                          marks=pytest.mark.xfail(strict=True, reason=KNOWN_BUGS[key]))
-            for key in sorted(KNOWN_BUGS)])
+            for key in sorted(KNOWN_BUGS)] or [
+        pytest.param(None, id="none", marks=pytest.mark.skip(
+            reason="no open compiler bug: the fuzzers' findings are all fixed"))])
 def test_known_bug_reproducer(bug: tuple[str, str], tmp_path: Path) -> None:
     """Each open bug as a located error, as it should be (fails, with exactly the recorded
     exception, until the bug is fixed)."""
