@@ -112,6 +112,7 @@ def test_frozen_and_implicit_roles_and_a_placement(tmp_path: Path) -> None:
     assert variables["d"][1:] == ["", "0.5 cm"]
     assert variables["w"][1] == ""  # an implicit variable: no kind, no degrees
     assert number(variables["w"][2]) == pytest.approx(math.radians(40), abs=1e-9)
+    assert variables["w"][2] == f"{math.radians(40):.9g}"  # no unit: its dimension is unknown
     assert origins_title == "link origins in World (cm)"
     # fore's origin: 2 up, then l + d along upper's x-axis, turned by q1 = 30deg
     want = [3.5 * math.cos(math.pi / 6), 3.5 * math.sin(math.pi / 6), 2.0]

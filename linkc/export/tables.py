@@ -29,8 +29,10 @@ def print_pose(linkage: Linkage, pose: Pose) -> None:
     for name, value in pose.variables.items():
         is_angle = name in angular or kinds.get(name) == "R"
         deg = f"{math.degrees(value):.6f}" if is_angle else ""
-        unit = "rad" if is_angle else linkage.length_unit
-        table.add_row(name, roles.get(name, ""), deg, f"{value:.9g} {unit}")
+        # an implicit variable's dimension is the model's business: printed without a unit
+        unit = "rad" if is_angle else "" if roles.get(name) == "implicit" else (
+            linkage.length_unit)
+        table.add_row(name, roles.get(name, ""), deg, f"{value:.9g} {unit}".rstrip())
     console.print(table)
     links = Table(title=f"link origins in {linkage.ground} ({linkage.length_unit})")
     for col in ("link", "x", "y", "z"):
