@@ -534,6 +534,10 @@ class _Builder:
             return resolved
         if resolved not in _SCALAR_TAGS:  # timestamps, '=' and the like stay text
             return _STR
+        if resolved == _BOOL and event.value.lower() not in ("true", "false"):
+            # YAML 1.2 booleans: yes/no/on/off (YAML 1.1's) are words, so a parameter
+            # named `off` or `no` is a name, not false
+            return _STR
         return str(resolved)
 
     def _json_tag(self, event: Any) -> str:

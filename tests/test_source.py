@@ -115,7 +115,7 @@ def test_scalar_types_follow_safe_yaml() -> None:
         "e": None,
         "s": "12",
         "t": "2001-12-14",  # implicit timestamps stay text
-        "w": True,
+        "w": "yes",  # YAML 1.2 booleans: only true and false
         "h": 31,
     }
     assert doc.locate(("e",)) == Location("m", 5, 3)
@@ -494,3 +494,44 @@ def test_dumped_documents_load_back_with_marks(data: dict, style: str) -> None: 
         location = doc.locate(path)
         assert 1 <= location.line <= lines
         assert location.column >= 1
+
+
+def test_yaml_1_2_booleans_only_true_and_false() -> None:
+    """YAML 1.1 reads yes/no/on/off as booleans: a parameter named ``off`` (an offset) would
+    silently become false. Only true/false are booleans here."""
+    doc = load_text("a: [off, On, yes, NO, y]\nb: true\nc: False\n", "m.yaml")
+    assert doc.data == {"a": ["off", "On", "yes", "NO", "y"], "b": True, "c": False}
+
+
+def test_a_parameter_named_off_is_a_name(tmp_path) -> None:
+    from conftest import run_cli
+
+    model = tmp_path / "slider.yaml"
+    model.write_text(textwrap.dedent("""\
+        linkc: 1
+        name: OffsetSlider
+        parameters: {r: 4, c: 13, off: 1.5}
+        pairs:
+          - {type: rotational, variables: [q], lower: Workbench, upper: crank}
+          - type: rotational
+            variables: [a]
+            lower: {link: crank, marker: {translate: [r, 0, 0]}}
+            upper: rod
+          - type: rotational
+            variables: [b]
+            lower: {link: rod, marker: {translate: [c, 0, 0]}}
+            upper: block
+          - type: translational
+            variables: [s]
+            lower: {link: Workbench, marker: {origin: [0, off, 0], z: [1, 0, 0]}}
+            upper: {link: block, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+        actuated: [q]
+        drive: {q: 30deg}
+        """))
+    res = run_cli(["pose", str(model), "--json"])
+    assert res.exit_code == 0, res.stderr
+    import math
+
+    s = json.loads(res.stdout)["variables"]["s"]
+    bx, by = 4 * math.cos(math.pi / 6), 4 * math.sin(math.pi / 6)
+    assert s == pytest.approx(bx + math.sqrt(13**2 - (by - 1.5) ** 2), abs=1e-9)
