@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from typing import Annotated
 
 import typer
@@ -73,6 +74,8 @@ def export_command(
             pose = solve_pose(linkage, values, from_guess=from_guess)
             warn(pose.warnings)
         exporter.write(ExportRequest(linkage, pose=pose), output)
+        if output != "-":
+            print(f"wrote {output} ({exporter.description})", file=sys.stderr)
         return 0
 
     run(action, OPTIONS, force=force)
