@@ -48,6 +48,19 @@ def test_rate_option_scales_velocities() -> None:
     assert fr["linear_velocity"][0] == pytest.approx(-2 * 3.6180340, abs=1e-6)
 
 
+def test_point_by_pair_or_joint_variable_name() -> None:
+    """--point theta3 (the wrist pin's variable) is the pin on the rod, as 10,0,0 is."""
+    common = ["--link", "ConnectingRod", "--set", "theta1=30deg", "--rate", "theta1=2",
+              "--json"]
+    by_xyz = json.loads(invoke(CRANK, *common, "--point", "10,0,0").stdout)["frames"][0]
+    by_var = invoke(CRANK, *common, "--point", "theta3")
+    assert by_var.exit_code == 0, by_var.output
+    got = json.loads(by_var.stdout)["frames"][0]
+    assert got["linear_velocity"] == pytest.approx(by_xyz["linear_velocity"], abs=1e-12)
+    bad = invoke(CRANK, *common, "--point", "theta9")
+    assert bad.exit_code == 2 and "or one of their joint variables" in bad.output
+
+
 def test_csv_drive_rows() -> None:
     res = invoke(CRANK, "--link", "Slider", "--drive", "theta1=0..90deg", "--frames", "4",
                  "--csv")

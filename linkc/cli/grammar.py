@@ -195,8 +195,9 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
 
 def parse_point(text: str | None, linkage: Linkage, link: str, values: Mapping[str, float]
                 ) -> np.ndarray:
-    """``--point``: ``x,y,z`` in the LLRF of ``link``, or the name of a pair whose joint
-    marker origin on ``link`` is the point; the origin when not given. (3,)"""
+    """``--point``: ``x,y,z`` in the LLRF of ``link``, or the name of a pair (or of one of
+    its joint variables) whose joint marker origin on ``link`` is the point; the origin when
+    not given. (3,)"""
     import numpy as np
 
     from linkc.numeric import rates
@@ -205,11 +206,16 @@ def parse_point(text: str | None, linkage: Linkage, link: str, values: Mapping[s
         return np.zeros(3)
     parts = text.split(",")
     name = parts[0].strip()
+    on_link = rates.pairs_of_link(linkage, link)
+    by_variable = {v: p.name for p in linkage.pairs if p.name in on_link for v in p.variables}
+    if len(parts) == 1 and name in by_variable and name not in on_link:
+        name = by_variable[name]  # a joint variable names its pair
     if len(parts) == 1 and name and not name[0].isdigit() and name not in values:
-        if name not in rates.pairs_of_link(linkage, link):
+        if name not in on_link:
             on = rates.pairs_of_link(linkage, link)
             raise UsageError(f"--point {name!r} is neither x,y,z nor a pair of link {link!r} "
-                             f"(its pairs: {', '.join(on) or 'none'})")
+                             f"(its pairs: {', '.join(on) or 'none'}; or one of their joint "
+                             "variables)")
         return rates.marker_point(linkage, link, name)
     if len(parts) != 3:
         raise UsageError(f"--point expects x,y,z or a pair name, got {text!r}")
