@@ -328,7 +328,7 @@ def test_only_ascii_digits(tmp_path: Path, digit: str) -> None:
 
 @pytest.mark.parametrize(("value", "message"), [
     ("true", "'linkc' must be the integer 1 (the format version), not true"),
-    ("yes", "'linkc' must be the integer 1 (the format version), not true"),
+    ("yes", "'linkc' must be 1 (the format version)"),  # YAML 1.2: yes is a word
     ("1.0", "'linkc' must be the integer 1 (the format version), not 1.0"),
     ("1.000", "'linkc' must be the integer 1 (the format version), not 1.0"),
     ("'1'", "'linkc' must be 1 (the format version)"),
