@@ -111,6 +111,7 @@ class ClosedFormLinkage:
         from .derivation import explore, namer_for
         from .planar import PlanarPlan
         from .platform import PlatformPlan
+        from .rod_rocker import RodRockerPlan
         from .spherical import SphericalPlan
         from .structure import NotSolvable, analyse, classify, reference_link
 
@@ -128,7 +129,7 @@ class ClosedFormLinkage:
                 elif geometry.kind == "spherical":
                     plan = SphericalPlan(st, unit)
                 else:
-                    plan = _platform(PlatformPlan, st, unit, geometry.reason)
+                    plan = _spatial((PlatformPlan, RodRockerPlan), st, unit, geometry.reason)
                 choices, branches = explore(plan.run, namer)
             except NotSolvable as err:
                 for k in unit.loops:
@@ -139,7 +140,8 @@ class ClosedFormLinkage:
                 for k in unit.loops:
                     self.loops[k].attempts.append({"method": geometry.kind, "reason": why})
                 continue
-            method = "platform" if geometry.kind == "spatial" else geometry.kind
+            method = getattr(plan, "method", "platform") if geometry.kind == "spatial" \
+                else geometry.kind
             structure = _structure_record(st, plan, method, geometry, ref)
             angles = [lk.coordinate_kinds[lk.index[v]] == "R" if v in lk.index
                       else _closing_is_angle(lk, v) for v in (*unit.unknowns, *unit.closing)]
@@ -553,14 +555,18 @@ def _closing_is_angle(linkage: Linkage, name: str) -> bool:
     return False
 
 
-def _platform(plan_class, st, unit, why_not: str):
-    """A translational platform on rods, or NotSolvable saying why neither applies."""
+def _spatial(plan_classes, st, unit, why_not: str):
+    """The first spatial plan that applies (a translational platform on rods, a rod on a
+    rocker), or NotSolvable saying why none does."""
     from .structure import NotSolvable
 
-    try:
-        return plan_class(st, unit)
-    except NotSolvable as err:
-        raise NotSolvable(f"neither planar nor spherical: {why_not}; {err}") from None
+    reasons = []
+    for plan_class in plan_classes:
+        try:
+            return plan_class(st, unit)
+        except NotSolvable as err:
+            reasons.append(str(err))
+    raise NotSolvable(f"neither planar nor spherical: {why_not}; {'; '.join(reasons)}")
 
 
 def _structure_record(st, plan, method: str, geometry, ref: int) -> dict[str, Any]:

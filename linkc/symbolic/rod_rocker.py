@@ -1,0 +1,250 @@
+"""A rod on a rocker (the spatial RSSR four-bar) in closed form.
+
+Recognised structurally: the unit has two unknown composites, a *rod* joined to a known link
+by a spherical pair (the rod its upper link, the spin ``psi`` of ``Rz(theta) Rx(phi)
+Rz(psi)`` a driving or frozen variable, the pair in the spanning tree) and a *rocker* turning
+about a fixed axis (a rotational pair to a known link), the two joined by a spherical pair.
+In the reference link's frame the rod's known end ``P`` and its rocker end
+``Q(q) = C + M Rz(q) u`` keep the rod's length ``L``: ``|Q(q) - P| = L``, which is
+``A cos(q) + B sin(q) = D`` with ``w = M^T (P - C)``, ``A = w_x u_x + w_y u_y``,
+``B = w_y u_x - w_x u_y``, ``D = (|u|^2 + |w|^2 - L^2) / 2 - w_z u_z``:
+``q = atan2(B, A) +- acos(D / sqrt(A^2 + B^2))`` (the first choice). The rod then aims its
+end-to-end vector ``e`` (rod frame) at ``Q - P``: with ``g = Rz(psi) e`` and ``z`` the target
+in the pair's joint frame, ``Rx(phi) g`` must have ``z``'s third component:
+``phi = atan2(g_y, g_z) +- acos(z_z / sqrt(g_y^2 + g_z^2))`` (the second choice: the rod
+turned about its aim), then ``theta`` turns ``Rx(phi) g`` onto ``z`` about the first axis.
+The rocker-rod pair's angles follow from the relative rotation of its links (``phi`` in
+[0, pi] when it closes the loop, as the numeric solver reports it; else with the sign of the
+model's assembly).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from linkc.compiler.joints import symbolic_motion
+from linkc.expr import symbol
+
+from .derivation import Derivation, tidy
+from .platform import PlatformPlan
+from .structure import NotSolvable, Structure, Unit, reference_link
+
+METHOD = "rod on a rocker"
+
+
+class RodRockerPlan:
+    """The branch-independent part; :meth:`run` derives one branch (see the module doc)."""
+
+    method = "rssr"
+    # the pair transforms, chains and relative poses are those of the platform plan
+    _transform = PlatformPlan._transform
+    _chain = PlatformPlan._chain
+    _relative_poses = PlatformPlan._relative_poses
+    _centre = PlatformPlan._centre
+
+    def __init__(self, st: Structure, unit: Unit) -> None:
+        self.st, self.unit = st, unit
+        self.ref = reference_link(st, unit)
+        self.ground = st.composite_of[0]
+        if len(unit.composites) != 2 or len(unit.pairs) != 3:
+            raise NotSolvable("not a rod on a rocker (two unknown links: a rod on a spherical "
+                              "pair and a rocker on a rotational pair, joined spherically)")
+        self.knee = self._between()
+        self.rocker_pair = self._to_ground("R", "rotational")
+        self.rod_pair = self._to_ground("RRR", "spherical")
+        self.rocker = self._unknown_end(self.rocker_pair)
+        self.rod = self._unknown_end(self.rod_pair)
+        if self.rocker == self.rod:
+            raise NotSolvable("not a rod on a rocker: one link carries both known pairs")
+        self._check_forms()
+        self.rel = self._relative_poses()
+        self.sigma = self._knee_sign()
+
+    # ----------------------------------------------------------------- recognition
+    def _ends(self, k: int) -> tuple[int, int]:
+        e = self.st.linkage.graph.edges[k]
+        return self.st.composite_of[e.lower], self.st.composite_of[e.upper]
+
+    def _between(self) -> int:
+        inner = [k for k in self.unit.pairs if self.ground not in self._ends(k)]
+        if len(inner) != 1 or self.st.forms[inner[0]] is None \
+                or self.st.forms[inner[0]].kinds != "RRR" \
+                or self.st.linkage.pairs[inner[0]].type != "spherical":
+            raise NotSolvable("not a rod on a rocker: the two unknown links are not joined by "
+                              "one spherical pair")
+        return inner[0]
+
+    def _to_ground(self, kinds: str, what: str) -> int:
+        found = [k for k in self.unit.pairs if k != self.knee and self.st.forms[k] is not None
+                 and self.st.forms[k].kinds == kinds]
+        if len(found) != 1:
+            raise NotSolvable(f"not a rod on a rocker: no single {what} pair to a known link")
+        return found[0]
+
+    def _unknown_end(self, k: int) -> int:
+        a, b = self._ends(k)
+        return b if a == self.ground else a
+
+    def _check_forms(self) -> None:
+        st = self.st
+        lk = st.linkage
+        fr, fs = st.forms[self.rocker_pair], st.forms[self.rod_pair]
+        (m, _, _), = fr.motions
+        if m.kind != "R" or m.axis != 2 or m.coefficient != 1.0:
+            raise NotSolvable(f"pair {fr.name!r}: not a plain rotation about its z axis")
+        for f in (fs, st.forms[self.knee]):
+            if [(mm.kind, mm.axis, mm.coefficient) for mm, _, _ in f.motions] != \
+                    [("R", 2, 1.0), ("R", 0, 1.0), ("R", 2, 1.0)]:
+                raise NotSolvable(f"pair {f.name!r}: not the Rz Rx Rz spherical pair")
+        if st.composite_of[fs.upper] != self.rod or fs.variables[2] not in st.known_variables \
+                or any(v in st.known_variables for v in fs.variables[:2]):
+            raise NotSolvable(f"rod pair {fs.name!r}: the rod must be its upper link, with the "
+                              "spin (last angle) a driving or frozen variable")
+        if lk.pairs[self.rod_pair].loop_closing:
+            raise NotSolvable(f"rod pair {fs.name!r} closes the loop: the rod's spin is not "
+                              "a tree variable")
+
+    def _knee_sign(self) -> int:
+        """+1 when the rocker-rod pair closes the loop, else its middle angle's sign in the
+        model's assembly."""
+        lk = self.st.linkage
+        pair = lk.pairs[self.knee]
+        phi = lk.variable_values(lk.reference)[pair.variables[1]]
+        return -1 if (not pair.loop_closing and phi < 0) else 1
+
+    # ----------------------------------------------------------------- derivation
+    def structure(self) -> list[dict]:
+        lk = self.st.linkage
+        names = lk.links
+        return [{"type": METHOD,
+                 "links": [names[m] for c in (self.rod, self.rocker)
+                           for m in self.st.composites[c].members],
+                 "pairs": [lk.pairs[k].name for k in (self.rod_pair, self.knee,
+                                                       self.rocker_pair)]}]
+
+    def _vector(self, d: Derivation, v: sp.Matrix, what: str) -> sp.Matrix:
+        return sp.Matrix([d.let(v[i], f"{'xyz'[i]} of {what}") for i in range(3)])
+
+    def _point(self, link: int, local: sp.Matrix) -> sp.Matrix:
+        """A point of a ground-composite link in the reference link's frame."""
+        return (self.rel[link] * sp.Matrix([*local, 1]))[:3, 0].applyfunc(tidy)
+
+    def _local(self, link: int, local: sp.Matrix, to: int) -> sp.Matrix:
+        """A point of ``link`` in the frame of ``to``, a member of the same composite."""
+        from linkc.compiler.transforms import rigid_inverse
+
+        m = rigid_inverse(self.rel[to]) * self.rel[link]
+        return (m * sp.Matrix([*local, 1]))[:3, 0].applyfunc(tidy)
+
+    def _knee_centre(self, comp: int, to: int) -> sp.Matrix:
+        f = self.st.forms[self.knee]
+        upper = self.st.composite_of[f.upper] == comp
+        return self._local(f.upper if upper else f.lower, self._centre(self.knee, upper),
+                           to)
+
+    def _rocker_frame(self) -> tuple[sp.Matrix, sp.Matrix, int, sp.Matrix]:
+        """``M`` (4x4: reference link -> the rocker pair's rotating frame), the sign of the
+        pair's variable in the angle, the rocker's link on the pair, and that link's pose in
+        the rotating frame after the rotation (4x4)."""
+        from linkc.compiler.transforms import rigid_inverse
+
+        f = self.st.forms[self.rocker_pair]
+        if self.st.composite_of[f.upper] == self.rocker:
+            return self.rel[f.lower] * f.left, 1, f.upper, f.right
+        return (self.rel[f.upper] * rigid_inverse(f.right), -1, f.lower,
+                rigid_inverse(f.left))
+
+    def run(self, d: Derivation) -> None:
+        st = self.st
+        lk = st.linkage
+        fr, fs = st.forms[self.rocker_pair], st.forms[self.rod_pair]
+        m, sign, on_pair, after = self._rocker_frame()
+        m = m.applyfunc(tidy)
+        centre = self._knee_centre(self.rocker, on_pair)
+        u = (after * sp.Matrix([*centre, 1]))[:3, 0].applyfunc(tidy)
+        p = self._vector(d, self._point(fs.lower, self._centre(self.rod_pair, False)),
+                         f"the centre of pair {fs.name!r}")
+        w = self._vector(d, m[:3, :3].T * (p - m[:3, 3]),
+                         f"that centre in the axis frame of pair {fr.name!r}")
+        rod_end = self._knee_centre(self.rod, fs.upper)
+        e = (rod_end - self._centre(self.rod_pair, True)).applyfunc(tidy)
+        length2 = tidy(e.dot(e))
+        a = d.let(w[0] * u[0] + w[1] * u[1], f"cosine coefficient of {fr.name!r}'s equation")
+        b = d.let(w[1] * u[0] - w[0] * u[1], f"sine coefficient of {fr.name!r}'s equation")
+        c = d.let((u.dot(u) + w.dot(w) - length2) / 2 - w[2] * u[2],
+                  f"right-hand side of {fr.name!r}'s equation A cos + B sin = D")
+        h2 = d.let(a**2 + b**2, "A^2 + B^2")
+        d.require("nonzero", h2, f"the centre of pair {fs.name!r} is on the axis of pair "
+                  f"{fr.name!r}")
+        d.require("real", h2 - c**2, "the rod cannot reach the rocker's circle")
+        s = 1 if d.choose(f"the angle of pair {fr.name!r}: atan2(B, A) + or - acos(D / "
+                          "sqrt(A^2 + B^2))", ("+", "-")) == 0 else -1
+        alpha = d.let(sp.atan2(b, a) + s * sp.acos(c / sp.sqrt(h2)),
+                      f"the turn of pair {fr.name!r}'s rotating frame")
+        q = tidy(sign * alpha - fr.motions[0][2])
+        d.outputs[fr.motions[0][1]] = q
+        rz = symbolic_motion(fr.motions[0][0], alpha)
+        q_point = self._vector(d, (m * rz * sp.Matrix([*u, 1]))[:3, 0],
+                               f"the centre of pair {lk.pairs[self.knee].name!r}")
+        rod_rot = self._aim(d, q_point - p, e)
+        rocker_rot = (m * rz * after)[:3, :3]
+        self._knee_angles(d, {self.rod: (rod_rot, fs.upper), self.rocker: (rocker_rot,
+                                                                            on_pair)})
+
+    def _aim(self, d: Derivation, target: sp.Matrix, e: sp.Matrix) -> sp.Matrix:
+        """The rod pair's first two angles aiming ``e`` (rod frame) along ``target``
+        (reference frame); the rod link's rotation in the reference frame."""
+        fs = self.st.forms[self.rod_pair]
+        name = fs.name
+        frame = (self.rel[fs.lower][:3, :3] * fs.left[:3, :3]).applyfunc(tidy)
+        psi = symbol(fs.motions[2][1]) + fs.motions[2][2]
+        g = (symbolic_motion(fs.motions[2][0], psi)[:3, :3] * fs.right[:3, :3] * e
+             ).applyfunc(tidy)
+        z = self._vector(d, frame.T * target, f"the rod's aim in the joint frame of {name!r}")
+        r2 = tidy(g[1] ** 2 + g[2] ** 2)
+        d.require("nonzero", r2, f"the rod of pair {name!r} lies along its first axis")
+        d.require("real", r2 - z[2] ** 2, f"the rod of pair {name!r} cannot reach its aim")
+        s = 1 if d.choose(f"the middle angle of pair {name!r}: atan2(g_y, g_z) + or - "
+                          "acos(z_z / |g_yz|) (the rod turned half a turn about its aim)",
+                          ("+", "-")) == 0 else -1
+        phi = d.let(self._tilt(g) + s * sp.acos(z[2] / sp.sqrt(r2)),
+                    f"middle angle of pair {name!r}")
+        hx = tidy(g[0])
+        hy = d.let(g[1] * sp.cos(phi) - g[2] * sp.sin(phi),
+                   f"y of the rod's vector after the middle turn of {name!r}")
+        theta = d.let(sp.atan2(hx * z[1] - hy * z[0], hx * z[0] + hy * z[1]),
+                      f"first angle of pair {name!r}")
+        rot = frame
+        for (motion, _, _), value in zip(fs.motions, (theta, phi, psi), strict=True):
+            rot = rot * symbolic_motion(motion, value)[:3, :3]
+        d.outputs[fs.motions[0][1]] = tidy(theta - fs.motions[0][2])
+        d.outputs[fs.motions[1][1]] = tidy(phi - fs.motions[1][2])
+        return rot * fs.right[:3, :3]
+
+    def _tilt(self, g: sp.Matrix) -> sp.Expr:
+        """``atan2(g_y, g_z)``; 0 or pi when ``g_y`` is 0 (the rod along the last axis)."""
+        if g[1] != 0:
+            return sp.atan2(g[1], g[2])
+        return sp.Integer(0) if float(self.st.numeric(sp.Matrix([g[2]]))[0, 0]) > 0 else sp.pi
+
+    def _rotation_of(self, link: int, poses) -> sp.Matrix:
+        comp = self.st.composite_of[link]
+        if comp == self.ground:
+            return self.rel[link][:3, :3]
+        rot, on = poses[comp]
+        return rot * self.rel[on][:3, :3].T * self.rel[link][:3, :3]
+
+    def _knee_angles(self, d: Derivation, poses) -> None:
+        """Euler angles of the rocker-rod pair from its links' rotations (ZXZ)."""
+        f = self.st.forms[self.knee]
+        jm = (f.left[:3, :3].T * self._rotation_of(f.lower, poses).T
+              * self._rotation_of(f.upper, poses) * f.right[:3, :3].T)
+        jm = sp.Matrix(3, 3, lambda r, c: d.let(jm[r, c], f"R[{r + 1},{c + 1}] of pair "
+                                                f"{f.name!r}") if (r, c) in
+                       ((2, 2), (0, 2), (1, 2), (2, 0), (2, 1)) else 0)
+        sg = self.sigma
+        angles = (sp.atan2(sg * jm[0, 2], -sg * jm[1, 2]), sg * sp.acos(jm[2, 2]),
+                  sp.atan2(sg * jm[2, 0], sg * jm[2, 1]))
+        for (_, v, off), value in zip(f.motions, angles, strict=True):
+            if v not in self.st.known_variables:
+                d.outputs[v] = tidy(value - off)
