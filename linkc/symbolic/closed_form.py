@@ -112,6 +112,7 @@ class ClosedFormLinkage:
         from .planar import PlanarPlan
         from .platform import PlatformPlan
         from .rod_rocker import RodRockerPlan
+        from .sarrus import SarrusPlan
         from .spherical import SphericalPlan
         from .structure import NotSolvable, analyse, classify, reference_link
 
@@ -129,7 +130,8 @@ class ClosedFormLinkage:
                 elif geometry.kind == "spherical":
                     plan = SphericalPlan(st, unit)
                 else:
-                    plan = _spatial((PlatformPlan, RodRockerPlan), st, unit, geometry.reason)
+                    plan = _spatial((PlatformPlan, RodRockerPlan, SarrusPlan), st, unit,
+                                    geometry.reason)
                 choices, branches = explore(plan.run, namer)
             except NotSolvable as err:
                 for k in unit.loops:
