@@ -223,3 +223,28 @@ def test_the_same_sarrus_gives_byte_identical_json(tmp_path):
     first = run_cli(["compile", str(path), "--closed-form"])
     second = run_cli(["compile", str(path), "--closed-form"])
     assert first.exit_code == 0 and first.stdout == second.stdout
+
+
+@pytest.mark.parametrize("driver, drive, frames", [
+    ("a1", "50deg", ("40deg", "80deg")),  # the three-pair limb is now limb B
+    ("b2", "-120deg", ("-100deg", "-140deg")),  # the driven limb's middle pair
+])
+def test_the_reproducer_driven_elsewhere(tmp_path, driver, drive, frames):
+    """The reproducer driven at another pair: still two planar limbs, every branch equal to
+    the numeric pose along a motion, as many branches as ``linkc modes`` lists."""
+    text = SARRUS.replace("actuated: [b1]", f"actuated: [{driver}]").replace(
+        "drive: {b1: 60deg}", f"drive: {{{driver}: {drive}}}").replace(
+        "{b1: 40deg}, {b1: 80deg}", f"{{{driver}: {frames[0]}}}, {{{driver}: {frames[1]}}}")
+    path = tmp_path / "driven.yaml"
+    path.write_text(text)
+    lk = linkc.compile_file(path)
+    cf = ClosedFormLinkage(lk)
+    doc = compile_closed_form(path)
+    check_every_loop_solved(doc)
+    assert [u["method"] for u in doc["closed_form"]["units"]] == ["sarrus"]
+    check_printed_branches(path, lk, doc, cf, cli=False)
+    d = driver_frames(lk, "lift")
+    assert check_motion_matches_numeric(lk, cf, d) >= d.shape[0]
+    res = run_cli(["modes", str(path), "--json"])
+    assert res.exit_code == 0, res.stderr
+    assert len(json.loads(res.stdout)["modes"]) == len(cf.branches)
