@@ -112,18 +112,6 @@ def main(sizes: tuple[int, ...]) -> str:
     return "\n".join(lines)
 
 
-def write_section(text: str) -> None:
-    path = ROOT / "bench" / "RESULTS.md"
-    old = path.read_text() if path.exists() else ""
-    start = old.find(HEADING)
-    if start < 0:
-        new = old.rstrip("\n") + ("\n\n" if old.strip() else "") + text
-    else:
-        end = old.find("\n## ", start + len(HEADING))
-        new = old[:start] + text + (old[end + 1:] if end >= 0 else "")
-    path.write_text(new)
-
-
 if __name__ == "__main__":
     args = sys.argv[1:]
     sizes = SIZES
@@ -132,4 +120,6 @@ if __name__ == "__main__":
     section = main(sizes)
     print(section)
     if "--write" in args:
-        write_section(section)
+        from results import write_section
+
+        write_section(HEADING, section)

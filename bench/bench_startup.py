@@ -71,20 +71,10 @@ def main() -> str:
     return "\n".join(lines)
 
 
-def write_section(text: str) -> None:
-    path = ROOT / "bench" / "RESULTS.md"
-    old = path.read_text() if path.exists() else ""
-    start = old.find(HEADING)
-    if start < 0:
-        new = old.rstrip("\n") + ("\n\n" if old.strip() else "") + text
-    else:
-        end = old.find("\n## ", start + len(HEADING))
-        new = old[:start] + text + (old[end + 1:] if end >= 0 else "")
-    path.write_text(new)
-
-
 if __name__ == "__main__":
     section = main()
     print(section)
     if "--write" in sys.argv[1:]:
-        write_section(section)
+        from results import write_section
+
+        write_section(HEADING, section)

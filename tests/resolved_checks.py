@@ -30,6 +30,32 @@ def is_angle(lk, name: str) -> bool:
     raise KeyError(name)
 
 
+def compile_fresh(folder: Path, name: str, text: str):
+    """A model written fresh into ``folder``: ``(path, linkage, ClosedFormLinkage, the
+    compile --closed-form JSON)``."""
+    import linkc
+    from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    path = folder / f"{name}.yaml"
+    path.write_text(text)
+    lk = linkc.compile_file(path)
+    return path, lk, ClosedFormLinkage(lk), compile_closed_form(path)
+
+
+def branches_of_modes(path: Path | str, lk, cf) -> list[int]:
+    """For every assembly mode ``linkc modes`` lists at the drive values, the closed-form
+    branch that places every link as it does (1e-9), sorted (StopIteration: none does).
+    Link poses, not angles: a tree spherical pair may report its other Euler solution."""
+    res = run_cli(["modes", str(path), "--json"])
+    assert res.exit_code == 0, res.stderr
+    modes = json.loads(res.stdout)["modes"]
+    drive = {n: float(lk.reference.x[lk.index[n]]) for n in lk.driving_variables}
+    poses = [cf.link_transforms(*cf.solve(drive, branch=k))[0] for k in range(len(cf.branches))]
+    return sorted(next(k for k, t in enumerate(poses) if all(
+        np.abs(t[i] - np.array(mode["links"][link])).max() < 1e-9
+        for i, link in enumerate(lk.links))) for mode in modes)
+
+
 def compile_closed_form(path: Path | str) -> dict:
     res = run_cli(["compile", str(path), "--closed-form"])
     assert res.exit_code == 0, res.stderr

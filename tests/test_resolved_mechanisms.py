@@ -19,7 +19,7 @@ from resolved_checks import (
     check_every_loop_solved,
     check_motion_matches_numeric,
     check_printed_branches,
-    compile_closed_form,
+    compile_fresh,
     driver_frames,
     shuffled_stephenson,
 )
@@ -505,10 +505,7 @@ MECHANISMS = {
 @pytest.fixture(scope="module", params=sorted(MECHANISMS))
 def mechanism(request, tmp_path_factory):
     name = request.param
-    path = tmp_path_factory.mktemp(name) / f"{name}.yaml"
-    path.write_text(MECHANISMS[name][0])
-    lk = linkc.compile_file(path)
-    return name, path, lk, ClosedFormLinkage(lk), compile_closed_form(path)
+    return name, *compile_fresh(tmp_path_factory.mktemp(name), name, MECHANISMS[name][0])
 
 
 def test_every_loop_is_solved_by_dyads(mechanism):

@@ -9,17 +9,18 @@ output's positions against a circle-sphere intersection computed here, byte-iden
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 from conftest import run_cli
 from resolved_checks import (
+    branches_of_modes,
     check_every_loop_solved,
     check_motion_matches_numeric,
     check_printed_branches,
     compile_closed_form,
+    compile_fresh,
     driver_frames,
     wrap,
 )
@@ -95,10 +96,7 @@ MODELS = {
 @pytest.fixture(scope="module", params=sorted(MODELS))
 def model(request, tmp_path_factory):
     name = request.param
-    path = tmp_path_factory.mktemp(name) / f"{name}.yaml"
-    path.write_text(MODELS[name][0])
-    lk = linkc.compile_file(path)
-    return name, path, lk, ClosedFormLinkage(lk), compile_closed_form(path)
+    return name, *compile_fresh(tmp_path_factory.mktemp(name), name, MODELS[name][0])
 
 
 def test_every_loop_is_solved_as_a_rod_on_a_rocker(model):
@@ -109,14 +107,7 @@ def test_every_loop_is_solved_as_a_rod_on_a_rocker(model):
     assert len(cf.units[0].valid) == 4 == len(doc["closed_form"]["branches"])
     # each numeric assembly mode at the drive values places the links as one closed-form
     # branch does (a tree spherical pair's angles may be the other Euler solution)
-    res = run_cli(["modes", str(path), "--json"])
-    assert res.exit_code == 0, res.stderr
-    modes = json.loads(res.stdout)["modes"]
-    drive = {n: float(lk.reference.x[lk.index[n]]) for n in lk.driving_variables}
-    poses = [cf.link_transforms(*cf.solve(drive, branch=k))[0] for k in range(len(cf.branches))]
-    matched = sorted(next(k for k, t in enumerate(poses) if all(
-        np.abs(t[i] - np.array(mode["links"][link])).max() < 1e-9
-        for i, link in enumerate(lk.links))) for mode in modes)
+    matched = branches_of_modes(path, lk, cf)
     assert matched == [0, 1, 2, 3]
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from linkc.compiler.model import Linkage
 from linkc.design.batch import Bound
 from linkc.design.linear import SmallLinear
-from linkc.numeric.core import CROSSING_TOL, DenseLinear, newton, orientation
+from linkc.numeric.core import DenseLinear, keeps_branch, newton, orientation
 
 #: Newton tolerance on the scaled selected closure rows (as pose and motion solving).
 TOL = 1e-12
@@ -87,7 +87,7 @@ def assemble(linkage: Linkage, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         xn = res.x[:, :-1]
         dist = np.max(np.abs((xn[:, u] - guess[:, u]) / su), axis=1, initial=0.0)
         new_sign = orientation(bound.evaluate(xn, ids)[1][:, :, u])
-        ok = res.converged & (dist < JUMP) & _same_branch(new_sign, sign[act], dist)
+        ok = res.converged & (dist < JUMP) & keeps_branch(new_sign, sign[act], dist)
         if ok.any():
             t, es = bound.forward(xn[ok], ids[ok])
             ok[ok] = ~bound.invalid(xn[ok], ids[ok], es)
@@ -99,13 +99,6 @@ def assemble(linkage: Linkage, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         h[bad] *= 0.5
         failed[bad] |= h[bad] < 1e-7
     return x, ~failed
-
-
-def _same_branch(new: np.ndarray, old: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """(r,) True where sign(det J_u) is kept (or unknown: 0), or the corrected point is
-    within CROSSING_TOL of its prediction (a smooth pass through a singular point): a
-    change means the step jumped to another assembly branch."""
-    return (new == old) | (new == 0.0) | (old == 0.0) | (dist < CROSSING_TOL)
 
 
 # ----------------------------------------------------------------------------- march
@@ -168,7 +161,7 @@ def march(bound: Bound, x0: np.ndarray, ids: np.ndarray, nodes: np.ndarray,
         dist = np.max(np.abs((xn[:, u] - guess[:, u]) / su), axis=1, initial=0.0)
         size = np.maximum(np.max(np.abs(pred / su), axis=1, initial=0.0), step * reach)
         new_sign = orientation(jac[:, :, u])
-        ok = converged & (dist <= np.minimum(0.5, 0.5 * size + 1e-9)) & _same_branch(
+        ok = converged & (dist <= np.minimum(0.5, 0.5 * size + 1e-9)) & keeps_branch(
             new_sign, sign[act], dist)
         good, bad = act[ok], act[~ok]
         sign[good] = np.where(new_sign[ok] != 0.0, new_sign[ok], sign[good])

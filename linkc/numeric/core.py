@@ -141,6 +141,14 @@ class DenseLinear:
 CROSSING_TOL = 1e-7
 
 
+def keeps_branch(new, old, moved):
+    """(N,) (or scalar) True where a corrected point stays on its branch: sign(det J_u)
+    ``new`` equals the ``old`` one (or either is unknown, 0), or the point moved less than
+    :data:`CROSSING_TOL` (scaled) from its prediction (a smooth pass through a singular
+    point). A change otherwise means the step jumped to another assembly branch."""
+    return (new == old) | (new == 0.0) | (old == 0.0) | (moved < CROSSING_TOL)
+
+
 def orientation(a: np.ndarray) -> np.ndarray:
     """sign(det a) of stacked square matrices a (N, k, k); 0 where not square or not
     finite. A continuous path of regular points keeps it: a change means the path crossed
@@ -352,7 +360,7 @@ def continuation(
                      dampings=(0.0, 1e-2), line_search=4)
         dist = np.max(np.abs((res.x[0, u] - guess[u]) / col[u])) if u.size else 0.0
         new_sign = _sign_at(fn, res.x[0], u) if keep_branch and res.converged[0] else sign
-        same_branch = new_sign == sign or 0.0 in (sign, new_sign) or dist < CROSSING_TOL
+        same_branch = bool(keeps_branch(new_sign, sign, dist))
         if res.converged[0] and dist < jump and same_branch and (
                 valid is None or valid(res.x[0], s_new)):
             x_prev, s_prev = x, s

@@ -39,7 +39,7 @@ from linkc.compiler.model import Linkage, State
 from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
 from linkc.numeric.blocks import motion_system
-from linkc.numeric.core import CROSSING_TOL, newton, single_threaded_blas
+from linkc.numeric.core import keeps_branch, newton, single_threaded_blas
 
 #: Newton tolerance on the scaled selected closure rows (as pose solving).
 TOL = 1e-12
@@ -419,10 +419,8 @@ class _Solver:
 
     def same_branch(self, jac, reference: np.ndarray, moved: np.ndarray) -> np.ndarray:
         """(N,) True where the solved points (Jacobians ``jac``) keep the orientation
-        ``reference`` (N,) of the frames they continue, or moved less than CROSSING_TOL
-        from their predictions (a smooth pass through a singular point)."""
-        new = self.linear.orientation(jac)
-        return (new == reference) | (new == 0.0) | (reference == 0.0) | (moved < CROSSING_TOL)
+        ``reference`` (N,) of the frames they continue (:func:`keeps_branch`)."""
+        return keeps_branch(self.linear.orientation(jac), reference, moved)
 
     # -- sequential march from frame a (solved) to frame b on the same segment
     def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:

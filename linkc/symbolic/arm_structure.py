@@ -92,8 +92,7 @@ def rigid_inverse(m: sp.MatrixBase) -> sp.Matrix:
 def _number(expr: sp.Expr, env: Mapping[sp.Symbol, float]) -> float:
     from .program import evaluate_expression
 
-    return float(evaluate_expression(sp.sympify(expr), env)) if not expr.is_Number \
-        else float(expr)
+    return float(evaluate_expression(expr, env)) if not expr.is_Number else float(expr)
 
 
 def _numbers(m: sp.MatrixBase, env: Mapping[sp.Symbol, float]) -> np.ndarray:

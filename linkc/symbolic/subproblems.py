@@ -33,12 +33,6 @@ Vec = tuple[sp.Expr, sp.Expr, sp.Expr]
 ZERO: Vec = (sp.Integer(0), sp.Integer(0), sp.Integer(0))
 
 
-def vec(values: Iterable) -> Vec:
-    """A 3-vector of sympy expressions."""
-    a, b, c = (sp.sympify(v) if not isinstance(v, sp.Basic) else v for v in values)
-    return (a, b, c)
-
-
 def add(u: Vec, v: Vec) -> Vec:
     return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
 
