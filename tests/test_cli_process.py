@@ -7,6 +7,7 @@ they are not timing assertions.
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -99,6 +100,22 @@ def _as_a_foreground_job() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User plus system CPU time of a running process (Linux ``/proc``)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _wait_for_cpu_seconds(proc: subprocess.Popen[str], seconds: float) -> None:
+    """Wait until the process has worked ``seconds`` of CPU time: progress measured by work
+    done, not by the wall clock, which a loaded machine stretches (a fixed sleep once sent
+    the signal before the interpreter had installed its handler: status -2)."""
+    deadline = time.monotonic() + HANG_GUARD_SECONDS
+    while (proc.poll() is None and _cpu_seconds(proc.pid) < seconds
+           and time.monotonic() < deadline):
+        time.sleep(0.05)
+
+
 def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
     """Ctrl-C while the command works: ``linkc compile`` of a ladder of 300 coupled loops
     (seconds of work) is interrupted once it has been running for a while."""
@@ -111,7 +128,7 @@ def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_as_a_foreground_job)
     try:
-        time.sleep(2.0)  # past the imports, inside the compilation
+        _wait_for_cpu_seconds(proc, 1.5)  # past the imports, inside the compilation
         assert proc.poll() is None, "the command finished before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=HANG_GUARD_SECONDS)
