@@ -21,8 +21,10 @@ lint: install
 validators:
 	@bash tools/install-validators.sh || echo "warning: validators not installed; their tests will skip" >&2
 
+# the suite on every core (pytest-xdist); TEST_WORKERS=0 runs it in one process
+TEST_WORKERS ?= auto
 test: install lint validators
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 demo: install
 	$(BIN)/linkc check models/
