@@ -190,7 +190,8 @@ def test_signals_remove_temporary_files(tmp_path: Path, signum: int, status: int
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == status  # ended by the signal, as the sender meant (Ctrl-C: 130)
+    # ended by the signal, as the sender meant (Ctrl-C: 130)
+    assert proc.returncode == status, proc.stderr.read() if proc.stderr else ""
     assert temp_files(tmp_path) == []
     assert target.read_text() == "old"
 

@@ -11,12 +11,14 @@ no per-float Python formatting); a NaN or infinity is an error, never ``null``.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from linkc.compiler.model import Linkage
 from linkc.errors import SolveError
+from linkc.export.streamed import StreamedText
 from linkc.numeric.pose import Pose
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -108,15 +110,54 @@ def pose_document(linkage: Linkage, pose: Pose) -> dict[str, Any]:
     }
 
 
-def motion_frames(motion) -> list[dict[str, Any]]:
-    """The pose document of every frame of ``motion``, link transforms as numpy (4, 4)
-    views of one (F, L, 4, 4) array (-0.0 written as 0.0)."""
+def motion_frames(motion, start: int = 0, stop: int | None = None) -> list[dict[str, Any]]:
+    """The pose document of frames ``start:stop`` (default: every frame) of ``motion``, link
+    transforms as numpy (4, 4) views of one (F, L, 4, 4) array (-0.0 written as 0.0)."""
     links = motion.linkage.links
-    t = np.ascontiguousarray(motion.link_transforms, dtype=float) + 0.0
-    residuals = motion.residuals
+    stop = motion.frame_count if stop is None else stop
+    t = np.ascontiguousarray(motion.link_transforms[start:stop], dtype=float) + 0.0
+    residuals = motion.residuals[start:stop]
     return [{"variables": {n: _f(v) for n, v in variables.items()},
              "links": dict(zip(links, t[f], strict=True)), "residual": _f(residuals[f])}
-            for f, variables in enumerate(motion.variables)]
+            for f, variables in enumerate(motion.variables[start:stop])]
+
+
+#: frames serialised per piece of a streamed motion document
+STREAM_BLOCK = 256
+#: the frames key of a motion document whose frames are written as a stream
+_EMPTY_FRAMES = '{\n  "frames": []'
+
+
+def streamed_motion(motion, rest: dict[str, Any]) -> StreamedText | None:
+    """The motion document ``{"frames": [...], **rest}`` as pieces of text made while it is
+    written, ``STREAM_BLOCK`` frames each: the same bytes as :func:`dumps` of the whole
+    document, never the whole text in memory. Every number is checked finite first (so the
+    stream cannot fail once started); None when one is not (:func:`dumps` then names it)."""
+    import orjson
+
+    if not _frames_finite(motion):
+        return None
+    text = dumps({"frames": [], **rest})  # checks the rest
+    head, tail = '{\n  "frames": [\n', "\n  ]" + text[len(_EMPTY_FRAMES):]
+    option = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_INDENT_2
+
+    def pieces() -> Iterator[str]:
+        yield head
+        for start in range(0, motion.frame_count, STREAM_BLOCK):
+            block = orjson.dumps(motion_frames(motion, start, start + STREAM_BLOCK),
+                                 option=option)
+            # "[\n  {...},\n  {...}\n]": the items, indented one level more (inside "frames")
+            items = b"  " + block[2:-2].replace(b"\n", b"\n  ")
+            yield ("" if start == 0 else ",\n") + items.decode()
+        yield tail
+
+    return StreamedText(pieces)
+
+
+def _frames_finite(motion) -> bool:
+    """Every number the frames of ``motion`` write is finite."""
+    return bool(np.isfinite(motion.link_transforms).all() and np.isfinite(motion.residuals).all()
+                and all(np.isfinite(list(v.values())).all() for v in motion.variables))
 
 
 def dumps(doc: Any, *, indent: bool = True) -> str:
@@ -169,19 +210,25 @@ def _non_finite(node: Any, path: str) -> str | None:
     return None
 
 
-def render(request: ExportRequest, path: Path) -> str:
+def render(request: ExportRequest, path: Path) -> str | StreamedText:
     """The registry's JSON renderer: ``{"frames": [pose, ...]}`` of a motion, else the pose
-    document; ``request.extra`` adds top-level entries."""
+    document; ``request.extra`` adds top-level entries. A motion for standard output
+    (``-``) is streamed (:func:`streamed_motion`)."""
     if request.motion is not None:
         from linkc.export.traces import trace_paths
 
         motion = request.motion
-        doc = {"frames": motion_frames(motion)}
+        rest: dict[str, Any] = {}
         paths = trace_paths(motion, request.traces)
         if paths:
-            doc["traces"] = {label: np.asarray(points, dtype=float) + 0.0
-                             for label, points in paths.items()}
-    else:
-        doc = pose_document(request.linkage, request.pose)
+            rest["traces"] = {label: np.asarray(points, dtype=float) + 0.0
+                              for label, points in paths.items()}
+        rest.update(request.extra)
+        if str(path) == "-" and motion.frame_count > 0 and "frames" not in rest:
+            streamed = streamed_motion(motion, rest)
+            if streamed is not None:
+                return streamed
+        return dumps({"frames": motion_frames(motion), **rest})
+    doc = pose_document(request.linkage, request.pose)
     doc.update(request.extra)
     return dumps(doc)

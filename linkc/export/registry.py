@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from linkc.errors import ArgumentError
+from linkc.export.streamed import StreamedText
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.compiler.model import Linkage, State
@@ -44,8 +45,9 @@ class RenderedFiles:
     companions: tuple[tuple[str, bytes], ...] = ()
 
 
-#: What an exporter renders: text (UTF-8, ``\n`` line ends), bytes, or several files.
-Rendered = str | bytes | RenderedFiles
+#: What an exporter renders: text (UTF-8, ``\n`` line ends), bytes, several files, or text
+#: made piece by piece while it is written.
+Rendered = str | bytes | RenderedFiles | StreamedText
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,6 +199,11 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
                 add_rendered_files(files, Path(path), content)
             elif str(path) == "-" and isinstance(content, str):
                 sys.stdout.write(content)
+            elif str(path) == "-" and isinstance(content, StreamedText):
+                for piece in content.pieces():
+                    sys.stdout.write(piece)
+            elif isinstance(content, StreamedText):
+                files.write_text(path, content.text())
             elif isinstance(content, bytes):
                 files.write_bytes(path, content)
             else:
