@@ -84,7 +84,8 @@ def test_links_without_geometry_are_drawn_from_their_joints(tmp_path: Path) -> N
     # the spherical joint: a sphere on the block at (0, 0, 3) and on the pointer at (0, 0, -5)
     spheres = [m for m in _meshes(shapes["pointer"])
                if np.allclose(np.ptp(m.bounds, axis=0), 1.8 * size, rtol=0.05)]
-    assert len(spheres) == 1 and np.allclose(spheres[0].centroid, [0, 0, -5], atol=1e-6)
+    assert len(spheres) == 1
+    assert np.allclose(spheres[0].vertices.mean(axis=0), [0, 0, -5], atol=1e-6)
 
 
 def test_default_pictures_replace_text_labels(tmp_path: Path) -> None:

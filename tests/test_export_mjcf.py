@@ -173,21 +173,14 @@ def test_pinocchio_reads_the_loop_constraints(exported, name):
     assert answer["frames_constraints"] == tags.count("weld")
     for gap in answer["residuals"]:
         assert gap is None or gap < 1e-9
-    if any(gap is not None for gap in answer["residuals"]):
-        CLOSED_BY_PINOCCHIO.append(name)
+    if name in JOINING_MOVING_BODIES:  # not vacuous: these loops were compared
+        assert any(gap is not None for gap in answer["residuals"]), answer["residuals"]
 
 
-#: models whose connects Pinocchio's kinematics closed (not vacuous: see the test below)
-CLOSED_BY_PINOCCHIO: list[str] = []
-
-
-@requires_pinocchio
-def test_pinocchio_closed_loops_of_moving_bodies():
-    """Runs after the test above: most exported loops join two moving bodies, and those
-    were compared (the test is not vacuous)."""
-    if not CLOSED_BY_PINOCCHIO:
-        pytest.skip("the Pinocchio loop test did not run in this session")
-    assert {"fourbar", "cardan_shaft"} <= set(CLOSED_BY_PINOCCHIO), CLOSED_BY_PINOCCHIO
+#: models whose loops join two moving bodies: Pinocchio's kinematics must close their
+#: connects (a check in the test above, not in a second test that would depend on test
+#: order and on running in the same process)
+JOINING_MOVING_BODIES = ("fourbar", "cardan_shaft")
 
 
 SERIAL = ["puma560", "five_axis_mill", "rotary_test_dh", "rotary_test_in_place",

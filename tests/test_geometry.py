@@ -28,6 +28,13 @@ from linkc.geometry.rotations import (
 HERE = Path(".")
 
 
+def volume(mesh) -> float:
+    """The enclosed volume of a linkc mesh, by trimesh (an independent computation)."""
+    import trimesh
+
+    return float(trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).volume)
+
+
 def loc(i: int) -> Location:
     return Location("model.yaml", 20 + i, 7)
 
@@ -43,13 +50,13 @@ def test_link_shape_is_the_manuals_bar() -> None:
     np.testing.assert_allclose(shape.mesh.bounds, [[-1, -1, -0.25], [11, 1, 0.25]], atol=1e-12)
     # two half 32-gons of radius 1 and a 10 x 2 strip, 0.5 thick
     area = 16 * math.sin(math.pi / 16) + 20.0
-    assert shape.mesh.volume == pytest.approx(0.5 * area, rel=1e-12)
+    assert volume(shape.mesh) == pytest.approx(0.5 * area, rel=1e-12)
     assert shape.color == (0.8, 0.8, 0.8) and shape.opacity == 1.0
     # different end radii: r2 = 2 at x = 10
     big = one({"link_shape": {"length": 10, "r1": 1, "r2": 2, "width": 0.2}})
     np.testing.assert_allclose(big.mesh.bounds, [[-1, -2, -0.1], [12, 2, 0.1]], atol=1e-12)
     # caps face -z / +z, sides outward: the volume is positive
-    assert big.mesh.volume > 0
+    assert volume(big.mesh) > 0
     normals = big.mesh.face_normals
     assert np.isclose(normals[:, 2], 1).sum() == np.isclose(normals[:, 2], -1).sum() > 0
 
@@ -57,10 +64,10 @@ def test_link_shape_is_the_manuals_bar() -> None:
 def test_box_cylinder_sphere_polygon_polyline() -> None:
     box = one({"box": {"size": [2, 4, 6]}})
     np.testing.assert_allclose(box.mesh.bounds, [[-1, -2, -3], [1, 2, 3]])
-    assert box.mesh.volume == pytest.approx(48.0)
+    assert volume(box.mesh) == pytest.approx(48.0)
     cyl = one({"cylinder": {"radius": 2, "height": 3}})
     np.testing.assert_allclose(cyl.mesh.bounds, [[-2, -2, -1.5], [2, 2, 1.5]], atol=1e-12)
-    assert cyl.mesh.volume == pytest.approx(16 * math.sin(math.pi / 16) * 4 * 3)
+    assert volume(cyl.mesh) == pytest.approx(16 * math.sin(math.pi / 16) * 4 * 3)
     ball = one({"sphere": {"radius": 3}})
     np.testing.assert_allclose(np.linalg.norm(ball.mesh.vertices, axis=1), 3.0)
     # an L-shaped (non-convex) polygon of area 3
@@ -101,7 +108,7 @@ def test_transforms_scale_and_expressions() -> None:
     np.testing.assert_allclose(cyl.mesh.bounds, [[-3, -1.5, -3], [3, 1.5, 3]], atol=1e-9)
     # a mirror keeps the faces pointing outward
     mirrored = one({"box": {"size": [1, 2, 3]}, "scale": [-1, 1, 1]})
-    assert mirrored.mesh.volume == pytest.approx(6.0)
+    assert volume(mirrored.mesh) == pytest.approx(6.0)
     line = one({"polyline": {"points": [[1, 0, 0], [2, 0, 0]]},
                 "transform": {"rotate": {"axis": "z", "angle": "pi/2"}}})
     np.testing.assert_allclose(line.points, [[0, 1, 0], [0, 2, 0]], atol=1e-12)
@@ -138,9 +145,9 @@ def test_mesh_files_relative_to_the_model(tmp_path: Path) -> None:
     trimesh.creation.box(extents=[1, 1, 1]).export(tmp_path / "meshes" / "cube.ply")
     part = one({"mesh": "meshes/part.stl", "scale": 10, "color": "steelblue"}, base=tmp_path)
     np.testing.assert_allclose(part.mesh.bounds, [[-10, -20, -30], [10, 20, 30]])
-    assert part.mesh.volume == pytest.approx(48000.0)
+    assert volume(part.mesh) == pytest.approx(48000.0)
     cube = one({"mesh": "meshes/cube.ply"}, base=tmp_path)
-    assert cube.mesh.volume == pytest.approx(1.0)
+    assert volume(cube.mesh) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize(

@@ -24,10 +24,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from linkc.export.robot_tree import RobotTree, rigid_inverse
+from linkc.geometry.mesh import Mesh
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    import trimesh
-
     from linkc.compiler.model import Linkage
     from linkc.compiler.resolved import GeometryItem
 
@@ -53,7 +52,7 @@ class Visual:
     origin: np.ndarray
     rgba: tuple[float, float, float, float] | None
     size: tuple[float, ...] = ()
-    mesh: trimesh.Trimesh | None = None
+    mesh: Mesh | None = None
     file: str = ""
     mesh_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
@@ -139,15 +138,13 @@ def item_visual(item: GeometryItem, k: int, link: str, values: dict[str, float],
                   (float(factors[0]), float(factors[1]), float(factors[2])))
 
 
-def _extent(mesh: trimesh.Trimesh) -> float:
+def _extent(mesh: Mesh) -> float:
     return float(np.ptp(np.asarray(mesh.vertices), axis=0).max())
 
 
-def thin_prism(mesh: trimesh.Trimesh, thickness: float) -> trimesh.Trimesh:
+def thin_prism(mesh: Mesh, thickness: float) -> Mesh:
     """A flat mesh (a polygon) extruded by ``thickness`` along its normal, centred on its
     plane: robot formats want solids."""
-    import trimesh
-
     v = np.asarray(mesh.vertices, dtype=float)
     f = np.asarray(mesh.faces, dtype=np.int64)
     normal = np.cross(v[f[0, 1]] - v[f[0, 0]], v[f[0, 2]] - v[f[0, 0]])
@@ -157,7 +154,7 @@ def thin_prism(mesh: trimesh.Trimesh, thickness: float) -> trimesh.Trimesh:
     once = [e for e in edges if (e[1], e[0]) not in set(edges)]
     sides = [[a, b, b + k] for a, b in once] + [[a, b + k, a + k] for a, b in once]
     faces = np.vstack([f[:, ::-1], f + k, np.array(sides, dtype=np.int64).reshape(-1, 3)])
-    return trimesh.Trimesh(np.vstack([v - normal, v + normal]), faces, process=False)
+    return Mesh(np.vstack([v - normal, v + normal]), faces)
 
 
 def _number(value, values: dict[str, float], item: GeometryItem) -> float:
@@ -240,7 +237,7 @@ def negligible(inertia: dict[str, Inertial]) -> Inertial:
     return Inertial(max(mass, 1e-12), np.zeros(3), np.full(3, max(moment, 1e-12)))
 
 
-def stl_bytes(mesh: trimesh.Trimesh) -> bytes:
+def stl_bytes(mesh: Mesh) -> bytes:
     """Binary STL of ``mesh`` (deterministic: fixed header, float32 little endian)."""
     v = np.asarray(mesh.vertices, dtype=np.float64)
     f = np.asarray(mesh.faces, dtype=np.int64)

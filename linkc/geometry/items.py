@@ -20,8 +20,9 @@ from linkc.geometry.numbers import (
 from linkc.geometry.shapes import Shape
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    import trimesh
     from numpy import ndarray
+
+    from linkc.geometry.mesh import Mesh
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
 
@@ -98,14 +99,14 @@ def build_shape(item: GeometryItem, values: Values,
     budget = budget if budget is not None else budgets.SceneBudget()
     mesh = _mesh_of(kind, spec, values, Path(item.base_dir), location, budget)
     budget.add(len(mesh.faces), location)
-    mesh.apply_transform(placement)  # trimesh re-orients the faces of a mirror
+    mesh.apply_transform(placement)  # a mirror re-orients the faces
     return Shape(kind="mesh", mesh=mesh, color=color, opacity=opacity)
 
 
 def _mesh_of(
     kind: str, spec: Any, values: Values, base_dir: Path, location: Location,
     budget: budgets.SceneBudget,
-) -> trimesh.Trimesh:
+) -> Mesh:
     if kind == "link_shape":
         p = _sized(spec, ("length", "r1", "r2", "width"), values, location, kind,
                    zero_ok=("length",))
@@ -132,7 +133,7 @@ def _mesh_of(
 
 
 def load_mesh(spec: Any, base_dir: Path, location: Location,
-              budget: budgets.SceneBudget | None = None) -> trimesh.Trimesh:
+              budget: budgets.SceneBudget | None = None) -> Mesh:
     """Load an STL/OBJ/PLY/GLB file (path relative to ``base_dir``) as one mesh.
 
     The file is read only when it is a regular file within the size budget
@@ -177,7 +178,7 @@ def load_mesh(spec: Any, base_dir: Path, location: Location,
     return cached.copy()
 
 
-def _parse_mesh(data: bytes, suffix: str, shown: str, location: Location) -> trimesh.Trimesh:
+def _parse_mesh(data: bytes, suffix: str, shown: str, location: Location) -> Mesh:
     import io
 
     import numpy as np
@@ -196,11 +197,10 @@ def _parse_mesh(data: bytes, suffix: str, shown: str, location: Location) -> tri
         raise SourceError(f"mesh {shown} contains no triangles", location)
     if not np.all(np.isfinite(loaded.vertices)):
         raise SourceError(f"mesh {shown} has non-finite vertices", location)
-    return trimesh.Trimesh(
-        vertices=np.asarray(loaded.vertices, dtype=float),
-        faces=np.asarray(loaded.faces, dtype=np.int64),
-        process=False,
-    )
+    from linkc.geometry.mesh import Mesh
+
+    return Mesh(np.asarray(loaded.vertices, dtype=float),
+                np.asarray(loaded.faces, dtype=np.int64))
 
 
 def _declared_faces(data: bytes, suffix: str, shown: str, location: Location) -> int | None:

@@ -9,18 +9,17 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from linkc.geometry.mesh import Mesh
+
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    import trimesh
     from numpy import ndarray
 
 #: Segments of a full circle (cylinders, link-shape ends).
 CIRCLE_SEGMENTS = 32
 
 
-def _trimesh(vertices: ndarray, faces: ndarray) -> trimesh.Trimesh:
-    import trimesh
-
-    return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+def _mesh(vertices: ndarray, faces: ndarray) -> Mesh:
+    return Mesh(vertices, faces)
 
 
 def convex_hull_2d(points: ndarray) -> ndarray:
@@ -47,7 +46,7 @@ def convex_hull_2d(points: ndarray) -> ndarray:
     return np.asarray(lower[:-1] + upper[:-1], dtype=float)
 
 
-def prism(outline: ndarray, z0: float, z1: float) -> trimesh.Trimesh:
+def prism(outline: ndarray, z0: float, z1: float) -> Mesh:
     """Extrude a convex counter-clockwise (N, 2) outline from z0 to z1 (smooth sides)."""
     import numpy as np
 
@@ -63,7 +62,7 @@ def prism(outline: ndarray, z0: float, z1: float) -> trimesh.Trimesh:
     top = np.column_stack([np.full(n - 2, n), n + fan, n + fan + 1])
     b_i, b_j, t_i, t_j = 2 * n + i, 2 * n + j, 3 * n + i, 3 * n + j
     sides = np.vstack([np.column_stack([b_i, b_j, t_j]), np.column_stack([b_i, t_j, t_i])])
-    return _trimesh(vertices, np.vstack([bottom, top, sides]))
+    return _mesh(vertices, np.vstack([bottom, top, sides]))
 
 
 def circle(center: tuple[float, float], radius: float, segments: int) -> ndarray:
@@ -76,7 +75,7 @@ def circle(center: tuple[float, float], radius: float, segments: int) -> ndarray
     )
 
 
-def link_shape(length: float, r1: float, r2: float, width: float) -> trimesh.Trimesh:
+def link_shape(length: float, r1: float, r2: float, width: float) -> Mesh:
     """The manual's LinkShape[l, r1, r2, w]: a bar along +x from 0 to ``length``.
 
     Rounded ends of radius ``r1`` (at x = 0) and ``r2`` (at x = length); thickness
@@ -95,7 +94,7 @@ def link_shape(length: float, r1: float, r2: float, width: float) -> trimesh.Tri
     return prism(outline, -0.5 * width, 0.5 * width)
 
 
-def box(size: tuple[float, float, float]) -> trimesh.Trimesh:
+def box(size: tuple[float, float, float]) -> Mesh:
     """A box of edge lengths ``size`` centred on the origin (flat faces)."""
     import numpy as np
 
@@ -119,22 +118,22 @@ def box(size: tuple[float, float, float]) -> trimesh.Trimesh:
         vertices.extend(corners[list(q)])
         faces.append([base, base + 1, base + 2])
         faces.append([base, base + 2, base + 3])
-    return _trimesh(np.asarray(vertices), np.asarray(faces))
+    return _mesh(np.asarray(vertices), np.asarray(faces))
 
 
-def cylinder(radius: float, height: float) -> trimesh.Trimesh:
+def cylinder(radius: float, height: float) -> Mesh:
     """A cylinder of ``radius`` along z, centred on the origin (z from -h/2 to h/2)."""
     return prism(circle((0.0, 0.0), radius, CIRCLE_SEGMENTS), -0.5 * height, 0.5 * height)
 
 
-def sphere(radius: float) -> trimesh.Trimesh:
+def sphere(radius: float) -> Mesh:
     """An icosphere of ``radius`` centred on the origin (320 triangles)."""
-    import trimesh
+    from linkc.geometry.icosphere import icosphere
 
-    return trimesh.creation.icosphere(subdivisions=2, radius=radius)
+    return Mesh(*icosphere(radius))
 
 
-def polygon(points: ndarray) -> trimesh.Trimesh | None:
+def polygon(points: ndarray) -> Mesh | None:
     """A flat polygon through (K, 3) points (ear clipping in its best-fit plane).
 
     Returns None when the polygon has no area.
@@ -165,7 +164,7 @@ def polygon(points: ndarray) -> trimesh.Trimesh | None:
     faces = _ear_clip(flat)
     if not faces:
         return None
-    return _trimesh(pts, np.asarray(faces, dtype=int))
+    return _mesh(pts, np.asarray(faces, dtype=int))
 
 
 def _ear_clip(flat: ndarray) -> list[list[int]]:

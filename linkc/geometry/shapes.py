@@ -10,8 +10,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    import trimesh
     from numpy import ndarray
+
+    from linkc.geometry.mesh import Mesh
 
 SHAPE_KINDS = ("mesh", "polyline", "marker", "text")
 
@@ -27,7 +28,7 @@ AXIS_COLORS: tuple[tuple[float, float, float], ...] = (
 class Shape:
     """One geometry item resolved to numbers, in the link's LLRF (model length units).
 
-    - ``mesh``: ``mesh`` is a ``trimesh.Trimesh`` (vertices in the LLRF).
+    - ``mesh``: ``mesh`` is a :class:`~linkc.geometry.mesh.Mesh` (vertices in the LLRF).
     - ``polyline``: ``points`` (K, 3), K >= 2, drawn as one open curve.
     - ``marker``: an axis triad; ``points`` (4, 3) are the origin and the tips of the
       x, y and z axes (drawn red, green, blue); ``color`` is not used.
@@ -38,7 +39,7 @@ class Shape:
     """
 
     kind: str
-    mesh: trimesh.Trimesh | None = None
+    mesh: Mesh | None = None
     points: ndarray | None = None
     text: str | None = None
     color: tuple[float, float, float] = (0.8, 0.8, 0.8)
