@@ -197,3 +197,49 @@ def test_hull_and_rotation_helpers() -> None:
     assert q[1] @ q[0] > 0
     aa = axis_angles(np.array([[0, 0, 0, 1.0], [0, 0, -math.sin(0.1), math.cos(0.1)]]))
     np.testing.assert_allclose(aa, [[0, 0, 1, 0], [0, 0, 1, -0.2]], atol=1e-12)
+
+
+def _continuous_signs_by_rows(q: np.ndarray) -> np.ndarray:
+    """The definition, one row at a time: flip a quaternion facing away from the previous
+    (already flipped) one."""
+    q = np.array(q, dtype=float)
+    for k in range(1, len(q)):
+        if float(q[k] @ q[k - 1]) < 0.0:
+            q[k] = -q[k]
+    return q
+
+
+def _axis_angles_by_rows(q: np.ndarray) -> np.ndarray:
+    """The definition, one row at a time: the axis turned to face the previous one (+z
+    first), carried over the identity."""
+    out, previous = np.empty((len(q), 4)), np.array([0.0, 0.0, 1.0])
+    for k, (x, y, z, w) in enumerate(q):
+        v = np.array([x, y, z])
+        s = float(np.linalg.norm(v))
+        angle, axis = 2.0 * math.atan2(s, w), previous
+        if s >= 1e-12:
+            axis = v / s
+            if float(axis @ previous) < 0.0:
+                axis, angle = -axis, -angle
+        out[k, :3], out[k, 3], previous = axis, angle, axis
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_whole_array_rotations_equal_their_row_by_row_definitions(seed: int) -> None:
+    """``continuous_signs`` and ``axis_angles`` work on whole arrays (a 3,600-frame export
+    spent most of its VRML time in their loops); identities, exact zeros of the dot product
+    and sign flips included."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 80))
+    q = rng.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    for k in rng.integers(0, n, 4):
+        q[k] = [0.0, 0.0, 0.0, rng.choice([1.0, -1.0])]  # identity, either sign
+    if n > 3:
+        q[2] = [1.0, 0.0, 0.0, 0.0]
+        q[3] = [0.0, 1.0, 0.0, 0.0]  # dot product exactly zero with its predecessor
+    assert np.array_equal(continuous_signs(q), _continuous_signs_by_rows(q))
+    ours, rows = axis_angles(q), _axis_angles_by_rows(q)
+    assert np.array_equal(np.sign(ours), np.sign(rows))
+    np.testing.assert_allclose(ours, rows, rtol=0, atol=4e-15)

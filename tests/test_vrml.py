@@ -338,3 +338,18 @@ def test_tovrmlx3d_reports_a_broken_file(tmp_path: Path) -> None:
     path = tmp_path / "bad.wrl"
     path.write_text("#VRML V2.0 utf8\nTransform { nosuchfield 1 }\n")
     assert vrml_problems(path)  # the validator really reports problems
+
+
+def test_numbers_are_written_as_fmt_writes_each() -> None:
+    """The writer formats whole arrays at once; each number reads as :func:`fmt` gives it
+    (no negative zero, noise below 1e-12 as 0, ``%.6g``)."""
+    from linkc.export.vrml import _numbers, _rows
+
+    rng = np.random.default_rng(3)
+    values = np.concatenate([rng.standard_normal(600) * 10.0 ** rng.integers(-15, 15, 600),
+                             [0.0, -0.0, 1e-12, -1e-12, 9.99e-13, -9.99e-13, 1e-7, 123456.5,
+                              1234567.0, -5e-324]])
+    assert _numbers(values) == " ".join(fmt(float(v)) for v in values)
+    rows = [" ".join(fmt(float(v)) for v in row) for row in values.reshape(-1, 2)]
+    lines = [", ".join(rows[i:i + 4]) for i in range(0, len(rows), 4)]
+    assert _rows(values.reshape(-1, 2), 4, "  ") == ",\n  ".join(lines)

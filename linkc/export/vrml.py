@@ -57,13 +57,29 @@ def fmt(x: float) -> str:
     return "0" if text in ("-0", "0") else text
 
 
+def _cleaned(values: ndarray) -> list:
+    """``values`` as Python floats, with what :func:`fmt` writes as 0 made +0.0 (so that
+    ``%.6g`` of each is its :func:`fmt`, without a call per number)."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=float)
+    return (np.where(np.abs(v) < 1e-12, 0.0, v) + 0.0).tolist()
+
+
 def _numbers(values: ndarray) -> str:
-    return " ".join(fmt(float(v)) for v in values.ravel())
+    import numpy as np
+
+    flat = _cleaned(np.ravel(values))
+    return " ".join(["%.6g"] * len(flat)) % tuple(flat)
 
 
 def _rows(values: ndarray, per_line: int = 1, indent: str = "") -> str:
     """Rows of a 2D array as ``a b c, d e f, ...`` with ``per_line`` rows per line."""
-    rows = [" ".join(fmt(float(v)) for v in row) for row in values]
+    import numpy as np
+
+    cleaned = _cleaned(values)
+    row = " ".join(["%.6g"] * (np.shape(values)[1] if len(cleaned) else 0))
+    rows = [row % tuple(r) for r in cleaned]
     lines = [", ".join(rows[i : i + per_line]) for i in range(0, len(rows), per_line)]
     return (",\n" + indent).join(lines)
 
@@ -260,18 +276,33 @@ def orientation_keys(
     from linkc.geometry.rotations import angle_between, continuous_signs, slerp
 
     q = continuous_signs(quaternions)
-    keys = [float(fractions[0])]
-    values = [q[0]]
-    for k in range(1, len(q)):
-        step = angle_between(q[k - 1], q[k])
-        pieces = max(1, math.ceil(step / max_step - 1e-9))
+    fractions = np.asarray(fractions, dtype=float)
+    wide = [k for k in np.flatnonzero(_steps(q) > max_step) + 1
+            if math.ceil(angle_between(q[k - 1], q[k]) / max_step - 1e-9) > 1]
+    if not wide:
+        return fractions.copy(), q
+    keys, values, start = [fractions[:1]], [q[:1]], 1
+    for k in wide:
+        keys.append(fractions[start:k])
+        values.append(q[start:k])
+        pieces = math.ceil(angle_between(q[k - 1], q[k]) / max_step - 1e-9)
         for j in range(1, pieces):
             t = j / pieces
-            keys.append(float(fractions[k - 1] + t * (fractions[k] - fractions[k - 1])))
-            values.append(slerp(q[k - 1], q[k], t))
-        keys.append(float(fractions[k]))
-        values.append(q[k])
-    return np.asarray(keys), continuous_signs(np.asarray(values))
+            keys.append([float(fractions[k - 1] + t * (fractions[k] - fractions[k - 1]))])
+            values.append(slerp(q[k - 1], q[k], t)[None])
+        start = k
+    keys.append(fractions[start:])
+    values.append(q[start:])
+    return np.concatenate(keys), continuous_signs(np.vstack(values))
+
+
+def _steps(q: ndarray) -> ndarray:
+    """(N-1,) rotation angles between consecutive unit quaternions, slightly overestimated
+    (a filter: the exact angle decides)."""
+    import numpy as np
+
+    d = np.minimum(1.0, np.abs(np.einsum("ij,ij->i", q[1:], q[:-1])))
+    return 2.0 * np.arccos(d) * (1.0 + 1e-9) + 1e-12
 
 
 def _interpolators(scene: Scene, poses, ids: list[str], moving: list[int]) -> list[str]:

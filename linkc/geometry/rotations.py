@@ -47,14 +47,28 @@ def quaternions_from_matrices(rotations: ndarray) -> ndarray:
     return q
 
 
+def _sign_chain(d: ndarray) -> ndarray:
+    """Signs (m,) of a chain of vectors each turned to face its turned predecessor:
+    ``sign[j] = sign[j-1] * sign(d[j])``, where ``d[j]`` is the dot product of vector j
+    with the unturned vector j - 1 (``sign[-1] = 1``); a zero (or NaN) dot product leaves
+    vector j as it is (sign +1), as a comparison ``dot < 0`` would."""
+    import numpy as np
+
+    flips = np.cumsum(d < 0)
+    keep = ~(d < 0) & ~(d > 0)
+    last = np.maximum.accumulate(np.where(keep, np.arange(len(d)), -1))
+    base = np.where(last >= 0, flips[np.maximum(last, 0)], 0)
+    return np.where((flips - base) % 2 == 1, -1.0, 1.0)
+
+
 def continuous_signs(quaternions: ndarray) -> ndarray:
     """A copy of (N, 4) quaternions with signs flipped so consecutive ones have dot >= 0."""
     import numpy as np
 
     q = np.array(quaternions, dtype=float)
-    for k in range(1, len(q)):
-        if float(q[k] @ q[k - 1]) < 0.0:
-            q[k] = -q[k]
+    if len(q) > 1:
+        d = np.einsum("ij,ij->i", q[1:], q[:-1])
+        q[1:] *= _sign_chain(d)[:, None]
     return q
 
 
@@ -84,25 +98,26 @@ def axis_angles(quaternions: ndarray) -> ndarray:
 
     The axis keeps its direction from row to row (flipping the angle's sign instead) and
     is carried over where the rotation is the identity, so axis-angle values are
-    continuous too.
+    continuous too (the first row's axis faces +z).
     """
     import numpy as np
 
-    q = np.asarray(quaternions, dtype=float)
+    q = np.asarray(quaternions, dtype=float).reshape((-1, 4))
+    v = q[:, :3]
+    s = np.sqrt(np.einsum("ij,ij->i", v, v))
     out = np.empty((len(q), 4))
-    previous = np.array([0.0, 0.0, 1.0])
-    for k, (x, y, z, w) in enumerate(q):
-        v = np.array([x, y, z])
-        s = float(np.linalg.norm(v))
-        angle = 2.0 * math.atan2(s, w)
-        if s < 1e-12:  # identity (angle 0 or 2 pi): keep the previous axis
-            axis = previous
-        else:
-            axis = v / s
-            if float(axis @ previous) < 0.0:
-                axis, angle = -axis, -angle
-        out[k, :3], out[k, 3] = axis, angle
-        previous = axis
+    out[:, 3] = 2.0 * np.arctan2(s, q[:, 3])
+    turns = np.flatnonzero(s >= 1e-12)  # rows that are not the identity
+    axis = v[turns] / s[turns, None]
+    d = np.einsum("ij,ij->i", axis, np.vstack([[0.0, 0.0, 1.0], axis[:-1]]))
+    sign = _sign_chain(d)
+    axis *= sign[:, None]
+    out[turns, 3] *= sign
+    # every row takes the axis of the last turning row up to it (+z before the first)
+    last = np.maximum.accumulate(np.where(s >= 1e-12, np.arange(len(q)), -1))
+    where = np.searchsorted(turns, last)
+    out[:, :3] = np.where((last >= 0)[:, None], axis[np.minimum(where, len(turns) - 1)]
+                          if len(turns) else 0.0, [0.0, 0.0, 1.0])
     return out
 
 
