@@ -369,6 +369,25 @@ class PoseSystem:
         out[:, :, 3, 3] = 1.0
         return out
 
+    def loop_poses(self, x: np.ndarray, mats: list[np.ndarray],
+                   scalars: np.ndarray) -> list[np.ndarray]:
+        """Each loop's relative marker pose E (N, 4, 4) of coordinates ``x`` (N, n), built
+        from the generated outputs without packing the link transforms."""
+        if x.shape[0] < 2:
+            return self.forward(x, mats, scalars)[1]
+        values = self.forward_fn.columns(x, Generated.bind(mats, scalars))
+        n, out = x.shape[0], []
+        for i in range(self.n_loops):
+            block = values[12 * (self.n_links + i): 12 * (self.n_links + i) + 12]
+            e = np.zeros((n, 4, 4))
+            for k in range(9):
+                e[:, k // 3, k % 3] = block[k]
+            for k in range(3):
+                e[:, k, 3] = block[9 + k]
+            e[:, 3, 3] = 1.0
+            out.append(e)
+        return out
+
     def forward(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray):
         """``(T_ground_link (N, L, 4, 4), [E (N, 4, 4) per loop])``."""
         out = self.forward_fn(x, Generated.bind(mats, scalars))

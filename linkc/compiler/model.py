@@ -245,6 +245,14 @@ class Linkage:
         t, _ = self.kernel.forward(x[:, : self.n_tree], p)
         return t, [ia @ b for ia, b in self.kernel.loop_poses(t, p)]
 
+    def loop_poses(self, x: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
+        """Each loop's relative marker pose E (N, 4, 4) for coordinates ``x`` (N, n) at
+        parameters ``p`` (the loop part of :meth:`forward`)."""
+        if self.pose_system is not None:
+            mats, scalars = self.kernel.constants(p)
+            return self.pose_system.loop_poses(x, mats, scalars)
+        return self.forward(x, p)[1]
+
     def link_transforms(self, state: State) -> np.ndarray:
         """``T_ground_link`` for every link, (L, 4, 4)."""
         return self.forward(state.x[None], state.p)[0][0]
@@ -260,7 +268,7 @@ class Linkage:
         from linkc.compiler.joints import joint_values_from_transform
 
         if es is None:
-            es = self.forward(x, p)[1]
+            es = self.loop_poses(x, p)
         closing: dict[str, np.ndarray] = {}
         for lp, e in zip(self.loops, es, strict=True):
             vals = joint_values_from_transform(lp.joint_type, e)
@@ -290,7 +298,7 @@ class Linkage:
         from linkc.compiler.constraints import generated_equations
 
         if es is None:
-            es = self.forward(x, p)[1]
+            es = self.loop_poses(x, p)
         res = np.zeros(x.shape[0])
         for lp, e in zip(self.loops, es, strict=True):
             eqs = generated_equations(lp.joint_type)
@@ -313,7 +321,7 @@ class Linkage:
         from linkc.compiler.constraints import spurious
 
         if es is None:
-            es = self.forward(x, p)[1]
+            es = self.loop_poses(x, p)
         bad = np.zeros(x.shape[0], dtype=bool)
         tol = DROPPED_TOL * max(1.0, self.length_scale)
         for lp, e in zip(self.loops, es, strict=True):

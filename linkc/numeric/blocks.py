@@ -121,6 +121,60 @@ class _Block:
     off: tuple[np.ndarray, np.ndarray, np.ndarray]  # local row, dep position, value index
 
 
+class _Group:
+    """Blocks of one dependency level and one size ``kb``, solved as one stacked batch:
+    rows (nb, kb) of the system, cols (nb, kb) unknown positions, deps (nb, d) unknown
+    positions their rows use (padded with the zero column ``k``), and the scatter maps of
+    the Jacobian values into the diagonal blocks (nb, kb, kb) and couplings (nb, kb, d)."""
+
+    def __init__(self, blocks: list[_Block], k: int) -> None:
+        nb, kb = len(blocks), blocks[0].cols.size
+        self.size, self.kb = nb, kb
+        self.square = all(b.rows.size == kb for b in blocks)
+        self.rows = np.array([b.rows for b in blocks], dtype=int).reshape(nb, -1)
+        self.cols = np.array([b.cols for b in blocks], dtype=int).reshape(nb, kb)
+        d = max(b.deps.size for b in blocks)
+        self.deps = np.full((nb, d), k, dtype=int)
+        flat, vi, cflat, cvi = [], [], [], []
+        for j, b in enumerate(blocks):
+            self.deps[j, : b.deps.size] = b.deps
+            li, lj, v = b.diag
+            flat.append((j * kb + li) * kb + lj)
+            vi.append(v)
+            oi, oj, ov = b.off
+            cflat.append((j * kb + oi) * d + oj)
+            cvi.append(ov)
+        self._diag = (np.concatenate(flat).astype(int), np.concatenate(vi).astype(int))
+        self._off = (np.concatenate(cflat).astype(int), np.concatenate(cvi).astype(int))
+        self.d = d
+
+    def matrices(self, vals: np.ndarray) -> np.ndarray:
+        """The diagonal blocks (N, nb, kb, kb) from the Jacobian values (N, nnz)."""
+        n = vals.shape[0]
+        a = np.zeros((n, self.size * self.kb * self.kb))
+        a[:, self._diag[0]] = vals[:, self._diag[1]]
+        return a.reshape(n, self.size, self.kb, self.kb)
+
+    def coupling(self, vals: np.ndarray) -> np.ndarray:
+        """The blocks' columns on earlier unknowns (N, nb, kb, d)."""
+        n = vals.shape[0]
+        c = np.zeros((n, self.size * self.kb * self.d))
+        c[:, self._off[0]] = vals[:, self._off[1]]
+        return c.reshape(n, self.size, self.kb, self.d)
+
+
+def _groups(blocks: list[_Block], k: int) -> list[_Group]:
+    """The blocks grouped by dependency level (a block's level is one more than its
+    deepest dependency's) and size, in an order that solves dependencies first."""
+    level_of_col = np.zeros(k, dtype=int)
+    keys: dict[tuple[int, int, bool], list[_Block]] = {}
+    for b in blocks:
+        level = int(level_of_col[b.deps].max()) + 1 if b.deps.size else 0
+        level_of_col[b.cols] = level
+        keys.setdefault((level, b.cols.size, b.rows.size == b.cols.size), []).append(b)
+    return [_Group(keys[key], k) for key in sorted(keys)]
+
+
 class BlockLinear:
     """Solves ``J_u X = B`` for Jacobians given as values at a fixed ``pattern`` (nnz, 2)
     of (row, coordinate), batched over N; ``unknown``/``driving`` are coordinate indices
@@ -142,6 +196,7 @@ class BlockLinear:
             elif c in dpos:
                 drv.append((r, dpos[c], v))
         self.blocks = self._blocks(per_row)
+        self.groups = _groups(self.blocks, self.unknown.size)
         d = np.array(drv, dtype=int).reshape(-1, 3)
         self._drv = (d[:, 0], d[:, 1], d[:, 2])
 
@@ -181,22 +236,25 @@ class BlockLinear:
         return out
 
     def solve(self, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """X (N, k, q) with ``J_u X = rhs``, rhs (N, m, q), by block forward substitution."""
+        """X (N, k, q) with ``J_u X = rhs``, rhs (N, m, q), by block forward substitution:
+        the blocks of one dependency level and size are solved as one stacked batch."""
         n, _, q = rhs.shape
-        x = np.zeros((n, self.unknown.size, q))
-        for b in self.blocks:
-            kb = b.cols.size
-            a = np.zeros((n, kb, kb))
-            li, lj, vi = b.diag
-            a[:, li, lj] = vals[:, vi]
-            r = rhs[:, b.rows, :]
-            if b.deps.size:
-                c = np.zeros((n, kb, b.deps.size))
-                oi, oj, ov = b.off
-                c[:, oi, oj] = vals[:, ov]
-                r = r - c @ x[:, b.deps, :]
-            x[:, b.cols, :] = _solve_many(a, r)
-        return x
+        k = self.unknown.size
+        x = np.zeros((n, k + 1, q))  # the last column stays 0: padding of the groups' deps
+        for g in self.groups:
+            r = rhs[:, g.rows, :]  # (N, nb, kb, q)
+            if g.deps.size:
+                r = r - g.coupling(vals) @ x[:, g.deps, :]
+            a = g.matrices(vals)
+            try:
+                out = np.linalg.solve(a, r)
+                ok = bool(np.all(np.isfinite(out)))
+            except np.linalg.LinAlgError:
+                ok = False
+            if not ok:  # some block is singular somewhere: block by block, as one
+                out = np.stack([_solve_many(a[:, j], r[:, j]) for j in range(g.size)], 1)
+            x[:, g.cols, :] = out
+        return x[:, :k, :]
 
     def newton_step(self, vals: np.ndarray, f: np.ndarray) -> np.ndarray:
         """The scaled Newton step ``y`` (N, k): ``J_u (y * scale) = -f``."""
@@ -216,12 +274,12 @@ class BlockLinear:
         """sign(det J_u) per row (N,), up to a sign fixed by the blocks' row order: the
         product of the diagonal blocks' signs (0 where one is singular or not square)."""
         out = np.ones(vals.shape[0])
-        for b in self.blocks:
-            kb = b.cols.size
-            a = np.zeros((vals.shape[0], kb, kb))
-            li, lj, vi = b.diag
-            a[:, li, lj] = vals[:, vi]
-            out = out * (orientation(a) if b.rows.size == kb else 0.0)
+        for g in self.groups:
+            if not g.square:
+                return np.zeros(vals.shape[0])
+            a = g.matrices(vals)
+            n, nb, kb, _ = a.shape
+            out = out * np.prod(orientation(a.reshape(n * nb, kb, kb)).reshape(n, nb), axis=1)
         return out
 
 
