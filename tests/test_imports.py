@@ -43,7 +43,8 @@ LAYERS: dict[str, int] = {
 ALLOWED: dict[tuple[str, str], str] = {
     # the one Newton/LM core depends on numpy only; the compiler assembles with it
     ("compiler", "numeric.core"): "numeric.core is a leaf: numpy and errors only",
-    ("compiler", "numeric.blocks"): "numeric.blocks is a leaf: numpy and numeric.core only",
+    ("compiler", "numeric.blocks"): "numeric.blocks is a leaf: numpy, numeric.core and "
+                                    "numeric.small only",
 }
 
 #: parts that must never import each other, in either direction, whatever the layers say

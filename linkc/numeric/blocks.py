@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linkc.numeric.core import DenseLinear, orientation, stacked_solve
+from linkc.numeric.core import stacked_solve
+from linkc.numeric.small import CRAMER_MAX, SmallLinear, small_orientation, small_solve
 
 #: unknowns above which motions use the block solver (below, one dense solve is cheaper)
 BLOCK_MIN = 32
@@ -246,6 +247,11 @@ class BlockLinear:
             if g.deps.size:
                 r = r - g.coupling(vals) @ x[:, g.deps, :]
             a = g.matrices(vals)
+            if g.kb <= CRAMER_MAX and g.square:  # closed form, singular rows by LAPACK
+                nb, kb = g.size, g.kb
+                out = small_solve(a.reshape(n * nb, kb, kb), r.reshape(n * nb, kb, q))
+                x[:, g.cols, :] = out.reshape(n, nb, kb, q)
+                continue
             try:
                 out = np.linalg.solve(a, r)
                 ok = bool(np.all(np.isfinite(out)))
@@ -279,7 +285,8 @@ class BlockLinear:
                 return np.zeros(vals.shape[0])
             a = g.matrices(vals)
             n, nb, kb, _ = a.shape
-            out = out * np.prod(orientation(a.reshape(n * nb, kb, kb)).reshape(n, nb), axis=1)
+            out = out * np.prod(small_orientation(a.reshape(n * nb, kb, kb)).reshape(n, nb),
+                                axis=1)
         return out
 
 
@@ -302,7 +309,7 @@ def motion_system(linkage, p: np.ndarray):
     ``fn(x) -> (F, J)`` in the representation ``linear`` understands."""
     u, d = linkage.unknown_index, linkage.driving_index
     if u.size <= BLOCK_MIN or linkage.pose_system is None:
-        return linkage.system(p), DenseLinear(u, d, linkage.col_scale)
+        return linkage.system(p), SmallLinear(u, d, linkage.col_scale)
     return (linkage.sparse_system(p),
             _block_linear(linkage))
 

@@ -213,20 +213,31 @@ def _newton_batched(fn: System, x: np.ndarray, linear: DenseLinear, tol: float,
     res = max_abs(f)
     it = 0
     while it < max_iter:
-        act = np.nonzero((res >= tol) & np.isfinite(res))[0]
+        todo = (res >= tol) & np.isfinite(res)
+        if todo.all():  # every row moves: no gathering and scattering
+            it += 1
+            x[:, u] += _limited(linear.newton_step(jac, f), max_step) * su
+            f, jac = fn(x)
+            res = max_abs(f)
+            continue
+        act = np.nonzero(todo)[0]
         if act.size == 0:
             break
         it += 1
-        dx = linear.newton_step(jac[act], f[act])
-        big = np.max(np.abs(dx), axis=1)
-        dx *= np.minimum(1.0, max_step / np.maximum(big, 1e-300))[:, None]
         xa = x[act]
-        xa[:, u] += dx * su
+        xa[:, u] += _limited(linear.newton_step(jac[act], f[act]), max_step) * su
         fa, ja = fn(xa)
         x[act], f[act], jac[act] = xa, fa, ja
         res[act] = max_abs(fa)
     res = np.where(np.isfinite(res), res, np.inf)
     return NewtonResult(x, res, res < tol, it, jac)
+
+
+def _limited(dx: np.ndarray, max_step: float) -> np.ndarray:
+    """Scaled steps ``dx`` (N, k) shortened to at most ``max_step`` (max norm) each."""
+    big = np.max(np.abs(dx), axis=1)
+    dx *= np.minimum(1.0, max_step / np.maximum(big, 1e-300))[:, None]
+    return dx
 
 
 def _newton_single(fn, x, f, jac, u, scale, tol, max_iter, max_step) -> NewtonResult | None:

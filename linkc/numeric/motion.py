@@ -410,17 +410,15 @@ class _Solver:
         return np.maximum(out, 1e-12)
 
     def accept(self, frames: np.ndarray, x: np.ndarray, jac: np.ndarray,
-               polished: bool = True) -> None:
+               polished: bool = True, orient: np.ndarray | None = None,
+               gain: np.ndarray | None = None) -> None:
+        """Store solved frames (their orientations and tangent gains at the Jacobians
+        ``jac``, unless given)."""
         self.x[frames] = x
         self.solved[frames] = True
         self.polished[frames] = polished
-        self.gain[frames] = self.linear.gains(jac)
-        self.orient[frames] = self.linear.orientation(jac)
-
-    def same_branch(self, jac, reference: np.ndarray, moved: np.ndarray) -> np.ndarray:
-        """(N,) True where the solved points (Jacobians ``jac``) keep the orientation
-        ``reference`` (N,) of the frames they continue (:func:`keeps_branch`)."""
-        return keeps_branch(self.linear.orientation(jac), reference, moved)
+        self.gain[frames] = self.linear.gains(jac) if gain is None else gain
+        self.orient[frames] = self.linear.orientation(jac) if orient is None else orient
 
     # -- sequential march from frame a (solved) to frame b on the same segment
     def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:
@@ -438,7 +436,7 @@ class _Solver:
             back = -self.gain[prev] @ delta
             curve = (tangent - back) * ((b - a) / (a - prev))
         s, h, halvings = 0.0, 1.0, 0
-        jac_last = None
+        jac_last = sign_last = gain_last = None
         sign = self.orient[a:a + 1].copy()
         while s < 1.0:
             s_new = min(1.0, s + h)
@@ -452,13 +450,15 @@ class _Solver:
             dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
             size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
                        dscale * (s_new - s))
-            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9) and \
-                    self.same_branch(jac, sign, np.array([dist]))[0] and \
-                    not self.lk.false_roots(xn, self.p)[0]:
-                x, s, jac_last = xn[0], s_new, jac
+            new_sign = None
+            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9):
                 new_sign = self.linear.orientation(jac)
+            if new_sign is not None and keeps_branch(new_sign, sign, np.array([dist]))[0] \
+                    and not self.lk.false_roots(xn, self.p)[0]:
+                x, s, jac_last, sign_last = xn[0], s_new, jac, new_sign
                 sign = new_sign if new_sign[0] != 0.0 else sign
-                new_tangent = -self.linear.gains(jac)[0] @ delta
+                gain_last = self.linear.gains(jac)
+                new_tangent = -gain_last[0] @ delta
                 curve = (new_tangent - tangent) / hs if hs > 0 else curve
                 tangent = new_tangent
                 h = min(2.0 * h, 1.0)
@@ -470,7 +470,9 @@ class _Solver:
                 raise _Stuck(b, s, x, d0 + s * delta)
         if jac_last is None:  # a == b or nothing to move
             _, jac_last = self.fn(x[None])
-        self.accept(np.array([b]), x[None], jac_last, tol <= TOL)
+            self.accept(np.array([b]), x[None], jac_last, tol <= TOL)
+            return
+        self.accept(np.array([b]), x[None], jac_last, tol <= TOL, sign_last, gain_last)
 
     # -- batched level: predict frames by Hermite interpolation between solved nodes
     def predict(self, targets: np.ndarray) -> np.ndarray:
@@ -541,11 +543,12 @@ class _Solver:
             x, res, jac = _batch_newton(self.fn, guess, self.linear, max_iter=6)
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
-            ok = (res < TOL) & (moved < jump) & self.same_branch(
-                jac, self._neighbour_orientation(idx, targets.size), moved)
+            orient = self.linear.orientation(jac)
+            ok = (res < TOL) & (moved < jump) & keeps_branch(
+                orient, self._neighbour_orientation(idx, targets.size), moved)
             if ok.any():
                 ok[ok] = ~self.lk.false_roots(x[ok], self.p)
-            self.accept(idx[ok], x[ok], jac[ok])
+            self.accept(idx[ok], x[ok], jac[ok], orient=orient[ok])
             rough = np.zeros(0, dtype=int)
             progress = bool(ok.any())
             targets = idx[~ok]
