@@ -6,8 +6,9 @@ for a quick run). Models from ``bench/scaling_models.py``: a ladder of N coupled
 loops, N four-bars attached to one crank (independent loops), and the same-run baseline, a
 serial chain of N links (no loop). Each (model, N) runs in a fresh process, which reports
 compile time (load, validate, resolve, compile), the ``linkc compile`` JSON document (with
-every loop's equation text), a 1,000-frame motion and its peak resident memory.
-Exponents are fitted between N = 25 and N = 100 (cost ~ N^k).
+every loop's equation text), a 1,000-frame motion and its peak resident memory; each number
+is the best of ``REPEAT`` processes. Exponents are fitted between N = 25 and N = 100
+(cost ~ N^k).
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ ROOT = Path(__file__).resolve().parent.parent
 HEADING = "## Scaling with the number of loops (issue 11)"
 SIZES = (10, 25, 50, 100, 200)
 KINDS = ("ladder", "attached", "serial")
+#: fresh processes per (model, N); each number is the best of them
+REPEAT = 2
 
 PROBE = r"""
 import json, resource, sys, time
@@ -46,11 +49,16 @@ print(json.dumps({"compile": comp, "json": js, "motion": mot,
 """
 
 
-def probe(kind: str, n: int, folder: Path) -> dict[str, float]:
-    out = subprocess.run([sys.executable, "-c", PROBE, kind, str(n), str(folder),
-                          str(ROOT / "bench")], capture_output=True, text=True, check=True,
-                         env={**os.environ, "PYTHONHASHSEED": "0"})
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def probe(kind: str, n: int, folder: Path, repeat: int = REPEAT) -> dict[str, float]:
+    """The probe's numbers, each the best of ``repeat`` fresh processes (shared cores)."""
+    best: dict[str, float] = {}
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, "-c", PROBE, kind, str(n), str(folder),
+                              str(ROOT / "bench")], capture_output=True, text=True,
+                             check=True, env={**os.environ, "PYTHONHASHSEED": "0"})
+        got = json.loads(out.stdout.strip().splitlines()[-1])
+        best = {k: min(v, best.get(k, math.inf)) for k, v in got.items()}
+    return best
 
 
 def exponent(results: dict[int, dict[str, float]], key: str, a: int = 25, b: int = 100) -> str:
@@ -90,8 +98,9 @@ def main(sizes: tuple[int, ...]) -> str:
         ladder_n = 100 if 100 in sizes else max(sizes)
         check_s, compile_s = cli_ratio(Path(tmp), ladder_n)
     lines = [HEADING, "",
-             "`bench/bench_scaling.py`: one fresh process per model and size; times in seconds "
-             "(in-process, after imports), peak RSS of the whole process. Load average "
+             f"`bench/bench_scaling.py`: fresh processes per model and size (best of {REPEAT}); "
+             "times in seconds (in-process, after imports), peak RSS of the whole process. "
+             "Load average "
              f"{load0:.1f} at start, {os.getloadavg()[0]:.1f} at end (2 shared cores).", "",
              "| model | N | compile | compile JSON | 1,000-frame motion | peak MB | "
              "compile / serial | motion / serial |", "|---|---|---|---|---|---|---|---|"]
@@ -106,7 +115,14 @@ def main(sizes: tuple[int, ...]) -> str:
     for kind in KINDS:
         lines.append(f"| {kind} | {exponent(table[kind], 'compile')} | "
                      f"{exponent(table[kind], 'json')} | {exponent(table[kind], 'motion')} |")
-    lines += ["", f"Whole process, the {ladder_n}-loop ladder: `linkc check` {check_s:.2f} s, "
+    lines += ["", "Motions of more than 32 unknowns use the sparse generated system and the "
+              "block solver of `linkc/numeric/blocks.py`: the diagonal blocks of one dependency "
+              "level and size (the attached four-bars: one level of N 2x2 blocks; the ladder: "
+              "N levels of one block) are solved as one stacked batch, in closed form for "
+              "blocks up to 3x3, and the false-root check reads the loops' poses without "
+              "packing every link's transform. What still grows a little faster than N is "
+              "the generated kernels' own evaluation (their temporaries outgrow the caches).",
+              "", f"Whole process, the {ladder_n}-loop ladder: `linkc check` {check_s:.2f} s, "
               f"`linkc compile` {compile_s:.2f} s (ratio {compile_s / check_s:.2f}; goal <= 2).",
               ""]
     return "\n".join(lines)

@@ -491,11 +491,14 @@ class _Solver:
         ta = -np.einsum("fkm,fm->fk", self.gain[a], step_a) * h[:, None]
         tb = -np.einsum("fkm,fm->fk", self.gain[b], step_b) * h[:, None]
         s = ((targets - a) / h)[:, None]
-        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-        pred = h00 * self.x[a][:, u] + h10 * ta + h01 * self.x[b][:, u] + h11 * tb
+        s2, s3 = s**2, s**3
+        h00, h10 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s
+        h01, h11 = -2 * s3 + 3 * s2, s3 - s2
+        xa = self.x[a[:, None], u]
+        pred = h00 * xa + h10 * ta + h01 * self.x[b[:, None], u] + h11 * tb
         ext = ~has_b
-        pred[ext] = self.x[a[ext]][:, u] + ta[ext] * s[ext]
+        if ext.any():
+            pred[ext] = xa[ext] + ta[ext] * s[ext]
         return pred
 
     def _neighbour_orientation(self, idx: np.ndarray, n_targets: int) -> np.ndarray:
