@@ -48,16 +48,16 @@ def fourbar_closed_form(theta1, l0: float, l1: float, l2: float, l3: float):
     return np.arctan2(dy, dx) + at_b - theta1, theta3
 
 
-def side_by_side(fns, repeat: int) -> list[tuple[float, float]]:
+def side_by_side(fns, repeat: int, clock=time.perf_counter) -> list[tuple[float, float]]:
     """(best, median) of each of ``fns``, run alternately so both see the same load."""
     for fn in fns:
         fn()
     runs: list[list[float]] = [[] for _ in fns]
     for _ in range(repeat):
         for fn, out in zip(fns, runs, strict=True):
-            t = time.perf_counter()
+            t = clock()
             fn()
-            out.append(time.perf_counter() - t)
+            out.append(clock() - t)
     return [(min(r), statistics.median(r)) for r in runs]
 
 
@@ -80,13 +80,20 @@ def floor_lines(fourbar, turn, closed: float) -> list[str]:
     solver = motion._Solver(fourbar, drivers, seg)
     solver.accept(np.arange(x.shape[0]), x, fn(x)[1])
     stride = int(motion.COARSE_STEP / solver.speed(0))
-    coarse = math.ceil((x.shape[0] - 1) / stride)
+    marches = []
+    march = motion._Solver.march
+    motion._Solver.march = lambda self, *a, **k: (marches.append(a), march(self, *a, **k))[1]
+    try:
+        motion.solve_motion(fourbar, turn)
+    finally:
+        motion._Solver.march = march
+    coarse = len(marches)
     pieces = [
         ("one evaluation of the generated residual + Jacobian kernel, 3,600 frames "
          "(the last level needs two)", timed(lambda: fn(x), 20)[0]),
         ("the false-root check (generated loop poses), 3,600 frames",
          timed(lambda: fourbar.false_roots(x, p), 20)[0]),
-        (f"one step of the sequential coarse pass (~{coarse} per turn: tangent predictor, "
+        (f"one step of the sequential coarse pass ({coarse} per turn: tangent predictor, "
          "Newton on one frame, branch checks)",
          timed(lambda: solver.march(0, stride, tol=motion.COARSE_TOL), 20)[0]),
         ("the first frame from the model's pose (`solve_pose`)",
@@ -120,19 +127,22 @@ def main() -> str:
     import numpy as np
 
     theta1 = np.linspace(0.0, 2 * math.pi, 3600)
-    numeric, closed = side_by_side(
-        [lambda: solve_motion(fourbar, turn),
-         lambda: fourbar_closed_form(theta1, **FOURBAR)], 15)
+    pair = [lambda: solve_motion(fourbar, turn), lambda: fourbar_closed_form(theta1, **FOURBAR)]
+    numeric, closed = side_by_side(pair, 15)
+    cpu_numeric, cpu_closed = side_by_side(pair, 15, time.process_time)
     solved = solve_motion(fourbar, turn)
     t2, t3 = fourbar_closed_form(theta1, **FOURBAR)
     gap = max(float(np.max(np.abs(np.angle(np.exp(1j * (a - solved.x[:, fourbar.index[n]]))))))
               for a, n in ((t2, "theta2"), (t3, "theta3")))
-    ratio = numeric[0] / closed[0]
+    ratio, cpu_ratio = numeric[0] / closed[0], cpu_numeric[0] / cpu_closed[0]
     rows = []
     rows.append(("four-bar full turn, 3,600 frames (`solve_motion`)", ms(numeric), "< 0.1 s"))
     rows.append(("the same frames by the numpy closed form (theta2, theta3)",
                  f"best {closed[0] * 1e3:.3f} ms, median {closed[1] * 1e3:.3f} ms",
-                 f"ratio {ratio:.1f} (goal <= 10{': met' if ratio <= 10 else ': missed'})"))
+                 f"ratio {ratio:.0f} (goal <= 10{': met' if ratio <= 10 else ': missed'})"))
+    rows.append(("the same two in CPU time (`time.process_time`, best of 15 each)",
+                 f"{cpu_numeric[0] * 1e3:.2f} ms / {cpu_closed[0] * 1e3:.3f} ms",
+                 f"ratio {cpu_ratio:.0f}"))
     rows.append(("four-bar `crank`, 73 frames", ms(timed(
         lambda: solve_motion(fourbar, crank), 7)), ""))
     rows.append(("Delta robot `tilt`, 1,000 frames", ms(timed(
