@@ -170,6 +170,14 @@ def main() -> str:
         "",
         f"Numeric and closed-form four-bar frames agree to {gap:.1e} rad.",
         "",
+        "Issue 11 (the full turn was 16.6 ms, the Delta's tilt 342 ms in the previous run of "
+        "this table): the batched levels solve small loop systems (up to 3x3, 16 frames or "
+        "more) in closed form, Cramer's rule with the determinant's sign from the pivots "
+        "LAPACK's LU takes (single frames, such as the sequential pass's, keep LAPACK's "
+        "solves operation for operation); an accepted frame's orientation and tangent gains "
+        "are computed once; batched Newton skips gathering when every frame moves; the "
+        "false-root check builds the loops' poses without packing every link transform.",
+        "",
         *floor_lines(fourbar, turn, closed[0]),
         "",
         "LinkageDesigner: 3.6 s for an 11-frame four-bar animation, 6.9 s for a 20-frame VRML",
