@@ -5,7 +5,10 @@ A maximum matching of rows to unknown columns and the strongly connected compone
 resulting dependency graph order it block lower-triangular: each block's unknowns follow
 from its own rows once the unknowns of earlier blocks are known. Independent loops are
 separate blocks; a chain of coupled loops is a sequence of small blocks; so one linear solve
-costs the sum of the blocks' small dense solves, linear in the number of loops.
+costs the sum of the blocks' small dense solves, linear in the number of loops. The blocks
+of one dependency level (a block's level is one more than its deepest dependency's) and one
+size are solved together as one stacked batch (in closed form up to 3x3,
+:mod:`linkc.numeric.small`): N independent loops cost one batched solve, not N.
 
 Pure Python and numpy (no scipy on the start-up path); built once per linkage.
 """
