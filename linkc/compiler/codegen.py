@@ -23,6 +23,7 @@ The generated source contains only generated identifiers and numbers written by 
 from __future__ import annotations
 
 import math
+import re
 import types
 from collections.abc import Callable, Sequence
 
@@ -39,15 +40,26 @@ def _num(v: float) -> str:
 
 
 class _Emitter:
-    """Collects assignments ``tN = expr``, folding zeros, ones and numbers."""
+    """Collects assignments ``tN = expr``, folding zeros, ones, numbers and negations
+    (``a*(-b)`` is written ``- a*b``: IEEE negation is exact, so the values are the same bit
+    for bit) and reusing an assignment already emitted with the same text."""
 
     def __init__(self) -> None:
         self.lines: list[str] = []
+        self._named: dict[str, str] = {}  # expression text -> its temporary
+        self._negated: dict[str, str] = {}  # temporary ``- a`` -> a
 
     def temp(self, expr: str) -> str:
+        if expr in self._named:
+            return self._named[expr]
         name = f"t{len(self.lines)}"
         self.lines.append(f"    {name} = {expr}")
+        self._named[expr] = name
         return name
+
+    def _plain(self, v: str) -> tuple[str, float]:
+        """``(identifier, sign)`` with ``v = sign * identifier`` and no negation left."""
+        return (self._negated[v], -1.0) if v in self._negated else (v, 1.0)
 
     def lin(self, terms: Sequence[tuple[Value, Value]], const: Value = 0.0) -> Value:
         """``const + sum(a * b)`` as one assignment (or a number / identifier)."""
@@ -62,8 +74,9 @@ class _Emitter:
                 continue
             if isinstance(a, float):
                 a, b = b, a
-            # a is an identifier now
+            a, sign = self._plain(a)  # a is an identifier now
             if isinstance(b, float):
+                b *= sign
                 if b == 1.0:
                     parts.append(f"+ {a}")
                 elif b == -1.0:
@@ -71,13 +84,18 @@ class _Emitter:
                 else:
                     parts.append(f"+ {_num(b)}*{a}")
             else:
-                parts.append(f"+ {a}*{b}")
+                b, sign_b = self._plain(b)
+                parts.append(f"{'+' if sign * sign_b > 0 else '-'} {a}*{b}")
         if not parts:
             return total
         if total != 0.0:
             parts.insert(0, _num(total))
-        if len(parts) == 1 and parts[0].startswith("+ ") and "*" not in parts[0]:
-            return parts[0][2:]
+        if len(parts) == 1 and "*" not in parts[0]:
+            if parts[0].startswith("+ "):
+                return parts[0][2:]
+            name = self.temp(parts[0])
+            self._negated[name] = parts[0][2:]
+            return name
         text = " ".join(parts)
         text = text[2:] if text.startswith("+ ") else text
         return self.temp(text)
@@ -86,6 +104,20 @@ class _Emitter:
         if isinstance(arg, float):
             return float(getattr(math, fn)(arg))
         return self.temp(f"{fn}({arg})")
+
+    def live_lines(self, outputs: Sequence[Value]) -> list[str]:
+        """The assignments the ``outputs`` depend on (dead ones dropped), in order."""
+        need = {v for v in outputs if isinstance(v, str)}
+        kept: list[str] = []
+        for line in reversed(self.lines):
+            name, expr = line.strip().split(" = ", 1)
+            if name in need:
+                kept.append(line)
+                need.update(_TEMP.findall(expr))
+        return kept[::-1]
+
+
+_TEMP = re.compile(r"\bt\d+\b")
 
 
 def _const(structure: np.ndarray, m: int) -> Frame:
@@ -196,16 +228,24 @@ def _marker_frames(em: _Emitter, frames, lp: LoopKernel, structure) -> tuple[Fra
 def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callable]:
     """The emitted code compiled once, bound to ``math`` (one pose, floats) and to numpy
     (a batch of poses, arrays)."""
-    body = "\n".join(em.lines) if em.lines else "    pass"
+    lines = em.live_lines(outputs)
+    body = "\n".join(lines) if lines else "    pass"
     out = ", ".join(v if isinstance(v, str) else repr(float(v)) for v in outputs)
     src = f"def kernel(x, c, s):\n{body}\n    return [{out}]\n"
+    return _bind(src, _MATH), _bind(src, _NUMPY)
+
+
+def _bind(src: str, names: dict) -> Callable:
+    """The one function defined by the generated ``src``, its globals ``names`` only."""
     code = compile(src, "<linkc generated kernel>", "exec")
     fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
-    return types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
+    return types.FunctionType(fcode, dict(names))
 
 
 _MATH = {"cos": math.cos, "sin": math.sin}
 _NUMPY = {"cos": np.cos, "sin": np.sin}
+_UFUNCS = {"cos": np.cos, "sin": np.sin, "add": np.add, "subtract": np.subtract,
+           "multiply": np.multiply, "negative": np.negative}
 
 
 def generate_pose_system(
@@ -291,6 +331,89 @@ def generate_forward(
     return _functions(em, outputs)
 
 
+def _into(expr: str, target: str) -> str:
+    """The emitted ``expr`` with its last operation written into ``target`` by a ufunc's
+    ``out=``: the same operations in the same order, so the same bits."""
+    if expr.startswith(("cos(", "sin(")):
+        return f"{expr[:-1]}, out={target})"
+    cut = max(expr.rfind(" + "), expr.rfind(" - "))  # a leading "- " has no space before
+    if cut > 0:
+        fn = "add" if expr[cut + 1] == "+" else "subtract"
+        return f"{fn}({expr[:cut]}, {expr[cut + 3:]}, out={target})"
+    if "*" in expr:
+        a, b = expr.rsplit("*", 1)
+        return f"multiply({a}, {b}, out={target})"
+    return f"negative({expr[2:]}, out={target})"  # "- a"
+
+
+def _constant(v: Value) -> bool:
+    """A number, or a constant read straight from ``c``/``s`` (the same for every row)."""
+    return isinstance(v, float) or v.startswith(("c[", "s["))
+
+
+def generate_links(steps: Sequence[StepKernel], n_links: int,
+                   structure: Sequence[np.ndarray]) -> LinksKernel:
+    """The batched kernel of every link's ``T_ground_link``: 16 rows per link (row-major
+    4x4) of a buffer (16 L, n), one column per configuration."""
+    em = _Emitter()
+    frames, _, _ = _forward(em, steps, structure)
+    entries: list[Value] = []
+    for i in range(n_links):
+        r, p = frames[i]
+        entries += [v for a in range(3) for v in (*r[a], p[a])] + [0.0, 0.0, 0.0, 1.0]
+    init = [f"    b[{k}] = {v if isinstance(v, str) else repr(v)}"
+            for k, v in enumerate(entries) if _constant(v)]
+    written: dict[str, int] = {}  # temporary -> the row it was computed into
+    moves: list[str] = []
+    for k, v in enumerate(entries):
+        if _constant(v):
+            continue
+        if v in written or not v.startswith("t"):
+            moves.append(f"    b[{k}] = {f'b[{written[v]}]' if v in written else v}")
+        else:
+            written[v] = k
+    body = []
+    for line in em.live_lines(entries):
+        name, expr = line.strip().split(" = ", 1)
+        body.append(f"    {name} = {_into(expr, f'b[{written[name]}]')}" if name in written
+                    else line)
+    return LinksKernel(n_links,
+                       "def init(c, s, b):\n" + "\n".join(init + ["    pass"]) + "\n",
+                       "def links(x, c, s, b):\n" + "\n".join(body + moves + ["    pass"]) + "\n")
+
+
+class LinksKernel:
+    """Generated ``T_ground_link`` of every link for a batch, written with few large
+    copies: the numpy code fills a (16 L, chunk) buffer row by row (constant rows once per
+    call), and each chunk lands in ``out`` (N, L, 4, 4) by one transposing copy. Pickles as
+    its source text."""
+
+    CHUNK = 2048  # configurations per chunk: the buffer stays in cache
+
+    def __init__(self, n_links: int, init_src: str, links_src: str) -> None:
+        self.n_links, self.init_src, self.links_src = n_links, init_src, links_src
+        self._init, self._links = _bind(init_src, _UFUNCS), _bind(links_src, _UFUNCS)
+
+    def __reduce__(self):
+        return LinksKernel, (self.n_links, self.init_src, self.links_src)
+
+    def __call__(self, x: np.ndarray, consts: tuple[list[float], list[float]],
+                 out: np.ndarray) -> np.ndarray:
+        """Fill ``out`` (N, L, 4, 4) from the tree coordinates ``x`` (N, n_tree)."""
+        c, s = consts
+        n = x.shape[0]
+        chunk = min(self.CHUNK, n)
+        buf = np.empty((16 * self.n_links, chunk))
+        self._init(c, s, buf)
+        for start in range(0, n, chunk):
+            stop = min(n, start + chunk)
+            b = buf[:, : stop - start]
+            cols = x[start:stop].T.copy()  # (n_tree, rows): contiguous coordinate rows
+            self._links(list(cols), c, s, b)
+            out[start:stop] = b.T.reshape(stop - start, self.n_links, 4, 4)
+        return out
+
+
 class Generated:
     """A generated function: ``__call__(x (N, n), consts) -> (N, outputs)``, on floats for
     one pose and numpy arrays for a batch. ``bind(mats, scalars)`` prepares ``consts``."""
@@ -329,9 +452,10 @@ class PoseSystem:
     gives (row, tree coordinate) of the Jacobian's structurally non-zero entries."""
 
     def __init__(self, n_tree: int, m: int, n_links: int, n_loops: int, system: Generated,
-                 forward: Generated, pattern: np.ndarray) -> None:
+                 forward: Generated, pattern: np.ndarray, links: LinksKernel | None = None
+                 ) -> None:
         self.n_tree, self.m, self.n_links, self.n_loops = n_tree, m, n_links, n_loops
-        self.system, self.forward_fn = system, forward
+        self.system, self.forward_fn, self.links = system, forward, links
         self.pattern = pattern
         self._flat = pattern[:, 0] * n_tree + pattern[:, 1]
 
@@ -354,20 +478,11 @@ class PoseSystem:
     def links_into(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray,
                    out: np.ndarray) -> np.ndarray:
         """``T_ground_link`` (N, L, 4, 4) of coordinates ``x`` (N, n) written into ``out``
-        entry by entry from the generated outputs (no intermediate arrays)."""
-        if x.shape[0] < 2:  # the generated one-pose path works on floats
+        (see :class:`LinksKernel`; one pose goes through the float path)."""
+        if x.shape[0] < 2 or self.links is None:
             out[...] = self.forward(x, mats, scalars)[0]
             return out
-        values = self.forward_fn.columns(x, Generated.bind(mats, scalars))
-        for link in range(self.n_links):
-            block = values[12 * link: 12 * link + 12]
-            for e in range(9):
-                out[:, link, e // 3, e % 3] = block[e]
-            for e in range(3):
-                out[:, link, e, 3] = block[9 + e]
-        out[:, :, 3, :3] = 0.0
-        out[:, :, 3, 3] = 1.0
-        return out
+        return self.links(x[:, : self.n_tree], Generated.bind(mats, scalars), out)
 
     def forward(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray):
         """``(T_ground_link (N, L, 4, 4), [E (N, 4, 4) per loop])``."""

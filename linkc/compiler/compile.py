@@ -48,7 +48,13 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
 
 def _pose_system(linkage: Linkage, st: KinematicStructure):
     """The generated straight-line pose system (see :mod:`linkc.compiler.codegen`)."""
-    from linkc.compiler.codegen import Generated, PoseSystem, generate_forward, generate_pose_system
+    from linkc.compiler.codegen import (
+        Generated,
+        PoseSystem,
+        generate_forward,
+        generate_links,
+        generate_pose_system,
+    )
 
     k = linkage.kernel
     m = sum(len(r) for r in linkage.rows)
@@ -56,4 +62,5 @@ def _pose_system(linkage: Linkage, st: KinematicStructure):
                                            st.structure)
     ff, fb = generate_forward(k.steps, k.n_links, k.loops, st.structure)
     return PoseSystem(k.n_tree, m, k.n_links, len(k.loops), Generated(k.n_tree, sf, bf),
-                      Generated(k.n_tree, ff, fb), pattern)
+                      Generated(k.n_tree, ff, fb), pattern,
+                      generate_links(k.steps, k.n_links, st.structure))
