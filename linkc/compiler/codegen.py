@@ -244,8 +244,6 @@ def _bind(src: str, names: dict) -> Callable:
 
 _MATH = {"cos": math.cos, "sin": math.sin}
 _NUMPY = {"cos": np.cos, "sin": np.sin}
-_UFUNCS = {"cos": np.cos, "sin": np.sin, "add": np.add, "subtract": np.subtract,
-           "multiply": np.multiply, "negative": np.negative}
 
 
 def generate_pose_system(
@@ -331,89 +329,6 @@ def generate_forward(
     return _functions(em, outputs)
 
 
-def _into(expr: str, target: str) -> str:
-    """The emitted ``expr`` with its last operation written into ``target`` by a ufunc's
-    ``out=``: the same operations in the same order, so the same bits."""
-    if expr.startswith(("cos(", "sin(")):
-        return f"{expr[:-1]}, out={target})"
-    cut = max(expr.rfind(" + "), expr.rfind(" - "))  # a leading "- " has no space before
-    if cut > 0:
-        fn = "add" if expr[cut + 1] == "+" else "subtract"
-        return f"{fn}({expr[:cut]}, {expr[cut + 3:]}, out={target})"
-    if "*" in expr:
-        a, b = expr.rsplit("*", 1)
-        return f"multiply({a}, {b}, out={target})"
-    return f"negative({expr[2:]}, out={target})"  # "- a"
-
-
-def _constant(v: Value) -> bool:
-    """A number, or a constant read straight from ``c``/``s`` (the same for every row)."""
-    return isinstance(v, float) or v.startswith(("c[", "s["))
-
-
-def generate_links(steps: Sequence[StepKernel], n_links: int,
-                   structure: Sequence[np.ndarray]) -> LinksKernel:
-    """The batched kernel of every link's ``T_ground_link``: 16 rows per link (row-major
-    4x4) of a buffer (16 L, n), one column per configuration."""
-    em = _Emitter()
-    frames, _, _ = _forward(em, steps, structure)
-    entries: list[Value] = []
-    for i in range(n_links):
-        r, p = frames[i]
-        entries += [v for a in range(3) for v in (*r[a], p[a])] + [0.0, 0.0, 0.0, 1.0]
-    init = [f"    b[{k}] = {v if isinstance(v, str) else repr(v)}"
-            for k, v in enumerate(entries) if _constant(v)]
-    written: dict[str, int] = {}  # temporary -> the row it was computed into
-    moves: list[str] = []
-    for k, v in enumerate(entries):
-        if _constant(v):
-            continue
-        if v in written or not v.startswith("t"):
-            moves.append(f"    b[{k}] = {f'b[{written[v]}]' if v in written else v}")
-        else:
-            written[v] = k
-    body = []
-    for line in em.live_lines(entries):
-        name, expr = line.strip().split(" = ", 1)
-        body.append(f"    {name} = {_into(expr, f'b[{written[name]}]')}" if name in written
-                    else line)
-    return LinksKernel(n_links,
-                       "def init(c, s, b):\n" + "\n".join(init + ["    pass"]) + "\n",
-                       "def links(x, c, s, b):\n" + "\n".join(body + moves + ["    pass"]) + "\n")
-
-
-class LinksKernel:
-    """Generated ``T_ground_link`` of every link for a batch, written with few large
-    copies: the numpy code fills a (16 L, chunk) buffer row by row (constant rows once per
-    call), and each chunk lands in ``out`` (N, L, 4, 4) by one transposing copy. Pickles as
-    its source text."""
-
-    CHUNK = 2048  # configurations per chunk: the buffer stays in cache
-
-    def __init__(self, n_links: int, init_src: str, links_src: str) -> None:
-        self.n_links, self.init_src, self.links_src = n_links, init_src, links_src
-        self._init, self._links = _bind(init_src, _UFUNCS), _bind(links_src, _UFUNCS)
-
-    def __reduce__(self):
-        return LinksKernel, (self.n_links, self.init_src, self.links_src)
-
-    def __call__(self, x: np.ndarray, consts: tuple[list[float], list[float]],
-                 out: np.ndarray) -> np.ndarray:
-        """Fill ``out`` (N, L, 4, 4) from the tree coordinates ``x`` (N, n_tree)."""
-        c, s = consts
-        n = x.shape[0]
-        chunk = min(self.CHUNK, n)
-        buf = np.empty((16 * self.n_links, chunk))
-        self._init(c, s, buf)
-        for start in range(0, n, chunk):
-            stop = min(n, start + chunk)
-            b = buf[:, : stop - start]
-            cols = x[start:stop].T.copy()  # (n_tree, rows): contiguous coordinate rows
-            self._links(list(cols), c, s, b)
-            out[start:stop] = b.T.reshape(stop - start, self.n_links, 4, 4)
-        return out
-
-
 class Generated:
     """A generated function: ``__call__(x (N, n), consts) -> (N, outputs)``, on floats for
     one pose and numpy arrays for a batch. ``bind(mats, scalars)`` prepares ``consts``."""
@@ -452,7 +367,7 @@ class PoseSystem:
     gives (row, tree coordinate) of the Jacobian's structurally non-zero entries."""
 
     def __init__(self, n_tree: int, m: int, n_links: int, n_loops: int, system: Generated,
-                 forward: Generated, pattern: np.ndarray, links: LinksKernel | None = None
+                 forward: Generated, pattern: np.ndarray, links: Callable | None = None
                  ) -> None:
         self.n_tree, self.m, self.n_links, self.n_loops = n_tree, m, n_links, n_loops
         self.system, self.forward_fn, self.links = system, forward, links
@@ -478,7 +393,7 @@ class PoseSystem:
     def links_into(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray,
                    out: np.ndarray) -> np.ndarray:
         """``T_ground_link`` (N, L, 4, 4) of coordinates ``x`` (N, n) written into ``out``
-        (see :class:`LinksKernel`; one pose goes through the float path)."""
+        (see :mod:`linkc.compiler.links_kernel`; one pose goes through the float path)."""
         if x.shape[0] < 2 or self.links is None:
             out[...] = self.forward(x, mats, scalars)[0]
             return out

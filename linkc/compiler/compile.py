@@ -48,13 +48,8 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
 
 def _pose_system(linkage: Linkage, st: KinematicStructure):
     """The generated straight-line pose system (see :mod:`linkc.compiler.codegen`)."""
-    from linkc.compiler.codegen import (
-        Generated,
-        PoseSystem,
-        generate_forward,
-        generate_links,
-        generate_pose_system,
-    )
+    from linkc.compiler.codegen import Generated, PoseSystem, generate_forward, generate_pose_system
+    from linkc.compiler.links_kernel import generate_links
 
     k = linkage.kernel
     m = sum(len(r) for r in linkage.rows)
