@@ -6,9 +6,12 @@ The PUMA 560 (``models/puma560_rtb.yaml``, Robotics Toolbox's table, metres) is 
 same random configurations (checked equal to 1e-9 on a sample). linkc: one call for all N
 configurations into a preallocated (N, L, 4, 4) array; Pinocchio: one ``forwardKinematics``
 per configuration (kinematics only), placements left in ``data.oMi``. Best of several runs,
-same process, side by side. Run ``.venv/bin/python bench/bench_forward.py [--write]``
-(``--write`` replaces the section "## Batched forward kinematics (issue 11)" of
-``bench/RESULTS.md``).
+same process, the two interleaved. The rows below them split linkc's time into its parts,
+measured in the same run: the generated kernel alone, the transposing copy into ``out``, and
+the pure numpy cost of the kernel's trigonometry and arithmetic (the same number of ufunc
+calls on arrays of the chunk's size) and of merely filling ``out``. Run
+``.venv/bin/python bench/bench_forward.py [--write]`` (``--write`` replaces the section
+"## Batched forward kinematics (issue 11)" of ``bench/RESULTS.md``).
 """
 
 from __future__ import annotations
@@ -36,6 +39,58 @@ def best(fn, repeat: int = 5) -> float:
     return out
 
 
+def interleaved(fns: dict, rounds: int = 15) -> dict:
+    """Best time of each function, the functions run in turn ``rounds`` times (so that a
+    change of the machine's load hits every one alike)."""
+    out = dict.fromkeys(fns, float("inf"))
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            out[name] = min(out[name], best(fn, 1))
+    return out
+
+
+def parts(lk, q: np.ndarray, out: np.ndarray) -> dict:
+    """Seconds for all N configurations of each part of ``linkc.forward`` (see the module
+    docstring)."""
+    from linkc.compiler.codegen import Generated
+
+    kernel = lk.pose_system.links
+    consts = Generated.bind(*lk.kernel.constants(lk.reference.p))
+    chunk = kernel.chunk(N)
+    n_chunks = -(-N // chunk)
+    buf, scratch = np.empty((16 * len(lk.links), chunk)), np.empty((kernel.n_scratch, chunk))
+    kernel._init(*consts, buf)
+    rows = (list(buf), list(scratch))
+    cols = list(q[:chunk, : lk.n_tree].T.copy())
+    src = kernel.links_src
+    n_trig = src.count("    cos(") + src.count("    sin(")
+    n_ops = sum(src.count(f"    {f}(") for f in ("add", "subtract", "multiply", "negative"))
+    a, b, o = np.random.default_rng(0).uniform(-3, 3, (3, chunk))
+
+    def run_kernel() -> None:
+        for _ in range(n_chunks):
+            kernel._links(cols, *consts, *rows)
+
+    def transpose() -> None:
+        for start in range(0, N, chunk):
+            m = min(N, start + chunk) - start
+            out[start:start + m] = buf[:, :m].T.reshape(m, len(lk.links), 4, 4)
+
+    def trig() -> None:
+        for _ in range(n_chunks):
+            for k in range(n_trig):
+                (np.sin if k % 2 else np.cos)(a, o)
+
+    def arith() -> None:
+        for _ in range(n_chunks):
+            for _ in range(n_ops):
+                np.multiply(a, b, o)
+
+    times = interleaved({"kernel": run_kernel, "transpose": transpose, "trig": trig,
+                         "arith": arith, "fill": lambda: out.fill(0.0)})
+    return {**times, "chunk": chunk, "n_trig": n_trig, "n_ops": n_ops}
+
+
 def main() -> str:
     import pinocchio as pin
 
@@ -55,13 +110,13 @@ def main() -> str:
     order = [lk.coordinates.index(model.names[j]) for j in range(1, model.njoints)]
     qp = np.ascontiguousarray(q[:, order])
     out = np.empty((N, len(lk.links), 4, 4))
-    t_linkc = best(lambda: linkc.forward(lk, q, out=out))
 
     def loop() -> None:
         for row in qp:
             pin.forwardKinematics(model, data, row)
 
-    t_pin = best(loop, 3)
+    times = interleaved({"linkc": lambda: linkc.forward(lk, q, out=out), "pin": loop})
+    t_linkc, t_pin = times["linkc"], times["pin"]
     # same placements: every link's frame relative to link0, in both
     worst = 0.0
     names = [n for n in lk.links if model.existFrame(n)]
@@ -73,6 +128,7 @@ def main() -> str:
             mine = np.linalg.inv(out[r, base]) @ out[r, lk.link_index[name]]
             theirs = np.linalg.inv(b_pin) @ data.oMf[model.getFrameId(name)].homogeneous
             worst = max(worst, float(np.abs(mine - theirs).max()))
+    split = parts(lk, q, out)  # overwrites out
     ratio = t_pin / t_linkc
     lines = [HEADING, "",
              f"`bench/bench_forward.py`: PUMA 560 (RTB table), {N:,} random configurations. "
@@ -84,6 +140,19 @@ def main() -> str:
              f"{t_linkc / N * 1e6:.2f} us | 1 |",
              f"| Python loop over `pinocchio.forwardKinematics` (kinematics only) | "
              f"{t_pin / N * 1e6:.2f} us | {ratio:.2f} |", "",
+             f"Where linkc's time goes (same run; chunks of {split['chunk']:,} configurations, "
+             f"{split['n_trig']} sin/cos and {split['n_ops']} arithmetic ufunc calls per chunk):",
+             "", "| part | per configuration |", "|---|---|",
+             f"| generated kernel (every entry into a (16 L, chunk) buffer) | "
+             f"{split['kernel'] / N * 1e6:.3f} us |",
+             f"| transposing copy of the buffer into `out` | "
+             f"{split['transpose'] / N * 1e6:.3f} us |",
+             f"| numpy floor: the same sin/cos calls on arrays of the chunk's size | "
+             f"{split['trig'] / N * 1e6:.3f} us |",
+             f"| numpy floor: the same number of multiply calls on arrays of that size | "
+             f"{split['arith'] / N * 1e6:.3f} us |",
+             f"| memory floor: `out.fill(0)` ({N * len(lk.links) * 128 / 1e6:.1f} MB) | "
+             f"{split['fill'] / N * 1e6:.3f} us |", "",
              "Goal (issue 11): at least as fast per configuration as the Pinocchio loop: "
              f"{'met' if ratio >= 1.0 else 'missed'}.", ""]
     return "\n".join(lines)
