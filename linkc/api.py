@@ -54,8 +54,8 @@ def forward(linkage: Linkage, x: np.ndarray, p: np.ndarray | None = None, *,
     ``x`` (N, n), columns in ``linkage.coordinates`` order (radians, model lengths), links in
     ``linkage.links`` order, at parameters ``p`` (P,) in ``linkage.parameter_names`` order
     (default: the model's). Rows need not close the loops (use :func:`solve_pose` or the
-    motion solver for that). ``out``: a preallocated float64 array (N, L, 4, 4) that receives
-    the result and is returned."""
+    motion solver for that). ``out``: a preallocated float64 array (N, L, 4, 4) (any strides)
+    that receives the result and is returned."""
     xs = np.asarray(x, dtype=float)
     if xs.ndim != 2 or xs.shape[1] != len(linkage.coordinates):
         raise ValueError(f"x must have shape (N, {len(linkage.coordinates)}), got {xs.shape}")
@@ -63,7 +63,8 @@ def forward(linkage: Linkage, x: np.ndarray, p: np.ndarray | None = None, *,
     if ps.shape != linkage.reference.p.shape:
         raise ValueError(f"p must have shape {linkage.reference.p.shape}, got {ps.shape}")
     shape = (xs.shape[0], len(linkage.links), 4, 4)
-    if out is not None and (out.shape != shape or out.dtype != np.float64):
+    if out is not None and (not isinstance(out, np.ndarray) or out.shape != shape
+                            or out.dtype != np.float64):
         raise ValueError(f"out must be a float64 array of shape {shape}")
     target = np.empty(shape) if out is None else out
     if linkage.pose_system is not None:  # the generated kernel, written straight into it

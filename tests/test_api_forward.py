@@ -186,7 +186,8 @@ def test_out_of_the_wrong_shape_or_dtype_is_a_clear_error(fresh_arm) -> None:
     x = fresh_rows(lk, 4, 1)
     shape = (4, len(lk.links), 4, 4)
     for bad in (np.empty(shape, dtype=np.float32), np.empty((4, len(lk.links), 3, 4)),
-                np.empty((5, len(lk.links), 4, 4)), np.empty(shape, dtype=np.int64)):
+                np.empty((5, len(lk.links), 4, 4)), np.empty(shape, dtype=np.int64),
+                np.empty(shape).tolist()):
         with pytest.raises(ValueError, match=r"out must be a float64 array of shape"):
             linkc.forward(lk, x, out=bad)
     with pytest.raises(ValueError, match="x must have shape"):
