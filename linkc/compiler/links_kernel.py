@@ -107,11 +107,13 @@ def generate_links(steps: Sequence[StepKernel], n_links: int,
     for i in range(n_links):
         r, p = frames[i]
         entries += [v for a in range(3) for v in (*r[a], p[a])] + [0.0, 0.0, 0.0, 1.0]
-    init = [f"    b[{k}] = {v if isinstance(v, str) else repr(v)}"
-            for k, v in enumerate(entries) if _constant(v)]
+    constants: list[tuple[int, str, float]] = []  # (row, "" / "c" / "s", value / index)
+    for k, v in enumerate(entries):
+        if _constant(v):
+            constants.append((k, "", v) if isinstance(v, float)
+                             else (k, v[0], float(v[2:-1])))
     body, n_scratch = _render(em.live_lines(entries), entries)
-    return LinksKernel(n_links, n_scratch,
-                       "def init(c, s, b):\n" + "\n".join(init + ["    pass"]) + "\n",
+    return LinksKernel(n_links, n_scratch, constants,
                        "def links(x, c, s, b, r):\n" + "\n".join(body + ["    pass"]) + "\n")
 
 
@@ -122,13 +124,26 @@ class LinksKernel:
     #: bytes of buffer and scratch rows per chunk: they stay in a core's cache
     CACHE_BYTES = 1 << 20
 
-    def __init__(self, n_links: int, n_scratch: int, init_src: str, links_src: str) -> None:
-        self.n_links, self.n_scratch = n_links, n_scratch
-        self.init_src, self.links_src = init_src, links_src
-        self._init, self._links = _bind(init_src, _UFUNCS), _bind(links_src, _UFUNCS)
+    def __init__(self, n_links: int, n_scratch: int,
+                 constants: Sequence[tuple[int, str, float]], links_src: str) -> None:
+        self.n_links, self.n_scratch, self.links_src = n_links, n_scratch, links_src
+        self.constants = tuple(constants)
+        self._links = _bind(links_src, _UFUNCS)
+        self._rows = {kind: np.array([k for k, w, _ in self.constants if w == kind], dtype=int)
+                      for kind in ("", "c", "s")}
+        self._values = {kind: np.array([v for _, w, v in self.constants if w == kind])
+                        for kind in ("", "c", "s")}
 
     def __reduce__(self):
-        return LinksKernel, (self.n_links, self.n_scratch, self.init_src, self.links_src)
+        return LinksKernel, (self.n_links, self.n_scratch, self.constants, self.links_src)
+
+    def _init(self, c: list[float], s: list[float], buf: np.ndarray) -> None:
+        """The rows that do not depend on the coordinates: numbers, entries of ``c``/``s``."""
+        buf[self._rows[""]] = self._values[""][:, None]
+        for kind, values in (("c", c), ("s", s)):
+            if self._rows[kind].size:
+                picked = np.asarray(values, dtype=float)[self._values[kind].astype(int)]
+                buf[self._rows[kind]] = picked[:, None]
 
     def chunk(self, n: int) -> int:
         """Configurations per chunk for a batch of ``n``."""
