@@ -40,13 +40,21 @@ def best(fn, repeat: int = 5) -> float:
 
 
 def interleaved(fns: dict, rounds: int = 15) -> dict:
-    """Best time of each function, the functions run in turn ``rounds`` times (so that a
-    change of the machine's load hits every one alike)."""
-    out = dict.fromkeys(fns, float("inf"))
+    """Best (wall, CPU) seconds of each function, the functions run in turn ``rounds`` times
+    (so that a change of the machine's load hits every one alike). The CPU time (this
+    thread's) leaves out the waits for a core on a loaded machine."""
+    out = {name: [float("inf"), float("inf")] for name in fns}
     for _ in range(rounds):
         for name, fn in fns.items():
-            out[name] = min(out[name], best(fn, 1))
+            t, c = time.perf_counter(), time.thread_time()
+            fn()
+            t, c = time.perf_counter() - t, time.thread_time() - c
+            out[name] = [min(out[name][0], t), min(out[name][1], c)]
     return out
+
+
+def us(t: float) -> str:
+    return f"{t / N * 1e6:.3f} us"
 
 
 def parts(lk, q: np.ndarray, out: np.ndarray) -> dict:
@@ -116,7 +124,7 @@ def main() -> str:
             pin.forwardKinematics(model, data, row)
 
     times = interleaved({"linkc": lambda: linkc.forward(lk, q, out=out), "pin": loop})
-    t_linkc, t_pin = times["linkc"], times["pin"]
+    (t_linkc, c_linkc), (t_pin, c_pin) = times["linkc"], times["pin"]
     # same placements: every link's frame relative to link0, in both
     worst = 0.0
     names = [n for n in lk.links if model.existFrame(n)]
@@ -135,24 +143,33 @@ def main() -> str:
              f"Load average {os.getloadavg()[0]:.1f} (2 shared cores). Largest difference of a "
              f"link frame (relative to link0, {len(names)} links) between the two: {worst:.1e}.",
              "",
-             "| evaluation | per configuration | ratio to linkc |", "|---|---|---|",
-             f"| `linkc.forward`, one batched call into a preallocated array | "
-             f"{t_linkc / N * 1e6:.2f} us | 1 |",
-             f"| Python loop over `pinocchio.forwardKinematics` (kinematics only) | "
-             f"{t_pin / N * 1e6:.2f} us | {ratio:.2f} |", "",
+             "| evaluation | per configuration (wall) | ratio to linkc | CPU time | ratio |",
+             "|---|---|---|---|---|",
+             f"| `linkc.forward`, one batched call into a preallocated array | {us(t_linkc)} | 1 "
+             f"| {us(c_linkc)} | 1 |",
+             f"| Python loop over `pinocchio.forwardKinematics` (kinematics only) | {us(t_pin)} "
+             f"| {ratio:.2f} | {us(c_pin)} | {c_pin / c_linkc:.2f} |", "",
              f"Where linkc's time goes (same run; chunks of {split['chunk']:,} configurations, "
              f"{split['n_trig']} sin/cos and {split['n_ops']} arithmetic ufunc calls per chunk):",
-             "", "| part | per configuration |", "|---|---|",
-             f"| generated kernel (every entry into a (16 L, chunk) buffer) | "
-             f"{split['kernel'] / N * 1e6:.3f} us |",
-             f"| transposing copy of the buffer into `out` | "
-             f"{split['transpose'] / N * 1e6:.3f} us |",
-             f"| numpy floor: the same sin/cos calls on arrays of the chunk's size | "
-             f"{split['trig'] / N * 1e6:.3f} us |",
-             f"| numpy floor: the same number of multiply calls on arrays of that size | "
-             f"{split['arith'] / N * 1e6:.3f} us |",
-             f"| memory floor: `out.fill(0)` ({N * len(lk.links) * 128 / 1e6:.1f} MB) | "
-             f"{split['fill'] / N * 1e6:.3f} us |", "",
+             "", "| part | per configuration (wall) | CPU time |", "|---|---|---|",
+             *[f"| {label} | {us(split[key][0])} | {us(split[key][1])} |" for key, label in [
+                 ("kernel", "generated kernel (every entry into a (16 L, chunk) buffer)"),
+                 ("transpose", "transposing copy of the buffer into `out`"),
+                 ("trig", "numpy floor: the same sin/cos calls on arrays of the chunk's size"),
+                 ("arith", "numpy floor: as many multiply calls on arrays of that size"),
+                 ("fill", f"memory floor: `out.fill(0)` ({out.nbytes / 1e6:.1f} MB)")]], "",
+             "The kernel is the unrolled product of the joint transforms (structural zeros and "
+             "ones folded away, negations folded into the operations, constant entries written "
+             "once per call), one numpy ufunc call per scalar operation writing straight into "
+             "its row of a buffer that stays in cache. Its time is the trigonometry and "
+             "arithmetic at numpy's speed (the two floor rows) plus the calls' own overhead "
+             "(about half a microsecond each, shared by the chunk's configurations) and cache "
+             "traffic; filling the (N, L, 4, 4) result costs about as much as the memory floor "
+             "of writing it. Pinocchio does the same arithmetic in compiled code and writes "
+             "only its placements in `data.oMi`, which stay in cache. So a kernel of numpy calls "
+             "ends up about level with the Pinocchio loop on this machine, not clearly ahead: "
+             "going further would need compiled code (a C extension or a JIT), which linkc does "
+             "not depend on.", "",
              "Goal (issue 11): at least as fast per configuration as the Pinocchio loop: "
              f"{'met' if ratio >= 1.0 else 'missed'}.", ""]
     return "\n".join(lines)
