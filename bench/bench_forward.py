@@ -39,7 +39,7 @@ def best(fn, repeat: int = 5) -> float:
     return out
 
 
-def interleaved(fns: dict, rounds: int = 15) -> dict:
+def interleaved(fns: dict, rounds: int = 25) -> dict:
     """Best (wall, CPU) seconds of each function, the functions run in turn ``rounds`` times
     (so that a change of the machine's load hits every one alike). The CPU time (this
     thread's) leaves out the waits for a core on a loaded machine."""
@@ -164,14 +164,17 @@ def main() -> str:
              "its row of a buffer that stays in cache. Its time is the trigonometry and "
              "arithmetic at numpy's speed (the two floor rows) plus the calls' own overhead "
              "(about half a microsecond each, shared by the chunk's configurations) and cache "
-             "traffic; filling the (N, L, 4, 4) result costs about as much as the memory floor "
-             "of writing it. Pinocchio does the same arithmetic in compiled code and writes "
-             "only its placements in `data.oMi`, which stay in cache. So a kernel of numpy calls "
+             "traffic; the transposing copy into the (N, L, 4, 4) result costs one to two "
+             "times the memory floor of writing it. Pinocchio does the same arithmetic in "
+             "compiled code and writes only its placements in `data.oMi`, which stay in cache. "
+             "So a kernel of numpy calls "
              "ends up about level with the Pinocchio loop on this machine, not clearly ahead: "
              "going further would need compiled code (a C extension or a JIT), which linkc does "
              "not depend on.", "",
              "Goal (issue 11): at least as fast per configuration as the Pinocchio loop: "
-             f"{'met' if ratio >= 1.0 else 'missed'}.", ""]
+             f"{'met' if ratio >= 1.0 else 'missed'} by wall time ({ratio:.2f}), "
+             f"{'met' if c_pin >= c_linkc else 'missed'} by CPU time ({c_pin / c_linkc:.2f}; "
+             "on a loaded machine the CPU time is the steadier of the two).", ""]
     return "\n".join(lines)
 
 
