@@ -125,6 +125,7 @@ def test_fresh_arm_equals_the_dh_product_across_chunk_boundaries(fresh_arm) -> N
     chunk = lk.pose_system.links.chunk(10**9)
     assert 1 < chunk < 10**9
     base = lk.link_index["base"]
+    assert linkc.forward(lk, np.zeros((0, 6))).shape == (0, len(lk.links), 4, 4)
     for n in (1, 2, chunk - 1, chunk, chunk + 1, 2 * chunk + 3):
         x = fresh_rows(lk, n, n)
         out = np.full((n, len(lk.links), 4, 4), np.nan)

@@ -394,6 +394,8 @@ class PoseSystem:
                    out: np.ndarray) -> np.ndarray:
         """``T_ground_link`` (N, L, 4, 4) of coordinates ``x`` (N, n) written into ``out``
         (see :mod:`linkc.compiler.links_kernel`; one pose goes through the float path)."""
+        if x.shape[0] == 0:
+            return out
         if x.shape[0] < 2 or self.links is None:
             out[...] = self.forward(x, mats, scalars)[0]
             return out
