@@ -23,6 +23,7 @@ The generated source contains only generated identifiers and numbers written by 
 from __future__ import annotations
 
 import math
+import re
 import types
 from collections.abc import Callable, Sequence
 
@@ -39,15 +40,26 @@ def _num(v: float) -> str:
 
 
 class _Emitter:
-    """Collects assignments ``tN = expr``, folding zeros, ones and numbers."""
+    """Collects assignments ``tN = expr``, folding zeros, ones, numbers and negations
+    (``a*(-b)`` is written ``- a*b``: IEEE negation is exact, so the values are the same bit
+    for bit) and reusing an assignment already emitted with the same text."""
 
     def __init__(self) -> None:
         self.lines: list[str] = []
+        self._named: dict[str, str] = {}  # expression text -> its temporary
+        self._negated: dict[str, str] = {}  # temporary ``- a`` -> a
 
     def temp(self, expr: str) -> str:
+        if expr in self._named:
+            return self._named[expr]
         name = f"t{len(self.lines)}"
         self.lines.append(f"    {name} = {expr}")
+        self._named[expr] = name
         return name
+
+    def _plain(self, v: str) -> tuple[str, float]:
+        """``(identifier, sign)`` with ``v = sign * identifier`` and no negation left."""
+        return (self._negated[v], -1.0) if v in self._negated else (v, 1.0)
 
     def lin(self, terms: Sequence[tuple[Value, Value]], const: Value = 0.0) -> Value:
         """``const + sum(a * b)`` as one assignment (or a number / identifier)."""
@@ -62,8 +74,9 @@ class _Emitter:
                 continue
             if isinstance(a, float):
                 a, b = b, a
-            # a is an identifier now
+            a, sign = self._plain(a)  # a is an identifier now
             if isinstance(b, float):
+                b *= sign
                 if b == 1.0:
                     parts.append(f"+ {a}")
                 elif b == -1.0:
@@ -71,13 +84,18 @@ class _Emitter:
                 else:
                     parts.append(f"+ {_num(b)}*{a}")
             else:
-                parts.append(f"+ {a}*{b}")
+                b, sign_b = self._plain(b)
+                parts.append(f"{'+' if sign * sign_b > 0 else '-'} {a}*{b}")
         if not parts:
             return total
         if total != 0.0:
             parts.insert(0, _num(total))
-        if len(parts) == 1 and parts[0].startswith("+ ") and "*" not in parts[0]:
-            return parts[0][2:]
+        if len(parts) == 1 and "*" not in parts[0]:
+            if parts[0].startswith("+ "):
+                return parts[0][2:]
+            name = self.temp(parts[0])
+            self._negated[name] = parts[0][2:]
+            return name
         text = " ".join(parts)
         text = text[2:] if text.startswith("+ ") else text
         return self.temp(text)
@@ -86,6 +104,20 @@ class _Emitter:
         if isinstance(arg, float):
             return float(getattr(math, fn)(arg))
         return self.temp(f"{fn}({arg})")
+
+    def live_lines(self, outputs: Sequence[Value]) -> list[str]:
+        """The assignments the ``outputs`` depend on (dead ones dropped), in order."""
+        need = {v for v in outputs if isinstance(v, str)}
+        kept: list[str] = []
+        for line in reversed(self.lines):
+            name, expr = line.strip().split(" = ", 1)
+            if name in need:
+                kept.append(line)
+                need.update(_TEMP.findall(expr))
+        return kept[::-1]
+
+
+_TEMP = re.compile(r"\bt\d+\b")
 
 
 def _const(structure: np.ndarray, m: int) -> Frame:
@@ -196,12 +228,18 @@ def _marker_frames(em: _Emitter, frames, lp: LoopKernel, structure) -> tuple[Fra
 def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callable]:
     """The emitted code compiled once, bound to ``math`` (one pose, floats) and to numpy
     (a batch of poses, arrays)."""
-    body = "\n".join(em.lines) if em.lines else "    pass"
+    lines = em.live_lines(outputs)
+    body = "\n".join(lines) if lines else "    pass"
     out = ", ".join(v if isinstance(v, str) else repr(float(v)) for v in outputs)
     src = f"def kernel(x, c, s):\n{body}\n    return [{out}]\n"
+    return _bind(src, _MATH), _bind(src, _NUMPY)
+
+
+def _bind(src: str, names: dict) -> Callable:
+    """The one function defined by the generated ``src``, its globals ``names`` only."""
     code = compile(src, "<linkc generated kernel>", "exec")
     fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
-    return types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
+    return types.FunctionType(fcode, dict(names))
 
 
 _MATH = {"cos": math.cos, "sin": math.sin}
@@ -329,9 +367,10 @@ class PoseSystem:
     gives (row, tree coordinate) of the Jacobian's structurally non-zero entries."""
 
     def __init__(self, n_tree: int, m: int, n_links: int, n_loops: int, system: Generated,
-                 forward: Generated, pattern: np.ndarray) -> None:
+                 forward: Generated, pattern: np.ndarray, links: Callable | None = None
+                 ) -> None:
         self.n_tree, self.m, self.n_links, self.n_loops = n_tree, m, n_links, n_loops
-        self.system, self.forward_fn = system, forward
+        self.system, self.forward_fn, self.links = system, forward, links
         self.pattern = pattern
         self._flat = pattern[:, 0] * n_tree + pattern[:, 1]
 
@@ -354,20 +393,13 @@ class PoseSystem:
     def links_into(self, x: np.ndarray, mats: list[np.ndarray], scalars: np.ndarray,
                    out: np.ndarray) -> np.ndarray:
         """``T_ground_link`` (N, L, 4, 4) of coordinates ``x`` (N, n) written into ``out``
-        entry by entry from the generated outputs (no intermediate arrays)."""
-        if x.shape[0] < 2:  # the generated one-pose path works on floats
+        (see :mod:`linkc.compiler.links_kernel`; one pose goes through the float path)."""
+        if x.shape[0] == 0:
+            return out
+        if x.shape[0] < 2 or self.links is None:
             out[...] = self.forward(x, mats, scalars)[0]
             return out
-        values = self.forward_fn.columns(x, Generated.bind(mats, scalars))
-        for link in range(self.n_links):
-            block = values[12 * link: 12 * link + 12]
-            for e in range(9):
-                out[:, link, e // 3, e % 3] = block[e]
-            for e in range(3):
-                out[:, link, e, 3] = block[9 + e]
-        out[:, :, 3, :3] = 0.0
-        out[:, :, 3, 3] = 1.0
-        return out
+        return self.links(x[:, : self.n_tree], Generated.bind(mats, scalars), out)
 
     def loop_poses(self, x: np.ndarray, mats: list[np.ndarray],
                    scalars: np.ndarray) -> list[np.ndarray]:
