@@ -9,8 +9,34 @@ used here; callers turn the exceptions into located errors.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import stat
+from collections.abc import Iterator
+
+#: while a :func:`recording` is active: the paths read or looked at (compile cache manifest)
+_READS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar("linkc_reads",
+                                                                          default=None)
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[list[str]]:
+    """Collect the absolute paths that :func:`read_regular` and :func:`node_kind` are asked
+    about inside the block (in order, repeats kept)."""
+    paths: list[str] = []
+    token = _READS.set(paths)
+    try:
+        yield paths
+    finally:
+        _READS.reset(token)
+
+
+def _record(path: str | os.PathLike[str]) -> None:
+    paths = _READS.get()
+    if paths is not None:
+        with contextlib.suppress(TypeError, ValueError, OSError):
+            paths.append(os.path.abspath(os.fspath(path)))
 
 
 class NotRegularFile(OSError):
@@ -40,6 +66,7 @@ def node_kind(path: str | os.PathLike[str]) -> str | None:
     """None for a regular file (links followed), ``"missing"`` when nothing is there, else
     what it is (``"a directory"``, ``"a FIFO (named pipe)"``, ...). Other OS errors (a
     symlink loop, a name too long) and ``ValueError`` (a NUL byte) propagate."""
+    _record(path)
     try:
         return _kind_of_node(os.stat(path).st_mode)
     except FileNotFoundError:
@@ -52,6 +79,7 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     Raises :class:`NotRegularFile` for anything else, ``FileNotFoundError``, other
     ``OSError`` s and ``ValueError`` (a NUL byte in the name) as ``open`` would.
     """
+    _record(path)
     kind = _kind_of_node(os.stat(path).st_mode)
     if kind is not None:
         raise NotRegularFile(kind)

@@ -53,6 +53,19 @@ def models_dir() -> Path:
     return MODELS
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _private_compile_cache(tmp_path_factory: pytest.TempPathFactory):
+    """No test reads or writes the user's compile cache: ``XDG_CACHE_HOME`` is a fresh
+    folder for the session, and the cache is off (``LINKC_NO_CACHE=1``) except where a test
+    turns it on (tests/test_compile_cache.py), so tests stay independent of each other."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
+    mp.setenv("LINKC_NO_CACHE", "1")
+    mp.delenv("LINKC_CACHE_DEBUG", raising=False)
+    yield
+    mp.undo()
+
+
 @pytest.fixture(autouse=True)
 def _isolated(monkeypatch: pytest.MonkeyPatch) -> None:
     """Every test starts in the repository root with a neutral environment and the command

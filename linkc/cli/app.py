@@ -30,5 +30,8 @@ def _root(
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version.")
     ] = False,
     debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")] = False,
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Compile the model again "
+                                           "instead of using the compile cache.")] = False,
 ) -> None:
     settings["debug"] = debug
+    settings["no_cache"] = no_cache

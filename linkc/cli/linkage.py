@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from linkc.cli.grammar import parse_assignments
 from linkc.cli.run import warn
+from linkc.errors import LinkcError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.compiler.model import Linkage
@@ -17,7 +18,22 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 def compile_model(model: str, params: list[str] | None, *, name: str | None = None,
                   placement: str | None = None, relative: bool = False) -> Linkage:
     """Load ``model``, rename and place it, compile it (warnings to stderr) and apply the
-    ``--param`` overrides."""
+    ``--param`` overrides; through the compile cache unless ``--no-cache`` or
+    ``LINKC_NO_CACHE=1`` (:mod:`linkc.compiler.cache`)."""
+    from linkc.cli.run import settings
+    from linkc.compiler.cache import compile_cached
+
+    options = {"params": list(params or []), "name": name, "placement": placement,
+               "relative": relative}
+    linkage = compile_cached(model, options,
+                             lambda: _compile(model, params, name, placement, relative),
+                             enabled=not settings.get("no_cache", False))
+    warn(linkage.warnings)
+    return linkage
+
+
+def _compile(model: str, params: list[str] | None, name: str | None, placement: str | None,
+             relative: bool) -> Linkage:
     from linkc.api import compile_linkage, load
     from linkc.numeric.reparam import with_parameters
 
@@ -31,11 +47,12 @@ def compile_model(model: str, params: list[str] | None, *, name: str | None = No
 
         resolved = place_linkage(resolved, placement, absolute=not relative)
     linkage = compile_linkage(resolved)
-    warn(linkage.warnings)
-    overrides = parse_assignments(params, "--param", linkage.parameter_values())
-    if overrides:
-        linkage = with_parameters(linkage, overrides)
-    return linkage
+    try:
+        overrides = parse_assignments(params, "--param", linkage.parameter_values())
+        return with_parameters(linkage, overrides) if overrides else linkage
+    except LinkcError:
+        warn(linkage.warnings)  # the compile's warnings come before the error, as always
+        raise
 
 
 def closed_form(linkage: Linkage, branch: int | None,

@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.export.registry import ExportRequest
 
 #: global options of the command line (set by the app's callback)
-settings: dict[str, Any] = {"debug": False}
+settings: dict[str, Any] = {"debug": False, "no_cache": False}
 
 _PARAMETER = re.compile(r"`(\w+)`")
 

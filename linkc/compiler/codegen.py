@@ -199,9 +199,18 @@ def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callab
     body = "\n".join(em.lines) if em.lines else "    pass"
     out = ", ".join(v if isinstance(v, str) else repr(float(v)) for v in outputs)
     src = f"def kernel(x, c, s):\n{body}\n    return [{out}]\n"
+    return kernel_functions(src)
+
+
+def kernel_functions(src: str) -> tuple[Callable, Callable]:
+    """The generated ``src`` compiled, bound to ``math`` and to numpy; each function keeps
+    its source as ``.source`` (a linkage pickles its kernels as source: compile cache)."""
     code = compile(src, "<linkc generated kernel>", "exec")
     fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
-    return types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
+    fns = types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
+    for fn in fns:
+        fn.source = src  # type: ignore[attr-defined]
+    return fns
 
 
 _MATH = {"cos": math.cos, "sin": math.sin}
@@ -298,6 +307,16 @@ class Generated:
     def __init__(self, n_tree: int, scalar_fn: Callable, batch_fn: Callable) -> None:
         self.n_tree = n_tree
         self._scalar, self._batch = scalar_fn, batch_fn
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in ("_scalar", "_batch")}
+        state["_source"] = self._scalar.source
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        self._scalar, self._batch = kernel_functions(state.pop("_source"))
+        self.__dict__.update(state)
 
     @staticmethod
     def bind(mats: list[np.ndarray], scalars: np.ndarray) -> tuple[list[float], list[float]]:

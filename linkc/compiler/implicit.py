@@ -10,19 +10,27 @@ numeric rates and the closed-form rates share.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy
 
-from linkc.compiler.resolved import ImplicitBlock
+from linkc.compiler.serial import Deferred, lambdify_numpy
 from linkc.errors import CompileError, Location
-from linkc.expr import as_expr, symbol
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import sympy
+
+    from linkc.compiler.resolved import ImplicitBlock
+
+# sympy is imported inside the functions: a linkage loaded from the compile cache evaluates
+# its implicit equations through generated numpy code only (the equations are deferred)
 
 
 def derivative_symbols(names: Sequence[str], order: int) -> list[list[sympy.Symbol]]:
     """``out[k-1][i]``: the symbol of the k-th time derivative of ``names[i]`` (primes:
     ``theta2'``, which cannot clash with model names)."""
+    import sympy
+
     return [[sympy.Symbol(n + "'" * k, real=True) for n in names] for k in range(1, order + 1)]
 
 
@@ -30,6 +38,8 @@ def total_derivative(expr: sympy.Expr, xs: Sequence[sympy.Symbol],
                      ds: Sequence[Sequence[sympy.Symbol]]) -> sympy.Expr:
     """Time derivative of ``expr`` whose coordinates ``xs`` and their derivative symbols
     ``ds`` (as from :func:`derivative_symbols`) depend on time; other symbols are constant."""
+    import sympy
+
     levels = [list(xs), *[list(d) for d in ds]]
     free = expr.free_symbols
     out = sympy.S.Zero
@@ -48,8 +58,13 @@ class ImplicitSystem:
     def __init__(self, variables: tuple[str, ...], equations: tuple[sympy.Expr, ...],
                  coordinates: tuple[str, ...], parameters: tuple[str, ...],
                  location: Location | None = None) -> None:
+        import sympy
+
+        from linkc.expr import symbol
+
         self.variables = variables
-        self.equations = equations
+        self._equations = Deferred(tuple(equations))
+        self.n_equations = len(equations)
         self.coordinates = coordinates
         self.parameters = parameters
         xs = [symbol(c) for c in coordinates]
@@ -58,8 +73,8 @@ class ImplicitSystem:
         #: (row, coordinate) of the Jacobian's structurally non-zero entries
         self.pattern = np.array([(i, j) for i in range(jac.rows) for j in range(jac.cols)
                                  if jac[i, j] != 0], dtype=np.int64).reshape(-1, 2)
-        self._f = sympy.lambdify([*xs, *ps], list(equations), modules="numpy", cse=True)
-        self._j = sympy.lambdify([*xs, *ps], jac.tolist(), modules="numpy", cse=True)
+        self._f = lambdify_numpy([*xs, *ps], list(equations), cse=True)
+        self._j = lambdify_numpy([*xs, *ps], jac.tolist(), cse=True)
         if location is not None:  # numpy failures are located errors
             from linkc.compiler.values import guarded
 
@@ -67,9 +82,21 @@ class ImplicitSystem:
             self._j = guarded(self._j, "the implicit equations", location)
         self._derivatives: dict[int, Callable[..., Any]] = {}
 
+    @property
+    def equations(self) -> tuple[sympy.Expr, ...]:
+        """The equations (each ``== 0``), sympy."""
+        return self._equations.get()
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "_derivatives"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._derivatives = {}
+
     def fn(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Residuals (N, m) and Jacobian (N, m, n) at coordinates ``x`` (N, n)."""
-        n, m = len(self.coordinates), len(self.equations)
+        n, m = len(self.coordinates), self.n_equations
         cols = [x[:, i] for i in range(n)]
         shape = x.shape[:1]
         f = np.stack([np.broadcast_to(np.asarray(v, float), shape)
@@ -86,6 +113,10 @@ class ImplicitSystem:
         (coordinates, their derivatives of orders 1..order, simple parameters)."""
         fn = self._derivatives.get(order)
         if fn is None:
+            import sympy
+
+            from linkc.expr import symbol
+
             xs = [symbol(c) for c in self.coordinates]
             ds = derivative_symbols(self.coordinates, order)
             exprs = list(self.equations)
@@ -106,6 +137,8 @@ def implicit_system(blocks: Sequence[ImplicitBlock], coordinates: Sequence[str],
     an equation uses a name that is neither a parameter nor a tree or implicit variable."""
     if not blocks:
         return None
+    from linkc.expr import as_expr, symbol
+
     allowed = {symbol(c) for c in coordinates} | {symbol(p) for p in parameters}
     eqs = []
     for blk in blocks:

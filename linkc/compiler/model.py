@@ -19,7 +19,6 @@ from linkc.compiler.graph import KinematicGraph
 from linkc.compiler.implicit import ImplicitSystem
 from linkc.compiler.kinematics import ClosureRow, Kernel
 from linkc.errors import Location
-from linkc.expr import as_expr
 from linkc.joint_types import Equation
 
 if TYPE_CHECKING:
@@ -118,6 +117,33 @@ class Linkage:
     def __post_init__(self) -> None:
         object.__setattr__(self, "derived", immutable.frozen(self.derived))
 
+    # ----------------------------------------------------------------- pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields (no cached views); the sympy-bearing ones (the resolved model and the
+        derived expressions) pickled apart, unpickled on first access (compile cache: a
+        numeric command never imports sympy)."""
+        from linkc.compiler.serial import Deferred
+
+        d = self.__dict__
+        cached = {k for k, v in vars(type(self)).items() if isinstance(v, cached_property)}
+        state = {k: v for k, v in d.items() if k not in cached and k not in _DEFERRED}
+        if "_deferred" in d:
+            state["_deferred"] = d["_deferred"]
+        else:
+            state["_deferred"] = Deferred({k: d[k] for k in _DEFERRED})
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def __getattr__(self, name: str) -> Any:
+        d = self.__dict__
+        if name in _DEFERRED and "_deferred" in d:
+            for k, v in d["_deferred"].get().items():
+                d.setdefault(k, v)
+            return d[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     # ----------------------------------------------------------------- derived views
     @property
     def geometry(self) -> Mapping[str, tuple[GeometryItem, ...]]:
@@ -187,7 +213,7 @@ class Linkage:
         """Values of every name an expression of the model may use at ``state``: simple
         and derived parameters and every joint/implicit variable."""
 
-        from linkc.expr import symbol
+        from linkc.expr import as_expr, symbol
 
         st = state or self.reference
         out = self.parameter_values(st)
@@ -331,6 +357,10 @@ class Linkage:
         from linkc.compiler.symbolic import SymbolicLinkage
 
         return SymbolicLinkage(self)
+
+
+#: fields a pickled linkage restores on first access
+_DEFERRED = ("resolved", "derived")
 
 
 def closure_system(kernel: Kernel, rows: list[list[ClosureRow]], p: np.ndarray,

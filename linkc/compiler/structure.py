@@ -16,13 +16,15 @@ import numpy as np
 import sympy
 
 from linkc import joint_types
+from linkc.compiler.constants import KernelConstants
 from linkc.compiler.graph import KinematicGraph, build_graph
 from linkc.compiler.implicit import ImplicitSystem, implicit_system
 from linkc.compiler.kinematics import Factor, Kernel, LoopKernel, StepKernel
 from linkc.compiler.model import PairInfo
 from linkc.compiler.pairs import base_pair, expand_derived, pair_factors
 from linkc.compiler.resolved import ResolvedModel, ResolvedPair
-from linkc.compiler.values import checked_constants, parameter_values
+from linkc.compiler.serial import Deferred, lambdify_numpy
+from linkc.compiler.values import parameter_values
 from linkc.errors import CompileError
 from linkc.expr import as_expr, symbol
 
@@ -187,38 +189,11 @@ class _ConstantTable:
                  for i, j in np.argwhere(np.isnan(arr))]
         exprs = [self.mats[m][i, j].xreplace(ren) for m, i, j in where]
         exprs += [as_expr(e).xreplace(ren) for e in self.scalars]
-        fn = sympy.lambdify(safe, exprs, modules="numpy", cse=True) if exprs else None
-        n_entries = len(where)
-
-        def raw_constants(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
-            values = [float(v) for v in fn(*p)] if fn is not None else []
-            ms = [a.copy() for a in base]
-            for (m, i, j), v in zip(where, values[:n_entries], strict=True):
-                ms[m][i, j] = v
-            return ms, values[n_entries:]
-
+        fn = lambdify_numpy(safe, exprs, cse=True) if exprs else None
         owners = self.mat_pairs + self.scalar_pairs
-
-        def constants_fn(p: np.ndarray) -> tuple[list[np.ndarray], list[float]]:
-            # finite, or a located error at the pair of the first constant that is not
-            return checked_constants(raw_constants, p, [*self.mats, *self.scalars], param_syms,
-                                     lambda i: (pairs[owners[i]].name, pairs[owners[i]].location))
-
-        def constants_batch(ps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """Rows of parameter vectors ``ps`` (N, P) -> matrices (N, M, 4, 4) and scalar
-            offsets (N, S), the same numbers as ``constants_fn`` row by row."""
-            rows = ps.shape[0]
-            ms = np.repeat(np.stack(base)[None] if base else np.zeros((1, 0, 4, 4)), rows, 0)
-            values = fn(*ps.T) if fn is not None else []
-            cols = [np.broadcast_to(np.asarray(v, dtype=float), (rows,)) for v in values]
-            for (m, i, j), v in zip(where, cols[:n_entries], strict=True):
-                ms[:, m, i, j] = v
-            scalars = np.stack(cols[n_entries:], axis=1) if len(cols) > n_entries else (
-                np.zeros((rows, 0)))
-            return ms, scalars
-
-        constants_fn.batch = constants_batch  # type: ignore[attr-defined]
-        return constants_fn
+        return KernelConstants(
+            base, where, fn, [(pairs[k].name, pairs[k].location) for k in owners],
+            Deferred((tuple(self.mats) + tuple(self.scalars), tuple(param_syms))))
 
     def structure(self) -> list[np.ndarray]:
         """Per matrix: the entry where it is a number, NaN where it depends on parameters

@@ -12,18 +12,25 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy
 
-from linkc.compiler.resolved import ResolvedModel
 from linkc.errors import CompileError, LinkcError, Location, quote
-from linkc.expr import as_expr, symbol
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import sympy
+
+    from linkc.compiler.resolved import ResolvedModel
+
+# sympy and linkc.expr are imported inside the functions that need them: the checked
+# constants run on every pose, also of a linkage loaded from the compile cache without sympy
 
 
 def _number(expr: Any) -> float | str:
     """``float(expr)``, or why there is none ("not finite", "complex", ...)."""
+    import sympy
+
     if isinstance(expr, sympy.Basic) and expr.has(sympy.zoo, sympy.nan):
         return "it is undefined (division by zero?)"
     try:
@@ -44,6 +51,10 @@ def _number(expr: Any) -> float | str:
 def parameter_values(model: ResolvedModel, syms: Sequence[sympy.Symbol]) -> np.ndarray:
     """Values of the simple parameters (in ``syms`` order) after checking that every simple
     and derived parameter has a finite real value."""
+    import sympy
+
+    from linkc.expr import as_expr, symbol
+
     vals: dict[sympy.Symbol, float] = {}
     subs: dict[sympy.Symbol, sympy.Float] = {}
     for s, (name, expr) in zip(syms, model.parameters.items(), strict=True):
@@ -117,22 +128,30 @@ def linalg_boundary(kind: type[LinkcError]) -> Callable[[Callable[..., Any]], Ca
 def guarded(fn: Callable[..., Any], what: str, where: Location) -> Callable[..., Any]:
     """``fn`` (a lambdified numpy function of the model's expressions) whose exceptions are
     a :class:`CompileError` at ``where``: numpy cannot take some values sympy accepts (an
-    integer beyond 64 bits, ...)."""
+    integer beyond 64 bits, ...). Picklable when ``fn`` is."""
+    return _Guarded(fn, what, where)
 
-    def call(*args: Any) -> Any:
+
+class _Guarded:
+    def __init__(self, fn: Callable[..., Any], what: str, where: Location) -> None:
+        self.fn, self.what, self.where = fn, what, where
+
+    def __call__(self, *args: Any) -> Any:
         try:
-            return fn(*args)
+            return self.fn(*args)
         except (TypeError, ValueError, ArithmeticError, AttributeError) as exc:
-            raise CompileError(f"{what} cannot be evaluated in floating point "
+            raise CompileError(f"{self.what} cannot be evaluated in floating point "
                                f"({type(exc).__name__}: is a number too large?)",
-                               where) from None
-
-    return call
+                               self.where) from None
 
 
 def _first_failure(entries: Sequence[Any], params: Sequence[sympy.Symbol],
                    p: np.ndarray) -> tuple[int, str]:
     """The first constant that fails alone, and why (numpy first, as the kernel does)."""
+    import sympy
+
+    from linkc.expr import as_expr
+
     values = dict(zip(params, (float(v) for v in p), strict=True))
     for i, entry in enumerate(entries):
         matrix = sympy.Matrix(entry) if not isinstance(entry, sympy.MatrixBase) else entry

@@ -1,0 +1,266 @@
+"""The compile cache: compiled linkages stored under ``$XDG_CACHE_HOME/linkc``.
+
+An entry is found by its key, the SHA-256 of: linkc's version and a fingerprint of its code
+and of the libraries whose objects a linkage pickles (numpy, sympy, pydantic: file sizes
+and modification times), the Python version, the working folder, the model path as given
+and the SHA-256 of its bytes, the caller's options that change the compile (``--param``
+overrides, placement, renaming) and the ``LINKC_MAX_*`` budgets. An entry also holds a
+manifest: every other file the compile looked at (attached models, meshes) with the
+SHA-256 of its bytes (or what it was: missing, a directory); a lookup checks them all and
+recompiles on any difference.
+
+An entry that is stale, truncated, corrupt, of another format or not a private regular
+file is ignored (and overwritten by the next store), never trusted and never an error.
+Writers go through a temporary file in the cache folder, ``fsync`` and ``os.replace``, so
+concurrent writers leave one whole entry. ``LINKC_NO_CACHE=1`` (or ``enabled=False``, the
+command line's ``--no-cache``) turns the cache off; ``LINKC_CACHE_DEBUG=1`` says on stderr
+what the cache did. Deleting the folder is always safe.
+
+Standard library only until an entry is loaded (the pose path of a cached linkage never
+imports sympy or pydantic).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import stat
+import sys
+import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
+
+MAGIC = b"linkc-compile-cache 1\n"
+#: largest entry read back (bigger files are ignored)
+MAX_ENTRY_BYTES = 256 * 1024 * 1024
+#: what the cache did in this process (tests read it): hit, miss, stored, ignored
+COUNTS: dict[str, int] = {"hit": 0, "miss": 0, "stored": 0, "ignored": 0}
+
+
+def enabled_by_environment() -> bool:
+    return os.environ.get("LINKC_NO_CACHE", "").strip().lower() in ("", "0", "false", "no")
+
+
+def cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/linkc`` (``~/.cache/linkc`` when unset or not absolute)."""
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".cache"
+    return root / "linkc"
+
+
+def _debug(message: str) -> None:
+    if os.environ.get("LINKC_CACHE_DEBUG", "").strip() not in ("", "0"):
+        print(f"linkc cache: {message}", file=sys.stderr)
+
+
+def _count(what: str, message: str) -> None:
+    COUNTS[what] += 1
+    _debug(message)
+
+
+def compile_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
+                   build: Callable[[], Linkage], *, enabled: bool = True) -> Linkage:
+    """``build()`` (the compile of the model file ``model`` with ``options``), from the
+    cache when a valid entry exists, else built and stored. Errors of ``build`` propagate
+    (nothing is stored)."""
+    path = os.fspath(model)
+    if not (enabled and enabled_by_environment()) or path in ("", "-"):
+        return build()
+    key = _key(path, options)
+    folder = _usable_dir(create=False)
+    entry = folder / f"{key}.lkc" if folder is not None else None
+    if entry is not None:
+        found = _lookup(entry, key)
+        if found is not None:
+            _count("hit", f"hit {entry}")
+            return found
+    _count("miss", f"miss {path}")
+    from linkc.files import recording
+
+    with recording() as reads:
+        linkage = build()
+    _store(key, linkage, reads)
+    return linkage
+
+
+# ----------------------------------------------------------------- key and manifest
+def _fingerprint() -> list[str]:
+    """linkc's version, Python's, and sizes/mtimes of linkc's code and the libraries a
+    pickled linkage refers to (an edited checkout or an upgrade invalidates every entry)."""
+    import importlib.util
+
+    import linkc
+
+    out = [f"linkc {linkc.__version__}", sys.version]
+    roots = [Path(linkc.__file__).parent]
+    for name in ("numpy", "sympy", "pydantic"):
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.origin:
+            roots.append(Path(spec.origin))
+    for root in roots:
+        files = [root] if root.is_file() else sorted(root.rglob("*.py"))
+        for f in files:
+            try:
+                st = f.stat()
+            except OSError:
+                continue
+            out.append(f"{f}:{st.st_size}:{st.st_mtime_ns}")
+    return out
+
+
+def _key(path: str, options: Mapping[str, Any]) -> str:
+    h = hashlib.sha256()
+    for part in _fingerprint():
+        h.update(part.encode("utf-8", "surrogateescape") + b"\0")
+    h.update(os.getcwd().encode("utf-8", "surrogateescape") + b"\0")
+    h.update(path.encode("utf-8", "surrogateescape") + b"\0")
+    h.update(_digest(os.path.abspath(path)).encode() + b"\0")
+    h.update(repr(sorted((str(k), repr(v)) for k, v in options.items())).encode() + b"\0")
+    budgets = sorted((k, v) for k, v in os.environ.items() if k.startswith("LINKC_MAX_"))
+    h.update(repr(budgets).encode("utf-8", "surrogateescape"))
+    return h.hexdigest()
+
+
+def _digest(path: str) -> str:
+    """``sha256:<hex>`` of a regular file's bytes, else what is there (``missing``, ...)."""
+    from linkc.files import NotRegularFile, read_regular
+
+    try:
+        data = read_regular(path, MAX_ENTRY_BYTES)
+    except NotRegularFile as exc:
+        return f"node:{exc.kind}"
+    except FileNotFoundError:
+        return "missing"
+    except (OSError, ValueError) as exc:
+        return f"error:{type(exc).__name__}"
+    return "sha256:" + hashlib.sha256(data).hexdigest()
+
+
+def _manifest(reads: Sequence[str]) -> tuple[tuple[str, str], ...]:
+    return tuple((p, _digest(p)) for p in dict.fromkeys(reads))
+
+
+# ----------------------------------------------------------------- files
+def _usable_dir(create: bool) -> Path | None:
+    """The cache folder if it is a real folder of ours (no symlink, not writable by
+    others); created (0700) when ``create``."""
+    folder = cache_dir()
+    try:
+        if create and not os.path.lexists(folder):
+            os.makedirs(folder, mode=0o700, exist_ok=True)
+        st = os.lstat(folder)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(st.st_mode) or (hasattr(os, "getuid") and st.st_uid != os.getuid()):
+        _debug(f"ignored {folder}: not a folder of this user")
+        return None
+    if st.st_mode & 0o022:
+        _debug(f"ignored {folder}: writable by others")
+        return None
+    return folder
+
+
+def _read_entry(entry: Path) -> bytes | None:
+    """The bytes of ``entry`` if it is a private regular file (never through a symlink)."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(entry, flags)
+    except OSError:
+        return None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_mode & 0o077 or st.st_size > MAX_ENTRY_BYTES \
+                or (hasattr(os, "getuid") and st.st_uid != os.getuid()):
+            return None
+        chunks = []
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+        return b"".join(chunks)
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+
+
+def _lookup(entry: Path, key: str) -> Linkage | None:
+    raw = _read_entry(entry)
+    if raw is None:
+        return None
+    try:
+        found = _decode(raw, key)
+    except Exception as exc:  # noqa: BLE001 - a bad entry is ignored, whatever it holds
+        _count("ignored", f"ignored {entry} ({type(exc).__name__}: {exc})")
+        return None
+    if found is None:
+        _count("ignored", f"ignored {entry} (stale)")
+    return found
+
+
+def _decode(raw: bytes, key: str) -> Linkage | None:
+    """The linkage of an entry: header, checksum, key, manifest (every file unchanged)."""
+    import pickle
+
+    head = len(MAGIC)
+    if raw[:head] != MAGIC:
+        raise ValueError("not a cache entry")
+    digest, payload = raw[head: head + 32], raw[head + 32:]
+    if hashlib.sha256(payload).digest() != digest:
+        raise ValueError("checksum mismatch (truncated or corrupt)")
+    stored_key, manifest, blob = pickle.loads(payload)
+    if stored_key != key:
+        raise ValueError("another key")
+    if any(_digest(path) != was for path, was in manifest):
+        return None
+    from linkc.compiler.model import Linkage
+    from linkc.compiler.serial import loads
+
+    linkage = loads(blob)
+    if not isinstance(linkage, Linkage):
+        raise ValueError("not a linkage")
+    return linkage
+
+
+def _store(key: str, linkage: Linkage, reads: Sequence[str]) -> None:
+    """Write the entry (silently skipped when the linkage cannot be pickled or the folder
+    cannot be written)."""
+    import pickle
+
+    from linkc.compiler.serial import dumps
+
+    try:
+        blob = dumps(linkage)
+    except Exception as exc:  # noqa: BLE001 - e.g. generated code that is not portable
+        _debug(f"not stored ({type(exc).__name__}: {exc})")
+        return
+    payload = pickle.dumps((key, _manifest(reads), blob), protocol=5)
+    data = MAGIC + hashlib.sha256(payload).digest() + payload
+    folder = _usable_dir(create=True)
+    if folder is None:
+        return
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".lkc", dir=folder)
+    except OSError as exc:
+        _debug(f"not stored ({exc})")
+        return
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, folder / f"{key}.lkc")
+    except OSError as exc:
+        _debug(f"not stored ({exc})")
+        with _suppress():
+            os.unlink(tmp)
+        return
+    _count("stored", f"stored {folder / f'{key}.lkc'}")
+
+
+def _suppress():
+    import contextlib
+
+    return contextlib.suppress(OSError)
