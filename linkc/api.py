@@ -36,16 +36,28 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
 
 
 def compile_file(
-    path: str | os.PathLike[str], parameters: Mapping[str, float] | None = None
+    path: str | os.PathLike[str], parameters: Mapping[str, float] | None = None, *,
+    cache: bool = False,
 ) -> Linkage:
     """Load and compile a model file. ``parameters`` override simple parameters: the
-    reference pose is carried over to them by continuation (the assembly mode is kept)."""
-    linkage = compile_linkage(load(path))
-    if parameters:
-        from linkc.numeric.reparam import with_parameters
+    reference pose is carried over to them by continuation (the assembly mode is kept).
+    ``cache=True``: through the compile cache under ``$XDG_CACHE_HOME/linkc``
+    (:mod:`linkc.compiler.cache`; ``LINKC_NO_CACHE=1`` still turns it off)."""
 
-        linkage = with_parameters(linkage, parameters)
-    return linkage
+    def build() -> Linkage:
+        linkage = compile_linkage(load(path))
+        if parameters:
+            from linkc.numeric.reparam import with_parameters
+
+            linkage = with_parameters(linkage, parameters)
+        return linkage
+
+    if not cache:
+        return build()
+    from linkc.compiler.cache import compile_cached
+
+    options = {"api.parameters": sorted((str(k), float(v)) for k, v in (parameters or {}).items())}
+    return compile_cached(path, options, build)
 
 
 def forward(linkage: Linkage, x: np.ndarray, p: np.ndarray | None = None, *,

@@ -1,0 +1,325 @@
+"""The compile cache (issue 11, item 2): hits, invalidation by every file the compile read,
+bad entries ignored, turning it off, concurrent writers, outputs identical with and without
+it. Every test uses a fresh ``XDG_CACHE_HOME`` and sees the cache through
+``LINKC_CACHE_DEBUG`` messages and :data:`linkc.compiler.cache.COUNTS`, never through timing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from conftest import MODELS, ROOT, run_cli
+
+from linkc.compiler import cache
+
+FOURBAR = """\
+linkc: 1
+name: Quad
+workbench: base
+parameters:
+  a: 12
+  b: 4
+  c: 11
+  d: 9
+pairs:
+  - type: rotational
+    variables: [crank]
+    lower: base
+    upper: arm
+  - type: rotational
+    variables: [u]
+    lower: {link: arm, marker: {translate: [b, 0, 0]}}
+    upper: bar
+  - type: rotational
+    variables: [v]
+    lower: {link: bar, marker: {translate: [c, 0, 0]}}
+    upper: lever
+  - type: rotational
+    variables: [w]
+    lower: {link: base, marker: {translate: [a, 0, 0]}}
+    upper: {link: lever, marker: {translate: [d, 0, 0]}}
+drive:
+  crank: 60deg
+  u: 0.3
+  v: -2.0
+"""
+
+
+@pytest.fixture
+def cache_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """The cache turned on in a fresh XDG_CACHE_HOME; its ``linkc`` folder is returned."""
+    home = tmp_path / "xdg"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(home))
+    monkeypatch.delenv("LINKC_NO_CACHE", raising=False)
+    monkeypatch.setenv("LINKC_CACHE_DEBUG", "1")
+    return home / "linkc"
+
+
+def entries(folder: Path) -> list[Path]:
+    return sorted(folder.glob("*.lkc")) if folder.is_dir() else []
+
+
+def pose_json(model: Path | str, *args: str) -> tuple[dict, str]:
+    result = run_cli(["pose", str(model), "--json", *args])
+    assert result.exit_code == 0, result.stderr
+    return json.loads(result.stdout), result.stderr
+
+
+def test_second_call_hits_and_gives_the_same_pose(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    first, err1 = pose_json(model)
+    assert "linkc cache: miss" in err1 and "linkc cache: stored" in err1
+    assert len(entries(cache_on)) == 1
+    second, err2 = pose_json(model)
+    assert "linkc cache: hit" in err2 and "stored" not in err2
+    assert first == second
+    entry = entries(cache_on)[0]
+    assert entry.stat().st_mode & 0o777 == 0o600
+    assert cache_on.stat().st_mode & 0o777 == 0o700
+
+
+def test_editing_a_parameter_recompiles_with_the_new_value(cache_on: Path,
+                                                            tmp_path: Path) -> None:
+    import math
+
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    pose_json(model)
+    model.write_text(FOURBAR.replace("  b: 4\n", "  b: 5\n"))
+    doc, err = pose_json(model)
+    assert "linkc cache: miss" in err and "hit" not in err
+    again, err = pose_json(model)
+    assert "hit" in err and again == doc
+    vs = doc["variables"]
+    crank, u, v = vs["crank"], vs["u"], vs["v"]
+    # closure with the new b, recomputed here: the lever end reached through arm (b), bar
+    # (c) and lever (d) is the base pivot at (a, 0)
+    x = 5 * math.cos(crank) + 11 * math.cos(crank + u) + 9 * math.cos(crank + u + v)
+    y = 5 * math.sin(crank) + 11 * math.sin(crank + u) + 9 * math.sin(crank + u + v)
+    assert math.isclose(x, 12, abs_tol=1e-9) and math.isclose(y, 0, abs_tol=1e-9)
+
+
+def test_editing_an_attached_file_recompiles(cache_on: Path, tmp_path: Path) -> None:
+    import math
+
+    part = tmp_path / "quad.yaml"
+    part.write_text(FOURBAR)
+    top = tmp_path / "rig.yaml"
+    top.write_text(textwrap.dedent("""\
+        linkc: 1
+        name: Rig
+        workbench: table
+        pairs: []
+        attach:
+          - model: quad.yaml
+            as: q1
+            base_link: table
+        """))
+    pose_json(top)
+    _, err = pose_json(top)
+    assert "hit" in err
+    part.write_text(FOURBAR.replace("  c: 11\n", "  c: 10.5\n"))
+    doc, err = pose_json(top)
+    assert "miss" in err and "hit" not in err
+    vs = doc["variables"]
+    crank, u, v = vs["q1.crank"], vs["q1.u"], vs["q1.v"]
+    x = 4 * math.cos(crank) + 10.5 * math.cos(crank + u) + 9 * math.cos(crank + u + v)
+    y = 4 * math.sin(crank) + 10.5 * math.sin(crank + u) + 9 * math.sin(crank + u + v)
+    assert math.isclose(x, 12, abs_tol=1e-9) and math.isclose(y, 0, abs_tol=1e-9)
+    _, err = pose_json(top)
+    assert "hit" in err
+
+
+def test_editing_a_mesh_recompiles(cache_on: Path, tmp_path: Path) -> None:
+    mesh = tmp_path / "meshes" / "tri.obj"
+    mesh.parent.mkdir()
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR + "geometry:\n  arm:\n    - mesh: meshes/tri.obj\n")
+    pose_json(model)
+    _, err = pose_json(model)
+    assert "hit" in err
+    mesh.write_text("v 0 0 0\nv 2 0 0\nv 0 2 0\nf 1 2 3\n")
+    _, err = pose_json(model)
+    assert "miss" in err and "hit" not in err
+    # a mesh that disappears is the compile's error again, not a stale success
+    mesh.unlink()
+    result = run_cli(["pose", str(model), "--json"])
+    assert result.exit_code == 1
+    assert "does not exist" in result.stderr and "hit" not in result.stderr
+
+
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "flipped"])
+def test_a_damaged_entry_is_ignored_and_rebuilt(cache_on: Path, tmp_path: Path,
+                                                damage: str) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    good, _ = pose_json(model)
+    (entry,) = entries(cache_on)
+    data = entry.read_bytes()
+    bad = {"truncated": data[: len(data) // 2], "garbage": os.urandom(len(data)),
+           "empty": b"",
+           "flipped": data[:-10] + bytes([data[-10] ^ 0xFF]) + data[-9:]}[damage]
+    entry.write_bytes(bad)
+    entry.chmod(0o600)
+    doc, err = pose_json(model)
+    assert doc == good
+    assert "hit" not in err and "stored" in err
+    _, err = pose_json(model)  # rebuilt: a valid entry again
+    assert "hit" in err
+
+
+def test_entries_of_others_or_through_symlinks_are_not_read(cache_on: Path,
+                                                            tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    pose_json(model)
+    (entry,) = entries(cache_on)
+    entry.chmod(0o644)  # readable by others: not ours alone, not trusted
+    _, err = pose_json(model)
+    assert "hit" not in err
+    (entry,) = entries(cache_on)
+    outside = tmp_path / "outside.lkc"
+    outside.write_bytes(entry.read_bytes())
+    outside.chmod(0o600)
+    entry.unlink()
+    entry.symlink_to(outside)
+    _, err = pose_json(model)
+    assert "hit" not in err
+    assert not entry.is_symlink()  # replaced by a regular file; the target untouched
+    assert outside.read_bytes()
+
+
+def test_no_cache_option_and_environment_write_nothing(cache_on: Path, tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    result = run_cli(["--no-cache", "pose", str(model), "--json"])
+    assert result.exit_code == 0 and "linkc cache" not in result.stderr
+    assert not cache_on.exists()
+    monkeypatch.setenv("LINKC_NO_CACHE", "1")
+    result = run_cli(["pose", str(model), "--json"])
+    assert result.exit_code == 0 and "linkc cache" not in result.stderr
+    assert not cache_on.exists()
+
+
+def test_options_are_part_of_the_key(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    plain, _ = pose_json(model)
+    moved, err = pose_json(model, "--param", "a=12.5")
+    assert "miss" in err
+    assert moved["variables"] != plain["variables"]
+    again, err = pose_json(model, "--param", "a=12.5")
+    assert "hit" in err and again == moved
+    placed, err = pose_json(model, "--placement", "{translate: [1, 2, 3]}")
+    assert "miss" in err
+    assert len(entries(cache_on)) == 3
+
+
+def test_library_compile_file_cache(cache_on: Path, tmp_path: Path) -> None:
+    import numpy as np
+
+    import linkc
+
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    before = dict(cache.COUNTS)
+    cold = linkc.compile_file(model, cache=True)
+    warm = linkc.compile_file(model, cache=True)
+    assert cache.COUNTS["hit"] == before["hit"] + 1
+    assert cache.COUNTS["stored"] == before["stored"] + 1
+    assert warm is not cold
+    np.testing.assert_array_equal(warm.reference.x, cold.reference.x)
+    assert not warm.reference.x.flags.writeable  # still immutable
+    assert warm.parameter_values() == cold.parameter_values()
+    assert dict(warm.derived) == dict(cold.derived)
+    x = np.array([cold.reference.x, cold.reference.x + 0.1])
+    f1, j1 = cold.system(cold.reference.p)(x)
+    f2, j2 = warm.system(warm.reference.p)(x)
+    np.testing.assert_array_equal(f1, f2)
+    np.testing.assert_array_equal(j1, j2)
+
+
+WRITER = """
+import sys
+sys.path.insert(0, {root!r})
+from linkc.compiler import cache
+from linkc.api import compile_file
+for _ in range(3):
+    compile_file({model!r}, cache=True)
+print(cache.COUNTS["stored"])
+"""
+
+
+def test_two_processes_writing_the_same_entry(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    env = {**os.environ, "LINKC_CACHE_DEBUG": "0"}
+    code = WRITER.format(root=str(ROOT), model=str(model))
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+        assert int(out) >= 0
+    (entry,) = entries(cache_on)
+    assert not list(cache_on.glob(".tmp-*"))  # no temporary file left behind
+    _, err = pose_json(model)  # a different key (CLI options), the library entry stays
+    assert cache._decode(entry.read_bytes(), entry.stem) is not None
+
+
+def test_warm_pose_imports_no_sympy(cache_on: Path) -> None:
+    env = {**os.environ, "LINKC_CACHE_DEBUG": "0", "PYTHONPATH": str(ROOT)}
+    model = str(MODELS / "fourbar.yaml")
+    code = (f"import sys, runpy\nsys.argv = ['linkc', 'pose', {model!r}, '--json']\n"
+            "try:\n    runpy.run_module('linkc', run_name='__main__')\n"
+            "except SystemExit:\n    pass\n"
+            "print('SYMPY' if 'sympy' in sys.modules else 'NOSYMPY', file=sys.stderr)\n")
+    runs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, cwd=ROOT, timeout=300) for _ in range(2)]
+    assert runs[0].returncode == 0 and runs[1].returncode == 0, runs[1].stderr
+    assert runs[0].stderr.strip().endswith("SYMPY")  # cold: the compile needs it
+    assert runs[1].stderr.strip().endswith("NOSYMPY")
+    assert runs[0].stdout == runs[1].stdout
+
+
+def _outputs(model: Path, out: Path, *first: str) -> dict[str, bytes]:
+    """Pose JSON (and its stderr), compile JSON, VRML and glTF of ``model``."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    r = run_cli([*first, "pose", str(model), "--json", "--vrml", str(out / "p.wrl"),
+                 "--gltf", str(out / "p.gltf")])
+    assert r.exit_code == 0, r.stderr
+    files["pose.json"] = r.stdout.encode()
+    files["pose.stderr"] = "\n".join(line for line in r.stderr.splitlines()
+                                     if not line.startswith("linkc cache:")).encode()
+    r = run_cli([*first, "compile", str(model)])
+    assert r.exit_code == 0, r.stderr
+    files["compile.json"] = r.stdout.encode()
+    for name in ("p.wrl", "p.gltf"):
+        files[name] = (out / name).read_bytes()
+    return files
+
+
+@pytest.mark.parametrize("model", sorted(p.name for p in MODELS.glob("*.yaml")))
+def test_bundled_models_identical_cold_and_warm(cache_on: Path, tmp_path: Path,
+                                                model: str) -> None:
+    path = MODELS / model
+    cold = _outputs(path, tmp_path / "cold", "--no-cache")
+    assert not entries(cache_on)
+    stored = _outputs(path, tmp_path / "stored")
+    assert len(entries(cache_on)) == 1
+    hits = cache.COUNTS["hit"]
+    warm = _outputs(path, tmp_path / "warm")
+    assert cache.COUNTS["hit"] == hits + 2  # pose and compile both from the entry
+    for name in cold:
+        assert cold[name] == stored[name], f"{model}: {name} differs after a store"
+        assert cold[name] == warm[name], f"{model}: {name} differs from the cache"
