@@ -4,8 +4,9 @@ Run with ``.venv/bin/python bench/bench_startup.py`` (``--write`` replaces the s
 "## Start-up and writers against peers (issue 11)" of ``bench/RESULTS.md``). Every figure is
 the best wall time of several runs of a whole process, measured side by side in one run,
 and reported as a ratio to its peer: ``linkc --help`` to ``python -c "import typer"``,
-``linkc pose`` to ``python -c "import numpy, yaml"``, a 3,600-frame ``animate --json`` to a
-2-frame one (the writer's cost per frame).
+``linkc pose`` to ``python -c "import numpy, yaml"`` (without the compile cache, and with it
+warm: a second call in a temporary ``XDG_CACHE_HOME``), a 3,600-frame ``animate --json`` to
+a 2-frame one (the writer's cost per frame).
 """
 
 from __future__ import annotations
@@ -24,13 +25,43 @@ PY = [sys.executable]
 LINKC = [sys.executable, "-m", "linkc"]
 
 
-def best(cmd: list[str], repeat: int = 5) -> float:
+def best(cmd: list[str], repeat: int = 5, env: dict[str, str] | None = None) -> float:
     out = math.inf
     for _ in range(repeat):
         t = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT)
+        subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT,
+                       env={**os.environ, **(env or {})})
         out = min(out, time.perf_counter() - t)
     return out
+
+
+def pose_rows(peer: float) -> list[tuple[str, float, str, float, float]]:
+    """``linkc pose --json`` of the four-bar and the Delta robot: without the compile cache
+    and warm (a first call fills a fresh cache folder; the best of the next calls)."""
+    rows = []
+    peer_name = "`python -c \"import numpy, yaml\"`"
+    with tempfile.TemporaryDirectory() as cache_home:
+        for model in ("fourbar", "delta_robot"):
+            cmd = LINKC + ["pose", f"models/{model}.yaml", "--json"]
+            cold = best(cmd, env={"LINKC_NO_CACHE": "1"})
+            warm_env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}
+            best(cmd, 1, warm_env)  # fills the cache
+            warm = best(cmd, env=warm_env)
+            rows.append((f"`linkc pose {model}` (no cache)", cold, peer_name, peer, 3.0))
+            rows.append((f"`linkc pose {model}` (cache warm)", warm, peer_name, peer, 3.0))
+    return rows
+
+
+PROSE = (
+    "The compile cache (`$XDG_CACHE_HOME/linkc`, README \"Compile cache\") stores the compiled "
+    "linkage; a warm `pose` unpickles it (kernels as generated source and code, the sympy "
+    "parts deferred) and imports neither sympy nor linkc's schema (pydantic): what is left "
+    "is Python, numpy, typer and rich. typer itself imports pydantic while it parses the "
+    "options of any command (`typer._adapters`, about 0.07-0.09 s of a warm call), and with "
+    "`PYTHONDONTWRITEBYTECODE` set (as on this machine) every linkc module is compiled from "
+    "source on each start. Without the cache every `pose` still pays the imports (sympy, "
+    "pydantic, numpy) and the compile."
+)
 
 
 def main() -> str:
@@ -40,15 +71,13 @@ def main() -> str:
     help_s = best(LINKC + ["--help"])
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
     peer = best(PY + ["-c", "import numpy, yaml"])
-    for model in ("fourbar", "delta_robot"):
-        t = best(LINKC + ["pose", f"models/{model}.yaml", "--json"])
-        rows.append((f"`linkc pose {model}` (no cache)", t, "`python -c \"import numpy, "
-                     "yaml\"`", peer, 3.0))
+    rows += pose_rows(peer)
     with tempfile.TemporaryDirectory() as tmp:
         def animate(frames: int) -> float:
             return best(LINKC + ["animate", "models/fourbar.yaml", "--drive",
                                  "theta1=0..360deg", "--frames", str(frames), "--json",
-                                 str(Path(tmp) / f"m{frames}.json")], 3)
+                                 str(Path(tmp) / f"m{frames}.json")], 3,
+                        env={"LINKC_NO_CACHE": "1"})
         two, many = animate(2), animate(3600)
     lines = [HEADING, "",
              "`bench/bench_startup.py`: best wall time of whole processes, side by side. "
@@ -65,9 +94,7 @@ def main() -> str:
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "
               f"{'met' if extra <= 0.25 else 'missed'}; JSON written by orjson from numpy "
               "arrays).", "",
-              "Open: there is no compile cache yet, so every `pose` pays the imports (sympy, "
-              "pydantic, numpy: most of its time) and the compile; the 3x goal needs a cached "
-              "numeric-only linkage that loads without sympy.", ""]
+              PROSE, ""]
     return "\n".join(lines)
 
 

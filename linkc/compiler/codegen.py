@@ -22,6 +22,7 @@ The generated source contains only generated identifiers and numbers written by 
 
 from __future__ import annotations
 
+import marshal
 import math
 import types
 from collections.abc import Callable, Sequence
@@ -202,11 +203,13 @@ def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callab
     return kernel_functions(src)
 
 
-def kernel_functions(src: str) -> tuple[Callable, Callable]:
-    """The generated ``src`` compiled, bound to ``math`` and to numpy; each function keeps
-    its source as ``.source`` (a linkage pickles its kernels as source: compile cache)."""
-    code = compile(src, "<linkc generated kernel>", "exec")
-    fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
+def kernel_functions(src: str, fcode: types.CodeType | None = None) -> tuple[Callable, Callable]:
+    """The generated ``src`` compiled (unless its function's code ``fcode`` is given),
+    bound to ``math`` and to numpy; each function keeps its source as ``.source`` (a linkage
+    pickles its kernels as source and code: compile cache)."""
+    if fcode is None:
+        code = compile(src, "<linkc generated kernel>", "exec")
+        fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
     fns = types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
     for fn in fns:
         fn.source = src  # type: ignore[attr-defined]
@@ -311,11 +314,13 @@ class Generated:
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in ("_scalar", "_batch")}
         state["_source"] = self._scalar.source
+        state["_code"] = marshal.dumps(self._scalar.__code__)  # the cache key has Python's version
         return state
 
     def __setstate__(self, state: dict) -> None:
         state = dict(state)
-        self._scalar, self._batch = kernel_functions(state.pop("_source"))
+        self._scalar, self._batch = kernel_functions(state.pop("_source"),
+                                                     marshal.loads(state.pop("_code")))
         self.__dict__.update(state)
 
     @staticmethod
