@@ -2,7 +2,8 @@
 
 Run with ``.venv/bin/python bench/bench_startup.py`` (``--write`` replaces the section
 "## Start-up and writers against peers (issue 11)" of ``bench/RESULTS.md``). Every figure is
-the best wall time of several runs of a whole process, measured side by side in one run,
+the best wall time of several runs of a whole process, measured side by side in one run (the
+``pose`` rows interleaved with their peer),
 and reported as a ratio to its peer: ``linkc --help`` to ``python -c "import typer"``,
 ``linkc pose`` to ``python -c "import numpy, yaml"`` (without the compile cache, and with it
 warm: a second call in a temporary ``XDG_CACHE_HOME``), a 3,600-frame ``animate --json`` to
@@ -35,20 +36,34 @@ def best(cmd: list[str], repeat: int = 5, env: dict[str, str] | None = None) -> 
     return out
 
 
-def pose_rows(peer: float) -> list[tuple[str, float, str, float, float]]:
+def interleaved(cmds: dict[str, tuple[list[str], dict[str, str]]], repeat: int = 7
+                ) -> dict[str, float]:
+    """Best wall time of each command, the commands run in turn ``repeat`` times (so that
+    a change of the machine's load hits them alike)."""
+    out = dict.fromkeys(cmds, math.inf)
+    for _ in range(repeat):
+        for name, (cmd, env) in cmds.items():
+            out[name] = min(out[name], best(cmd, 1, env))
+    return out
+
+
+def pose_rows() -> list[tuple[str, float, str, float, float]]:
     """``linkc pose --json`` of the four-bar and the Delta robot: without the compile cache
-    and warm (a first call fills a fresh cache folder; the best of the next calls)."""
+    and warm (a first call fills a fresh cache folder; the best of the next calls), each
+    interleaved with its peer."""
     rows = []
     peer_name = "`python -c \"import numpy, yaml\"`"
     with tempfile.TemporaryDirectory() as cache_home:
+        warm_env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}
         for model in ("fourbar", "delta_robot"):
             cmd = LINKC + ["pose", f"models/{model}.yaml", "--json"]
-            cold = best(cmd, env={"LINKC_NO_CACHE": "1"})
-            warm_env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}
             best(cmd, 1, warm_env)  # fills the cache
-            warm = best(cmd, env=warm_env)
-            rows.append((f"`linkc pose {model}` (no cache)", cold, peer_name, peer, 3.0))
-            rows.append((f"`linkc pose {model}` (cache warm)", warm, peer_name, peer, 3.0))
+            t = interleaved({"peer": (PY + ["-c", "import numpy, yaml"], {}),
+                             "cold": (cmd, {"LINKC_NO_CACHE": "1"}), "warm": (cmd, warm_env)})
+            rows.append((f"`linkc pose {model}` (no cache)", t["cold"], peer_name, t["peer"],
+                         3.0))
+            rows.append((f"`linkc pose {model}` (cache warm)", t["warm"], peer_name,
+                         t["peer"], 3.0))
     return rows
 
 
@@ -70,8 +85,7 @@ def main() -> str:
     typer_s = best(PY + ["-c", "import typer"])
     help_s = best(LINKC + ["--help"])
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
-    peer = best(PY + ["-c", "import numpy, yaml"])
-    rows += pose_rows(peer)
+    rows += pose_rows()
     with tempfile.TemporaryDirectory() as tmp:
         def animate(frames: int) -> float:
             return best(LINKC + ["animate", "models/fourbar.yaml", "--drive",
