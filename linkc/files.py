@@ -15,28 +15,34 @@ import os
 import stat
 from collections.abc import Iterator
 
-#: while a :func:`recording` is active: the paths read or looked at (compile cache manifest)
-_READS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar("linkc_reads",
-                                                                          default=None)
+#: while a :func:`recording` is active: the files read or looked at (compile cache manifest)
+_READS: contextvars.ContextVar[list[tuple[str, str | None]] | None] = contextvars.ContextVar(
+    "linkc_reads", default=None)
 
 
 @contextlib.contextmanager
-def recording() -> Iterator[list[str]]:
-    """Collect the absolute paths that :func:`read_regular` and :func:`node_kind` are asked
-    about inside the block (in order, repeats kept)."""
-    paths: list[str] = []
-    token = _READS.set(paths)
+def recording() -> Iterator[list[tuple[str, str | None]]]:
+    """Collect what :func:`read_regular` and :func:`node_kind` are asked about inside the
+    block, in order: ``(absolute path, "sha256:<hex>" of the bytes read)``, or ``(path,
+    None)`` for a path that was only looked at or could not be read."""
+    reads: list[tuple[str, str | None]] = []
+    token = _READS.set(reads)
     try:
-        yield paths
+        yield reads
     finally:
         _READS.reset(token)
 
 
-def _record(path: str | os.PathLike[str]) -> None:
-    paths = _READS.get()
-    if paths is not None:
+def _record(path: str | os.PathLike[str], data: bytes | None = None) -> None:
+    reads = _READS.get()
+    if reads is not None:
         with contextlib.suppress(TypeError, ValueError, OSError):
-            paths.append(os.path.abspath(os.fspath(path)))
+            digest = None
+            if data is not None:
+                import hashlib
+
+                digest = "sha256:" + hashlib.sha256(data).hexdigest()
+            reads.append((os.path.abspath(os.fspath(path)), digest))
 
 
 class NotRegularFile(OSError):
@@ -80,6 +86,12 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     ``OSError`` s and ``ValueError`` (a NUL byte in the name) as ``open`` would.
     """
     _record(path)
+    data = _read_regular(path, limit)
+    _record(path, data)
+    return data
+
+
+def _read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     kind = _kind_of_node(os.stat(path).st_mode)
     if kind is not None:
         raise NotRegularFile(kind)

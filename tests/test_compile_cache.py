@@ -248,6 +248,24 @@ def test_library_compile_file_cache(cache_on: Path, tmp_path: Path) -> None:
     np.testing.assert_array_equal(j1, j2)
 
 
+def test_old_entries_are_pruned(cache_on: Path, tmp_path: Path,
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cache, "MAX_ENTRIES", 2)
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    for a in ("12", "12.2", "12.4"):
+        pose_json(model, "--param", f"a={a}")
+    assert len(entries(cache_on)) == 2
+    _, err = pose_json(model, "--param", "a=12.4")  # the newest ones are kept
+    assert "hit" in err
+
+
+def test_a_file_read_twice_with_different_bytes_is_not_stored() -> None:
+    assert cache._manifest([("/m.yaml", "sha256:aa"), ("/m.yaml", "sha256:bb")]) is None
+    assert cache._manifest([("/m.yaml", "sha256:aa"), ("/m.yaml", None),
+                            ("/m.yaml", "sha256:aa")]) == (("/m.yaml", "sha256:aa"),)
+
+
 WRITER = """
 import sys
 sys.path.insert(0, {root!r})
@@ -282,7 +300,8 @@ def test_warm_pose_imports_no_sympy(cache_on: Path) -> None:
     code = (f"import sys, runpy\nsys.argv = ['linkc', 'pose', {model!r}, '--json']\n"
             "try:\n    runpy.run_module('linkc', run_name='__main__')\n"
             "except SystemExit:\n    pass\n"
-            "print('SYMPY' if 'sympy' in sys.modules else 'NOSYMPY', file=sys.stderr)\n")
+            "heavy = 'sympy' in sys.modules or 'linkc.schema' in sys.modules\n"
+            "print('SYMPY' if heavy else 'NOSYMPY', file=sys.stderr)\n")
     runs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                            text=True, cwd=ROOT, timeout=300) for _ in range(2)]
     assert runs[0].returncode == 0 and runs[1].returncode == 0, runs[1].stderr

@@ -37,6 +37,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 MAGIC = b"linkc-compile-cache 1\n"
 #: largest entry read back (bigger files are ignored)
 MAX_ENTRY_BYTES = 256 * 1024 * 1024
+#: entries kept in the folder (the least recently used beyond are deleted on a store)
+MAX_ENTRIES = 512
 #: what the cache did in this process (tests read it): hit, miss, stored, ignored
 COUNTS: dict[str, int] = {"hit": 0, "miss": 0, "stored": 0, "ignored": 0}
 
@@ -70,13 +72,18 @@ def compile_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     path = os.fspath(model)
     if not (enabled and enabled_by_environment()) or path in ("", "-"):
         return build()
-    key = _key(path, options)
+    try:
+        key = _key(path, options)
+    except OSError:  # no working folder, an unreadable checkout: compile as without cache
+        return build()
     folder = _usable_dir(create=False)
     entry = folder / f"{key}.lkc" if folder is not None else None
     if entry is not None:
         found = _lookup(entry, key)
         if found is not None:
             _count("hit", f"hit {entry}")
+            with _suppress():
+                os.utime(entry, follow_symlinks=False)  # recently used (see _prune)
             return found
     _count("miss", f"miss {path}")
     from linkc.files import recording
@@ -140,8 +147,18 @@ def _digest(path: str) -> str:
     return "sha256:" + hashlib.sha256(data).hexdigest()
 
 
-def _manifest(reads: Sequence[str]) -> tuple[tuple[str, str], ...]:
-    return tuple((p, _digest(p)) for p in dict.fromkeys(reads))
+def _manifest(reads: Sequence[tuple[str, str | None]]) -> tuple[tuple[str, str], ...] | None:
+    """Per file the compile read or looked at: the digest of the bytes it read (taken at
+    the read, so an edit during the compile cannot be missed), else of what is there now.
+    None when a file was read twice with different contents (nothing to store)."""
+    seen: dict[str, str | None] = {}
+    for path, digest in reads:
+        was = seen.get(path)
+        if digest is not None and was is not None and was != digest:
+            return None
+        if was is None:
+            seen[path] = digest
+    return tuple((p, d if d is not None else _digest(p)) for p, d in seen.items())
 
 
 # ----------------------------------------------------------------- files
@@ -224,7 +241,7 @@ def _decode(raw: bytes, key: str) -> Linkage | None:
     return linkage
 
 
-def _store(key: str, linkage: Linkage, reads: Sequence[str]) -> None:
+def _store(key: str, linkage: Linkage, reads: Sequence[tuple[str, str | None]]) -> None:
     """Write the entry (silently skipped when the linkage cannot be pickled or the folder
     cannot be written)."""
     import pickle
@@ -236,7 +253,11 @@ def _store(key: str, linkage: Linkage, reads: Sequence[str]) -> None:
     except Exception as exc:  # noqa: BLE001 - e.g. generated code that is not portable
         _debug(f"not stored ({type(exc).__name__}: {exc})")
         return
-    payload = pickle.dumps((key, _manifest(reads), blob), protocol=5)
+    manifest = _manifest(reads)
+    if manifest is None:
+        _debug("not stored (a file changed during the compile)")
+        return
+    payload = pickle.dumps((key, manifest, blob), protocol=5)
     data = MAGIC + hashlib.sha256(payload).digest() + payload
     folder = _usable_dir(create=True)
     if folder is None:
@@ -258,6 +279,26 @@ def _store(key: str, linkage: Linkage, reads: Sequence[str]) -> None:
             os.unlink(tmp)
         return
     _count("stored", f"stored {folder / f'{key}.lkc'}")
+    _prune(folder)
+
+
+def _prune(folder: Path) -> None:
+    """Keep the newest :data:`MAX_ENTRIES` entries (hits refresh an entry's time) and drop
+    temporary files that a killed writer left more than an hour ago."""
+    import time
+
+    try:
+        items = [(e.stat(follow_symlinks=False).st_mtime, e) for e in os.scandir(folder)]
+    except OSError:
+        return
+    now = time.time()
+    stale = [e for t, e in items if e.name.startswith(".tmp-") and now - t > 3600]
+    entries = sorted(((t, e) for t, e in items if e.name.endswith(".lkc")
+                      and not e.name.startswith(".")), key=lambda te: te[0])
+    stale += [e for _, e in entries[: max(0, len(entries) - MAX_ENTRIES)]]
+    for e in stale:
+        with _suppress():
+            os.unlink(e.path)
 
 
 def _suppress():
