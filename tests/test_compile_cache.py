@@ -239,6 +239,12 @@ def test_library_compile_file_cache(cache_on: Path, tmp_path: Path) -> None:
     assert warm is not cold
     np.testing.assert_array_equal(warm.reference.x, cold.reference.x)
     assert not warm.reference.x.flags.writeable  # still immutable
+    from types import MappingProxyType
+
+    assert all(isinstance(p.limits, MappingProxyType) for p in warm.pairs)
+    assert isinstance(warm.derived, MappingProxyType)
+    with pytest.raises(TypeError):
+        warm.pairs[1].pose["u"] = 1.0  # type: ignore[index]
     assert warm.parameter_values() == cold.parameter_values()
     assert dict(warm.derived) == dict(cold.derived)
     x = np.array([cold.reference.x, cold.reference.x + 0.1])

@@ -1,8 +1,8 @@
 """Serialising a compiled :class:`~linkc.compiler.model.Linkage` (for the compile cache).
 
-- :func:`dumps` / :func:`loads`: pickle with two reductions of our own: ``MappingProxyType``
-  (:func:`linkc.compiler.immutable.frozen`) goes as a dict and is frozen again, a read-only
-  array comes back read-only.
+- :func:`dumps` / :func:`loads`: pickle with two reductions of our own: a
+  ``MappingProxyType`` (:func:`linkc.compiler.immutable.frozen`) goes as its dict and comes
+  back as a proxy of it, a read-only array comes back read-only.
 - :class:`NumpyFunction`: a lambdified numpy function kept with its generated source; it
   pickles as that source and is compiled again on load (no sympy needed). The source holds
   generated identifiers, numbers and numpy function names only (sympy's printer), never user
@@ -33,10 +33,14 @@ PROTOCOL = 5
 class _Pickler(pickle.Pickler):
     def reducer_override(self, obj: Any) -> Any:
         if isinstance(obj, types.MappingProxyType):
-            return immutable.frozen, (dict(obj),)
+            return _proxy, (dict(obj),)
         if isinstance(obj, np.ndarray) and not obj.flags.writeable:
             return immutable.readonly, (np.array(obj), obj.dtype)
         return NotImplemented
+
+
+def _proxy(items: dict[Any, Any]) -> types.MappingProxyType:
+    return types.MappingProxyType(items)
 
 
 def dumps(value: Any) -> bytes:
