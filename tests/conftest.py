@@ -57,10 +57,15 @@ def models_dir() -> Path:
 def _private_compile_cache(tmp_path_factory: pytest.TempPathFactory):
     """No test reads or writes the user's compile cache: ``XDG_CACHE_HOME`` is a fresh
     folder for the session, and the cache is off (``LINKC_NO_CACHE=1``) except where a test
-    turns it on (tests/test_compile_cache.py), so tests stay independent of each other."""
+    turns it on (tests/test_compile_cache.py), so tests stay independent of each other.
+    ``LINKC_TEST_CACHE=1`` leaves it on (in the session's folder): the whole suite then runs
+    through the cache, every model compiled again served from it."""
     mp = pytest.MonkeyPatch()
     mp.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
-    mp.setenv("LINKC_NO_CACHE", "1")
+    if os.environ.get("LINKC_TEST_CACHE") == "1":
+        mp.delenv("LINKC_NO_CACHE", raising=False)
+    else:
+        mp.setenv("LINKC_NO_CACHE", "1")
     mp.delenv("LINKC_CACHE_DEBUG", raising=False)
     yield
     mp.undo()
