@@ -47,7 +47,7 @@ def interleaved(cmds: dict[str, tuple[list[str], dict[str, str]]], repeat: int =
     return out
 
 
-def pose_rows() -> list[tuple[str, float, str, float, float]]:
+def pose_rows() -> list[tuple[str, float, str, float, float | None]]:
     """``linkc pose --json`` of the four-bar and the Delta robot: without the compile cache
     and warm (a first call fills a fresh cache folder; the best of the next calls), each
     interleaved with its peer."""
@@ -58,24 +58,34 @@ def pose_rows() -> list[tuple[str, float, str, float, float]]:
         for model in ("fourbar", "delta_robot"):
             cmd = LINKC + ["pose", f"models/{model}.yaml", "--json"]
             best(cmd, 1, warm_env)  # fills the cache
+            # the same warm call with sympy imported first: what deferring the sympy parts buys
+            with_sympy = PY + ["-c", "import sympy, sys, runpy; sys.argv = ['linkc', "
+                               f"'pose', 'models/{model}.yaml', '--json']; "
+                               "runpy.run_module('linkc', run_name='__main__')"]
             t = interleaved({"peer": (PY + ["-c", "import numpy, yaml"], {}),
-                             "cold": (cmd, {"LINKC_NO_CACHE": "1"}), "warm": (cmd, warm_env)})
+                             "cold": (cmd, {"LINKC_NO_CACHE": "1"}), "warm": (cmd, warm_env),
+                             "sympy": (with_sympy, warm_env)})
             rows.append((f"`linkc pose {model}` (no cache)", t["cold"], peer_name, t["peer"],
                          3.0))
             rows.append((f"`linkc pose {model}` (cache warm)", t["warm"], peer_name,
                          t["peer"], 3.0))
+            rows.append((f"`linkc pose {model}` (cache warm, sympy imported first)",
+                         t["sympy"], peer_name, t["peer"], None))
     return rows
 
 
 PROSE = (
     "The compile cache (`$XDG_CACHE_HOME/linkc`, README \"Compile cache\") stores the compiled "
     "linkage; a warm `pose` unpickles it (kernels as generated source and code, the sympy "
-    "parts deferred) and imports neither sympy nor linkc's schema (pydantic): what is left "
-    "is Python, numpy, typer and rich. typer itself imports pydantic while it parses the "
-    "options of any command (`typer._adapters`, about 0.07-0.09 s of a warm call), and with "
-    "`PYTHONDONTWRITEBYTECODE` set (as on this machine) every linkc module is compiled from "
-    "source on each start. Without the cache every `pose` still pays the imports (sympy, "
-    "pydantic, numpy) and the compile."
+    "parts deferred until something symbolic is asked) and imports neither sympy nor "
+    "linkc's schema: what is left is Python, numpy, typer and rich. The rows \"sympy imported "
+    "first\" are the same warm call with sympy loaded as a cached linkage that kept its "
+    "sympy parts would load it: deferring them is most of the gain over the uncached call "
+    "after the compile itself. typer itself imports pydantic while it parses the options of "
+    "any command (`typer._adapters`: `import typer, typer._adapters` alone is about 0.12 s "
+    "against 0.07 s for `import typer`), and with `PYTHONDONTWRITEBYTECODE` set (as on this "
+    "machine) every linkc module is compiled from source on each start. Without the cache "
+    "every `pose` pays the imports (sympy, pydantic, numpy) and the compile."
 )
 
 
@@ -100,9 +110,10 @@ def main() -> str:
              "| command | time | peer | peer time | ratio | goal |", "|---|---|---|---|---|---|"]
     for what, t, peer_name, peer_t, goal in rows:
         ratio = t / peer_t
-        verdict = "met" if ratio <= goal else "missed"
+        verdict = "met" if goal is not None and ratio <= goal else "missed"
+        target = f"<= {goal:g} ({verdict})" if goal is not None else "(for comparison)"
         lines.append(f"| {what} | {t:.3f} s | {peer_name} | {peer_t:.3f} s | {ratio:.1f} | "
-                     f"<= {goal:g} ({verdict}) |")
+                     f"{target} |")
     extra = many - two
     lines += ["", f"`animate --json` of the four-bar: 3,600 frames {many:.3f} s, 2 frames "
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "
