@@ -2,10 +2,12 @@
 
 Run with ``.venv/bin/python bench/bench_startup.py`` (``--write`` replaces the section
 "## Start-up and writers against peers (issue 11)" of ``bench/RESULTS.md``). Every figure is
-the best wall time of several runs of a whole process, measured side by side in one run,
+the best wall time of several runs of a whole process, measured side by side in one run (the
+``pose`` rows interleaved with their peer),
 and reported as a ratio to its peer: ``linkc --help`` to ``python -c "import typer"``,
-``linkc pose`` to ``python -c "import numpy, yaml"``, a 3,600-frame ``animate --json`` to a
-2-frame one (the writer's cost per frame).
+``linkc pose`` to ``python -c "import numpy, yaml"`` (without the compile cache, and with it
+warm: a second call in a temporary ``XDG_CACHE_HOME``), a 3,600-frame ``animate --json`` to
+a 2-frame one (the writer's cost per frame).
 """
 
 from __future__ import annotations
@@ -24,13 +26,67 @@ PY = [sys.executable]
 LINKC = [sys.executable, "-m", "linkc"]
 
 
-def best(cmd: list[str], repeat: int = 5) -> float:
+def best(cmd: list[str], repeat: int = 5, env: dict[str, str] | None = None) -> float:
     out = math.inf
     for _ in range(repeat):
         t = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT)
+        subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT,
+                       env={**os.environ, **(env or {})})
         out = min(out, time.perf_counter() - t)
     return out
+
+
+def interleaved(cmds: dict[str, tuple[list[str], dict[str, str]]], repeat: int = 7
+                ) -> dict[str, float]:
+    """Best wall time of each command, the commands run in turn ``repeat`` times (so that
+    a change of the machine's load hits them alike)."""
+    out = dict.fromkeys(cmds, math.inf)
+    for _ in range(repeat):
+        for name, (cmd, env) in cmds.items():
+            out[name] = min(out[name], best(cmd, 1, env))
+    return out
+
+
+def pose_rows() -> list[tuple[str, float, str, float, float | None]]:
+    """``linkc pose --json`` of the four-bar and the Delta robot: without the compile cache
+    and warm (a first call fills a fresh cache folder; the best of the next calls), each
+    interleaved with its peer."""
+    rows = []
+    peer_name = "`python -c \"import numpy, yaml\"`"
+    with tempfile.TemporaryDirectory() as cache_home:
+        warm_env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}
+        for model in ("fourbar", "delta_robot"):
+            cmd = LINKC + ["pose", f"models/{model}.yaml", "--json"]
+            best(cmd, 1, warm_env)  # fills the cache
+            # the same warm call with sympy imported first: what deferring the sympy parts buys
+            with_sympy = PY + ["-c", "import sympy, sys, runpy; sys.argv = ['linkc', "
+                               f"'pose', 'models/{model}.yaml', '--json']; "
+                               "runpy.run_module('linkc', run_name='__main__')"]
+            t = interleaved({"peer": (PY + ["-c", "import numpy, yaml"], {}),
+                             "cold": (cmd, {"LINKC_NO_CACHE": "1"}), "warm": (cmd, warm_env),
+                             "sympy": (with_sympy, warm_env)})
+            rows.append((f"`linkc pose {model}` (no cache)", t["cold"], peer_name, t["peer"],
+                         3.0))
+            rows.append((f"`linkc pose {model}` (cache warm)", t["warm"], peer_name,
+                         t["peer"], 3.0))
+            rows.append((f"`linkc pose {model}` (cache warm, sympy imported first)",
+                         t["sympy"], peer_name, t["peer"], None))
+    return rows
+
+
+PROSE = (
+    "The compile cache (`$XDG_CACHE_HOME/linkc`, README \"Compile cache\") stores the compiled "
+    "linkage; a warm `pose` unpickles it (kernels as generated source and code, the sympy "
+    "parts deferred until something symbolic is asked) and imports neither sympy nor "
+    "linkc's schema: what is left is Python, numpy, typer and rich. The rows \"sympy imported "
+    "first\" are the same warm call with sympy loaded as a cached linkage that kept its "
+    "sympy parts would load it: deferring them is most of the gain over the uncached call "
+    "after the compile itself. typer itself imports pydantic while it parses the options of "
+    "any command (`typer._adapters`: `import typer, typer._adapters` alone is about 0.12 s "
+    "against 0.07 s for `import typer`), and with `PYTHONDONTWRITEBYTECODE` set (as on this "
+    "machine) every linkc module is compiled from source on each start. Without the cache "
+    "every `pose` pays the imports (sympy, pydantic, numpy) and the compile."
+)
 
 
 def main() -> str:
@@ -39,16 +95,13 @@ def main() -> str:
     typer_s = best(PY + ["-c", "import typer"])
     help_s = best(LINKC + ["--help"])
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
-    peer = best(PY + ["-c", "import numpy, yaml"])
-    for model in ("fourbar", "delta_robot"):
-        t = best(LINKC + ["pose", f"models/{model}.yaml", "--json"])
-        rows.append((f"`linkc pose {model}` (no cache)", t, "`python -c \"import numpy, "
-                     "yaml\"`", peer, 3.0))
+    rows += pose_rows()
     with tempfile.TemporaryDirectory() as tmp:
         def animate(frames: int) -> float:
             return best(LINKC + ["animate", "models/fourbar.yaml", "--drive",
                                  "theta1=0..360deg", "--frames", str(frames), "--json",
-                                 str(Path(tmp) / f"m{frames}.json")], 3)
+                                 str(Path(tmp) / f"m{frames}.json")], 3,
+                        env={"LINKC_NO_CACHE": "1"})
         two, many = animate(2), animate(3600)
     lines = [HEADING, "",
              "`bench/bench_startup.py`: best wall time of whole processes, side by side. "
@@ -57,17 +110,16 @@ def main() -> str:
              "| command | time | peer | peer time | ratio | goal |", "|---|---|---|---|---|---|"]
     for what, t, peer_name, peer_t, goal in rows:
         ratio = t / peer_t
-        verdict = "met" if ratio <= goal else "missed"
+        verdict = "met" if goal is not None and ratio <= goal else "missed"
+        target = f"<= {goal:g} ({verdict})" if goal is not None else "(for comparison)"
         lines.append(f"| {what} | {t:.3f} s | {peer_name} | {peer_t:.3f} s | {ratio:.1f} | "
-                     f"<= {goal:g} ({verdict}) |")
+                     f"{target} |")
     extra = many - two
     lines += ["", f"`animate --json` of the four-bar: 3,600 frames {many:.3f} s, 2 frames "
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "
               f"{'met' if extra <= 0.25 else 'missed'}; JSON written by orjson from numpy "
               "arrays).", "",
-              "Open: there is no compile cache yet, so every `pose` pays the imports (sympy, "
-              "pydantic, numpy: most of its time) and the compile; the 3x goal needs a cached "
-              "numeric-only linkage that loads without sympy.", ""]
+              PROSE, ""]
     return "\n".join(lines)
 
 

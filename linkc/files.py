@@ -9,8 +9,40 @@ used here; callers turn the exceptions into located errors.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import stat
+from collections.abc import Iterator
+
+#: while a :func:`recording` is active: the files read or looked at (compile cache manifest)
+_READS: contextvars.ContextVar[list[tuple[str, str | None]] | None] = contextvars.ContextVar(
+    "linkc_reads", default=None)
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[list[tuple[str, str | None]]]:
+    """Collect what :func:`read_regular` and :func:`node_kind` are asked about inside the
+    block, in order: ``(absolute path, "sha256:<hex>" of the bytes read)``, or ``(path,
+    None)`` for a path that was only looked at or could not be read."""
+    reads: list[tuple[str, str | None]] = []
+    token = _READS.set(reads)
+    try:
+        yield reads
+    finally:
+        _READS.reset(token)
+
+
+def _record(path: str | os.PathLike[str], data: bytes | None = None) -> None:
+    reads = _READS.get()
+    if reads is not None:
+        with contextlib.suppress(TypeError, ValueError, OSError):
+            digest = None
+            if data is not None:
+                import hashlib
+
+                digest = "sha256:" + hashlib.sha256(data).hexdigest()
+            reads.append((os.path.abspath(os.fspath(path)), digest))
 
 
 class NotRegularFile(OSError):
@@ -40,6 +72,7 @@ def node_kind(path: str | os.PathLike[str]) -> str | None:
     """None for a regular file (links followed), ``"missing"`` when nothing is there, else
     what it is (``"a directory"``, ``"a FIFO (named pipe)"``, ...). Other OS errors (a
     symlink loop, a name too long) and ``ValueError`` (a NUL byte) propagate."""
+    _record(path)
     try:
         return _kind_of_node(os.stat(path).st_mode)
     except FileNotFoundError:
@@ -52,6 +85,13 @@ def read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     Raises :class:`NotRegularFile` for anything else, ``FileNotFoundError``, other
     ``OSError`` s and ``ValueError`` (a NUL byte in the name) as ``open`` would.
     """
+    _record(path)
+    data = _read_regular(path, limit)
+    _record(path, data)
+    return data
+
+
+def _read_regular(path: str | os.PathLike[str], limit: int) -> bytes:
     kind = _kind_of_node(os.stat(path).st_mode)
     if kind is not None:
         raise NotRegularFile(kind)

@@ -22,6 +22,7 @@ The generated source contains only generated identifiers and numbers written by 
 
 from __future__ import annotations
 
+import marshal
 import math
 import re
 import types
@@ -232,14 +233,29 @@ def _functions(em: _Emitter, outputs: Sequence[Value]) -> tuple[Callable, Callab
     body = "\n".join(lines) if lines else "    pass"
     out = ", ".join(v if isinstance(v, str) else repr(float(v)) for v in outputs)
     src = f"def kernel(x, c, s):\n{body}\n    return [{out}]\n"
-    return _bind(src, _MATH), _bind(src, _NUMPY)
+    return kernel_functions(src)
+
+
+def kernel_functions(src: str, fcode: types.CodeType | None = None) -> tuple[Callable, Callable]:
+    """The generated ``src`` compiled (unless its function's code ``fcode`` is given),
+    bound to ``math`` and to numpy; each function keeps its source as ``.source`` (a linkage
+    pickles its kernels as source and code: compile cache)."""
+    fcode = fcode if fcode is not None else _code(src)
+    fns = types.FunctionType(fcode, dict(_MATH)), types.FunctionType(fcode, dict(_NUMPY))
+    for fn in fns:
+        fn.source = src  # type: ignore[attr-defined]
+    return fns
 
 
 def _bind(src: str, names: dict) -> Callable:
     """The one function defined by the generated ``src``, its globals ``names`` only."""
+    return types.FunctionType(_code(src), dict(names))
+
+
+def _code(src: str) -> types.CodeType:
+    """The code of the one function the generated ``src`` defines."""
     code = compile(src, "<linkc generated kernel>", "exec")
-    fcode = next(k for k in code.co_consts if isinstance(k, types.CodeType))
-    return types.FunctionType(fcode, dict(names))
+    return next(k for k in code.co_consts if isinstance(k, types.CodeType))
 
 
 _MATH = {"cos": math.cos, "sin": math.sin}
@@ -336,6 +352,18 @@ class Generated:
     def __init__(self, n_tree: int, scalar_fn: Callable, batch_fn: Callable) -> None:
         self.n_tree = n_tree
         self._scalar, self._batch = scalar_fn, batch_fn
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in ("_scalar", "_batch")}
+        state["_source"] = self._scalar.source
+        state["_code"] = marshal.dumps(self._scalar.__code__)  # the cache key has Python's version
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        self._scalar, self._batch = kernel_functions(state.pop("_source"),
+                                                     marshal.loads(state.pop("_code")))
+        self.__dict__.update(state)
 
     @staticmethod
     def bind(mats: list[np.ndarray], scalars: np.ndarray) -> tuple[list[float], list[float]]:
