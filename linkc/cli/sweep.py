@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 OPTIONS = {"param": "--param", "samples": "--samples", "measure": "--measure",
            "scheduler": "--scheduler", "output": "-o", "frames": "--frames",
            "resolution": "--resolution", "motion": "--motion", "drives": "--drive",
-           "keyframes": "--keyframe"}
+           "keyframes": "--keyframe", "method": "--method"}
 
 SchedulerOpt = Annotated[
     str | None,
@@ -66,7 +66,7 @@ def sweep_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | Non
 def build_job(model: str, param: list[str], measure: list[str], *, samples: int | None,
               seed: int, motion: str | None, drive: list[str] | None,
               keyframe: list[str] | None, frames: int | None, resolution: int | None,
-              batch: int | None) -> tuple[Job, Linkage]:
+              batch: int | None, method: str = "auto") -> tuple[Job, Linkage]:
     """The job of the command line and the model compiled with its fixed overrides."""
     import os
 
@@ -102,7 +102,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
                         resolution=resolution, required=any(m.needs_motion for m in parsed))
     path = os.path.abspath(model)
     job = Job(path, file_digest(path), space, tuple(m.text for m in parsed),
-              tuple(fixed.items()), spec, batch or CHUNK)
+              tuple(fixed.items()), spec, batch or CHUNK, method)
     plan_of(job, linkage)
     return job, linkage
 
@@ -166,6 +166,10 @@ def sweep_command(
     batch: Annotated[
         int | None, typer.Option("--batch", help="Designs per batch (chunk of work).")
     ] = None,
+    method: Annotated[
+        str, typer.Option("--method", help="auto (the closed form when the model has one, "
+                          "else numeric continuation), closed-form or numeric.")
+    ] = "auto",
     force: ForceOpt = False,
 ) -> None:
     """Measure many designs of a model: a grid or Latin-hypercube samples of its parameters."""
@@ -180,7 +184,7 @@ def sweep_command(
         table_format(output)
         job, _ = build_job(model, param, measure, samples=samples, seed=seed, motion=motion,
                            drive=drive, keyframe=keyframe, frames=frames,
-                           resolution=resolution, batch=batch)
+                           resolution=resolution, batch=batch, method=method)
         chosen = resolve(scheduler, job.size)
         started = time.perf_counter()
         outcome = run_with_progress(job, chosen)

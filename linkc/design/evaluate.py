@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,11 +32,14 @@ RANK_TOL = 1e-8
 @dataclass(frozen=True)
 class Plan:
     """What to evaluate for designs of ``linkage``: the ``measures`` and the motion
-    ``spec`` they are measured over (None when no measure needs a motion)."""
+    ``spec`` they are measured over (None when no measure needs a motion); ``closed``,
+    the reference branch's :class:`~linkc.design.closed.ClosedModel` when the designs
+    are evaluated from the closed form (None: numeric continuation)."""
 
     linkage: Linkage
     measures: tuple[Measure, ...]
     spec: MotionSpec | None = None
+    closed: Any = None
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -45,6 +49,10 @@ class Plan:
 def evaluate_designs(plan: Plan, P: np.ndarray) -> dict[str, np.ndarray]:
     """The measure columns (name -> (R,) floats) of the designs ``P`` (R, P)."""
     with single_threaded_blas():
+        if plan.closed is not None:
+            from linkc.design.closed_eval import evaluate_closed
+
+            return evaluate_closed(plan, np.asarray(P, dtype=float))
         return _evaluate(plan, np.asarray(P, dtype=float))
 
 

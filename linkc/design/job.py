@@ -22,6 +22,9 @@ from linkc.numeric.motion import MotionSpec
 
 #: Designs per chunk (a batch of the batched solvers).
 CHUNK = 2048
+#: How designs are evaluated (``--method``): the closed form when the model has one
+#: (``auto``), always the closed form, or always numeric continuation.
+METHODS = ("auto", "closed-form", "numeric")
 
 
 def file_digest(path: str | Path) -> str:
@@ -33,7 +36,8 @@ def file_digest(path: str | Path) -> str:
 class Job:
     """A sweep of the designs ``space`` of the model at ``model`` (absolute path, text
     digest ``digest``) with the ``fixed`` parameter overrides: the ``measures`` (texts)
-    over the ``motion``, ``chunk`` designs per batch."""
+    over the ``motion``, ``chunk`` designs per batch, evaluated by ``method`` (one of
+    :data:`METHODS`)."""
 
     model: str
     digest: str
@@ -42,12 +46,13 @@ class Job:
     fixed: tuple[tuple[str, float], ...] = ()
     motion: MotionSpec | None = None
     chunk: int = CHUNK
+    method: str = "auto"
     key: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         if not self.key:
             text = repr((self.model, self.digest, self.space, self.measures, self.fixed,
-                         self.motion))
+                         self.motion, self.method))
             object.__setattr__(self, "key", hashlib.sha256(text.encode()).hexdigest())
 
     @property
@@ -115,7 +120,29 @@ def _build_plan(job: Job, linkage=None):
     if linkage is None:
         linkage = linkage_of(job.model, job.digest, job.fixed)
     measures = tuple(parse_measure(m, linkage) for m in job.measures)
-    return Plan(linkage, measures, job.motion)
+    plan = Plan(linkage, measures, job.motion)
+    return Plan(linkage, measures, job.motion, closed_model(plan, job.method))
+
+
+def closed_model(plan, method: str):
+    """The plan's closed model for ``method`` (None: numeric continuation); ``closed-form``
+    without a usable closed form is an ArgumentError saying why."""
+    from linkc.design.closed import resolve_closed_model
+    from linkc.design.closed_eval import covers
+    from linkc.errors import ArgumentError
+
+    if method not in METHODS:
+        raise ArgumentError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "numeric":
+        return None
+    model, why = resolve_closed_model(plan.linkage)
+    if model is not None and not covers(model, plan):
+        model, why = None, ("a measured loop-closing variable comes from a loop solved by a "
+                            "template (numeric continuation gives it)")
+    if model is None and method == "closed-form":
+        raise ArgumentError(f"`method` closed-form: {plan.linkage.name} has no usable closed "
+                            f"form ({why}); use --method numeric or auto")
+    return model
 
 
 def design_parameters(job: Job, first: int, stop: int) -> np.ndarray:
