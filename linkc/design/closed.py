@@ -60,6 +60,12 @@ class ClosedModel:
                 self.provided[name] = k
                 self.is_angle[name] = bool(angle)
         self._functions: dict[frozenset[str], list[UnitFunction]] = {}
+        lk = linkage
+        #: how inputs vary in a motion evaluation (parameters per design, drivers per frame)
+        self.levels = {**{n: DESIGN for n in (*lk.parameter_names, *lk.derived)},
+                       **{n: FRAME for n in lk.driving_variables},
+                       **{n: FULL for n in self.provided},
+                       **{n: CONSTANT for n in lk.frozen}}
 
     @property
     def unknowns(self) -> tuple[str, ...]:
@@ -76,15 +82,39 @@ class ClosedModel:
             fns: list[UnitFunction] = []
             for k in range(len(units) - 1, -1, -1):
                 u = units[k]
-                fn = unit_function(u, self.branch[k], [v for v in u.outputs if v in need])
+                fn = unit_function(u, self.branch[k], [v for v in u.outputs if v in need],
+                                   self.levels)
                 fns.append(fn)
                 need |= {n for n in fn.inputs if n in self.provided}
             self._functions[key] = fns[::-1]
         return self._functions[key]
 
-    def evaluate(self, env: Mapping[str, Any], wanted: Iterable[str] = ()) -> Evaluation:
+    def evaluate(self, env: Mapping[str, Any], wanted: Iterable[str] = (),
+                 block: int = 0) -> Evaluation:
         """The closed form at ``env`` (names of parameters, derived parameters, driving
-        and frozen coordinates -> scalars or broadcastable arrays)."""
+        and frozen coordinates -> scalars or broadcastable arrays). With ``block``, 2-D
+        arrays are evaluated ``block`` rows at a time (intermediates stay in cache)."""
+        wanted = tuple(wanted)
+        rows = max((np.shape(v)[0] for v in env.values() if np.ndim(v) == 2), default=1)
+        if block <= 0 or rows <= block:
+            return self._evaluate(env, wanted)
+        whole: Evaluation | None = None
+        for a in range(0, rows, block):
+            sub = {k: v[a: a + block] if np.ndim(v) == 2 and np.shape(v)[0] == rows else v
+                   for k, v in env.items()}
+            part = self._evaluate(sub, wanted)
+            if whole is None:
+                whole = Evaluation({k: _room(v, rows) for k, v in part.values.items()},
+                                   [_room(m, rows) for m in part.margins], _room(part.ok, rows))
+            for k, v in part.values.items():
+                _fill(whole.values[k], v, a)
+            for j, m in enumerate(part.margins):
+                _fill(whole.margins[j], m, a)
+            _fill(whole.ok, part.ok, a)
+        assert whole is not None
+        return whole
+
+    def _evaluate(self, env: Mapping[str, Any], wanted: tuple[str, ...]) -> Evaluation:
         scope = dict(env)
         values: dict[str, Any] = {}
         margins: list[Any] = []
@@ -102,6 +132,20 @@ class ClosedModel:
         for c in checks:
             ok &= c
         return Evaluation(values, margins, ok)
+
+
+def _room(v: Any, rows: int) -> Any:
+    """Space for a result of ``rows`` rows shaped as the block result ``v`` (a number or a
+    (1, K) row is the same for every block: kept as it is)."""
+    if np.ndim(v) < 2 or np.shape(v)[0] == 1:
+        return v
+    return np.empty((rows, *np.shape(v)[1:]), dtype=np.asarray(v).dtype)
+
+
+def _fill(whole: Any, part: Any, start: int) -> None:
+    if isinstance(whole, np.ndarray) and whole is not part and np.ndim(whole) == 2 \
+            and whole.shape[0] > 1:
+        whole[start: start + np.shape(part)[0]] = part
 
 
 def margin_expressions(exprs: Iterable[Any]) -> list[Any]:
@@ -137,8 +181,59 @@ def _closure(defs: Mapping[Any, Any], roots: Iterable[Any]) -> set[Any]:
     return needed
 
 
-def unit_function(u: Any, branch: int, outputs: list[str]) -> UnitFunction:
-    """Unit ``u`` on ``branch``: the ``outputs`` asked for, then the branch's margins."""
+#: levels of a value: a number, per design (R, 1), per frame (1, F), both (R, F)
+CONSTANT, DESIGN, FRAME, FULL = 0, 1, 2, 3
+
+
+def hoisted(assignments: list[tuple[Any, Any]], levels: Mapping[str, int]
+            ) -> list[tuple[Any, Any]]:
+    """``assignments`` with the per-design (and per-frame) factors and terms of every
+    product and sum over designs x frames computed first, as their own assignments
+    (``l2*(a - b)/k3`` becomes ``g = l2/k3; g*(a - b)``): one (R, F) operation per
+    remaining factor or term. ``levels`` gives the inputs' levels by name."""
+    import sympy as sp
+
+    level: dict[Any, int] = {}
+    out: list[tuple[Any, Any]] = []
+    fresh = iter(sp.numbered_symbols("_lift", real=True))
+
+    def lv(e: Any) -> int:
+        v = CONSTANT
+        for s in e.free_symbols:
+            v |= level.get(s, levels.get(s.name, FULL))
+        return v
+
+    def lift(group: list[Any], op: Any) -> list[Any]:
+        if len(group) < 2:
+            return group
+        sym = next(fresh)
+        out.append((sym, op(*group)))
+        level[sym] = lv(out[-1][1])
+        return [sym]
+
+    def visit(e: Any) -> Any:
+        if e.is_Atom or not e.args:
+            return e
+        args = [visit(a) for a in e.args]
+        if (e.is_Mul or e.is_Add) and lv(e) == FULL:
+            op = sp.Mul if e.is_Mul else sp.Add
+            design = [a for a in args if lv(a) in (CONSTANT, DESIGN)]
+            frame = [a for a in args if lv(a) == FRAME]
+            rest = [a for a in args if lv(a) == FULL]
+            return op(*lift(design, op), *lift(frame, op), *rest, evaluate=False)
+        return e.func(*args)
+
+    for sym, expr in assignments:
+        new = visit(expr)
+        out.append((sym, new))
+        level[sym] = lv(new)
+    return out
+
+
+def unit_function(u: Any, branch: int, outputs: list[str],
+                  levels: Mapping[str, int] | None = None) -> UnitFunction:
+    """Unit ``u`` on ``branch``: the ``outputs`` asked for, then the branch's margins
+    (products and sums rearranged by :func:`hoisted` for the input ``levels``)."""
     import sympy as sp
 
     from linkc.symbolic.closed_form_units import lambdify_program
@@ -156,6 +251,8 @@ def unit_function(u: Any, branch: int, outputs: list[str]) -> UnitFunction:
     needed = _closure(defs, roots)
     assignments = [(s, defs[s]) for s in order if s in needed]
     assignments += list(zip(msyms, margins, strict=True))
+    if levels is not None:
+        assignments = hoisted(assignments, levels)
     free: set[Any] = set()
     for _, e in assignments:
         free |= e.free_symbols

@@ -30,6 +30,8 @@ TWO_PI = 2.0 * np.pi
 PARAM_SAMPLES = 8
 #: samples of the segment from the driving values to the motion's start frame
 SEGMENT_SAMPLES = 8
+#: designs evaluated together over the frames (the intermediates stay in cache)
+BLOCK = 128
 
 
 @dataclass
@@ -122,7 +124,8 @@ def _walk(model: ClosedModel, params: dict[str, Any], nodes: np.ndarray, rows: i
           active: np.ndarray, wanted: list[str]):
     """Evaluate the path through ``nodes`` (K + 1, m): (evaluation, blocked, dip)."""
     lk = model.lk
-    ev = model.evaluate(_driver_env(lk, {**coordinate_env(lk), **params}, nodes), wanted)
+    ev = model.evaluate(_driver_env(lk, {**coordinate_env(lk), **params}, nodes), wanted,
+                        BLOCK)
     shape = (rows, nodes.shape[0])
     blocked, dip = blocked_intervals(model, ev, shape, path_env(lk, params, nodes), active)
     return ev, blocked, dip
@@ -208,5 +211,10 @@ def _unwrapped(model: ClosedModel, name: str, raw: np.ndarray, start: np.ndarray
 def _carry(seg: np.ndarray, first: np.ndarray) -> np.ndarray:
     """Angles ``seg`` (R, K) after the first, each moved by whole turns to within half a
     turn of the one before, the first moved to ``first``."""
-    turns = np.cumsum(np.round((seg[:, :-1] - seg[:, 1:]) / TWO_PI), axis=1)
-    return seg[:, 1:] + TWO_PI * turns + (first - seg[:, 0])[:, None]
+    step = seg[:, :-1] - seg[:, 1:]
+    out = seg[:, 1:] + (first - seg[:, 0])[:, None]
+    jumps = np.nonzero(np.any(np.abs(step) > np.pi, axis=1))[0]  # NaN: past a lock
+    if jumps.size:
+        turns = np.cumsum(np.round(step[jumps] / TWO_PI), axis=1)
+        out[jumps] += TWO_PI * turns
+    return out

@@ -72,22 +72,24 @@ def _candidates(m: np.ndarray, ok: np.ndarray, active: np.ndarray
         rows = np.nonzero(active & ok[:, 0] & ok[:, 1])[0]
         return rows, np.zeros(rows.size), np.ones(rows.size)
     a, b, c = m[:, :-2], m[:, 1:-1], m[:, 2:]
-    good = ok[:, :-2] & ok[:, 1:-1] & ok[:, 2:] & active[:, None]
+    inner = (b <= a) & (b <= c)
+    inner[:, 0] |= a[:, 0] < b[:, 0]  # a minimum next to an end of the path
+    inner[:, -1] |= c[:, -1] < b[:, -1]
+    r, k = np.nonzero(inner)
+    a, b, c = a[r, k], b[r, k], c[r, k]
+    good = ok[r, k] & ok[r, k + 1] & ok[r, k + 2] & active[r]
     with np.errstate(all="ignore"):
         d2 = a - 2.0 * b + c
         vertex = (a - c) / (2.0 * d2)  # relative to the middle sample
         low = b - (c - a) ** 2 / (8.0 * d2)
-    near = good & (d2 > 0.0) & (low < DIP_SAFETY * d2)
-    inner = near & (b <= a) & (b <= c)
-    first = near[:, 0] & (vertex[:, 0] < -0.0) & (vertex[:, 0] > -1.0)
-    last = near[:, -1] & (vertex[:, -1] > 0.0) & (vertex[:, -1] < 1.0)
-    r1, k1 = np.nonzero(inner)
-    r2 = np.nonzero(first & ~inner[:, 0])[0]
-    r3 = np.nonzero(last & ~inner[:, -1])[0]
-    rows = np.concatenate([r1, r2, r3])
-    lo = np.concatenate([k1, np.zeros(r2.size), np.full(r3.size, n - 2)]).astype(float)
-    hi = np.concatenate([k1 + 2, np.ones(r2.size), np.full(r3.size, n - 1)]).astype(float)
-    return rows, lo, hi
+    near = good & (d2 > 0.0) & (low < DIP_SAFETY * d2) & (np.abs(vertex) <= 1.0)
+    lo = np.where(vertex < 0.0, k, k + 1).astype(float)
+    # an interior minimum: both intervals; next to an end: the interval of the vertex
+    both = (b <= a) & (b <= c)
+    hi = lo + 1.0
+    lo = np.where(both, k, lo)
+    hi = np.where(both, k + 2, hi)
+    return r[near], lo[near], hi[near]
 
 
 def _margin_at(model: ClosedModel, env_at: EnvAt, j: int, rows: np.ndarray,
