@@ -70,7 +70,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
     """The job of the command line and the model compiled with its fixed overrides."""
     import os
 
-    from linkc.design.job import CHUNK, Job, file_digest, plan_of
+    from linkc.design.job import CHUNK, METHODS, Job, file_digest, plan_of
     from linkc.design.measures import parse_measure
     from linkc.design.space import Axis, DesignSpace
     from linkc.numeric.pose import parameter_vector
@@ -89,6 +89,8 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
     if not measure:
         raise UsageError("give at least one --measure (assembles, mobility, "
                          "full_rotation:VAR, range:VAR, ...)")
+    if method not in METHODS:
+        raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     if batch is not None and batch < 1:
         raise UsageError(f"--batch must be at least 1, got {batch}")
     space = DesignSpace(tuple(axes), samples or 0, seed)

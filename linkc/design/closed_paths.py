@@ -124,10 +124,14 @@ def reach(blocked: np.ndarray, start: int) -> tuple[np.ndarray, np.ndarray]:
     """First and last sample (R,) reached from sample ``start`` without crossing a
     blocked interval."""
     k = blocked.shape[1]
-    fw = blocked[:, start:]
-    hi = start + np.where(fw.any(axis=1), np.argmax(fw, axis=1), k - start)
-    bw = blocked[:, :start][:, ::-1]
-    lo = start - np.where(bw.any(axis=1), np.argmax(bw, axis=1), start)
+    rows = blocked.shape[0]
+    hi, lo = np.full(rows, k), np.zeros(rows, dtype=np.intp)
+    if start < k:
+        fw = blocked[:, start:]
+        hi = start + np.where(fw.any(axis=1), np.argmax(fw, axis=1), k - start)
+    if start > 0:
+        bw = blocked[:, :start][:, ::-1]
+        lo = start - np.where(bw.any(axis=1), np.argmax(bw, axis=1), start)
     return lo, hi
 
 
