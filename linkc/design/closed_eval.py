@@ -57,19 +57,18 @@ def covers(model: ClosedModel, plan: Any) -> bool:
 
 def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
     """The measure columns (name -> (R,)) of the designs ``P`` (R, P)."""
-    from linkc.design.evaluate import _covers_turn, _motion_turns
+    from linkc.design.turns import covers_turn, motion_turns
     from linkc.numeric.motion import driver_frames
 
     model: ClosedModel = plan.closed
     lk = plan.linkage
-    rows = P.shape[0]
     wanted = motion_variables(plan)
     kernel = any(m.kind in ("trace", "transmission", "mobility") for m in plan.measures)
     ref = reference_states(model, P, wanted | (set(model.unknowns) if kernel else set()))
     out: dict[str, np.ndarray] = {}
     frames = None
     motion = [m for m in plan.measures if m.needs_motion]
-    if motion or _motion_turns(plan):
+    if motion or motion_turns(plan):
         drivers, _ = driver_frames(lk, plan.spec)
         frames = closed_frames(model, P, ref, drivers, wanted)
         out.update(_motion_columns(plan, P, frames, motion, drivers))
@@ -81,7 +80,7 @@ def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
             out[m.text] = _mobility(plan, P, ref)
         elif m.kind in ("full_rotation", "dead_points"):
             both = any(q.kind == "dead_points" and q.arg == m.arg for q in plan.measures)
-            covered = frames is not None and _covers_turn(lk, plan.spec, m.arg)
+            covered = frames is not None and covers_turn(lk, plan.spec, m.arg)
             if m.arg not in turns:
                 turns[m.arg] = _turn(model, P, ref, m.arg, both, frames if covered else None)
             res = turns[m.arg]
@@ -254,7 +253,7 @@ def _kernel_measures(plan: Any, P: np.ndarray, frames: ClosedFrames, measures: l
 
 def _mobility(plan: Any, P: np.ndarray, ref: ClosedStates) -> np.ndarray:
     from linkc.design.batch import Bound
-    from linkc.design.evaluate import _mobility as mobility
+    from linkc.design.mobility import mobility
 
     lk = plan.linkage
     x = np.tile(lk.reference.x, (P.shape[0], 1))

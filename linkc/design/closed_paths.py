@@ -135,7 +135,8 @@ def reach(blocked: np.ndarray, start: int) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def stop_point(model: ClosedModel, env_at: EnvAt, dip: np.ndarray, rows: np.ndarray, last: np.ndarray, way: int) -> np.ndarray:
+def stop_point(model: ClosedModel, env_at: EnvAt, dip: np.ndarray, rows: np.ndarray,
+               last: np.ndarray, way: int) -> np.ndarray:
     """Positions (r,) where the branch stops after the last reached samples ``last`` of
     ``rows`` going ``way`` (+1 / -1): bisection between ``last`` and the next sample, or
     the negative minimum of a margin inside that interval."""

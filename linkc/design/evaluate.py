@@ -9,7 +9,6 @@ every measure's columns. Columns are float arrays (R,), NaN where a measure does
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,12 +20,13 @@ from linkc.design.batch import Bound
 from linkc.design.frames import Frames, solve_frames, visit
 from linkc.design.march import assemble, dead_point, march
 from linkc.design.measures import Measure
+from linkc.design.mobility import mobility as _mobility
+from linkc.design.turns import covers_turn as _covers_turn
+from linkc.design.turns import motion_turns as _motion_turns
 from linkc.numeric.core import single_threaded_blas
 from linkc.numeric.motion import MotionSpec, driver_frames
 
 TWO_PI = 2.0 * np.pi
-#: Rank tolerance of the mobility measure (relative to the largest singular value).
-RANK_TOL = 1e-8
 
 
 @dataclass(frozen=True)
@@ -99,27 +99,6 @@ def _evaluate(plan: Plan, P: np.ndarray) -> dict[str, np.ndarray]:
 
 
 # ----------------------------------------------------------------------------- turns
-def _motion_turns(plan: Plan) -> bool:
-    """Whether the plan's motion is a full turn of a ``full_rotation`` variable (then it
-    is solved anyway and tells which designs turn fully)."""
-    if plan.spec is None:
-        return False
-    return any(m.kind == "full_rotation" and _covers_turn(plan.linkage, plan.spec, m.arg)
-               for m in plan.measures) and any(m.needs_motion for m in plan.measures)
-
-
-def _covers_turn(lk: Linkage, spec: MotionSpec, var: str) -> bool:
-    """The motion drives ``var`` alone, monotonically, over at least a full turn."""
-    drivers, _ = driver_frames(lk, spec)
-    k = lk.driving_variables.index(var)
-    others = np.delete(drivers, k, axis=1)
-    ref = np.delete(lk.reference.x[lk.driving_index], k)
-    col = drivers[:, k]
-    steps = np.diff(col)
-    monotone = bool(np.all(steps >= 0) or np.all(steps <= 0))
-    return bool(np.all(others == ref) and monotone and abs(col[-1] - col[0]) >= TWO_PI - 1e-9)
-
-
 def _turn(bound: Bound, x_ref: np.ndarray, ok: np.ndarray, var: str, both: bool,
           frames: Frames | None, spec: MotionSpec | None) -> dict[str, np.ndarray]:
     """``full`` (1 where ``var`` turns fully), and with ``both`` the dead points either way
@@ -158,36 +137,3 @@ def _turn(bound: Bound, x_ref: np.ndarray, ok: np.ndarray, var: str, both: bool,
             target[rows_dp] = y[good, col]
     count = np.where(ok, np.isfinite(lo).astype(float) + np.isfinite(hi), np.nan)
     return {"full": full, "lo": lo, "hi": hi, "count": count}
-
-
-# ----------------------------------------------------------------------------- mobility
-def _mobility(bound: Bound, x: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """Coordinates (less frozen ones) minus the rank of every generated closure equation's
-    and implicit equation's Jacobian at the assembled pose (NaN where it does not)."""
-    from linkc.compiler.constraints import generated_rows
-
-    lk = bound.lk
-    out = np.full(x.shape[0], np.nan)
-    sel = np.nonzero(ok)[0]
-    if sel.size == 0:
-        return out
-    view = copy.copy(lk.kernel)
-    mats, scalars = lk.kernel.constants_batch(bound.P[sel])
-    view.constants = lambda p: ([mats[:, i] for i in range(mats.shape[1])],  # type: ignore
-                                scalars.T)
-    rows = [generated_rows(lp.joint_type, lk.length_scale) for lp in lk.loops]
-    _, jac, _ = view.closure(x[sel, : lk.n_tree], None, rows)
-    jac = np.concatenate([jac, np.zeros(jac.shape[:2] + (len(lk.coordinates) - lk.n_tree,))],
-                         axis=2)
-    if lk.implicit is not None:
-        _, ji = lk.implicit.fn(x[sel], bound.P[sel].T)
-        jac = np.concatenate([jac, ji], axis=1)
-    free = [i for i, c in enumerate(lk.coordinates) if c not in lk.frozen]
-    a = jac[:, :, free] * lk.col_scale[free]
-    if a.shape[1] == 0:
-        out[sel] = len(free)
-        return out
-    sv = np.linalg.svd(a, compute_uv=False)
-    rank = np.sum(sv > RANK_TOL * np.maximum(1.0, sv[:, :1]), axis=1)
-    out[sel] = len(free) - rank
-    return out
