@@ -10,8 +10,9 @@ at once: the crank turns fully when the distance of the crank pin to the rocker 
 strictly between ``|l2 - l3|`` and ``l2 + l3``; theta3 = acos((l2^2 + l3^2 - BD^2) /
 (2 l2 l3)) - pi on the model's branch, over the frames between the dead points (crank
 angles where BD = l2 + l3 or |l2 - l3|) nearest the drive value (45 deg) either way.
-The sweep solves every design by batched continuation (``linkc.design``), knowing nothing
-of four-bars; the bench checks that both give the same table.
+The sweep evaluates the model's resolved closed form over designs x frames (the default
+``--method auto``), and once more by batched continuation (``--method numeric``), knowing
+nothing of four-bars either way; the bench checks that all give the same table.
 
 Run ``.venv/bin/python bench/bench_sweep.py [--designs N] [--write]`` (``--write`` replaces
 the section "## Sweep (issue 14)" of ``bench/RESULTS.md``).
@@ -30,15 +31,21 @@ ROOT = Path(__file__).resolve().parent.parent
 HEADING = "## Sweep (issue 14)"
 MEASURES = ("full_rotation:theta1", "range:theta3")
 NOTE = (
-    "The sweep is generic (no four-bar formula): per frame and design about 2.3 evaluations "
-    "of the generated kernel (6 sin/cos each) plus a 2x2 solve, a Hermite predictor, a "
-    "false-root check and the branch check (sign of det J_u), against about 25 numpy "
-    "operations of the closed form; designs are batched (one design per row, per-row "
-    "parameter constants), about 50x faster than looping `solve_motion` per design. Designs "
-    "next to their change point (l1 = l2 within 1e-3) used to jump to the other branch at "
-    "crank angles 0 and 180 deg (3.2 rad differences on 2 of 100,000 designs); continuation "
-    "now keeps the sign of det J_u. A closed-form path (evaluating the resolved closed form "
-    "over designs x frames) is the way to the 5x goal; not built yet.")
+    "Since this change `linkc sweep` evaluates a model that has a resolved closed form from "
+    "it (`--method auto`, the default; `linkc/design/closed*.py`): the units of the branch "
+    "of the model's reference assembly, as numpy functions of whole arrays (parameters as "
+    "per-design columns, driver values as per-frame rows, so every expression node is one "
+    "operation over designs x frames, per-design factors computed once per design, blocks of "
+    "128 designs so that the intermediates stay in cache). Its cost against the numpy "
+    "baseline: the closed form is generic (the four-bar's dyad: two atan2, a sqrt and about "
+    "30 array operations per frame and design where the baseline needs one acos and about "
+    "25), plus what the numeric path's definitions need: the parameter path from the "
+    "model's parameters (8 samples per design, for the continuation's angle unwrapping), "
+    "the check for a lock between frames (a sampled margin's local minimum near zero is "
+    "refined by a golden-section search), unwrapping along the motion and the masked "
+    "reductions. The numeric path (`--method numeric`, batched Newton continuation per "
+    "design: about 2.3 kernel evaluations, a 2x2 solve, a Hermite predictor and a branch "
+    "check per frame and design) is kept for models without a closed form.")
 
 
 def baseline(l1: np.ndarray, l2: np.ndarray, l0: float = 15.0, l3: float = 15.0,
@@ -70,7 +77,7 @@ def baseline(l1: np.ndarray, l2: np.ndarray, l0: float = 15.0, l3: float = 15.0,
             "range:theta3:max": hi}
 
 
-def sweep_job(designs: int, chunk: int):
+def sweep_job(designs: int, chunk: int, method: str):
     from linkc.design.job import Job, file_digest
     from linkc.design.space import Axis, DesignSpace
 
@@ -81,27 +88,36 @@ def sweep_job(designs: int, chunk: int):
     lk = linkc.compile_file(model)
     space = DesignSpace((Axis("l1", 1.0, 14.0), Axis("l2", 5.0, 21.0)), designs, 1)
     return Job(model, file_digest(model), space, MEASURES, (),
-               motion_from_document(lk, "crank"), chunk)
+               motion_from_document(lk, "crank"), chunk, method)
 
 
-def run_sweep(job, kind: str) -> tuple[float, dict[str, np.ndarray]]:
+def run_sweep(job, kind: str, repeat: int = 1) -> tuple[float, dict[str, np.ndarray]]:
     from linkc.design.job import columns
     from linkc.design.schedulers import Scheduler, run
 
-    t = time.perf_counter()
-    outcome = run(job, Scheduler(kind))
-    seconds = time.perf_counter() - t
-    assert not outcome.interrupted
-    return seconds, outcome.table(columns(job))
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        outcome = run(job, Scheduler(kind))
+        best = min(best, time.perf_counter() - t)
+        assert not outcome.interrupted
+    return best, outcome.table(columns(job))
+
+
+def _range_error(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> float:
+    return max(float(np.max(np.abs(got[k] - want[k]))) for k in ("range:theta3:min",
+                                                                   "range:theta3:max"))
 
 
 def main(designs: int) -> str:
     from linkc.design.job import plan_of
 
-    job = sweep_job(designs, 4096)
-    plan_of(job)  # compile in this process first (not timed)
+    closed = sweep_job(designs, 4096, "closed-form")
+    numeric = sweep_job(designs, 4096, "numeric")
+    plan_of(closed)  # compile (and resolve the closed form) in this process first
+    plan_of(numeric)
     load0 = os.getloadavg()[0]
-    values = job.space.values(0, designs)
+    values = closed.space.values(0, designs)
     l1, l2 = values[:, 0], values[:, 1]
     base_runs = []
     for _ in range(3):
@@ -109,15 +125,20 @@ def main(designs: int) -> str:
         want = baseline(l1, l2)
         base_runs.append(time.perf_counter() - t)
     t_base = min(base_runs)
-    t_serial, got = run_sweep(job, "serial")
-    t_proc, got_p = run_sweep(job, "processes")
+    t_closed, got = run_sweep(closed, "serial", 3)
+    t_closed_p, got_p = run_sweep(closed, "processes")
+    t_num, got_n = run_sweep(numeric, "serial")
     same = all(np.array_equal(got[k], got_p[k], equal_nan=True) for k in got)
     full_ok = np.array_equal(got["full_rotation:theta1"], want["full_rotation:theta1"])
-    err = max(float(np.max(np.abs(got[k] - want[k]))) for k in ("range:theta3:min",
-                                                                  "range:theta3:max"))
+    full_n = np.array_equal(got["full_rotation:theta1"], got_n["full_rotation:theta1"])
+    err, err_n = _range_error(got, want), _range_error(got, got_n)
     load1 = os.getloadavg()[0]
     turning = int(got["full_rotation:theta1"].sum())
-    rate = designs / t_serial
+
+    def row(what: str, seconds: float) -> str:
+        return (f"| {what} | {seconds:.2f} s | {designs / seconds:,.0f} | "
+                f"{seconds / t_base:.1f} |")
+
     lines = [
         HEADING, "",
         f"`bench/bench_sweep.py`: {designs:,} four-bar designs (Latin hypercube, seed 1, "
@@ -126,17 +147,19 @@ def main(designs: int) -> str:
         f"motion. Load average {load0:.1f} before, {load1:.1f} after (2 shared cores).", "",
         "| evaluation | wall time | designs/s | ratio to numpy |",
         "|---|---|---|---|",
-        f"| hand-vectorised numpy closed form (best of 3) | {t_base:.2f} s | "
-        f"{designs / t_base:,.0f} | 1 |",
-        f"| `linkc sweep`, serial (batches of 4096) | {t_serial:.2f} s | {rate:,.0f} | "
-        f"{t_serial / t_base:.1f} |",
-        f"| `linkc sweep`, processes (2 workers, incl. their start-up and compile) | "
-        f"{t_proc:.2f} s | {designs / t_proc:,.0f} | {t_proc / t_base:.1f} |",
+        row("hand-vectorised numpy closed form (best of 3)", t_base),
+        row("`linkc sweep` (closed form, the default), serial, batches of 4096 (best of 3)",
+            t_closed),
+        row("`linkc sweep` (closed form), processes (2 workers, incl. their start-up, "
+            "compile and closed-form resolution)", t_closed_p),
+        row("`linkc sweep --method numeric` (batched continuation), serial", t_num),
         "",
-        f"Same table from both schedulers: {same}. Agreement with the closed form: "
-        f"`full_rotation` identical for every design: {full_ok}; largest difference of "
-        f"`range:theta3` {err:.1e} rad. Goal: within 5x of numpy: "
-        f"{'met' if t_serial <= 5 * t_base else 'missed'}.",
+        f"Same table from serial and processes: {same}. Closed-form path against the numpy "
+        f"baseline: `full_rotation` identical for every design: {full_ok}; largest difference "
+        f"of `range:theta3` {err:.1e} rad. Against the numeric path: `full_rotation` "
+        f"identical: {full_n}; largest difference of `range:theta3` {err_n:.1e} rad. Goal "
+        f"(within 5x of numpy): {'met' if t_closed <= 5 * t_base else 'missed'} "
+        f"({t_closed / t_base:.1f}x; the numeric path {t_num / t_base:.0f}x).",
         "",
         NOTE,
         "",
