@@ -70,7 +70,7 @@ def reference_states(model: ClosedModel, P: np.ndarray, wanted: set[str]) -> Clo
     names = [v for v in wanted if v in model.provided]
     angles = [v for v in names if model.is_angle[v] and v in lk.index]
     prev = {v: base[v] for v in angles}
-    for j in range(1, PARAM_SAMPLES + 1):
+    for j in range(1 if angles else PARAM_SAMPLES, PARAM_SAMPLES + 1):
         Pj = P if j == PARAM_SAMPLES else p0 + (j / PARAM_SAMPLES) * (P - p0)
         ev = model.evaluate({**base, **parameter_env(lk, Pj, column=False)},
                             angles if j < PARAM_SAMPLES else names)
@@ -178,7 +178,9 @@ def closed_frames(model: ClosedModel, P: np.ndarray, ref: ClosedStates, drivers:
             values[v] = np.broadcast_to(drivers[:, lk.driving_variables.index(v)], (rows, nf))
         else:
             values[v] = np.full((rows, nf), float(lk.reference.x[lk.index[v]]))
-    return ClosedFrames(values, reached, f0, active & (hi < nf - 1), active & (lo > 0))
+    stuck = ref.ok & ~active  # the start frame is out of reach: locked both ways
+    return ClosedFrames(values, reached, f0, stuck | (active & (hi < nf - 1)),
+                        stuck | (active & (lo > 0)))
 
 
 def _closing_offset(lk: Any, name: str) -> float:
