@@ -203,20 +203,18 @@ def test_four_bar_closed_at_the_output_pair(tmp_path: Path):
 
 
 def test_coarse_frames_do_not_hide_a_lock(tmp_path: Path):
-    """Nine 40 deg frames per turn: narrow locks fall between frames; the closed form still
-    finds every design Grashof's rule says locks (the numeric march may step over such a
-    window when the frames are this coarse)."""
+    """Nine 40 deg frames per turn, the first at 3 deg: locks fall between frames, and for
+    some designs the frame nearest the drive value (20 deg) is out of reach; both paths
+    agree, and with Grashof's rule."""
     model = tmp_path / "fb.yaml"
     model.write_text(FOURBAR_Y + "motions:\n  coarse: {keyframes: [{q1: 3deg}, {q1: 363deg}], "
                      "resolution: 9}\n")
-    out = tmp_path / "c.csv"
-    res = run_cli(["sweep", model, "--param", "a=1.5..10.5:7", "--param", "b=6.25..16:6",
-                   "--measure", "assembles", "--measure", "full_rotation:q1",
-                   "--measure", "range:q4", "--method", "closed-form", "-o", out])
-    assert res.exit_code == 0, res.stderr
-    rows = read_csv(out)[1]
+    numeric, closed = sweep_both(tmp_path, model, "--param", "a=1.5..10.5:7",
+                                 "--param", "b=6.25..16:6", "--measure", "assembles",
+                                 "--measure", "full_rotation:q1", "--measure", "range:q4")
+    assert_same(numeric, closed)
     checked = 0
-    for row in rows:
+    for row in closed:
         if row["assembles"] == "1":
             want = grashof_crank(12, float(row["a"]), float(row["b"]), 9)
             assert row["full_rotation:q1"] == ("1" if want else "0"), row
