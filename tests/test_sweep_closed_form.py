@@ -227,8 +227,11 @@ def test_coarse_frames_do_not_hide_a_lock(tmp_path: Path):
      ["assembles", "full_rotation:theta", "range:q_g", "range:q_e"]),
     ("jansen_leg.yaml", ["a=36..40:3", "b=40..43:2"],
      ["assembles", "full_rotation:theta", "range:q_f", "mean(q_d)"]),
+    # a loop solved by a template: its closing variables come from the loop pose
+    ("cardan_shaft.yaml", ["l1=120..180:2"],
+     ["assembles", "full_rotation:q1", "range:theta4", "range:theta6"]),
 ])
-def test_six_bars_same_table(tmp_path: Path, model: str, params: list[str],
+def test_bundled_models_same_table(tmp_path: Path, model: str, params: list[str],
                              measures: list[str]):
     args = [a for p in params for a in ("--param", p)]
     args += [a for m in measures for a in ("--measure", m)]

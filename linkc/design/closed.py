@@ -61,6 +61,9 @@ class ClosedModel:
                 self.is_angle[name] = bool(angle)
         self._functions: dict[frozenset[str], list[UnitFunction]] = {}
         lk = linkage
+        #: loop-closing variables no unit gives (loops solved by a template): from the loop
+        #: pose at the closed-form states, name -> whether it is an angle
+        self.from_pose = _pose_closing(lk, self.provided)
         #: how inputs vary in a motion evaluation (parameters per design, drivers per frame)
         self.levels = {**{n: DESIGN for n in (*lk.parameter_names, *lk.derived)},
                        **{n: FRAME for n in lk.driving_variables},
@@ -146,6 +149,18 @@ def _fill(whole: Any, part: Any, start: int) -> None:
     if isinstance(whole, np.ndarray) and whole is not part and np.ndim(whole) == 2 \
             and whole.shape[0] > 1:
         whole[start: start + np.shape(part)[0]] = part
+
+
+def _pose_closing(lk: Linkage, provided: Mapping[str, int]) -> dict[str, bool]:
+    from linkc.joint_types import get
+
+    out = {}
+    for lp in lk.loops:
+        kinds = get(lp.joint_type).freedoms
+        for k, name in enumerate(lp.closing_variables):
+            if name not in provided:
+                out[name] = kinds[k] == "R"
+    return out
 
 
 def margin_expressions(exprs: Iterable[Any]) -> list[Any]:

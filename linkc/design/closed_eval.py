@@ -50,9 +50,10 @@ def motion_variables(plan: Any) -> set[str]:
 
 def covers(model: ClosedModel, plan: Any) -> bool:
     """The closed form gives every variable the plan reads (closing variables of a loop
-    solved by a template come from the loop pose only: numeric then)."""
+    solved by a template from the loop pose at the closed-form states)."""
     lk = model.lk
-    return all(v in model.provided or v in lk.index for v in motion_variables(plan))
+    return all(v in model.provided or v in lk.index or v in model.from_pose
+               for v in motion_variables(plan))
 
 
 def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
@@ -63,6 +64,8 @@ def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
     model: ClosedModel = plan.closed
     lk = plan.linkage
     wanted = motion_variables(plan)
+    if wanted & set(model.from_pose):
+        wanted |= set(model.unknowns)
     kernel = any(m.kind in ("trace", "transmission", "mobility") for m in plan.measures)
     ref = reference_states(model, P, wanted | (set(model.unknowns) if kernel else set()))
     out: dict[str, np.ndarray] = {}

@@ -174,13 +174,55 @@ def closed_frames(model: ClosedModel, P: np.ndarray, ref: ClosedStates, drivers:
         if v in model.provided:
             raw = np.broadcast_to(ev.values[v], (rows, nf))
             values[v] = _unwrapped(model, v, raw, start[v], f0) if model.is_angle[v] else raw
+        elif v in model.from_pose:
+            continue
         elif v in lk.driving_variables:
             values[v] = np.broadcast_to(drivers[:, lk.driving_variables.index(v)], (rows, nf))
         else:
             values[v] = np.full((rows, nf), float(lk.reference.x[lk.index[v]]))
+    pose = [v for v in wanted if v in model.from_pose]
+    if pose:
+        values.update(_pose_values(model, P, values, drivers, reached, pose, f0))
     stuck = ref.ok & ~active  # the start frame is out of reach: locked both ways
     return ClosedFrames(values, reached, f0, stuck | (active & (hi < nf - 1)),
                         stuck | (active & (lo > 0)))
+
+
+def _pose_values(model: ClosedModel, P: np.ndarray, values: dict[str, np.ndarray],
+                 drivers: np.ndarray, reached: np.ndarray, names: list[str], f0: int
+                 ) -> dict[str, np.ndarray]:
+    """Loop-closing variables ``names`` (R, F) from the loop poses at the reached states
+    (the generated forward kinematics), unwrapped along the motion."""
+    from linkc.design.batch import Bound
+
+    lk = model.lk
+    rows, nf = reached.shape
+    r, f = np.nonzero(reached)
+    x = np.tile(lk.reference.x, (r.size, 1))
+    x[:, lk.driving_index] = drivers[f]
+    for name in model.unknowns:
+        x[:, lk.index[name]] = values[name][r, f]
+    out = {n: np.full((rows, nf), np.nan) for n in names}
+    if r.size:
+        bound = Bound(lk, P)
+        _, es = bound.forward(x, r)
+        got = bound.variables(x, es)
+        for n in names:
+            out[n][r, f] = got[n]
+    for n in names:
+        if model.from_pose[n]:
+            out[n] = _carried(out[n], f0)
+    return out
+
+
+def _carried(raw: np.ndarray, f0: int) -> np.ndarray:
+    """Angles (R, F) unwrapped frame to frame from their value at the start frame."""
+    out = raw.copy()
+    if f0 + 1 < raw.shape[1]:
+        out[:, f0 + 1:] = _carry(raw[:, f0:], raw[:, f0])
+    if f0 > 0:
+        out[:, f0 - 1::-1] = _carry(raw[:, f0::-1], raw[:, f0])
+    return out
 
 
 def _closing_offset(lk: Any, name: str) -> float:
