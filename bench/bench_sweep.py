@@ -45,7 +45,10 @@ NOTE = (
     "refined by a golden-section search), unwrapping along the motion and the masked "
     "reductions. The numeric path (`--method numeric`, batched Newton continuation per "
     "design: about 2.3 kernel evaluations, a 2x2 solve, a Hermite predictor and a branch "
-    "check per frame and design) is kept for models without a closed form.")
+    "check per frame and design) is kept for models without a closed form. The processes "
+    "row is now dominated by the two workers' start-up (importing linkc, numpy and sympy, "
+    "compiling the model and resolving its closed form in each): the evaluation itself is "
+    "about as long as the serial row's.")
 
 
 def baseline(l1: np.ndarray, l2: np.ndarray, l0: float = 15.0, l3: float = 15.0,
