@@ -247,3 +247,18 @@ def test_closed_form_demanded_without_one(tmp_path: Path):
     res = run_cli(["sweep", FOURBAR, "--param", "l1=1..2:2", "--measure", "assembles",
                    "--method", "fast", "-o", tmp_path / "y.csv"])
     assert res.exit_code == 2 and "method" in res.stderr
+
+
+@pytest.mark.parametrize("frames", ["2", "3", "5"])
+def test_angles_carried_across_far_apart_frames(tmp_path: Path, frames: str):
+    """A drive of 3 rad in 1, 2 or 4 steps: the coupler angle theta2 turns by more than half
+    a turn between frames; the closed form follows it through sub-steps, as the
+    continuation carries it (the ranges and last value agree, not 2 pi apart)."""
+    numeric, closed = sweep_both(
+        tmp_path, FOURBAR, "--param", "l1=3..13:4", "--drive", "theta1=0..3",
+        "--frames", frames, "--measure", "range:theta2", "--measure", "range:theta3",
+        "--measure", "range:theta4", "--measure", "last(theta2)",
+        "--measure", "full_rotation:theta1")
+    assert_same(numeric, closed)
+    assert any(number(r["range:theta2:max"]) - number(r["range:theta2:min"]) > math.pi
+               for r in closed)

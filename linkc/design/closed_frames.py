@@ -173,7 +173,13 @@ def closed_frames(model: ClosedModel, P: np.ndarray, ref: ClosedStates, drivers:
     for v in wanted:
         if v in model.provided:
             raw = np.broadcast_to(ev.values[v], (rows, nf))
-            values[v] = _unwrapped(model, v, raw, start[v], f0) if model.is_angle[v] else raw
+            if model.is_angle[v]:
+                turns = _turns(raw, reached)
+                if v in lk.index:  # carried continuously by the march: large steps refined
+                    _refine_turns(model, path_env(lk, params, drivers), v, raw, reached, turns,
+                                  _driver_steps(lk, drivers))
+                raw = _unwrapped(model, v, raw, start[v], f0, turns)
+            values[v] = raw
         elif v in model.from_pose:
             continue
         elif v in lk.driving_variables:
@@ -217,12 +223,69 @@ def _pose_values(model: ClosedModel, P: np.ndarray, values: dict[str, np.ndarray
 
 def _carried(raw: np.ndarray, f0: int) -> np.ndarray:
     """Angles (R, F) unwrapped frame to frame from their value at the start frame."""
-    out = raw.copy()
-    if f0 + 1 < raw.shape[1]:
-        out[:, f0 + 1:] = _carry(raw[:, f0:], raw[:, f0])
-    if f0 > 0:
-        out[:, f0 - 1::-1] = _carry(raw[:, f0::-1], raw[:, f0])
-    return out
+    return _apply_turns(raw, _turns(raw, np.isfinite(raw)), f0, raw[:, f0])
+
+
+def _turns(raw: np.ndarray, reached: np.ndarray) -> np.ndarray:
+    """Whole turns (R, F - 1) to add going from each frame to the next so that angles move
+    by at most half a turn between reached frames (0 elsewhere)."""
+    step = raw[:, :-1] - raw[:, 1:]
+    turns = np.zeros(step.shape)
+    jumps = np.nonzero(np.any(np.abs(step) > np.pi, axis=1))[0]  # NaN: not reached
+    if jumps.size:
+        turns[jumps] = np.round(step[jumps] / TWO_PI)
+        both = reached[jumps, :-1] & reached[jumps, 1:]
+        turns[jumps] = np.where(both, turns[jumps], 0.0)
+    return turns
+
+
+#: a tree angle moving more than this (rad) between two frames, or frames further apart
+#: than :data:`FAR` (scaled driver step), is followed through sub-steps of at most
+#: :data:`SUB_STEP` (as the continuation carries it continuously)
+LARGE_STEP = 0.5 * np.pi
+FAR = 0.25
+SUB_STEP = 0.05
+
+
+def _driver_steps(lk: Any, drivers: np.ndarray) -> np.ndarray:
+    """Largest scaled driver change (F - 1,) between consecutive frames."""
+    d = np.abs(np.diff(drivers, axis=0)) / lk.col_scale[lk.driving_index]
+    return np.max(d, axis=1, initial=0.0)
+
+
+def _refine_turns(model: ClosedModel, env_at, name: str, raw: np.ndarray,
+                  reached: np.ndarray, turns: np.ndarray, steps: np.ndarray) -> None:
+    """Correct ``turns`` in place where ``name`` may wind between two reached frames (see
+    :data:`LARGE_STEP`): the change summed over sub-steps of the interval."""
+    from linkc.symbolic.closed_form import wrap_angles
+
+    step = raw[:, 1:] - raw[:, :-1]
+    with np.errstate(invalid="ignore"):
+        big = (np.abs(wrap_angles(step)) > LARGE_STEP) | (steps > FAR)[None, :]
+    big &= reached[:, :-1] & reached[:, 1:]
+    r, k = np.nonzero(big)
+    if r.size == 0:
+        return
+    n = max(4, int(np.ceil(float(np.max(steps[k])) / SUB_STEP)))
+    prev = raw[r, k]
+    moved = np.zeros(r.size)
+    for j in range(1, n + 1):
+        v = raw[r, k + 1] if j == n else np.broadcast_to(
+            model.evaluate(env_at(r, k + j / n), [name]).values[name], r.shape)
+        moved += wrap_angles(v - prev)
+        prev = v
+    turns[r, k] = np.round((moved - step[r, k]) / TWO_PI)
+
+
+def _apply_turns(raw: np.ndarray, turns: np.ndarray, f0: int, first: np.ndarray
+                 ) -> np.ndarray:
+    """``raw`` (R, F) plus the whole turns accumulated from the start frame ``f0``,
+    shifted so that the start frame holds ``first``."""
+    if not turns.any():
+        return raw + (first - raw[:, f0])[:, None]
+    total = np.concatenate([np.zeros((raw.shape[0], 1)), np.cumsum(turns, axis=1)], axis=1)
+    total -= total[:, f0:f0 + 1]
+    return raw + TWO_PI * total + (first - raw[:, f0])[:, None]
 
 
 def _closing_offset(lk: Any, name: str) -> float:
@@ -233,8 +296,8 @@ def _closing_offset(lk: Any, name: str) -> float:
 
 
 def _unwrapped(model: ClosedModel, name: str, raw: np.ndarray, start: np.ndarray,
-               f0: int) -> np.ndarray:
-    """``raw`` angles (R, F) unwrapped frame to frame from the start frame ``f0``."""
+               f0: int, turns: np.ndarray) -> np.ndarray:
+    """``raw`` angles (R, F) unwrapped from the start frame ``f0`` by ``turns``."""
     from linkc.symbolic.closed_form import wrap_angles
 
     lk = model.lk
@@ -243,22 +306,4 @@ def _unwrapped(model: ClosedModel, name: str, raw: np.ndarray, start: np.ndarray
     else:  # a loop-closing angle: as the loop pose gives it at the start frame
         off = _closing_offset(lk, name)
         first = wrap_angles(raw[:, f0] + off) - off
-    out = np.empty_like(raw)
-    out[:, f0] = first
-    if f0 + 1 < raw.shape[1]:
-        out[:, f0 + 1:] = _carry(raw[:, f0:], first)
-    if f0 > 0:
-        out[:, f0 - 1::-1] = _carry(raw[:, f0::-1], first)
-    return out
-
-
-def _carry(seg: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """Angles ``seg`` (R, K) after the first, each moved by whole turns to within half a
-    turn of the one before, the first moved to ``first``."""
-    step = seg[:, :-1] - seg[:, 1:]
-    out = seg[:, 1:] + (first - seg[:, 0])[:, None]
-    jumps = np.nonzero(np.any(np.abs(step) > np.pi, axis=1))[0]  # NaN: past a lock
-    if jumps.size:
-        turns = np.cumsum(np.round(step[jumps] / TWO_PI), axis=1)
-        out[jumps] += TWO_PI * turns
-    return out
+    return _apply_turns(raw, turns, f0, first)

@@ -68,6 +68,9 @@ def _candidates(m: np.ndarray, ok: np.ndarray, active: np.ndarray
     """Rows and brackets ``[lo, hi]`` (positions) where margin ``m`` (R, K + 1) may dip
     below zero between real samples (see the module docstring)."""
     n = m.shape[1]
+    if n < 2:
+        empty = np.zeros(0)
+        return np.zeros(0, dtype=np.intp), empty, empty
     if n == 2:  # one interval: no parabola; search it
         rows = np.nonzero(active & ok[:, 0] & ok[:, 1])[0]
         return rows, np.zeros(rows.size), np.ones(rows.size)
