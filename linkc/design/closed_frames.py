@@ -174,6 +174,9 @@ def closed_frames(model: ClosedModel, P: np.ndarray, ref: ClosedStates, drivers:
         if v in model.provided:
             raw = np.broadcast_to(ev.values[v], (rows, nf))
             if model.is_angle[v]:
+                # whole turns away from the start frame's value removed first: an angle that
+                # stays within half a turn of it needs no unwrapping then
+                raw = raw - TWO_PI * np.round((raw - raw[:, f0:f0 + 1]) / TWO_PI)
                 turns = _turns(raw, reached)
                 if v in lk.index:  # carried continuously by the march: large steps refined
                     _refine_turns(model, path_env(lk, params, drivers), v, raw, reached, turns,
@@ -233,9 +236,8 @@ def _turns(raw: np.ndarray, reached: np.ndarray) -> np.ndarray:
     turns = np.zeros(step.shape)
     jumps = np.nonzero(np.any(np.abs(step) > np.pi, axis=1))[0]  # NaN: not reached
     if jumps.size:
-        turns[jumps] = np.round(step[jumps] / TWO_PI)
         both = reached[jumps, :-1] & reached[jumps, 1:]
-        turns[jumps] = np.where(both, turns[jumps], 0.0)
+        turns[jumps] = np.where(both, np.round(step[jumps] / TWO_PI), 0.0)
     return turns
 
 
@@ -261,9 +263,15 @@ def _refine_turns(model: ClosedModel, env_at, name: str, raw: np.ndarray,
 
     step = raw[:, 1:] - raw[:, :-1]
     with np.errstate(invalid="ignore"):
-        big = (np.abs(wrap_angles(step)) > LARGE_STEP) | (steps > FAR)[None, :]
-    big &= reached[:, :-1] & reached[:, 1:]
-    r, k = np.nonzero(big)
+        r, k = np.nonzero(np.abs(step) > LARGE_STEP)  # |wrapped step| <= |step|
+        keep = np.abs(wrap_angles(step[r, k])) > LARGE_STEP
+    r, k = r[keep], k[keep]
+    far = np.nonzero(steps > FAR)[0]
+    if far.size:
+        rf, kf = np.nonzero(np.ones((raw.shape[0], far.size), dtype=bool))
+        r, k = np.concatenate([r, rf]), np.concatenate([k, far[kf]])
+    both = reached[r, k] & reached[r, k + 1]
+    r, k = r[both], k[both]
     if r.size == 0:
         return
     n = max(4, int(np.ceil(float(np.max(steps[k])) / SUB_STEP)))
@@ -281,7 +289,7 @@ def _apply_turns(raw: np.ndarray, turns: np.ndarray, f0: int, first: np.ndarray
                  ) -> np.ndarray:
     """``raw`` (R, F) plus the whole turns accumulated from the start frame ``f0``,
     shifted so that the start frame holds ``first``."""
-    if not turns.any():
+    if not np.any(turns):
         return raw + (first - raw[:, f0])[:, None]
     total = np.concatenate([np.zeros((raw.shape[0], 1)), np.cumsum(turns, axis=1)], axis=1)
     total -= total[:, f0:f0 + 1]
