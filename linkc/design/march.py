@@ -25,8 +25,8 @@ import numpy as np
 
 from linkc.compiler.model import Linkage
 from linkc.design.batch import Bound
-from linkc.design.linear import SmallLinear
 from linkc.numeric.core import DenseLinear, keeps_branch, newton, orientation
+from linkc.numeric.small import SmallLinear
 
 #: Newton tolerance on the scaled selected closure rows (as pose and motion solving).
 TOL = 1e-12
@@ -342,7 +342,7 @@ def dead_point(bound: Bound, x: np.ndarray, ids: np.ndarray, direction: np.ndarr
     the unknowns and the position along the direction (the determinant's derivatives by
     forward differences). Returns the solved states (r, n) and (r,) True where it
     converged (a dead point: the loop Jacobian is singular there)."""
-    from linkc.design.linear import small_solve
+    from linkc.numeric.small import small_solve
 
     lk = bound.lk
     u, di = lk.unknown_index, lk.driving_index
