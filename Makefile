@@ -6,7 +6,10 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install validators test lint demo schemas bench fuzz pictures clean
 
+# byte-compiled modules written explicitly: with PYTHONDONTWRITEBYTECODE set (as on the CI
+# machines) every start would otherwise compile linkc's modules from source (about 0.1 s)
 install: $(STAMP)
+	@$(BIN)/python -m compileall -q linkc
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
