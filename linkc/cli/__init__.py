@@ -2,21 +2,13 @@
 grammar in :mod:`linkc.cli.options`, running and reporting in :mod:`linkc.cli.run`.
 
 No mathematics lives here. Heavy libraries (sympy, numpy, scipy, trimesh) are imported
-inside the command functions so that ``linkc --help`` stays instant.
+inside the command functions, and a command's module only when that command is looked up
+(:mod:`linkc.cli.app`), so that ``linkc --help`` stays instant.
 """
 
 from __future__ import annotations
 
-import importlib
-
-from linkc.cli.app import app
-
-#: the command modules, in the order ``linkc --help`` lists them (each registers itself)
-COMMANDS = ("check", "schema", "compile", "pose", "modes", "graph", "kinematics", "animate",
-            "ik", "export", "import_", "view", "serve",
-            "sweep", "synth")
-for _command in COMMANDS:
-    importlib.import_module(f"linkc.cli.{_command}")
+from linkc.cli.app import COMMANDS, app
 
 __all__ = ["COMMANDS", "app", "main"]
 
