@@ -33,12 +33,29 @@ def best(cmd: list[str], repeat: int = 5) -> float:
     return out
 
 
+def help_prose(typer_s: float) -> str:
+    """``linkc --version`` and ``linkc CMD --help`` against the same ``import typer``."""
+    version = best(LINKC + ["--version"], 15)
+    rich_s = best(PY + ["-c", "import typer.rich_utils"], 15) - typer_s
+    commands = {cmd: best(LINKC + [cmd, "--help"], 7) for cmd in ("schema", "pose", "sweep")}
+    each = ", ".join(f"`{cmd} --help` {t:.3f} s ({t / typer_s:.1f}x)"
+                     for cmd, t in commands.items())
+    return (f"`--help` lists the commands from a table without importing any command module "
+            f"or rich (the top-level help is drawn in typer's layout by "
+            f"`linkc/cli/root_help.py`); a command's module is imported when it is run or "
+            f"asked for its help. `linkc --version` {version:.3f} s "
+            f"({version / typer_s:.1f}x `import typer`); {each}: these import the one "
+            f"command module and typer's rich help (importing `typer.rich_utils`: "
+            f"+{rich_s:.3f} s).")
+
+
 def main() -> str:
     load0 = os.getloadavg()[0]
     rows = []
-    typer_s = best(PY + ["-c", "import typer"])
-    help_s = best(LINKC + ["--help"])
+    typer_s = best(PY + ["-c", "import typer"], 15)
+    help_s = best(LINKC + ["--help"], 15)
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
+    help_note = help_prose(typer_s)
     peer = best(PY + ["-c", "import numpy, yaml"])
     for model in ("fourbar", "delta_robot"):
         t = best(LINKC + ["pose", f"models/{model}.yaml", "--json"])
@@ -60,6 +77,7 @@ def main() -> str:
         verdict = "met" if ratio <= goal else "missed"
         lines.append(f"| {what} | {t:.3f} s | {peer_name} | {peer_t:.3f} s | {ratio:.1f} | "
                      f"<= {goal:g} ({verdict}) |")
+    lines += ["", help_note]
     extra = many - two
     lines += ["", f"`animate --json` of the four-bar: 3,600 frames {many:.3f} s, 2 frames "
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import re
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -18,6 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
     from linkc.cli.app import LinkcGroup
 
+_SGR = re.compile(r"\x1b\[[0-9;]*m")
 #: SGR codes of typer's rich styles
 BOLD, DIM, USAGE, OPTION, TYPES, COMMAND, REQUIRED = "1", "2", "1;33", "1;36", "1;33", "1;36", "31"
 
@@ -110,7 +112,7 @@ def option_cells(param: Any, ctx: Context) -> tuple[list[str], str, bool]:
     sec_shorts = [o for o in param.secondary_opts if "--" not in o]
     display = getattr(param, "display_type_rich", None)
     kind = display(ctx=ctx) if display else param.make_metavar(ctx)
-    items = [" ".join(inspect.cleandoc(param.help or "").split())]
+    items = [" ".join(inspect.cleandoc(param.help or "").split())]  # one paragraph
     extract = getattr(param, "_extract_default_help_str", None)
     if extract is not None:
         default = extract(ctx=ctx)
@@ -159,25 +161,14 @@ def options_rows(group: LinkcGroup, ctx: Context, inner: int, paint: Painter) ->
 
 
 def _pad(text: str, inner: int) -> str:
-    """``text`` padded with spaces to ``inner`` visible columns."""
-    visible = len(_strip_sgr(text))
+    """``text`` padded with spaces to ``inner`` visible columns (SGR codes take none)."""
+    visible = len(_SGR.sub("", text))
     return text + " " * max(inner - visible, 0)
-
-
-def _strip_sgr(text: str) -> str:
-    out, i = [], 0
-    while i < len(text):
-        if text.startswith("\x1b[", i):
-            i = text.index("m", i) + 1
-        else:
-            out.append(text[i])
-            i += 1
-    return "".join(out)
 
 
 def commands_rows(group: LinkcGroup, ctx: Context, inner: int, paint: Painter) -> list[str]:
     """The rows of the Commands panel: each name and its one-line help."""
-    names = [n for n in group.list_commands(ctx)]
+    names = group.list_commands(ctx)
     if not names:
         return []
     name_width = max(len(n) for n in names)
