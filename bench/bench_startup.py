@@ -42,7 +42,7 @@ def help_prose(typer_s: float) -> str:
                      for cmd, t in commands.items())
     return (f"`--help` lists the commands from a table without importing any command module "
             f"or rich (the top-level help is drawn in typer's layout by "
-            f"`linkc/cli/root_help.py`); a command's module is imported when it is run or "
+            f"`linkc/cli/plain_help.py`); a command's module is imported when it is run or "
             f"asked for its help. `linkc --version` {version:.3f} s "
             f"({version / typer_s:.1f}x `import typer`); {each}: these import the one "
             f"command module and typer's rich help (importing `typer.rich_utils`: "

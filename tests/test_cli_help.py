@@ -14,11 +14,14 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Annotated
 
 import pytest
+import typer
+from typer.testing import CliRunner
 from conftest import ROOT, run_cli
 
-from linkc.cli.app import COMMANDS, app, build_command
+from linkc.cli.app import COMMANDS, LinkcTyper, app, build_command
 
 CLI = ROOT / "linkc" / "cli"
 _REGISTERS = re.compile(r'^@app\.command\("([\w-]+)"', re.MULTILINE)
@@ -72,24 +75,128 @@ def test_summary_is_the_commands_own_help(name: str) -> None:
     assert COMMANDS[name].summary == first_paragraph(command.short_help or command.help or "")
 
 
+def rich_and_plain(command, ctx, width: int, monkeypatch: pytest.MonkeyPatch):
+    """Typer's rich help of ``command`` and :func:`render_help`'s, ``width`` wide."""
+    from typer import rich_utils
+
+    from linkc.cli.plain_help import render_help
+
+    monkeypatch.setattr(rich_utils, "MAX_WIDTH", width)
+    monkeypatch.setenv("COLUMNS", str(width))
+    rich_out = io.StringIO()
+    with contextlib.redirect_stdout(rich_out):
+        rich_utils.rich_format_help(obj=command, ctx=ctx, markup_mode="rich")
+    return rich_out.getvalue(), render_help(command, ctx, stream=io.StringIO())
+
+
 @pytest.mark.parametrize("width", [50, 80, 132])
 def test_root_help_is_typers_rich_help(width: int, monkeypatch: pytest.MonkeyPatch) -> None:
     """Byte for byte what typer's rich help of the same (fully loaded) group prints."""
     import typer.main
-    from typer import rich_utils
 
-    from linkc.cli.root_help import render_root_help
-
-    monkeypatch.setattr(rich_utils, "MAX_WIDTH", width)
-    monkeypatch.setenv("COLUMNS", str(width))
     group = typer.main.get_command(app)
     ctx = group.make_context("linkc", ["--debug"])
-    rich_out = io.StringIO()
-    with contextlib.redirect_stdout(rich_out):
-        rich_utils.rich_format_help(obj=group, ctx=ctx, markup_mode="rich")
-    ours = render_root_help(group, ctx, stream=io.StringIO())
-    assert ours == rich_out.getvalue()
+    rich_text, ours = rich_and_plain(group, ctx, width, monkeypatch)
+    assert ours == rich_text
     assert "\x1b" not in ours
+
+
+@pytest.mark.parametrize("width", [80, 100, 132])
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_command_help_is_typers_rich_help(name: str, width: int,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every command's help, byte for byte as typer's rich help prints it, drawn without rich
+    from 80 columns up unless rich turns a code of it into an emoji (``trace:LINK:x`` ->
+    ``trace🔗x``: typer's rich help draws that)."""
+    import typer.main
+
+    group = typer.main.get_command(app)
+    root = group.make_context("linkc", ["--debug"])
+    command = group.get_command(root, name)
+    ctx = command.make_context(name, [], parent=root, resilient_parsing=True)
+    rich_text, ours = rich_and_plain(command, ctx, width, monkeypatch)
+    if ours is None:
+        assert any(ch >= "\u1100" for ch in rich_text)
+    else:
+        assert ours == rich_text
+
+
+@pytest.mark.parametrize("width", [30, 50, 60])
+def test_narrow_command_help_is_typers_or_left_to_typer(width: int,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    import typer.main
+
+    group = typer.main.get_command(app)
+    root = group.make_context("linkc", ["--debug"])
+    drawn = 0
+    for name in COMMANDS:
+        command = group.get_command(root, name)
+        ctx = command.make_context(name, [], parent=root, resilient_parsing=True)
+        rich_text, ours = rich_and_plain(command, ctx, width, monkeypatch)
+        assert ours is None or ours == rich_text, name
+        drawn += ours is not None
+    assert width < 60 or drawn
+
+
+probe = LinkcTyper(add_completion=False)
+
+
+@probe.command("markup")
+def _markup(a: Annotated[int, typer.Option(help="[bold]loud[/bold] words")] = 1) -> None:
+    """Rich markup with a closing tag."""
+
+
+@probe.command("ranged")
+def _ranged(b: Annotated[int, typer.Option(min=0, max=3, help="Bounded.")] = 1) -> None:
+    """A number range."""
+
+
+@probe.command("envvar")
+def _envvar(c: Annotated[str, typer.Option(envvar="LINKC_PROBE", help="From the "
+                                           "environment.")] = "x") -> None:
+    """An environment variable."""
+
+
+@probe.command("emoji")
+def _emoji(d: Annotated[str, typer.Option(help="trace:LINK:x,y,z and \\[k] kept")] = "x",
+           ) -> None:
+    """An emoji code and an escaped bracket."""
+
+
+@probe.command("plain")
+def _plain(e: Annotated[str, typer.Option(help="A style tag [k] is dropped: loops[k].x, "
+                                          "x,y,z[:tx,ty,tz]")] = "x",
+           f: Annotated[int, typer.Argument(help="Required.")] = ...) -> None:
+    """Drawn here: a tag rich drops, brackets it keeps, a required argument."""
+
+
+@pytest.mark.parametrize("name", ["markup", "ranged", "envvar", "emoji"])
+def test_what_is_not_drawn_is_left_to_typer(name: str) -> None:
+    """Rich markup with closing tags, number ranges, environment variables, emoji codes:
+    typer's rich help draws them."""
+    import typer.main
+
+    from linkc.cli.plain_help import render_help
+
+    group = typer.main.get_command(probe)
+    root = group.make_context("probe", ["plain", "1"])
+    command = group.get_command(root, name)
+    ctx = command.make_context(name, [], parent=root, resilient_parsing=True)
+    assert render_help(command, ctx, stream=io.StringIO()) is None
+    result = CliRunner().invoke(probe, [name, "--help"])
+    assert result.exit_code == 0 and command.help in result.stdout
+
+
+def test_markup_rich_drops_is_dropped_here_too(monkeypatch: pytest.MonkeyPatch) -> None:
+    import typer.main
+
+    group = typer.main.get_command(probe)
+    root = group.make_context("probe", ["plain", "1"])
+    command = group.get_command(root, "plain")
+    ctx = command.make_context("plain", [], parent=root, resilient_parsing=True)
+    rich_text, ours = rich_and_plain(command, ctx, 80, monkeypatch)
+    assert ours == rich_text
+    assert "loops.x" in ours and "x,y,z[:tx,ty,tz]" in ours and "*    f " in ours
 
 
 def test_root_help_colours_only_when_asked(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -4,8 +4,8 @@ its table of commands.
 The commands are registered lazily: ``linkc --help`` lists every command of :data:`COMMANDS`
 with its one-line help without importing any command module, and a command's module (which
 registers it with ``@app.command``) is imported only when that command is looked up, to run it
-or to show its ``--help``. The top-level help is drawn without rich
-(:mod:`linkc.cli.root_help`, the same layout as typer's rich help).
+or to show its ``--help``. Both helps are drawn without rich (:mod:`linkc.cli.plain_help`,
+typer's rich layout).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections.abc import Iterator, Mapping, MutableMapping
 from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 from linkc import __version__
 
@@ -82,6 +82,33 @@ def build_command(name: str) -> Command:
     raise RuntimeError(f"linkc.cli.{COMMANDS[name].module} does not register {name!r}")
 
 
+def write_help(command: Command, ctx: Context, formatter: Any, rich_help: Any) -> None:
+    """The help of ``command`` drawn without rich, straight to standard output as typer's
+    rich help is; ``rich_help(ctx, formatter)`` when it is not drawn there."""
+    from linkc.cli.plain_help import render_help
+
+    text = render_help(command, ctx)
+    if text is None:
+        rich_help(ctx, formatter)
+    else:
+        sys.stdout.write(text)
+
+
+class LinkcCommand(TyperCommand):
+    """A ``linkc`` command: its help drawn without rich."""
+
+    def format_help(self, ctx: Context, formatter: Any) -> None:
+        write_help(self, ctx, formatter, super().format_help)
+
+
+class LinkcTyper(typer.Typer):
+    """typer's app whose commands are :class:`LinkcCommand` unless they say otherwise."""
+
+    def command(self, name: str | None = None, *, cls: type[TyperCommand] | None = None,
+                **kwargs: Any) -> Any:
+        return super().command(name, cls=cls or LinkcCommand, **kwargs)
+
+
 class LazyCommands(MutableMapping[str, "Command"]):
     """The commands of the group by name: every name of :data:`COMMANDS` (then any other
     command added), each built on first look-up."""
@@ -130,10 +157,7 @@ class LinkcGroup(TyperGroup):
         return command.short_help or command.help or ""
 
     def format_help(self, ctx: Context, formatter: Any) -> None:
-        # written straight to standard output, as typer's rich help is
-        from linkc.cli.root_help import render_root_help
-
-        sys.stdout.write(render_root_help(self, ctx))
+        write_help(self, ctx, formatter, super().format_help)
 
     def get_help_option(self, ctx: Context) -> Any:
         option = super().get_help_option(ctx)
@@ -156,7 +180,7 @@ class LinkcGroup(TyperGroup):
         return super().parse_args(ctx, args)
 
 
-app = typer.Typer(
+app = LinkcTyper(
     name="linkc",
     cls=LinkcGroup,
     help="A compiler and command-line toolchain for mechanical linkages.",
