@@ -18,8 +18,8 @@ from typing import Annotated
 
 import pytest
 import typer
-from typer.testing import CliRunner
 from conftest import ROOT, run_cli
+from typer.testing import CliRunner
 
 from linkc.cli.app import COMMANDS, LinkcTyper, app, build_command
 
