@@ -82,6 +82,8 @@ def rich_and_plain(command, ctx, width: int, monkeypatch: pytest.MonkeyPatch):
     from linkc.cli.plain_help import render_help
 
     monkeypatch.setattr(rich_utils, "MAX_WIDTH", width)
+    # typer reads $FORCE_COLOR once, when rich_utils is first imported (by any test)
+    monkeypatch.setattr(rich_utils, "FORCE_TERMINAL", None)
     monkeypatch.setenv("COLUMNS", str(width))
     rich_out = io.StringIO()
     with contextlib.redirect_stdout(rich_out):
