@@ -226,14 +226,16 @@ def test_unknown_commands_still_get_suggestions() -> None:
 def test_command_help_shows_every_option(name: str) -> None:
     result = run_cli([name, "--help"])
     assert result.exit_code == 0, result.stderr
-    assert f"Usage: linkc {name} [OPTIONS]" in result.stdout
+    # typer's rich help (what plain_help leaves to it) keeps colours an earlier test forced
+    stdout = _SGR.sub("", result.stdout)
+    assert f"Usage: linkc {name} [OPTIONS]" in stdout
     command = build_command(name)
     for param in command.params:
         for opt in param.opts:
             if opt.startswith("-"):
-                assert opt in result.stdout, (name, opt)
+                assert opt in stdout, (name, opt)
     assert " ".join(first_paragraph(command.help or "").split()) in " ".join(
-        result.stdout.replace("│", " ").split())
+        stdout.replace("│", " ").split())
 
 
 def imported_by(args: list[str], tmp_path: Path) -> tuple[int, set[str], str]:
