@@ -62,6 +62,11 @@ def _isolated(monkeypatch: pytest.MonkeyPatch) -> None:
         monkeypatch.delenv(name, raising=False)
     monkeypatch.chdir(ROOT)
     _reset_cli_state(monkeypatch)
+    import sys
+
+    rich_utils = sys.modules.get("typer.rich_utils")
+    if rich_utils is not None:  # typer reads $FORCE_COLOR/$GITHUB_ACTIONS once, on import
+        monkeypatch.setattr(rich_utils, "FORCE_TERMINAL", None)
 
 
 def cli_states() -> list[dict]:
