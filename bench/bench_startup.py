@@ -33,29 +33,37 @@ def best(cmd: list[str], repeat: int = 5) -> float:
     return out
 
 
-def help_prose(typer_s: float) -> str:
-    """``linkc --version`` and ``linkc CMD --help`` against the same ``import typer``."""
-    version = best(LINKC + ["--version"], 15)
-    rich_s = best(PY + ["-c", "import typer.rich_utils"], 15) - typer_s
-    commands = {cmd: best(LINKC + [cmd, "--help"], 7) for cmd in ("schema", "pose", "sweep")}
-    each = ", ".join(f"`{cmd} --help` {t:.3f} s ({t / typer_s:.1f}x)"
-                     for cmd, t in commands.items())
-    return (f"`--help` lists the commands from a table without importing any command module "
-            f"or rich (the top-level help is drawn in typer's layout by "
-            f"`linkc/cli/plain_help.py`); a command's module is imported when it is run or "
-            f"asked for its help. `linkc --version` {version:.3f} s "
-            f"({version / typer_s:.1f}x `import typer`); {each}: these import the one "
-            f"command module and typer's rich help (importing `typer.rich_utils`: "
-            f"+{rich_s:.3f} s).")
+def best_pair(first: list[str], second: list[str], repeat: int = 15) -> tuple[float, float]:
+    """Best wall times of two commands run alternately (the load changes by the second)."""
+    a = b = math.inf
+    for _ in range(repeat):
+        a, b = min(a, best(first, 1)), min(b, best(second, 1))
+    return a, b
+
+
+def help_prose() -> str:
+    """``linkc --version`` and ``linkc CMD --help``, each against ``import typer`` run
+    alternately with it."""
+    typer_cmd = PY + ["-c", "import typer"]
+    times = []
+    for args in (["--version"], ["schema", "--help"], ["pose", "--help"],
+                 ["sweep", "--help"]):
+        peer, t = best_pair(typer_cmd, LINKC + args, 9)
+        times.append(f"`linkc {' '.join(args)}` {t:.3f} s ({t / peer:.1f}x)")
+    return ("`--help` lists the commands from a table without importing any command module "
+            "or rich, and every command's `--help` is drawn in typer's rich layout without "
+            "rich (`linkc/cli/plain_help.py`; what it cannot draw exactly is left to typer: "
+            "`sweep --help`, whose `trace:LINK:x,y,z` rich turns into an emoji); a command's "
+            "module is imported when it runs or shows its help. Against `import typer` run "
+            "alternately: " + ", ".join(times) + ".")
 
 
 def main() -> str:
     load0 = os.getloadavg()[0]
     rows = []
-    typer_s = best(PY + ["-c", "import typer"], 15)
-    help_s = best(LINKC + ["--help"], 15)
+    typer_s, help_s = best_pair(PY + ["-c", "import typer"], LINKC + ["--help"])
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
-    help_note = help_prose(typer_s)
+    help_note = help_prose()
     peer = best(PY + ["-c", "import numpy, yaml"])
     for model in ("fourbar", "delta_robot"):
         t = best(LINKC + ["pose", f"models/{model}.yaml", "--json"])
