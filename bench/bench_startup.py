@@ -89,12 +89,37 @@ PROSE = (
 )
 
 
+def best_pair(first: list[str], second: list[str], repeat: int = 15) -> tuple[float, float]:
+    """Best wall times of two commands run alternately (the load changes by the second)."""
+    a = b = math.inf
+    for _ in range(repeat):
+        a, b = min(a, best(first, 1)), min(b, best(second, 1))
+    return a, b
+
+
+def help_prose() -> str:
+    """``linkc --version`` and ``linkc CMD --help``, each against ``import typer`` run
+    alternately with it."""
+    typer_cmd = PY + ["-c", "import typer"]
+    times = []
+    for args in (["--version"], ["schema", "--help"], ["pose", "--help"],
+                 ["sweep", "--help"]):
+        peer, t = best_pair(typer_cmd, LINKC + args, 9)
+        times.append(f"`linkc {' '.join(args)}` {t:.3f} s ({t / peer:.1f}x)")
+    return ("`--help` lists the commands from a table without importing any command module "
+            "or rich, and every command's `--help` is drawn in typer's rich layout without "
+            "rich (`linkc/cli/plain_help.py`; what it cannot draw exactly is left to typer: "
+            "`sweep --help`, whose `trace:LINK:x,y,z` rich turns into an emoji); a command's "
+            "module is imported when it runs or shows its help. Against `import typer` run "
+            "alternately: " + ", ".join(times) + ".")
+
+
 def main() -> str:
     load0 = os.getloadavg()[0]
     rows = []
-    typer_s = best(PY + ["-c", "import typer"])
-    help_s = best(LINKC + ["--help"])
+    typer_s, help_s = best_pair(PY + ["-c", "import typer"], LINKC + ["--help"])
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
+    help_note = help_prose()
     rows += pose_rows()
     with tempfile.TemporaryDirectory() as tmp:
         def animate(frames: int) -> float:
@@ -114,6 +139,7 @@ def main() -> str:
         target = f"<= {goal:g} ({verdict})" if goal is not None else "(for comparison)"
         lines.append(f"| {what} | {t:.3f} s | {peer_name} | {peer_t:.3f} s | {ratio:.1f} | "
                      f"{target} |")
+    lines += ["", help_note]
     extra = many - two
     lines += ["", f"`animate --json` of the four-bar: 3,600 frames {many:.3f} s, 2 frames "
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "
