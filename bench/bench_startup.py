@@ -109,7 +109,7 @@ def help_prose() -> str:
     return ("`--help` lists the commands from a table without importing any command module "
             "or rich, and every command's `--help` is drawn in typer's rich layout without "
             "rich (`linkc/cli/plain_help.py`; what it cannot draw exactly is left to typer: "
-            "`sweep --help`, whose `trace:LINK:x,y,z` rich turns into an emoji); a command's "
+            "such as emoji codes); a command's "
             "module is imported when it runs or shows its help. Against `import typer` run "
             "alternately: " + ", ".join(times) + ".")
 

@@ -40,7 +40,7 @@ COMMANDS: dict[str, CommandEntry] = {
     "schema": CommandEntry("schema", "Print the JSON Schema of format v1 (draft-07)."),
     "compile": CommandEntry("compile", "Compile a model and print the resolved model as JSON."),
     "pose": CommandEntry("pose", "Solve the linkage at given driving values (or a target "
-                         "placement) and print the\npose."),
+                         "placement); print the pose."),
     "modes": CommandEntry("modes", "List the distinct assembly modes at the given driving "
                           "values."),
     "graph": CommandEntry("graph", "Print the kinematic graph: links as nodes, pairs as edges "
@@ -49,20 +49,15 @@ COMMANDS: dict[str, CommandEntry] = {
                                "of a link (GetLinkageDerivative)."),
     "animate": CommandEntry("animate", "Solve a motion frame after frame and export it "
                             "(VRML97, glTF, JSON)."),
-    "ik": CommandEntry("ik", "Solve the inverse kinematics of a chain in closed form "
-                       "(templates; serial arms by\nsubproblem decomposition)."),
-    "export": CommandEntry("export", "Write the linkage as a robot description with its loops "
-                           "closed (MJCF equalities,\nURDF closing frames, SDFormat closing "
-                           "joints)."),
+    "ik": CommandEntry("ik", "Solve the inverse kinematics of a chain in closed form."),
+    "export": CommandEntry("export", "Write the linkage as a robot description (MJCF, URDF, "
+                           "SDFormat), loops closed."),
     "import": CommandEntry("import_", "Import a URDF or MJCF robot as a linkc model (checked "
                            "by compiling it first)."),
-    "view": CommandEntry("view", "Write one self-contained HTML page (three.js, no network) "
-                         "that poses the linkage\nwith a slider per driving variable and plays "
-                         "its motion."),
-    "serve": CommandEntry("serve", "Serve the viewer page on localhost: every slider move is "
-                          "solved by linkc from the\nlast pose (the branch is kept), simple "
-                          "parameters have sliders too, and saving the\nmodel file reloads "
-                          "the page."),
+    "view": CommandEntry("view", "Write one self-contained HTML page that poses and plays "
+                         "the linkage."),
+    "serve": CommandEntry("serve", "Serve the viewer page on localhost, solving every slider "
+                          "move with linkc."),
     "sweep": CommandEntry("sweep", "Measure many designs of a model: a grid or Latin-hypercube "
                           "samples of its parameters."),
     "synth": CommandEntry("synth", "Path synthesis: parameter values whose traced point passes "

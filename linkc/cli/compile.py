@@ -27,7 +27,7 @@ def compile_command(
     closed_form: Annotated[bool, typer.Option(
         "--closed-form", help="Solve each loop in closed form (planar and spherical dyads, "
         "then templates) and record "
-        "its structure and branches (loops[k].closed_form, closed_form).")] = False,
+        "its structure and branches (loops\\[k].closed_form, closed_form).")] = False,
     force: ForceOpt = False,
 ) -> None:
     """Compile a model and print the resolved model as JSON."""

@@ -42,8 +42,9 @@ def export_command(
     mode: ModeOpt = None,
     force: ForceOpt = False,
 ) -> None:
-    """Write the linkage as a robot description with its loops closed (MJCF equalities,
-    URDF closing frames, SDFormat closing joints)."""
+    """Write the linkage as a robot description (MJCF, URDF, SDFormat), loops closed.
+
+    MJCF equalities, URDF closing frames, SDFormat closing joints."""
 
     def action() -> int:
         from linkc.errors import UsageError

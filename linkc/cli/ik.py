@@ -114,8 +114,9 @@ def ik_command(
     param: ParamOpt = None,
     force: ForceOpt = False,
 ) -> None:
-    """Solve the inverse kinematics of a chain in closed form (templates; serial arms by
-    subproblem decomposition)."""
+    """Solve the inverse kinematics of a chain in closed form.
+
+    Templates (PatternSolve) first; serial arms by subproblem decomposition."""
 
     def action() -> int:
         from linkc.export.json_out import dumps

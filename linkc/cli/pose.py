@@ -86,8 +86,7 @@ def pose_command(
     ] = None,
     force: ForceOpt = False,
 ) -> None:
-    """Solve the linkage at given driving values (or a target placement) and print the
-    pose."""
+    """Solve the linkage at given driving values (or a target placement); print the pose."""
 
     def action() -> int:
         from linkc.export.registry import ExportRequest

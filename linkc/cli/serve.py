@@ -31,9 +31,10 @@ def serve_command(
     cycle_time: CycleOpt = None,
     param: ParamOpt = None,
 ) -> None:
-    """Serve the viewer page on localhost: every slider move is solved by linkc from the
-    last pose (the branch is kept), simple parameters have sliders too, and saving the
-    model file reloads the page."""
+    """Serve the viewer page on localhost, solving every slider move with linkc.
+
+    Each move is solved from the last pose (the branch is kept), simple parameters have
+    sliders too, and saving the model file reloads the page."""
 
     def action() -> int:
         from linkc.cli.linkage import compile_model

@@ -137,7 +137,7 @@ def sweep_command(
     measure: Annotated[
         list[str],
         typer.Option("--measure", help="assembles, mobility, full_rotation:VAR, "
-                     "dead_points:VAR, range:VAR, trace:LINK:x,y,z, transmission:PAIR or an "
+                     "dead_points:VAR, range:VAR, trace:<LINK>:x,y,z, transmission:PAIR or an "
                      "expression of aggregates such as max(theta3)-min(theta3) (repeatable)."),
     ],
     output: Annotated[

@@ -85,8 +85,9 @@ def view_command(
                        ] = False,
     force: ForceOpt = False,
 ) -> None:
-    """Write one self-contained HTML page (three.js, no network) that poses the linkage
-    with a slider per driving variable and plays its motion."""
+    """Write one self-contained HTML page that poses and plays the linkage.
+
+    three.js, no network; a slider per driving variable, the motion played."""
 
     def action() -> int:
         from pathlib import Path
