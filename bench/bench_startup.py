@@ -108,10 +108,9 @@ def help_prose() -> str:
         times.append(f"`linkc {' '.join(args)}` {t:.3f} s ({t / peer:.1f}x)")
     return ("`--help` lists the commands from a table without importing any command module "
             "or rich, and every command's `--help` is drawn in typer's rich layout without "
-            "rich (`linkc/cli/plain_help.py`; what it cannot draw exactly is left to typer: "
-            "such as emoji codes); a command's "
-            "module is imported when it runs or shows its help. Against `import typer` run "
-            "alternately: " + ", ".join(times) + ".")
+            "rich (`linkc/cli/plain_help.py`; what it cannot draw exactly, such as emoji codes, "
+            "is left to typer); a command's module is imported when it runs or shows its "
+            "help. Against `import typer` run alternately: " + ", ".join(times) + ".")
 
 
 def main() -> str:
