@@ -83,9 +83,10 @@ PROSE = (
     "sympy parts would load it: deferring them is most of the gain over the uncached call "
     "after the compile itself. typer itself imports pydantic while it parses the options of "
     "any command (`typer._adapters`: `import typer, typer._adapters` alone is about 0.12 s "
-    "against 0.07 s for `import typer`), and with `PYTHONDONTWRITEBYTECODE` set (as on this "
-    "machine) every linkc module is compiled from source on each start. Without the cache "
-    "every `pose` pays the imports (sympy, pydantic, numpy) and the compile."
+    "against 0.07 s for `import typer`). `PYTHONDONTWRITEBYTECODE` is set on this machine, "
+    "so `make install` byte-compiles `linkc/` (else every start compiles its modules from "
+    "source again). Without the cache every `pose` pays the imports (sympy, pydantic, numpy) "
+    "and the compile."
 )
 
 
