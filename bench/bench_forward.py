@@ -109,7 +109,8 @@ def main() -> str:
     with tempfile.TemporaryDirectory() as tmp:
         urdf = Path(tmp) / "puma.urdf"
         subprocess.run([sys.executable, "-m", "linkc", "export", str(model_path), "-o",
-                        str(urdf)], check=True, capture_output=True)
+                        str(urdf)], check=True, capture_output=True,
+                       env={**os.environ, "LINKC_NO_CACHE": "1"})
         model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     rng = np.random.default_rng(11)

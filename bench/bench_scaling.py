@@ -79,7 +79,8 @@ def cli_ratio(folder: Path, n: int) -> tuple[float, float]:
         best = math.inf
         for _ in range(2):
             t = time.perf_counter()
-            subprocess.run(linkc + command, capture_output=True, check=True)
+            subprocess.run(linkc + command, capture_output=True, check=True,
+                           env={**os.environ, "LINKC_NO_CACHE": "1"})  # the compile itself
             best = min(best, time.perf_counter() - t)
         times.append(best)
     return times[0], times[1]

@@ -15,6 +15,7 @@ import platform
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,7 +41,7 @@ def wall(cmd: list[str], repeat: int = 3) -> float:
     for _ in range(repeat):
         t = time.perf_counter()
         subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                       check=True)
+                       check=True, env={**os.environ, "LINKC_NO_CACHE": "1"})
         best = min(best, time.perf_counter() - t)
     return best
 
@@ -76,10 +77,12 @@ def main() -> None:
     lines.append(f"| `linkc check models/` | {wall(LINKC + ['check', 'models/'], 2):.2f} s |")
     lines += ["", "| model | `linkc compile` wall (incl. start-up) | compile in-process | "
               "one pose solve | mobility |", "| --- | --- | --- | --- | --- |"]
-    for name in models:
-        w = wall(LINKC + ["compile", f"models/{name}", "-o", os.devnull], 2)
-        c, p, mob = pose_time(name)
-        lines.append(f"| {name} | {w:.2f} s | {c:.2f} s | {p * 1e3:.2f} ms | {mob} |")
+    with tempfile.TemporaryDirectory() as out:  # the JSON into a private file, never a device
+        for name in models:
+            w = wall(LINKC + ["compile", f"models/{name}", "-o", str(Path(out) / "m.json"),
+                              "--force"], 2)
+            c, p, mob = pose_time(name)
+            lines.append(f"| {name} | {w:.2f} s | {c:.2f} s | {p * 1e3:.2f} ms | {mob} |")
     lines += ["", f"Load average at end {os.getloadavg()[0]:.1f}.", "", " ".join(NOTE.split()), ""]
     text = "\n".join(lines)
     print(text)
