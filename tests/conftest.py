@@ -87,24 +87,33 @@ def _isolated(monkeypatch: pytest.MonkeyPatch) -> None:
         monkeypatch.setattr(rich_utils, "FORCE_TERMINAL", None)
 
 
+#: the command line's global options kept in module state, and their defaults
+CLI_STATE_DEFAULTS = {"debug": False, "no_cache": False}
+
+
 def cli_states() -> list[dict]:
-    """The command line's module-level state dicts (``_state``, holding ``debug``), wherever
-    they live: ``linkc.cli`` or modules of the ``linkc/cli/`` package."""
+    """The command line's module-level state dicts (``settings`` or ``_state``, holding
+    ``debug``), wherever they live: ``linkc.cli`` or modules of the ``linkc/cli/``
+    package."""
     import sys
 
     out = []
     for name, module in list(sys.modules.items()):
         if name == "linkc.cli" or name.startswith("linkc.cli."):
-            state = getattr(module, "_state", None)
-            if isinstance(state, dict) and "debug" in state and state not in out:
-                out.append(state)
+            for attribute in ("settings", "_state"):
+                state = getattr(module, attribute, None)
+                if isinstance(state, dict) and "debug" in state and state not in out:
+                    out.append(state)
     return out
 
 
 def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Put the command line's module-level state (``--debug``) back to its defaults."""
+    """Put the command line's module-level state (``--debug``, ``--no-cache``) back to its
+    defaults."""
     for state in cli_states():
-        monkeypatch.setitem(state, "debug", False)
+        for key, default in CLI_STATE_DEFAULTS.items():
+            if key in state:
+                monkeypatch.setitem(state, key, default)
 
 
 def run_cli(args: list[str], env: dict[str, str] | None = None, input: str | None = None):

@@ -30,6 +30,15 @@ def test_debug_state_is_back_to_default() -> None:
     assert result.exit_code == 2 and "Traceback" not in result.stderr
 
 
+def test_no_cache_sets_the_state() -> None:
+    assert run_cli(["--no-cache", "check", FOURBAR]).exit_code == 0
+    assert any(state["no_cache"] for state in cli_states())
+
+
+def test_no_cache_state_is_back_to_default() -> None:
+    assert cli_states() and all(state["no_cache"] is False for state in cli_states())
+
+
 BAD = "linkc: 1\nname: Bad\npairs:\n  - {type: hinge, lower: Workbench, upper: a}\n"
 
 
