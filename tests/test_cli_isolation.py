@@ -36,6 +36,8 @@ def test_no_cache_sets_the_state() -> None:
 
 
 def test_no_cache_state_is_back_to_default() -> None:
+    import linkc.cli.run  # noqa: F401 - where the state lives (another worker may not have it)
+
     assert cli_states() and all(state["no_cache"] is False for state in cli_states())
 
 
