@@ -279,3 +279,15 @@ def test_command_help_imports_its_module_only(name: str, tmp_path: Path) -> None
     assert not [m for m in HEAVY if m in modules]
     assert f"linkc.cli.{COMMANDS[name].module}" in modules
     assert "linkc.cli.check" not in modules and "linkc.cli.synth" not in modules
+
+
+def test_flags_show_no_type_and_repeatable_options_show_their_element() -> None:
+    """A flag takes no value, so its help shows no type (typer 0.29 wrote ``<bool>``); a
+    repeatable option or argument shows ``<str>``, not ``<list[str]>``."""
+    from linkc.cli.app import COMMANDS
+
+    for name in ["", *COMMANDS]:
+        result = run_cli([name, "--help"] if name else ["--help"])
+        assert result.exit_code == 0, (name, result.stderr)
+        assert "<bool>" not in result.stdout and "<list[" not in result.stdout, name
+    assert re.search(r"--json +Print the pose as JSON", run_cli(["pose", "--help"]).stdout)

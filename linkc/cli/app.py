@@ -16,13 +16,35 @@ from collections.abc import Iterator, Mapping, MutableMapping
 from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
 
 import typer
-from typer.core import TyperCommand, TyperGroup
+from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
 from linkc import __version__
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from typer import Context
     from typer._click import Command
+
+
+def _option_type(option: TyperOption, ctx: Any) -> str | None:
+    """The type column of an option's help: nothing for a flag (typer 0.29 writes ``<bool>``,
+    as if the flag took a value), ``<str>`` for a repeatable text option (not
+    ``<list[str]>``: its help says it repeats); otherwise typer's."""
+    if option.metavar is None and option.is_flag:
+        return None
+    shown = _TYPER_OPTION_TYPE(option, ctx)
+    return "<str>" if shown == "<list[str]>" else shown
+
+
+def _argument_type(argument: TyperArgument, ctx: Any) -> str | None:
+    """The type column of an argument's help: ``<str>`` for several (``paths...`` says so)."""
+    shown = _TYPER_ARGUMENT_TYPE(argument, ctx)
+    return "<str>" if shown == "<list[str]>" else shown
+
+
+_TYPER_OPTION_TYPE = TyperOption.display_type_rich
+_TYPER_ARGUMENT_TYPE = TyperArgument.display_type_rich
+TyperOption.display_type_rich = _option_type  # type: ignore[method-assign]
+TyperArgument.display_type_rich = _argument_type  # type: ignore[method-assign]
 
 
 class CommandEntry(NamedTuple):
