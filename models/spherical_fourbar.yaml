@@ -30,7 +30,7 @@ pairs:
     variables: [phi]
     lower: {link: base, marker: {rotate: {axis: x, angle: alpha0}}}
     upper: {link: follower, marker: {rotate: {axis: x, angle: -alpha3}}}
-drive: {theta: 30deg, q_cp: 150deg, q_fp: -60deg}
+drive: {theta: 30deg, q_cp: 264deg, q_fp: -65deg}
 geometry:
   base:
     - cylinder: {radius: 0.4, height: 2*r}
@@ -39,14 +39,17 @@ geometry:
     - cylinder: {radius: 0.4, height: 2*r}
       transform: {rotate: {axis: x, angle: alpha0 + 90deg}}
       color: [0.6, 0.6, 0.6]
-  crank:
-    - polyline: {points: [[0, 0, r], [0, -r*sin(alpha1), r*cos(alpha1)]]}
+    - sphere: {radius: r}          # the sphere the links move on
+      color: [0.7, 0.8, 0.95]
+      opacity: 0.15
+  crank:                           # each link an arc (a tube) between its two axes
+    - polyline: {points: [[0, 0, r], [0, -r*sin(alpha1/2), r*cos(alpha1/2)], [0, -r*sin(alpha1), r*cos(alpha1)]], radius: 0.35}
       color: [0.9, 0.3, 0.1]
   coupler:
-    - polyline: {points: [[0, 0, r], [0, -r*sin(alpha2/2), r*cos(alpha2/2)], [0, -r*sin(alpha2), r*cos(alpha2)]]}
+    - polyline: {points: [[0, 0, r], [0, -r*sin(alpha2/4), r*cos(alpha2/4)], [0, -r*sin(alpha2/2), r*cos(alpha2/2)], [0, -r*sin(3*alpha2/4), r*cos(3*alpha2/4)], [0, -r*sin(alpha2), r*cos(alpha2)]], radius: 0.35}
       color: [0.3, 0.6, 0.9]
   follower:
-    - polyline: {points: [[0, 0, r], [0, r*sin(alpha3/2), r*cos(alpha3/2)], [0, r*sin(alpha3), r*cos(alpha3)]]}
+    - polyline: {points: [[0, 0, r], [0, r*sin(alpha3/4), r*cos(alpha3/4)], [0, r*sin(alpha3/2), r*cos(alpha3/2)], [0, r*sin(3*alpha3/4), r*cos(3*alpha3/4)], [0, r*sin(alpha3), r*cos(alpha3)]], radius: 0.35}
       color: [0.3, 0.8, 0.4]
 motions:
   crank:

@@ -163,6 +163,10 @@ def test_mesh_files_relative_to_the_model(tmp_path: Path) -> None:
         ({"sphere": {"radius": True}}, SchemaError, "number or an expression"),
         ({"polygon": {"points": [[0, 0], [1, 1], [2, 2]]}}, SemanticError, "no area"),
         ({"polyline": {"points": [[0, 0, 0]]}}, SchemaError, "at least 2"),
+        ({"polyline": {"points": [[0, 0, 0], [1, 0, 0]], "radius": 0}}, SemanticError,
+         "polyline radius must be positive"),
+        ({"polyline": {"points": [[1, 1, 0], [1, 1, 0]], "radius": 0.1}}, SemanticError,
+         "tube has no length"),
         ({"sphere": {"radius": 1}, "transform": {"shift": [1, 0, 0]}}, SchemaError, "'shift'"),
         ({"sphere": {"radius": 1}, "transform": {"rotate": {"axis": "w", "angle": 1}}},
          SchemaError, "rotation axis"),
@@ -243,3 +247,28 @@ def test_whole_array_rotations_equal_their_row_by_row_definitions(seed: int) -> 
     ours, rows = axis_angles(q), _axis_angles_by_rows(q)
     assert np.array_equal(np.sign(ours), np.sign(rows))
     np.testing.assert_allclose(ours, rows, rtol=0, atol=4e-15)
+
+
+def test_a_polyline_with_a_radius_is_a_round_tube() -> None:
+    """An L-shaped tube: every vertex within the radius of the polyline (distance to the
+    nearest segment, computed here), its ends and its bend reach out to the radius, and its
+    volume is the two cylinders plus the rounded bend (trimesh measures it)."""
+    r = 0.5
+    points = np.array([[0.0, 0, 0], [10, 0, 0], [10, 5, 0]])
+    shape = one({"polyline": {"points": points.tolist(), "radius": "r"}}, {"r": r})
+    assert shape.kind == "mesh" and shape.color == (0.8, 0.8, 0.8)  # a solid's default
+    v = shape.mesh.vertices
+
+    def to_segment(p, a, b):
+        t = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        return np.linalg.norm(p - (a + t[:, None] * (b - a)), axis=1)
+
+    distance = np.minimum(to_segment(v, points[0], points[1]),
+                          to_segment(v, points[1], points[2]))
+    assert distance.max() == pytest.approx(r, rel=1e-9)
+    np.testing.assert_allclose(shape.mesh.bounds, [[0, -r, -r], [10 + r, 5, r]], atol=1e-9)
+    # two 16-gon prisms as long as the segments, plus at most a whole sphere at the bend
+    prisms = 0.5 * 16 * r * r * math.sin(2 * math.pi / 16) * (10 + 5)
+    assert prisms < volume(shape.mesh) < prisms + 4 / 3 * math.pi * r**3
+    mirrored = one({"polyline": {"points": points.tolist(), "radius": r}, "scale": [-1, 1, 1]})
+    assert volume(mirrored.mesh) == pytest.approx(volume(shape.mesh), rel=1e-12)

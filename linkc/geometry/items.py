@@ -83,7 +83,8 @@ def build_shape(item: GeometryItem, values: Values,
         opacity = evaluate_number(data["opacity"], values, location, "opacity")
         if not 0.0 <= opacity <= 1.0:
             raise SemanticError(f"opacity must lie in 0..1, got {opacity:g}", location)
-    line_like = kind in ("polyline", "marker")
+    tube = kind == "polyline" and isinstance(data[kind], Mapping) and "radius" in data[kind]
+    line_like = kind == "marker" or (kind == "polyline" and not tube)
     default = DEFAULT_LINE_COLOR if line_like else DEFAULT_SURFACE_COLOR
     color = parse_color(data["color"], values, location) if "color" in data else default
     spec = data[kind]
@@ -91,7 +92,7 @@ def build_shape(item: GeometryItem, values: Values,
     if kind == "marker":
         size = _sized(spec, ("size",), values, location, kind)["size"]
         return marker_shape(size, placement)
-    if kind == "polyline":
+    if kind == "polyline" and not tube:
         points = _points_of(spec, values, location, kind, 2)
         return Shape(
             kind="polyline", points=_apply(placement, points), color=color, opacity=opacity
@@ -123,6 +124,15 @@ def _mesh_of(
     if kind == "sphere":
         p = _sized(spec, ("radius",), values, location, kind)
         return primitives.sphere(p["radius"])
+    if kind == "polyline":  # with a radius: a tube
+        raw = _fields(spec, ("points", "radius"), location, kind)
+        points = evaluate_points(raw["points"], values, location, "polyline points", 2)
+        radius = _sized({"radius": raw["radius"]}, ("radius",), values, location,
+                        "polyline")["radius"]
+        mesh = primitives.tube(points, radius)
+        if mesh is None:
+            raise SemanticError("polyline tube has no length (its points coincide)", location)
+        return mesh
     if kind == "polygon":
         points = _points_of(spec, values, location, kind, 3)
         mesh = primitives.polygon(points)

@@ -133,6 +133,51 @@ def sphere(radius: float) -> Mesh:
     return Mesh(*icosphere(radius))
 
 
+#: Sides of a tube's cross-section.
+TUBE_SEGMENTS = 16
+
+
+def tube(points: ndarray, radius: float) -> Mesh | None:
+    """A tube of ``radius`` along the polyline through (K, 3) ``points``: a cylinder per
+    segment (``TUBE_SEGMENTS`` sides) and a sphere at every inner point, so bends are round.
+    Segments of no length are skipped; None when every segment has none."""
+    import numpy as np
+
+    pts = np.asarray(points, dtype=float)
+    parts: list[Mesh] = []
+    kept: list[int] = []
+    for k in range(len(pts) - 1):
+        a, b = pts[k], pts[k + 1]
+        length = float(np.linalg.norm(b - a))
+        if length <= 1e-12 * max(1.0, float(np.abs(pts).max())):
+            continue
+        placement = np.eye(4)
+        placement[:3, :3] = _frame_along((b - a) / length)
+        placement[:3, 3] = 0.5 * (a + b)
+        ring = prism(circle((0.0, 0.0), radius, TUBE_SEGMENTS), -0.5 * length, 0.5 * length)
+        parts.append(ring.apply_transform(placement))
+        kept.append(k)
+    if not parts:
+        return None
+    for k in kept[1:]:  # where a segment meets the one before it
+        ball = sphere(radius)
+        ball.vertices = ball.vertices + pts[k]
+        parts.append(ball)
+    offsets = np.cumsum([0] + [len(m.vertices) for m in parts[:-1]])
+    return Mesh(np.vstack([m.vertices for m in parts]),
+                np.vstack([m.faces + o for m, o in zip(parts, offsets, strict=True)]))
+
+
+def _frame_along(z: ndarray) -> ndarray:
+    """A rotation (3, 3) whose third column is the unit vector ``z``."""
+    import numpy as np
+
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 def polygon(points: ndarray) -> Mesh | None:
     """A flat polygon through (K, 3) points (ear clipping in its best-fit plane).
 

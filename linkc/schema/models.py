@@ -276,9 +276,11 @@ class Polygon(Strict):
 
 
 class Polyline(Strict):
-    """A polyline through its points."""
+    """A polyline through its points: a line, or a tube (a solid) of ``radius``."""
 
     points: list[Vector3] = Field(min_length=2, description="Points (at least 2).")
+    radius: Expr | None = Field(None, description="Draw a tube of this radius (rounded at "
+                                "the inner points) instead of a line.")
 
 
 class MarkerShape(Strict):
