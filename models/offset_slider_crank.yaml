@@ -31,7 +31,7 @@ pairs:
     variables: [s]
     lower: {link: frame, marker: {origin: [e, 0, 0], z: [0, 1, 0]}}
     upper: {link: slider, marker: {origin: [0, 0, 0], z: [0, 1, 0]}}
-drive: {theta: 0deg, beta: 1.2, gamma: -1.2}
+drive: {theta: 0deg, beta: 100deg, gamma: -100deg}
 geometry:
   frame:
     - box: {size: [0.4, 2*(r + L), 0.4]}

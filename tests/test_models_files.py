@@ -122,6 +122,9 @@ def test_linkc_check_accepts_every_bundled_model() -> None:
     assert result.stdout.strip().splitlines()[-1] == (
         f"{len(MANUAL_EXPECT)} files checked, 0 with errors"
     )
+    # a bundled model is an example to copy: it assembles next to its drive: guess, with no
+    # warning (the spherical four-bar and the offset slider-crank each had one)
+    assert "warning" not in result.stderr, result.stderr
 
 
 def test_the_three_rotary_test_scenarios_give_the_same_linkage() -> None:
