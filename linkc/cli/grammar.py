@@ -77,6 +77,12 @@ def parse_assignments(
     return out
 
 
+def is_variable_name(name: str) -> bool:
+    """A joint variable's name as a model spells it: an identifier, or identifiers joined by
+    dots (an attached instance's qualified ``left.q``)."""
+    return all(part.isidentifier() for part in name.split("."))
+
+
 def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
                    ) -> dict[str, float]:
     """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
@@ -85,7 +91,7 @@ def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyfra
     for part, _ in split_top_level(text):
         name, sep, expr = part.partition("=")
         name = name.strip()
-        if not sep or not name.isidentifier() or not expr.strip():
+        if not sep or not is_variable_name(name) or not expr.strip():
             raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
         out[name] = evaluate_text(expr, values, Location(f"<{what} {name}>", 1, len(name) + 2))
     return out
@@ -108,7 +114,7 @@ def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
     name, sep, rng = text.partition("=")
     name = name.strip()
     lo, dots, hi = rng.partition("..")
-    if not sep or not name.isidentifier() or not dots or not lo.strip() or not hi.strip():
+    if not sep or not is_variable_name(name) or not dots or not lo.strip() or not hi.strip():
         raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
                          f"got {text!r}")
     start, end = _range(rng, len(name) + 1, f"<--drive {name}>", values)  # type: ignore[misc]
@@ -249,7 +255,7 @@ def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, f
             continue
         name, _, expr = item.partition("=")
         name = name.strip()
-        if not name.isidentifier():
+        if not is_variable_name(name):
             raise UsageError(f"--free expects NAME or NAME=EXPR items, got {item.strip()!r}")
         if name in out:
             raise UsageError(f"--free names {name!r} twice")

@@ -1,0 +1,62 @@
+"""Driving variables of attached instances are qualified (``inst.q``): the command line's
+``--drive``, ``--keyframe`` and ``ik --free`` take such names as the model spells them."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from conftest import run_cli
+
+CRANK = """linkc: 1
+name: Crank
+workbench: frame
+parameters: {r: 2}
+pairs:
+  - {type: revolute, variables: [q], lower: frame,
+     upper: {link: arm, marker: {translate: [r, 0, 0]}}}
+drive: {q: 0}
+"""
+
+HOST = """linkc: 1
+name: Pair
+attach:
+  - {model: crank.yaml, as: left}
+  - {model: crank.yaml, as: right, placement: {translate: [10, 0, 0]}, parameters: {r: 3}}
+pairs: []
+"""
+
+
+def host(tmp_path: Path) -> Path:
+    (tmp_path / "crank.yaml").write_text(CRANK, encoding="utf-8")
+    path = tmp_path / "pair.yaml"
+    path.write_text(HOST, encoding="utf-8")
+    return path
+
+
+def frames(result) -> list[dict]:
+    assert result.exit_code == 0, result.stderr
+    return json.loads(result.stdout)["frames"]
+
+
+def test_drive_takes_a_qualified_variable(tmp_path: Path) -> None:
+    got = frames(run_cli(["animate", host(tmp_path), "--drive", "right.q=0..90deg",
+                          "--frames", "4", "--json", "-"]))
+    assert [f["variables"]["right.q"] for f in got] == [k * math.pi / 6 for k in range(4)]
+    assert all(f["variables"]["left.q"] == 0.0 for f in got)
+
+
+def test_keyframes_take_qualified_variables(tmp_path: Path) -> None:
+    got = frames(run_cli(["animate", host(tmp_path), "--keyframe", "left.q=0,right.q=0",
+                          "--keyframe", "left.q=1,right.q=-1", "--frames", "3",
+                          "--json", "-"]))
+    assert [(f["variables"]["left.q"], f["variables"]["right.q"]) for f in got] == [
+        (0.0, 0.0), (0.5, -0.5), (1.0, -1.0)]
+
+
+def test_malformed_names_are_still_usage_errors(tmp_path: Path) -> None:
+    for bad in ("right.=0..1", ".q=0..1", "right..q=0..1", "1x=0..1"):
+        result = run_cli(["animate", host(tmp_path), "--drive", bad, "--json", "-"])
+        assert result.exit_code == 2, (bad, result.stdout)
+        assert "--drive expects VAR=A..B" in result.stderr
