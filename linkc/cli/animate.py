@@ -31,7 +31,7 @@ from linkc.cli.options import (
     ViewpointOpt,
     VrmlOpt,
 )
-from linkc.cli.run import check_gltf_path, run, warn, write_exports
+from linkc.cli.run import check_distinct_outputs, check_gltf_path, run, warn, write_exports
 from linkc.errors import UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -193,6 +193,8 @@ def animate_command(
 
         from linkc.export.registry import ExportRequest
 
+        check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf), ("--json", json_path),
+                                ("--csv", csv_path), ("--plot", plot)])
         linkage = compile_model(model, param)
         known = linkage.expression_values()
         traces = [parse_trace(t, linkage, known) for t in trace or []]

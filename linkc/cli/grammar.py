@@ -2,8 +2,7 @@
 the library takes. Bad text is a :class:`UsageError` (exit 2); expressions inside it are
 located in ``<--option ...>``.
 
-Heavy modules (sympy through ``linkc.expr``, numpy) are imported inside the parsers so that
-``linkc --help`` stays instant.
+Heavy modules (sympy through ``linkc.expr``, numpy) are imported inside the parsers (fast help).
 """
 
 from __future__ import annotations
@@ -24,8 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 
 def evaluate_text(text: str, values: Mapping[str, float], where: Location) -> float:
-    """A linkc expression of an option, evaluated with ``values``; its errors (located at
-    ``where``) become usage errors."""
+    """An option's linkc expression evaluated with ``values``; errors: usage errors at ``where``."""
     from linkc.expr import evaluate, parse_expression
 
     try:
@@ -78,8 +76,7 @@ def parse_assignments(
 
 
 def is_variable_name(name: str) -> bool:
-    """A joint variable's name as a model spells it: an identifier, or identifiers joined by
-    dots (an attached instance's qualified ``left.q``)."""
+    """An identifier, or identifiers joined by dots (an attached instance's ``left.q``)."""
     return all(part.isidentifier() for part in name.split("."))
 
 

@@ -26,7 +26,7 @@ from linkc.cli.options import (
     ViewpointOpt,
     VrmlOpt,
 )
-from linkc.cli.run import check_gltf_path, run, warn, write_exports
+from linkc.cli.run import check_distinct_outputs, check_gltf_path, run, warn, write_exports
 from linkc.errors import UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -91,6 +91,8 @@ def pose_command(
     def action() -> int:
         from linkc.export.registry import ExportRequest
 
+        check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf),
+                                ("--json", "-" if as_json else None)])
         linkage = compile_model(model, param, placement=placement, relative=relative)
         values = parse_assignments(set_, "--set", linkage.parameter_values())
         if sets is not None or output is not None:

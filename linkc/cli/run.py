@@ -91,6 +91,23 @@ def write_output(path: str, text: str) -> None:
     write_text_atomic(path, text)
 
 
+def check_distinct_outputs(named: Sequence[tuple[str, str | None]]) -> None:
+    """``(option, path)`` pairs of one command: two options may not write to one file (also
+    by another spelling or a symbolic link), nor both to standard output ``-`` (the texts
+    would run together; a file would keep only the last)."""
+    import os
+
+    seen: dict[str, str] = {}
+    for option, path in named:
+        if not path:
+            continue
+        key = "-" if path == "-" else os.path.realpath(path)
+        if key in seen:
+            raise UsageError(f"{seen[key]} and {option} both write to {path!r}; "
+                             f"give each its own file")
+        seen[key] = option
+
+
 def check_gltf_path(path: str, *, located: bool) -> None:
     """``--gltf`` must end in .glb or .gltf (``located``: the error names the file)."""
     from pathlib import Path
