@@ -78,5 +78,7 @@ def target_values(model: ModelIK, target: np.ndarray) -> TargetValues:
         parts.append(f"{', '.join(u.name for u in step.unknowns)} ({step.template}): {text} "
                      f"fails (value {value:.6g})")
     first = fails[0][1].unknowns[0].name if fails else None
-    raise SolveError("the target is out of reach: no branch is real; " + "; ".join(parts),
+    why = "; ".join(parts) or ("no condition the derivation recorded fails at this target, "
+                               "yet no branch gives real joint values there")
+    raise SolveError("the target is out of reach: no branch is real; " + why,
                      model.locations.get(first, Location(model.linkage.path)))
