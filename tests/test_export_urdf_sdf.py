@@ -123,3 +123,29 @@ def test_sdf_closes_loops_with_their_joints(tmp_path):
     weld = next(j for j in welded.iter("joint") if j.get("name") == "weld")
     assert (weld.get("type"), weld.findtext("parent"), weld.findtext("child")) == (
         "fixed", "L4", "Workbench")
+
+
+def test_a_tube_is_exported_as_a_mesh_and_a_line_is_left_out(tmp_path):
+    """A polyline with a radius (a solid) becomes an STL mesh visual; without one (a line)
+    it has no solid to export."""
+    from conftest import run_cli
+
+    model = tmp_path / "wand.yaml"
+    model.write_text(
+        "linkc: 1\nname: Wand\nworkbench: base\nparameters: {r: 0.25}\npairs:\n"
+        "  - {type: revolute, variables: [q], lower: base, upper: wand}\n"
+        "geometry:\n  wand:\n"
+        "    - polyline: {points: [[0, 0, 0], [4, 0, 0], [4, 3, 0]], radius: r}\n"
+        "    - polyline: {points: [[0, 0, 0], [0, 0, 5]]}\n")
+    out = tmp_path / "wand.urdf"
+    result = run_cli(["export", str(model), "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    visuals = ET.parse(out).getroot().findall("./link[@name='wand']/visual")
+    assert len(visuals) == 1
+    stl = tmp_path / visuals[0].find("geometry/mesh").get("filename")
+    raw = np.frombuffer(stl.read_bytes()[84:], dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)),
+                                                      ("a", "<u2")])
+    corners = raw["v"].reshape(-1, 3).astype(float)
+    scale = float(visuals[0].find("geometry/mesh").get("scale", "1 1 1").split()[0])
+    np.testing.assert_allclose(corners.min(axis=0) * scale, [0, -0.25, -0.25], atol=1e-6)
+    np.testing.assert_allclose(corners.max(axis=0) * scale, [4.25, 3, 0.25], atol=1e-6)

@@ -100,11 +100,13 @@ def _bare(item: GeometryItem) -> GeometryItem:
 
 def item_visual(item: GeometryItem, k: int, link: str, values: dict[str, float],
                 scale: float, output: Path) -> Visual | None:
-    """The visual of geometry item ``k`` of ``link`` (None for polylines and markers)."""
+    """The visual of geometry item ``k`` of ``link`` (None for lines and markers; a tube,
+    a polyline with a radius, is a mesh)."""
     from linkc.geometry import build_shape
     from linkc.geometry.numbers import evaluate_transform, evaluate_vector
 
-    if item.kind in ("polyline", "marker", ""):
+    tube = item.kind == "polyline" and "radius" in item.data.get("polyline", {})
+    if item.kind in ("marker", "") or (item.kind == "polyline" and not tube):
         return None
     placement = evaluate_transform(item.data.get("transform", []), values, item.location)
     factors = _scale_of(item, values)
