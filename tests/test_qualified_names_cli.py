@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import pytest
 from conftest import run_cli
 
 CRANK = """linkc: 1
@@ -60,3 +61,26 @@ def test_malformed_names_are_still_usage_errors(tmp_path: Path) -> None:
         result = run_cli(["animate", host(tmp_path), "--drive", bad, "--json", "-"])
         assert result.exit_code == 2, (bad, result.stdout)
         assert "--drive expects VAR=A..B" in result.stderr
+
+
+def test_sweep_measures_name_qualified_variables_and_parameters(tmp_path: Path) -> None:
+    """User measures use the same qualified names: ``max(right.q) - min(right.q)`` over a
+    drive of right.q is the drive's span, and a qualified parameter is a number per design."""
+    import csv
+
+    out = tmp_path / "s.csv"
+    result = run_cli(["sweep", host(tmp_path), "--param", "right.r=1..3:3", "--drive",
+                      "right.q=0..90deg", "--frames", "7", "--measure",
+                      "max(right.q)-min(right.q)", "--measure", "mean(left.q) + right.r",
+                      "-o", out])
+    assert result.exit_code == 0, result.stderr
+    rows = list(csv.DictReader(out.open()))
+    assert [float(r["right.r"]) for r in rows] == [1.0, 2.0, 3.0]
+    for row in rows:
+        assert float(row["max(right.q)-min(right.q)"]) == pytest.approx(math.pi / 2, abs=1e-12)
+        assert float(row["mean(left.q) + right.r"]) == pytest.approx(float(row["right.r"]))
+    wrong = run_cli(["sweep", host(tmp_path), "--param", "right.r=1..3:3", "--drive",
+                     "right.q=0..90deg", "--measure", "mean(right.qq)", "-o", out])
+    assert wrong.exit_code == 2
+    assert "'right.qq' is neither a variable nor a parameter" in wrong.stderr
+    assert "did you mean 'right.q'?" in wrong.stderr

@@ -24,6 +24,7 @@ assemble, no frame of the motion was reached) is empty (NaN).
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -219,12 +220,45 @@ def _aggregate_calls(text: str) -> list[tuple[int, int, str, int]]:
     return out
 
 
+def _qualified_aliases(text: str, dotted: set[str], taken: set[str]) -> tuple[str, dict]:
+    """``text`` with every dotted name of the linkage (an attached part's ``qa.w``, which the
+    expression syntax has no place for) replaced by a plain identifier, and the
+    ``{alias symbol: name symbol}`` that puts them back after parsing."""
+    from linkc.expr import symbol
+
+    back = {}
+    for name in sorted(dotted, key=len, reverse=True):  # qa.w1 before qa.w
+        pattern = re.compile(rf"(?<![A-Za-z0-9_.]){re.escape(name)}(?![A-Za-z0-9_.])")
+        if pattern.search(text):
+            alias = f"_q{len(back)}"
+            while alias in taken:
+                alias += "_"
+            text = pattern.sub(alias, text)
+            back[symbol(alias)] = symbol(name)
+    return text, back
+
+
 def parse_expression_measure(text: str, linkage: Linkage) -> Measure:
-    """A user measure: aggregates of per-frame expressions, combined by an expression."""
-    from linkc.expr import free_names, parse_expression
+    """A user measure: aggregates of per-frame expressions, combined by an expression.
+    Variables and parameters of attached parts are named as everywhere (``qa.w``)."""
+    from linkc.expr import free_names
+    from linkc.expr import parse_expression as parse_plain
 
     names = set(variable_names(linkage))
     params = set(linkage.parameter_names) | set(linkage.derived)
+    label = text
+    text, back = _qualified_aliases(text, {n for n in names | params if "." in n},
+                                    names | params)
+    stray = re.search(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+", text)
+    if stray:
+        raise ArgumentError(f"`measure` {label!r}: {stray.group()!r} is neither a variable "
+                            f"nor a parameter of {linkage.name}"
+                            f"{_suggest(stray.group(), sorted(names | params))}")
+
+    def parse_expression(source: str, where: Location):
+        return parse_plain(source, where).xreplace(back) if back else parse_plain(source,
+                                                                                   where)
+
     calls = _aggregate_calls(text)
     taken = names | params
     aggregates: dict[str, tuple[str, Any]] = {}
@@ -234,14 +268,14 @@ def parse_expression_measure(text: str, linkage: Linkage) -> Measure:
         while placeholder in taken:
             placeholder += "_"
         inner_text = text[inner_start: end - 1]
-        where = Location(f"<--measure {text}>", 1, inner_start + 1)
+        where = Location(f"<--measure {label}>", 1, inner_start + 1)
         if _aggregate_calls(inner_text):
-            raise ArgumentError(f"`measure` {text!r}: aggregates ({', '.join(AGGREGATES)}) "
+            raise ArgumentError(f"`measure` {label!r}: aggregates ({', '.join(AGGREGATES)}) "
                                 "cannot be nested")
         inner = parse_expression(inner_text, where)
         unknown = sorted(free_names(inner) - names - params)
         if unknown:
-            raise ArgumentError(f"`measure` {text!r}: {unknown[0]!r} is neither a variable "
+            raise ArgumentError(f"`measure` {label!r}: {unknown[0]!r} is neither a variable "
                                 f"nor a parameter of {linkage.name}"
                                 f"{_suggest(unknown[0], sorted(names | params))}")
         aggregates[placeholder] = (agg, inner)
@@ -249,15 +283,15 @@ def parse_expression_measure(text: str, linkage: Linkage) -> Measure:
         last = end
     pieces.append(text[last:])
     if not calls and text.partition(":")[1]:
-        raise ArgumentError(f"`measure` {text!r}: unknown measure (measures: "
+        raise ArgumentError(f"`measure` {label!r}: unknown measure (measures: "
                             f"{', '.join(KINDS)}, or an expression such as min(theta3))")
-    outer = parse_expression("".join(pieces), _where(text))
+    outer = parse_expression("".join(pieces), _where(label))
     loose = sorted(free_names(outer) & names)
     if loose:
-        raise ArgumentError(f"`measure` {text!r}: {loose[0]!r} varies over the motion; "
+        raise ArgumentError(f"`measure` {label!r}: {loose[0]!r} varies over the motion; "
                             f"wrap it in an aggregate ({', '.join(f'{a}()' for a in AGGREGATES)})")
     unknown = sorted(free_names(outer) - params - set(aggregates))
     if unknown:
-        raise ArgumentError(f"`measure` {text!r}: {unknown[0]!r} is not a name of "
+        raise ArgumentError(f"`measure` {label!r}: {unknown[0]!r} is not a name of "
                             f"{linkage.name}{_suggest(unknown[0], sorted(names | params))}")
-    return Measure("expression", text, outer=outer, aggregates=aggregates)
+    return Measure("expression", label, outer=outer, aggregates=aggregates)
