@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, lru_cache, partial
 from typing import Any
@@ -167,6 +167,26 @@ def as_expr(value: Any) -> sympy.Expr:
 def symbol(name: str) -> sympy.Symbol:
     """The real sympy symbol of a linkc name (cached, so equal names give the same object)."""
     return sympy.Symbol(name, real=True)
+
+
+def parse_expression_naming(text: str, location: Location | None,
+                            names: Iterable[str]) -> sympy.Expr:
+    """:func:`parse_expression` where the dotted names among ``names`` (the variables and
+    parameters of attached instances, ``qa.w``), which the syntax has no place for, may be
+    written too: each is read as a plain identifier and put back after parsing."""
+    dotted = sorted((n for n in names if "." in n), key=len, reverse=True)  # qa.w1 first
+    taken = set(names)
+    back: dict[sympy.Symbol, sympy.Symbol] = {}
+    for name in dotted:
+        pattern = re.compile(rf"(?<![A-Za-z0-9_.]){re.escape(name)}(?![A-Za-z0-9_.])")
+        if pattern.search(text):
+            alias = f"_q{len(back)}"
+            while alias in taken or alias in text:
+                alias += "_"
+            text = pattern.sub(alias, text)
+            back[symbol(alias)] = symbol(name)
+    expr = parse_expression(text, location)
+    return expr.xreplace(back) if back else expr
 
 
 def parse_expression(text: str | int | float, location: Location | None = None) -> sympy.Expr:

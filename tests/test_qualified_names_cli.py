@@ -84,3 +84,18 @@ def test_sweep_measures_name_qualified_variables_and_parameters(tmp_path: Path) 
     assert wrong.exit_code == 2
     assert "'right.qq' is neither a variable nor a parameter" in wrong.stderr
     assert "did you mean 'right.q'?" in wrong.stderr
+
+
+def test_option_values_are_expressions_of_qualified_names(tmp_path: Path) -> None:
+    """``--param right.r=2*left.r`` and ``--set right.q=left.r*10deg``: option values may
+    name an instance's parameters as the model does."""
+    result = run_cli(["pose", host(tmp_path), "--param", "right.r=2*left.r", "--set",
+                      "right.q=left.r*10deg", "--json"])
+    assert result.exit_code == 0, result.stderr
+    doc = json.loads(result.stdout)
+    assert doc["variables"]["right.q"] == pytest.approx(math.radians(20.0), abs=1e-15)
+    arm = doc["links"]["right.arm"]
+    q = math.radians(20.0)
+    # the joint marker sits r along the arm's x axis: its origin is r behind the joint
+    assert arm[0][3] == pytest.approx(10 - 4 * math.cos(q), abs=1e-12)  # r = 2 * 2
+    assert arm[1][3] == pytest.approx(-4 * math.sin(q), abs=1e-12)

@@ -220,44 +220,23 @@ def _aggregate_calls(text: str) -> list[tuple[int, int, str, int]]:
     return out
 
 
-def _qualified_aliases(text: str, dotted: set[str], taken: set[str]) -> tuple[str, dict]:
-    """``text`` with every dotted name of the linkage (an attached part's ``qa.w``, which the
-    expression syntax has no place for) replaced by a plain identifier, and the
-    ``{alias symbol: name symbol}`` that puts them back after parsing."""
-    from linkc.expr import symbol
-
-    back = {}
-    for name in sorted(dotted, key=len, reverse=True):  # qa.w1 before qa.w
-        pattern = re.compile(rf"(?<![A-Za-z0-9_.]){re.escape(name)}(?![A-Za-z0-9_.])")
-        if pattern.search(text):
-            alias = f"_q{len(back)}"
-            while alias in taken:
-                alias += "_"
-            text = pattern.sub(alias, text)
-            back[symbol(alias)] = symbol(name)
-    return text, back
-
-
 def parse_expression_measure(text: str, linkage: Linkage) -> Measure:
     """A user measure: aggregates of per-frame expressions, combined by an expression.
     Variables and parameters of attached parts are named as everywhere (``qa.w``)."""
-    from linkc.expr import free_names
-    from linkc.expr import parse_expression as parse_plain
+    from linkc.expr import free_names, parse_expression_naming
 
     names = set(variable_names(linkage))
     params = set(linkage.parameter_names) | set(linkage.derived)
     label = text
-    text, back = _qualified_aliases(text, {n for n in names | params if "." in n},
-                                    names | params)
-    stray = re.search(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+", text)
-    if stray:
-        raise ArgumentError(f"`measure` {label!r}: {stray.group()!r} is neither a variable "
-                            f"nor a parameter of {linkage.name}"
-                            f"{_suggest(stray.group(), sorted(names | params))}")
+    known = {n for n in names | params if "." in n}
+    for stray in re.finditer(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+", text):
+        if stray.group() not in known:
+            raise ArgumentError(f"`measure` {label!r}: {stray.group()!r} is neither a "
+                                f"variable nor a parameter of {linkage.name}"
+                                f"{_suggest(stray.group(), sorted(names | params))}")
 
     def parse_expression(source: str, where: Location):
-        return parse_plain(source, where).xreplace(back) if back else parse_plain(source,
-                                                                                   where)
+        return parse_expression_naming(source, where, known)
 
     calls = _aggregate_calls(text)
     taken = names | params
