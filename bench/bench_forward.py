@@ -180,9 +180,6 @@ def main() -> str:
 
 
 if __name__ == "__main__":
-    section = main()
-    print(section)
-    if "--write" in sys.argv[1:]:
-        from results import write_section
+    from results import publish
 
-        write_section(HEADING, section)
+    publish(HEADING, main())

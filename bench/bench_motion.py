@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import os
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -188,9 +187,6 @@ def main() -> str:
 
 
 if __name__ == "__main__":
-    section = main()
-    print(section)
-    if "--write" in sys.argv[1:]:
-        from results import write_section
+    from results import publish
 
-        write_section(HEADING, section)
+    publish(HEADING, main())

@@ -134,9 +134,6 @@ if __name__ == "__main__":
     sizes = SIZES
     if "--sizes" in args:
         sizes = tuple(int(v) for v in args[args.index("--sizes") + 1].split(","))
-    section = main(sizes)
-    print(section)
-    if "--write" in args:
-        from results import write_section
+    from results import publish
 
-        write_section(HEADING, section)
+    publish(HEADING, main(sizes))

@@ -173,9 +173,6 @@ def main(designs: int) -> str:
 if __name__ == "__main__":
     args = sys.argv[1:]
     n = int(args[args.index("--designs") + 1]) if "--designs" in args else 100_000
-    section = main(n)
-    print(section)
-    if "--write" in args:
-        from results import write_section
+    from results import publish
 
-        write_section(HEADING, section)
+    publish(HEADING, main(n))

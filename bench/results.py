@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "RESULTS.md"
@@ -18,3 +19,11 @@ def write_section(heading: str, text: str) -> None:
         end = old.find("\n## ", start + len(heading))
         new = old[:start] + text + (old[end + 1:] if end >= 0 else "")
     RESULTS.write_text(new)
+
+
+def publish(heading: str, section: str) -> None:
+    """Print a script's ``section``; with ``--write`` on its command line, also write it into
+    RESULTS.md under ``heading`` (without, nothing is written)."""
+    print(section)
+    if "--write" in sys.argv[1:]:
+        write_section(heading, section)

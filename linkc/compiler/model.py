@@ -291,26 +291,28 @@ class Linkage:
         self, x: np.ndarray, p: np.ndarray, es: list[np.ndarray] | None = None
     ) -> list[dict[str, float]]:
         """Per row of ``x``: every variable's value (closing pairs' from the loop poses)."""
+        columns = self.variable_columns(x, self.loop_poses(x, p) if es is None else es)
+        values = {name: column.tolist() for name, column in columns.items()}
+        return [{name: v[i] for name, v in values.items()} for i in range(x.shape[0])]
+
+    def variable_columns(self, x: np.ndarray, es: list[np.ndarray]) -> dict[str, np.ndarray]:
+        """Every joint variable (tree pairs, closing pairs from the loop poses ``es``) and
+        implicit variable at rows ``x`` (r, n): name -> (r,), in pair definition order."""
         from linkc.compiler.joints import joint_values_from_transform
 
-        if es is None:
-            es = self.loop_poses(x, p)
         closing: dict[str, np.ndarray] = {}
         for lp, e in zip(self.loops, es, strict=True):
             vals = joint_values_from_transform(lp.joint_type, e)
             pair = self.pairs[lp.pair_index]
             for k, name in enumerate(lp.closing_variables):
                 closing[name] = vals[:, k] - pair.pose.get(name, 0.0)
-        out = []
-        for i in range(x.shape[0]):
-            d: dict[str, float] = {}
-            for pair in self.pairs:
-                for v in pair.variables:
-                    d[v] = float(closing[v][i]) if v in closing else float(x[i, self.index[v]])
-            if self.implicit is not None:
-                for v in self.implicit.variables:
-                    d[v] = float(x[i, self.index[v]])
-            out.append(d)
+        out: dict[str, np.ndarray] = {}
+        for pair in self.pairs:
+            for v in pair.variables:
+                out[v] = closing[v] if v in closing else x[:, self.index[v]].copy()
+        if self.implicit is not None:
+            for v in self.implicit.variables:
+                out[v] = x[:, self.index[v]].copy()
         return out
 
     def residual(self, state: State) -> float:

@@ -126,23 +126,7 @@ class Bound:
     def variables(self, x: np.ndarray, es: list[np.ndarray]) -> dict[str, np.ndarray]:
         """Every joint variable (tree pairs, closing pairs from the loop poses) and implicit
         variable at rows ``x`` (r, n), name -> (r,), in pair definition order."""
-        from linkc.compiler.joints import joint_values_from_transform
-
-        lk = self.lk
-        closing: dict[str, np.ndarray] = {}
-        for lp, e in zip(lk.loops, es, strict=True):
-            vals = joint_values_from_transform(lp.joint_type, e)
-            pair = lk.pairs[lp.pair_index]
-            for k, name in enumerate(lp.closing_variables):
-                closing[name] = vals[:, k] - pair.pose.get(name, 0.0)
-        out: dict[str, np.ndarray] = {}
-        for pair in lk.pairs:
-            for v in pair.variables:
-                out[v] = closing[v] if v in closing else x[:, lk.index[v]].copy()
-        if lk.implicit is not None:
-            for v in lk.implicit.variables:
-                out[v] = x[:, lk.index[v]].copy()
-        return out
+        return self.lk.variable_columns(x, es)
 
     @cached_property
     def scale(self) -> np.ndarray:

@@ -184,18 +184,6 @@ def margin_expressions(exprs: Iterable[Any]) -> list[Any]:
     return out
 
 
-def _closure(defs: Mapping[Any, Any], roots: Iterable[Any]) -> set[Any]:
-    needed: set[Any] = set()
-    stack = [s for s in roots if s in defs]
-    while stack:
-        s = stack.pop()
-        if s in needed:
-            continue
-        needed.add(s)
-        stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
-    return needed
-
-
 #: levels of a value: a number, per design (R, 1), per frame (1, F), both (R, F)
 CONSTANT, DESIGN, FRAME, FULL = 0, 1, 2, 3
 
@@ -252,18 +240,18 @@ def unit_function(u: Any, branch: int, outputs: list[str],
     import sympy as sp
 
     from linkc.symbolic.closed_form_units import lambdify_program
-    from linkc.symbolic.program import Program
+    from linkc.symbolic.program import Program, needed_definitions
 
     program = u.program
     defs = dict(program.assignments)
     order = [s for s, _ in program.assignments]
     row = program.outputs[branch]
-    every = _closure(defs, [s for s in row if s is not sp.nan])
+    every = needed_definitions(defs, [s for s in row if s is not sp.nan])
     margins = margin_expressions(defs[s] for s in order if s in every)
     msyms = [sp.Symbol(f"_margin{i}", real=True) for i in range(len(margins))]
     chosen = [row[u.outputs.index(name)] for name in outputs]
     roots = set(chosen) | {x for m in margins for x in m.free_symbols}
-    needed = _closure(defs, roots)
+    needed = needed_definitions(defs, roots)
     assignments = [(s, defs[s]) for s in order if s in needed]
     assignments += list(zip(msyms, margins, strict=True))
     if levels is not None:

@@ -58,7 +58,7 @@ def covers(model: ClosedModel, plan: Any) -> bool:
 
 def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
     """The measure columns (name -> (R,)) of the designs ``P`` (R, P)."""
-    from linkc.design.turns import covers_turn, motion_turns
+    from linkc.design.turns import covers_turn, motion_turns, turn_columns, wants_dead_points
     from linkc.numeric.motion import driver_frames
 
     model: ClosedModel = plan.closed
@@ -82,16 +82,11 @@ def evaluate_closed(plan: Any, P: np.ndarray) -> dict[str, np.ndarray]:
         elif m.kind == "mobility":
             out[m.text] = _mobility(plan, P, ref)
         elif m.kind in ("full_rotation", "dead_points"):
-            both = any(q.kind == "dead_points" and q.arg == m.arg for q in plan.measures)
+            both = wants_dead_points(plan, m.arg)
             covered = frames is not None and covers_turn(lk, plan.spec, m.arg)
             if m.arg not in turns:
                 turns[m.arg] = _turn(model, P, ref, m.arg, both, frames if covered else None)
-            res = turns[m.arg]
-            if m.kind == "full_rotation":
-                out[m.text] = res["full"]
-            else:
-                out[m.text], out[f"{m.text}:min"], out[f"{m.text}:max"] = (
-                    res["count"], res["lo"], res["hi"])
+            turn_columns(out, m, turns[m.arg])
     return {c: out[c] for c in plan.columns}
 
 

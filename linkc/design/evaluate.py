@@ -23,6 +23,7 @@ from linkc.design.measures import Measure
 from linkc.design.mobility import mobility as _mobility
 from linkc.design.turns import covers_turn as _covers_turn
 from linkc.design.turns import motion_turns as _motion_turns
+from linkc.design.turns import turn_columns, wants_dead_points
 from linkc.numeric.core import single_threaded_blas
 from linkc.numeric.motion import MotionSpec, driver_frames
 
@@ -86,15 +87,10 @@ def _evaluate(plan: Plan, P: np.ndarray) -> dict[str, np.ndarray]:
         elif m.kind == "mobility":
             out[m.text] = _mobility(bound, x_ref, ok)
         elif m.kind in ("full_rotation", "dead_points"):
-            both = any(q.kind == "dead_points" and q.arg == m.arg for q in plan.measures)
+            both = wants_dead_points(plan, m.arg)
             if m.arg not in turns:
                 turns[m.arg] = _turn(bound, x_ref, ok, m.arg, both, frames, plan.spec)
-            res = turns[m.arg]
-            if m.kind == "full_rotation":
-                out[m.text] = res["full"]
-            else:
-                out[m.text], out[f"{m.text}:min"], out[f"{m.text}:max"] = (
-                    res["count"], res["lo"], res["hi"])
+            turn_columns(out, m, turns[m.arg])
     return {c: out[c] for c in plan.columns}
 
 

@@ -32,3 +32,18 @@ def covers_turn(lk: Linkage, spec: MotionSpec, var: str) -> bool:
     steps = np.diff(col)
     monotone = bool(np.all(steps >= 0) or np.all(steps <= 0))
     return bool(np.all(others == ref) and monotone and abs(col[-1] - col[0]) >= TWO_PI - 1e-9)
+
+
+def wants_dead_points(plan: Any, var: str) -> bool:
+    """Whether the plan also measures ``dead_points:var`` (the turn walk then records them)."""
+    return any(q.kind == "dead_points" and q.arg == var for q in plan.measures)
+
+
+def turn_columns(out: dict[str, np.ndarray], m: Any, res: dict[str, np.ndarray]) -> None:
+    """Write a turn walk's result ``res`` into the columns of measure ``m``:
+    ``full_rotation`` one column, ``dead_points`` its count, ``:min`` and ``:max``."""
+    if m.kind == "full_rotation":
+        out[m.text] = res["full"]
+    else:
+        out[m.text], out[f"{m.text}:min"], out[f"{m.text}:max"] = (
+            res["count"], res["lo"], res["hi"])

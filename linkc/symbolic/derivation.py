@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .program import Program
+from .program import Program, needed_definitions
 
 #: at most this many branches per unit (product of the choices' options)
 MAX_BRANCHES = 4096
@@ -174,7 +174,6 @@ def merge_program(branches: Sequence[Derivation], unknowns: Sequence[str],
             if st.symbol not in defs:
                 defs[st.symbol] = st.expr
                 order.append(st.symbol)
-    needed: set[sp.Symbol] = set()
     outputs = []
     for b, d in enumerate(branches):
         row = []
@@ -187,13 +186,7 @@ def merge_program(branches: Sequence[Derivation], unknowns: Sequence[str],
             order.append(sym)
             row.append(sym)
         outputs.append(tuple(row))
-    stack = [s for row in outputs for s in row if s is not sp.nan]
-    while stack:
-        s = stack.pop()
-        if s in needed:
-            continue
-        needed.add(s)
-        stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
+    needed = needed_definitions(defs, [s for row in outputs for s in row if s is not sp.nan])
     assignments = [(s, defs[s]) for s in order if s in needed]
     free = set().union(*(e.free_symbols for _, e in assignments)) - set(defs) if assignments \
         else set()

@@ -272,3 +272,17 @@ def evaluate_program(
 
 
 _TWO_PI = 2.0 * np.pi
+
+
+def needed_definitions(defs: Mapping[Any, Any], roots: Any) -> set[Any]:
+    """The symbols of ``defs`` (symbol -> expression) that the ``roots`` depend on,
+    directly or through other definitions (roots that are definitions included)."""
+    needed: set[Any] = set()
+    stack = [s for s in roots if s in defs]
+    while stack:
+        s = stack.pop()
+        if s in needed:
+            continue
+        needed.add(s)
+        stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
+    return needed
