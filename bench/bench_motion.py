@@ -64,49 +64,64 @@ def ms(pair: tuple[float, float]) -> str:
     return f"best {pair[0] * 1e3:.1f} ms, median {pair[1] * 1e3:.1f} ms"
 
 
+def phase_times(fourbar, turn, runs: int = 30) -> dict[str, float]:
+    """Best time of each phase of ``solve_motion(fourbar, turn)`` over ``runs`` solves,
+    measured by timing the solver's own methods while it runs (seconds)."""
+    from linkc.numeric import motion
+
+    names = {"first frame (march from the reference)": (motion, "_first_frame"),
+             "coarse pass (sequential march on floats)": (motion._Solver, "march"),
+             "batched levels (Hermite predictions, column Newton)": (motion._Solver,
+                                                                    "refine")}
+    originals = {k: getattr(owner, attr) for k, (owner, attr) in names.items()}
+    spent: dict[str, float] = {}
+
+    def timed_call(key, fn):
+        def call(*a, **k):
+            t = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[key] = spent.get(key, 0.0) + time.perf_counter() - t
+        return call
+
+    best = {k: math.inf for k in names}
+    best["whole solve"] = math.inf
+    try:
+        for key, (owner, attr) in names.items():
+            setattr(owner, attr, timed_call(key, originals[key]))
+        for _ in range(runs):
+            spent.clear()
+            t = time.perf_counter()
+            motion.solve_motion(fourbar, turn)
+            best["whole solve"] = min(best["whole solve"], time.perf_counter() - t)
+            for key in names:
+                best[key] = min(best[key], spent.get(key, 0.0))
+    finally:
+        for key, (owner, attr) in names.items():
+            setattr(owner, attr, originals[key])
+    return best
+
+
 def floor_lines(fourbar, turn, closed: float) -> list[str]:
-    """Where the numeric four-bar's time goes: the pieces it cannot do without, each timed
-    alone (best of 20) and as a multiple of the closed form's time ``closed``."""
+    """Where the numeric four-bar's time goes: the solver's phases (best of 30 solves, the
+    methods timed while it runs) and one evaluation of the generated kernel over every
+    frame, each as a multiple of the closed form's time ``closed``."""
     import numpy as np
 
-    from linkc.numeric import motion
-    from linkc.numeric.pose import solve_pose
+    from linkc.numeric import columns
+    from linkc.numeric.motion import solve_motion
 
-    solved = motion.solve_motion(fourbar, turn)
-    x, p = solved.x, solved.p
-    fn = fourbar.system(p)
-    drivers, seg = motion.driver_frames(fourbar, turn)
-    solver = motion._Solver(fourbar, drivers, seg)
-    solver.accept(np.arange(x.shape[0]), x, fn(x)[1])
-    stride = int(motion.COARSE_STEP / solver.speed(0))
-    marches = []
-    march = motion._Solver.march
-    motion._Solver.march = lambda self, *a, **k: (marches.append(a), march(self, *a, **k))[1]
-    try:
-        motion.solve_motion(fourbar, turn)
-    finally:
-        motion._Solver.march = march
-    coarse = len(marches)
-    pieces = [
-        ("one evaluation of the generated residual + Jacobian kernel, 3,600 frames "
-         "(the last level needs two)", timed(lambda: fn(x), 20)[0]),
-        ("the false-root check (generated loop poses), 3,600 frames",
-         timed(lambda: fourbar.false_roots(x, p), 20)[0]),
-        (f"one step of the sequential coarse pass ({coarse} per turn: tangent predictor, "
-         "Newton on one frame, branch checks)",
-         timed(lambda: solver.march(0, stride, tol=motion.COARSE_TOL), 20)[0]),
-        ("the first frame from the model's pose (`solve_pose`)",
-         timed(lambda: solve_pose(fourbar, {"theta1": 0.0}), 20)[0]),
-    ]
-    lines = ["Where the numeric four-bar's time goes (pieces timed alone, best of 20):", "",
-             "| piece | time | / closed form |", "|---|---|---|"]
-    lines += [f"| {a} | {t * 1e3:.3f} ms | {t / closed:.1f} |" for a, t in pieces]
-    floor = 2 * pieces[0][1] + pieces[1][1] + coarse * pieces[2][1] + pieces[3][1]
-    lines += ["", f"Their sum (two kernel evaluations, one check, {coarse} coarse steps, the first "
-              f"frame) is {floor * 1e3:.2f} ms, {floor / closed:.0f}x the closed form: the 10x "
-              "goal is out of reach while every frame goes through the generated kernels and "
-              "the branch-keeping sequential pass stays as it is. The rest is the batched "
-              "levels' predictions, steps and bookkeeping."]
+    solved = solve_motion(fourbar, turn)
+    cs = columns.for_linkage(fourbar)
+    cols = [np.ascontiguousarray(solved.x[:, i]) for i in range(solved.x.shape[1])]
+    kernel = timed(lambda: cs.evaluate(cols, solved.x.shape[0]), 20)[0]
+    phases = phase_times(fourbar, turn)
+    lines = ["Where the numeric four-bar's time goes (best of 30 solves; the phases timed "
+             "while the solver runs):", "", "| piece | time | / closed form |", "|---|---|---|"]
+    lines += [f"| {a} | {t * 1e3:.3f} ms | {t / closed:.1f} |" for a, t in phases.items()]
+    lines += [f"| one evaluation of the generated residual + Jacobian kernel, 3,600 frames "
+              f"(the last level needs one) | {kernel * 1e3:.3f} ms | {kernel / closed:.1f} |"]
     return lines
 
 
@@ -169,13 +184,16 @@ def main() -> str:
         "",
         f"Numeric and closed-form four-bar frames agree to {gap:.1e} rad.",
         "",
-        "Issue 11 (the full turn was 16.6 ms, the Delta's tilt 342 ms in the previous run of "
-        "this table): the batched levels solve small loop systems (up to 3x3, 16 frames or "
-        "more) in closed form, Cramer's rule with the determinant's sign from the pivots "
-        "LAPACK's LU takes (single frames, such as the sequential pass's, keep LAPACK's "
-        "solves operation for operation); an accepted frame's orientation and tangent gains "
-        "are computed once; batched Newton skips gathering when every frame moves; the "
-        "false-root check builds the loops' poses without packing every link transform.",
+        "Issue 11: the full turn took 16.6 ms, then 7.4 ms (66x) with the batched levels' "
+        "closed-form small solves; now the sequential march runs on Python floats "
+        "(`linkc/numeric/single.py`: the generated kernel's float path, Gaussian "
+        "elimination, sign(det J_u) from its pivots), the first frame is marched to from the "
+        "reference state instead of solved by `solve_pose`, the batched levels work on "
+        "coordinate columns (`linkc/numeric/columns.py`: the kernel's outputs as they come, "
+        "Cramer's rule; numpy gathers and scatters rows of 2-D arrays ~10x slower than it "
+        "takes from 1-D ones), the last level accepts a frame after one Newton step of at "
+        "most 1e-8 (scaled) from its prediction, and a planar loop's false-root check is "
+        "decided once (every entry it reads is structurally constant).",
         "",
         *floor_lines(fourbar, turn, closed[0]),
         "",

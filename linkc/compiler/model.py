@@ -348,6 +348,8 @@ class Linkage:
         relative to the model's length scale)."""
         from linkc.compiler.constraints import spurious
 
+        if es is None and x.shape[0] > 1 and self.static_false_roots:
+            return np.repeat(self.false_roots(x[:1], p), x.shape[0])
         if es is None:
             es = self.loop_poses(x, p)
         bad = np.zeros(x.shape[0], dtype=bool)
@@ -359,6 +361,35 @@ class Linkage:
                 vals = e[:, [q.i for q in eqs], [q.j for q in eqs]]
                 bad |= np.max(np.abs(vals), axis=1) > tol
         return bad
+
+    @cached_property
+    def static_false_roots(self) -> bool:
+        """Whether every entry of the loops' relative marker poses that :meth:`false_roots`
+        reads is structurally independent of the coordinates (a planar model's dropped
+        z rows and axis tests): the verdict of one configuration is then every
+        configuration's. The generated forward kernel returns such entries as plain floats
+        in a batch (its other outputs are arrays)."""
+        from linkc.compiler.codegen import Generated
+        from linkc.joint_types import get
+
+        if self.pose_system is None or not self.loops:
+            return False
+        x = np.tile(self.reference.x, (2, 1))
+        mats, scalars = self.kernel.constants(self.reference.p)
+        values = self.pose_system.forward_fn.columns(x, Generated.bind(mats, scalars))
+        base = 12 * self.pose_system.n_links
+        for i, lp in enumerate(self.loops):
+            jt = get(lp.joint_type)
+            if jt.spurious is not None:
+                return False  # a custom test may read any entry
+            entries = [(q.i, q.j) for q in jt.exclusions if q.target == 1.0]
+            entries += [(lp.equations_generated[k].i, lp.equations_generated[k].j)
+                        for k in lp.dropped]
+            for r, c in entries:
+                k = 9 + r if c == 3 else 3 * r + c
+                if not isinstance(values[base + 12 * i + k], float):
+                    return False
+        return True
 
     # ----------------------------------------------------------------- symbolic views
     @cached_property

@@ -38,6 +38,7 @@ from linkc.compiler.constraints import generated_rows
 from linkc.compiler.model import Linkage, State
 from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
+from linkc.numeric import columns, single
 from linkc.numeric.blocks import motion_system
 from linkc.numeric.core import keeps_branch, newton, single_threaded_blas
 
@@ -45,10 +46,18 @@ from linkc.numeric.core import keeps_branch, newton, single_threaded_blas
 TOL = 1e-12
 #: Largest scaled driver change of one step of the coarse pass (radians / length scales).
 COARSE_STEP = 0.7
-#: Newton tolerance of the coarse pass (its frames are polished to TOL in the last pass).
+#: Newton tolerance of the coarse pass (its frames are polished to TOL in the last pass);
+#: the march on floats (:mod:`linkc.numeric.single`) goes to TOL at once (one more
+#: iteration costs it a microsecond).
 COARSE_TOL = 1e-8
 #: Largest scaled driver spacing of the frames a final batched level is predicted from.
 FINE_STEP = 0.03
+#: A frame of the last level whose Newton step from its prediction is at most this long
+#: (scaled) is accepted after that step: the closure rows are smooth (products of rotations
+#: and translations, second derivatives of the order of the loop's size over the length
+#: scale), so the residual after it is of the order of the step squared, ~1e-16, far inside
+#: TOL; longer steps go on with checked Newton iterations.
+STEP_TOL = 1e-8
 #: Step halvings before a step of the sequential pass is declared impossible.
 MAX_HALVINGS = 20
 #: Default cycle time of an animation (seconds) and default resolution (AnimateLinkage).
@@ -361,6 +370,16 @@ def sigma_min(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> float:
 # ----------------------------------------------------------------------------- solver
 
 
+def _apply(gain: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """``gain @ d`` per row: (F, k, m) times (F, m) -> (F, k)."""
+    if d.shape[1] == 0:
+        return np.zeros(gain.shape[:2])
+    out = gain[:, :, 0] * d[:, :1]
+    for i in range(1, d.shape[1]):
+        out += gain[:, :, i] * d[:, i:i + 1]
+    return out
+
+
 class _Stuck(Exception):
     """The sequential march could not reach a frame."""
 
@@ -369,13 +388,41 @@ class _Stuck(Exception):
         self.frame, self.reached, self.x, self.d = frame, reached, x, d
 
 
+class _RowFrame:
+    """The motion system on one frame through numpy (any size; singular J_u by
+    pseudo-inverse steps): the frame interface of :func:`linkc.numeric.single.march`."""
+
+    def __init__(self, solver: _Solver) -> None:
+        self.solver = solver
+        self.u = [int(i) for i in solver.u]
+        self.d = [int(i) for i in solver.di]
+        self.su = solver.scale[solver.u].tolist()
+        self.sd = solver.scale[solver.di].tolist()
+
+    def newton(self, x: list[float], tol: float, max_iter: int, max_step: float):
+        sv = self.solver
+        xn, res, jac = _batch_newton(sv.fn, np.array([x]), sv.linear, tol=tol,
+                                     max_iter=max_iter)
+        return xn[0].tolist(), float(res[0]), jac
+
+    def orientation_and_gains(self, jac: np.ndarray) -> tuple[float, list[list[float]]]:
+        sv = self.solver
+        return float(sv.linear.orientation(jac)[0]), sv.linear.gains(jac)[0].tolist()
+
+    def at(self, x: list[float]) -> np.ndarray:
+        return self.solver.fn(np.array([x]))[1]
+
+    def false_root(self, x: list[float]) -> bool:
+        sv = self.solver
+        return bool(sv.lk.false_roots(np.array([x]), sv.p)[0])
+
+
 class _Solver:
     """State of one motion solve (the linkage, its system and the frame targets)."""
 
     def __init__(self, linkage: Linkage, drivers: np.ndarray, seg: np.ndarray) -> None:
         self.lk = linkage
         self.p = linkage.reference.p
-        self.fn, self.linear = motion_system(linkage, self.p)
         self.u = linkage.unknown_index
         self.di = linkage.driving_index
         self.scale = linkage.col_scale
@@ -387,8 +434,29 @@ class _Solver:
         self.solved = np.zeros(n_frames, dtype=bool)
         self.polished = np.zeros(n_frames, dtype=bool)
         self.gain = np.zeros((n_frames, self.u.size, self.di.size))
+        #: frames whose gains are computed (the last level's are computed when needed)
+        self.has_gain = np.zeros(n_frames, dtype=bool)
         #: sign(det J_u) of each solved frame: frames of one branch share it
         self.orient = np.zeros(n_frames)
+        #: the march on floats (small square systems), else None
+        self.single = single.for_linkage(linkage) if single.usable(linkage) else None
+        #: batched levels over coordinate columns (small square systems), else None
+        self.columns = columns.for_linkage(linkage) if columns.usable(linkage) else None
+
+    @cached_property
+    def _system(self):
+        return motion_system(self.lk, self.p)
+
+    @property
+    def fn(self):
+        """The motion system ``fn(x) -> (F, J)`` (:func:`~linkc.numeric.blocks.motion_system`;
+        built when first needed: the float and column paths do without)."""
+        return self._system[0]
+
+    @property
+    def linear(self):
+        """The linear algebra of :attr:`fn`'s Jacobians."""
+        return self._system[1]
 
     def dd(self, f: int) -> np.ndarray:
         """Driver change per frame on the interval starting at frame ``f``."""
@@ -398,108 +466,186 @@ class _Solver:
     def speed(self, f: int) -> float:
         """Largest scaled change per frame of a driver or (predicted) loop variable on
         the interval starting at frame ``f``."""
-        return float(self.speeds(np.array([f]))[0])
+        if self.single is None:
+            return float(self.speeds(np.array([f]))[0])
+        if not self.has_gain[f]:
+            self.ensure_gains(np.array([f]))
+        n = self.drivers.shape[0]
+        g = min(f, n - 2)
+        dd = (self.drivers[g + 1] - self.drivers[g]).tolist() if n > 1 else [0.0] * self.di.size
+        out = max((abs(v / s) for v, s in zip(dd, self.single.sd, strict=True)), default=0.0)
+        for row, s in zip(self.gain[f].tolist(), self.single.su, strict=True):
+            out = max(out, abs(sum(a * v for a, v in zip(row, dd, strict=True)) / s))
+        return max(out, 1e-12)
 
     def speeds(self, frames: np.ndarray) -> np.ndarray:
+        self.ensure_gains(frames)
         g = np.minimum(frames, self.drivers.shape[0] - 2)
         dd = self.drivers[g + 1] - self.drivers[g] if self.drivers.shape[0] > 1 else (
             np.zeros((frames.size, self.di.size)))
-        dx = np.einsum("fkm,fm->fk", self.gain[frames], dd)
+        dx = _apply(self.gain[frames], dd)
         out = np.max(np.abs(dd / self.scale[self.di]), axis=1, initial=0.0)
         out = np.maximum(out, np.max(np.abs(dx / self.scale[self.u]), axis=1, initial=0.0))
         return np.maximum(out, 1e-12)
 
-    def accept(self, frames: np.ndarray, x: np.ndarray, jac: np.ndarray,
+    def accept(self, frames: np.ndarray, x: np.ndarray, jac: np.ndarray | None,
                polished: bool = True, orient: np.ndarray | None = None,
                gain: np.ndarray | None = None) -> None:
         """Store solved frames (their orientations and tangent gains at the Jacobians
-        ``jac``, unless given)."""
+        ``jac``, unless given; with neither ``jac`` nor ``gain`` the gains are computed
+        when a prediction first needs them)."""
         self.x[frames] = x
         self.solved[frames] = True
         self.polished[frames] = polished
-        self.gain[frames] = self.linear.gains(jac) if gain is None else gain
+        if gain is not None or jac is not None:
+            self.gain[frames] = self.linear.gains(jac) if gain is None else gain
+        self.has_gain[frames] = gain is not None or jac is not None
         self.orient[frames] = self.linear.orientation(jac) if orient is None else orient
+
+    def ensure_gains(self, frames: np.ndarray) -> None:
+        """Compute the tangent gains of those solved ``frames`` accepted without them."""
+        lazy = frames[~self.has_gain[frames] & self.solved[frames]]
+        if lazy.size:
+            lazy = np.unique(lazy)
+            self.gain[lazy] = self.linear.gains(self.fn(self.x[lazy])[1])
+            self.has_gain[lazy] = True
+
+    def correct(self, guess: np.ndarray, quick: bool
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Newton from the predictions ``guess`` (N, n): ``(x, converged, J, exact)``, J at
+        x where ``exact``. ``quick``: a frame whose first step is at most STEP_TOL (scaled)
+        is accepted after it (J then the one at its prediction); the others iterate on."""
+        if not quick:
+            x, res, jac = _batch_newton(self.fn, guess, self.linear, max_iter=6)
+            return x, res < TOL, jac, np.ones(x.shape[0], dtype=bool)
+        f, jac = self.fn(guess)
+        step = self.linear.newton_step(jac, f)
+        x = guess.copy()
+        x[:, self.u] += step * self.linear.su
+        big = np.max(np.abs(step), axis=1, initial=0.0)
+        exact = ~(big <= STEP_TOL)  # NaN steps iterate on (and fail there)
+        converged = ~exact
+        if exact.any():
+            xr, res, jr = _batch_newton(self.fn, x[exact], self.linear, max_iter=6)
+            x[exact], jac[exact], converged[exact] = xr, jr, res < TOL
+        return x, converged, jac, exact
 
     # -- sequential march from frame a (solved) to frame b on the same segment
     def march(self, a: int, b: int, prev: int | None = None, tol: float = TOL) -> None:
         """Continue from solved frame ``a`` to frame ``b`` (same segment) by tangent
         prediction, Newton correction and step halving; ``prev`` (a solved frame before
         ``a`` on the same segment) adds a curvature term to the first prediction."""
-        u, scale = self.u, self.scale[self.u]
-        x = self.x[a].copy()
-        d0, d1 = self.drivers[a], self.drivers[b]
-        delta = d1 - d0
-        dscale = float(np.max(np.abs(delta / self.scale[self.di]), initial=0.0))
-        tangent = -self.gain[a] @ delta  # dx_u / ds over the whole step
-        curve = np.zeros_like(tangent)  # d2x_u / ds2 estimate
-        if prev is not None and prev < a:
-            back = -self.gain[prev] @ delta
-            curve = (tangent - back) * ((b - a) / (a - prev))
-        s, h, halvings = 0.0, 1.0, 0
-        jac_last = sign_last = gain_last = None
-        sign = self.orient[a:a + 1].copy()
-        while s < 1.0:
-            s_new = min(1.0, s + h)
-            guess = x.copy()
-            guess[self.di] = d0 + s_new * delta
-            hs = s_new - s
-            pred_step = tangent * hs + 0.5 * curve * hs * hs
-            guess[u] += pred_step
-            xn, res, jac = _batch_newton(self.fn, guess[None], self.linear, tol=tol,
-                                         max_iter=10)
-            dist = float(np.max(np.abs((xn[0, u] - guess[u]) / scale), initial=0.0))
-            size = max(float(np.max(np.abs(pred_step / scale), initial=0.0)),
-                       dscale * (s_new - s))
-            new_sign = None
-            if res[0] < tol and dist <= min(0.5, 0.5 * size + 1e-9):
-                new_sign = self.linear.orientation(jac)
-            if new_sign is not None and keeps_branch(new_sign, sign, np.array([dist]))[0] \
-                    and not self.lk.false_roots(xn, self.p)[0]:
-                x, s, jac_last, sign_last = xn[0], s_new, jac, new_sign
-                sign = new_sign if new_sign[0] != 0.0 else sign
-                gain_last = self.linear.gains(jac)
-                new_tangent = -gain_last[0] @ delta
-                curve = (new_tangent - tangent) / hs if hs > 0 else curve
-                tangent = new_tangent
-                h = min(2.0 * h, 1.0)
-                halvings = 0
-                continue
-            halvings += 1
-            h *= 0.5
-            if halvings > MAX_HALVINGS or h < 0.5**MAX_HALVINGS:
-                raise _Stuck(b, s, x, d0 + s * delta)
-        if jac_last is None:  # a == b or nothing to move
-            _, jac_last = self.fn(x[None])
-            self.accept(np.array([b]), x[None], jac_last, tol <= TOL)
+        if self.single is not None and self._march_on(self.single, a, b, prev, tol):
             return
-        self.accept(np.array([b]), x[None], jac_last, tol <= TOL, sign_last, gain_last)
+        self._march_on(_RowFrame(self), a, b, prev, tol)
+
+    def _march_on(self, frame, a: int, b: int, prev: int | None, tol: float) -> bool:
+        """:meth:`march` by :func:`linkc.numeric.single.march` on ``frame``; False when the
+        float frame's J_u lost rank on the way (the numpy rows then take the step, with
+        pseudo-inverse steps)."""
+        for f in (a, prev):
+            if f is not None and not self.has_gain[f]:
+                self.ensure_gains(np.array([f]))
+        d0, d1 = self.drivers[a].tolist(), self.drivers[b].tolist()
+        delta = [q - p for p, q in zip(d0, d1, strict=True)]
+        gain = self.gain[a].tolist()
+        curve = [0.0] * len(gain)
+        if prev is not None and prev < a:
+            ratio = (b - a) / (a - prev)
+            curve = [ratio * sum((gp - ga) * dv for ga, gp, dv in zip(ra, rp, delta, strict=True))
+                     for ra, rp in zip(gain, self.gain[prev].tolist(), strict=True)]
+        try:
+            xb, sign, gain_b = single.march(frame, self.x[a].tolist(), d0, d1, gain, curve,
+                                            float(self.orient[a]), tol, MAX_HALVINGS)
+        except single.Stuck as stuck:
+            raise _Stuck(b, stuck.reached, np.array(stuck.x),
+                         self.drivers[a] + stuck.reached * (self.drivers[b] - self.drivers[a])
+                         ) from None
+        except single.Singular:
+            return False
+        self.x[b] = xb
+        self.solved[b] = self.has_gain[b] = True
+        self.polished[b] = tol <= TOL
+        self.gain[b] = np.reshape(gain_b, self.gain.shape[1:])  # (k, d), also k = 0
+        self.orient[b] = sign
+        return True
+
+    def _round_columns(self, targets: np.ndarray, jump: float, quick: bool) -> np.ndarray:
+        """A first round of :meth:`refine` over coordinate columns
+        (:mod:`linkc.numeric.columns`); ``quick``: the last level's one-step acceptance
+        (STEP_TOL), gains computed when needed. Returns the targets left unsolved."""
+        cs = self.columns
+        pred, before = self.hermite(targets)
+        driving = [np.take(self.drivers[:, i], targets) for i in range(self.di.size)]
+        r = cs.newton(pred, driving, TOL, 6, 0.5, STEP_TOL if quick else 0.0)
+        ok = r.converged & (r.moved < jump) & keeps_branch(
+            r.orientation, np.take(self.orient, before), r.moved)
+        if self.lk.static_false_roots:
+            ok &= not self.single.static_bad
+        elif ok.any():
+            rows = np.take(self.x, targets, axis=0)
+            for c, v in zip(cs.u, r.x, strict=True):
+                rows[:, c] = v
+            ok[ok] = ~self.lk.false_roots(rows[ok], self.p)
+        every = bool(ok.all())
+        done = targets if every else targets[ok]
+        for c, v in zip(cs.u, r.x, strict=True):
+            self.x[done, c] = v if every else v[ok]
+        self.solved[done] = self.polished[done] = True
+        self.orient[done] = r.orientation if every else r.orientation[ok]
+        if quick:
+            self.has_gain[done] = False
+        else:
+            self.gain[done] = cs.gains(*([[e[ok] for e in row] for row in m]
+                                         for m in (r.ju, r.jd)))
+            self.has_gain[done] = True
+        return targets[~ok]
 
     # -- batched level: predict frames by Hermite interpolation between solved nodes
     def predict(self, targets: np.ndarray) -> np.ndarray:
         """Cubic Hermite prediction of the unknowns (T, k) at unsolved ``targets`` from
         the nearest solved frames on both sides (tangent extrapolation past the last)."""
-        u = self.u
-        solved = np.nonzero(self.solved)[0]
-        pos = np.searchsorted(solved, targets)
-        a = solved[np.maximum(pos - 1, 0)]
-        has_b = pos < solved.size
-        b = np.where(has_b, solved[np.minimum(pos, solved.size - 1)], a)
+        cols, _ = self.hermite(targets)
+        return np.stack(cols, axis=1) if cols else np.zeros((targets.size, 0))
+
+    def hermite(self, targets: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+        """:meth:`predict` per unknown, (T,) each, and the solved frame before each target:
+        the cubic of each interval between consecutive solved frames (their values and
+        tangents) in Horner form, evaluated at the targets in it."""
+        solved = np.flatnonzero(self.solved)
+        self.ensure_gains(solved)
         last = self.drivers.shape[0] - 2
-        step_a = self.drivers[np.minimum(a, last) + 1] - self.drivers[np.minimum(a, last)]
-        step_b = self.drivers[np.maximum(b, 1)] - self.drivers[np.maximum(b, 1) - 1]
-        h = np.maximum(b - a, 1).astype(float)
-        ta = -np.einsum("fkm,fm->fk", self.gain[a], step_a) * h[:, None]
-        tb = -np.einsum("fkm,fm->fk", self.gain[b], step_b) * h[:, None]
-        s = ((targets - a) / h)[:, None]
-        s2, s3 = s**2, s**3
-        h00, h10 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s
-        h01, h11 = -2 * s3 + 3 * s2, s3 - s2
-        xa = self.x[a[:, None], u]
-        pred = h00 * xa + h10 * ta + h01 * self.x[b[:, None], u] + h11 * tb
-        ext = ~has_b
-        if ext.any():
-            pred[ext] = xa[ext] + ta[ext] * s[ext]
-        return pred
+        ahead = np.minimum(solved, last)
+        behind = np.maximum(solved, 1)
+        fwd = self.drivers[ahead + 1] - self.drivers[ahead]  # driver change per frame
+        bwd = self.drivers[behind] - self.drivers[behind - 1]
+        gain = self.gain[solved]
+        t_fwd = -_apply(gain, fwd)  # dx_u per frame leaving each solved frame (S, k)
+        t_bwd = -_apply(gain, bwd)  # ... arriving at it
+        # the interval of each target: solved frames up to it, less one
+        j = np.maximum(np.take(np.cumsum(self.solved), targets) - 1, 0)
+        before = np.take(solved, j)
+        span = (targets - before).astype(float)
+        inside = (j < solved.size - 1) & (targets > solved[0])
+        if solved.size < 2 or not inside.any():  # extrapolation only
+            return [np.take(self.x[:, c], before) + np.take(t_fwd[:, i], j) * span
+                    for i, c in enumerate(self.u)], before
+        ji = np.minimum(j, solved.size - 2)
+        h = np.diff(solved).astype(float)
+        s = span / np.where(inside, np.take(h, ji), 1.0)
+        out = []
+        for i, c in enumerate(self.u):
+            xs = np.take(self.x[:, c], solved)
+            ta, tb = t_fwd[:-1, i] * h, t_bwd[1:, i] * h
+            dx = xs[1:] - xs[:-1]
+            c2 = 3.0 * dx - 2.0 * ta - tb
+            c3 = -2.0 * dx + ta + tb
+            pred = np.take(xs, j) + s * (np.take(ta, ji) + s * (np.take(c2, ji)
+                                                                 + s * np.take(c3, ji)))
+            if not inside.all():
+                pred = np.where(inside, pred, np.take(xs, j) + np.take(t_fwd[:, i], j) * span)
+            out.append(pred)
+        return out, before
 
     def _neighbour_orientation(self, idx: np.ndarray, n_targets: int) -> np.ndarray:
         """The orientation each of ``idx`` must keep: a target's nearest solved frame
@@ -512,6 +658,27 @@ class _Solver:
             out[:n_targets] = self.orient[solved[np.clip(pos - 1, 0, solved.size - 1)]]
         return out
 
+    def _targets(self, nodes: np.ndarray, spacing: float) -> np.ndarray:
+        """The frames between consecutive ``nodes`` (sorted) spaced so that nothing moves
+        more than ``spacing`` (scaled) from one to the next; every frame for 0."""
+        if spacing == 0.0:
+            if nodes.size == 0:
+                return nodes
+            between = np.ones(int(nodes[-1] - nodes[0]) + 1, dtype=bool)
+            between[nodes - nodes[0]] = False
+            return np.flatnonzero(between) + nodes[0]
+        gaps = np.diff(nodes)
+        mask = gaps > 1
+        a_n, b_n = nodes[:-1][mask], nodes[1:][mask]
+        speed = np.maximum(self.speeds(a_n), self.speeds(np.maximum(b_n - 1, a_n)))
+        stride = np.maximum(1, (spacing / speed).astype(int))
+        counts = (b_n - a_n - 1) // stride
+        keep = counts > 0
+        a_n, counts, stride = a_n[keep], counts[keep], stride[keep]
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        return np.repeat(a_n, counts) + np.repeat(stride, counts) * (
+            np.arange(int(counts.sum())) - first + 1)
+
     def refine(self, nodes: np.ndarray, spacing: float, jump: float,
                polish: bool = False, rounds: int = 3) -> np.ndarray:
         """Solve frames between consecutive ``nodes`` (spaced so that nothing moves more
@@ -521,21 +688,11 @@ class _Solver:
         from their predecessor. ``polish`` corrects coarse-pass frames to TOL. Returns
         the solved frames."""
         u = self.u
-        gaps = np.diff(nodes)
-        mask = gaps > 1
-        a_n, b_n = nodes[:-1][mask], nodes[1:][mask]
-        if spacing > 0:
-            speed = np.maximum(self.speeds(a_n), self.speeds(np.maximum(b_n - 1, a_n)))
-            stride = np.maximum(1, (spacing / speed).astype(int))
-        else:
-            stride = np.ones(a_n.size, dtype=int)
-        counts = (b_n - a_n - 1) // stride
-        keep = counts > 0
-        a_n, counts, stride = a_n[keep], counts[keep], stride[keep]
-        first = np.repeat(np.cumsum(counts) - counts, counts)
-        targets = np.repeat(a_n, counts) + np.repeat(stride, counts) * (
-            np.arange(int(counts.sum())) - first + 1)
+        targets = self._targets(nodes, spacing)
         rough = nodes[~self.polished[nodes]] if polish else np.zeros(0, dtype=int)
+        if self.columns is not None and rough.size == 0 and targets.size:
+            targets = self._round_columns(targets, jump, polish)
+            rounds -= 1
         for _ in range(rounds):
             if targets.size == 0 and rough.size == 0:
                 break
@@ -543,15 +700,18 @@ class _Solver:
             idx = np.concatenate([targets, rough]).astype(int)
             guess = self.x[idx].copy()
             guess[:, u] = np.concatenate([pred, self.x[rough][:, u]])
-            x, res, jac = _batch_newton(self.fn, guess, self.linear, max_iter=6)
+            x, converged, jac, exact = self.correct(guess, polish)
             moved = np.max(np.abs((x[:, u] - guess[:, u]) / self.scale[u]), axis=1,
                            initial=0.0)
             orient = self.linear.orientation(jac)
-            ok = (res < TOL) & (moved < jump) & keeps_branch(
+            ok = converged & (moved < jump) & keeps_branch(
                 orient, self._neighbour_orientation(idx, targets.size), moved)
             if ok.any():
                 ok[ok] = ~self.lk.false_roots(x[ok], self.p)
-            self.accept(idx[ok], x[ok], jac[ok], orient=orient[ok])
+            full = ok & exact
+            self.accept(idx[full], x[full], jac[full], orient=orient[full])
+            quick = ok & ~exact
+            self.accept(idx[quick], x[quick], None, orient=orient[quick])
             rough = np.zeros(0, dtype=int)
             progress = bool(ok.any())
             targets = idx[~ok]
@@ -580,23 +740,52 @@ def solve_motion(
         return _solve_motion(linkage, spec, allow_partial, progress)
 
 
+def _first_frame(linkage: Linkage, solver: _Solver, d0: np.ndarray) -> tuple[Diagnostic, ...]:
+    """Solve the first frame (drivers ``d0``) by continuation from the reference state
+    and return its limit warnings: by the march on floats where it applies, else (or when
+    that march stops) by :func:`~linkc.numeric.pose.solve_pose`, whose errors then say
+    why."""
+    from linkc.numeric.pose import limit_violations, solve_pose
+
+    ref = linkage.reference
+    if solver.single is not None:
+        one = solver.single
+        try:
+            x = ref.x.tolist()
+            sign, gain = one.orientation_and_gains(one.at(x))
+            xb, sign, gain = single.march(one, x, ref.x[solver.di].tolist(), d0.tolist(),
+                                          gain, [0.0] * len(one.u), sign, TOL, MAX_HALVINGS)
+        except (single.Stuck, single.Singular):
+            pass
+        else:
+            x0 = np.array(xb)
+            x0[solver.di] = d0
+            solver.accept(np.array([0]), x0[None], None, True, np.array([sign]),
+                          np.array([gain]))
+            if not any(pair.limits for pair in linkage.pairs):
+                return ()
+            return tuple(limit_violations(linkage, linkage.variable_values(
+                State(x0, solver.p))))
+    first = dict(zip(linkage.driving_variables, map(float, d0), strict=True))
+    pose0 = solve_pose(linkage, first)
+    x0 = pose0.state.x.copy()
+    x0[solver.di] = d0
+    _, jac0 = solver.fn(x0[None])
+    solver.accept(np.array([0]), x0[None], jac0)
+    return pose0.warnings
+
+
 def _solve_motion(linkage: Linkage, spec: MotionSpec, allow_partial: bool,
                   progress: Progress | None) -> Motion:
-    from linkc.numeric.pose import solve_pose
-
     drivers, seg = driver_frames(linkage, spec)
     n_frames = drivers.shape[0]
     solver = _Solver(linkage, drivers, seg)
-    first = dict(zip(linkage.driving_variables, map(float, drivers[0]), strict=True))
-    pose0 = solve_pose(linkage, first)
-    x0 = pose0.state.x.copy()
-    x0[solver.di] = drivers[0]
-    _, jac0 = solver.fn(x0[None])
-    solver.accept(np.array([0]), x0[None], jac0)
+    warnings0 = _first_frame(linkage, solver, drivers[0])
     report = progress or (lambda done, total: None)
 
     # coarse pass: from frame to frame on each segment, the next frame chosen so that the
     # drivers and the predicted loop variables move at most COARSE_STEP (scaled)
+    coarse_tol = TOL if solver.single is not None else COARSE_TOL
     failure: _Stuck | None = None
     start = 0
     prev: int | None = None
@@ -606,13 +795,13 @@ def _solve_motion(linkage: Linkage, spec: MotionSpec, allow_partial: bool,
         while a < end and failure is None:
             b = min(end, a + max(1, int(COARSE_STEP / solver.speed(a))))
             try:
-                solver.march(a, b, prev, COARSE_TOL)
+                solver.march(a, b, prev, coarse_tol)
                 prev, a = a, b
             except _Stuck:
                 # locate the exact frame: march frame by frame from a
                 try:
                     for g in range(a + 1, b + 1):
-                        solver.march(g - 1, g, tol=COARSE_TOL)
+                        solver.march(g - 1, g, tol=coarse_tol)
                 except _Stuck as stuck:
                     failure = stuck
                 break
@@ -635,7 +824,7 @@ def _solve_motion(linkage: Linkage, spec: MotionSpec, allow_partial: bool,
     unsolved = np.nonzero(~solver.solved)[0]
     count = int(unsolved[0]) if unsolved.size else n_frames
     report(count, n_frames)
-    warnings: list[Diagnostic] = list(pose0.warnings)
+    warnings: list[Diagnostic] = list(warnings0)
     if failure is not None:
         error = _failure(linkage, solver, failure, n_frames)
         if not allow_partial:
