@@ -230,3 +230,30 @@ def test_float_lu_matches_lapack(k) -> None:
         assert det_sign == np.sign(np.linalg.det(a))
     with pytest.raises(single.Singular):
         single._lu([[1.0] * k for _ in range(k)] if k > 1 else [[0.0]])
+
+
+def test_column_newton_accepts_tiny_first_steps_and_iterates_the_rest(models_dir) -> None:
+    lk = linkc.compile_file(models_dir / "fourbar.yaml")
+    cs = columns.for_linkage(lk)
+    exact = solve_motion(lk, turn(lk, "theta1", 400)).x
+    rng = np.random.default_rng(3)
+    far = np.arange(exact.shape[0]) % 3 == 0  # a third start 1e-3 away, the rest 1e-11
+    noise = rng.normal(size=(exact.shape[0], len(cs.u))) * np.where(far, 1e-3, 1e-11)[:, None]
+    guess = [exact[:, c] + noise[:, i] for i, c in enumerate(cs.u)]
+    driving = [exact[:, c] for c in cs.d]
+    r = cs.newton(guess, driving, TOL, 6, 0.5, accept_step=1e-8)
+    assert r.converged.all()
+    for i, c in enumerate(cs.u):
+        assert float(np.max(np.abs(r.x[i] - exact[:, c]))) < 1e-10
+    f = cs.evaluate(cs.coordinates(r.x, driving), exact.shape[0])[0]
+    assert max(float(np.max(np.abs(v))) for v in f) < TOL  # also after the accepted steps
+    # the frames that iterated on carry J at their result; the others J at their guess
+    at_x = cs.evaluate(cs.coordinates([v[far] for v in r.x], [d[far] for d in driving]),
+                       int(far.sum()))[1]
+    at_guess = cs.evaluate(cs.coordinates([v[~far] for v in guess],
+                                          [d[~far] for d in driving]), int((~far).sum()))[1]
+    for r_row, x_row, g_row in zip(r.ju, at_x, at_guess, strict=True):
+        for e, ex, eg in zip(r_row, x_row, g_row, strict=True):
+            assert np.array_equal(e[far], ex) and np.array_equal(e[~far], eg)
+    assert np.array_equal(r.orientation, np.sign(
+        r.ju[0][0] * r.ju[1][1] - r.ju[0][1] * r.ju[1][0]))

@@ -122,23 +122,19 @@ class ColumnSystem:
         return x
 
     def newton(self, guess: list[Column], driving: list[Column], tol: float,
-               max_iter: int, max_step: float, quick: float = 0.0) -> Corrected:
-        """Newton from the unknowns ``guess`` at drivers ``driving`` (columns of N frames),
-        J at the result. Frames stop moving once converged (max |F| < ``tol``); steps
-        longer than ``max_step`` (scaled) are shortened. ``quick > 0``: one step,
-        converged where it was at most ``quick`` long (scaled; J then the one at
-        ``guess``)."""
+               max_iter: int, max_step: float, accept_step: float = 0.0) -> Corrected:
+        """Newton from the unknowns ``guess`` at drivers ``driving`` (columns of N frames):
+        every frame steps until max |F| < ``tol`` at its point (J there; converged frames
+        stop moving), steps longer than ``max_step`` (scaled) shortened, at most
+        ``max_iter`` steps. ``accept_step > 0``: a frame whose first step is at most that
+        long (scaled) is done after it (J the one before it: the error after such a step is
+        of the order of its square); the others go on as a subset."""
         n = guess[0].shape[0]
         x = [g.copy() for g in guess]
         f, ju, jd = self.evaluate(self.coordinates(x, driving), n)
-        if quick:
-            dx, det = cramer(ju, [-v for v in f])
-            big = np.abs(dx[0]) / self.su[0]
-            for i, v in enumerate(dx):
-                x[i] += v
-                if i:
-                    big = np.maximum(big, np.abs(v) / self.su[i])
-            return Corrected(x, big <= quick, ju, jd, big, _sign(det))
+        if accept_step:
+            return self._first_step(x, driving, f, ju, jd, guess, tol, max_iter, max_step,
+                                    accept_step)
         for it in range(max_iter + 1):
             res = np.abs(f[0])
             for r in f[1:]:
@@ -154,10 +150,42 @@ class ColumnSystem:
             for i, v in enumerate(dx):
                 x[i] += v * shrink
             f, ju, jd = self.evaluate(self.coordinates(x, driving), n)
+        return self._corrected(x, ~todo, ju, jd, guess)
+
+    def _first_step(self, x, driving, f, ju, jd, guess, tol, max_iter, max_step,
+                    accept_step) -> Corrected:
+        """:meth:`newton` with ``accept_step``, from F and J at ``x``."""
+        dx, _ = cramer(ju, [-v for v in f])
+        big = np.abs(dx[0]) / self.su[0]
+        for i, v in enumerate(dx[1:], 1):
+            big = np.maximum(big, np.abs(v) / self.su[i])
+        small = big <= accept_step
+        if small.all():  # every frame at once
+            return self._corrected([v + d for v, d in zip(x, dx, strict=True)],
+                                   np.ones(small.shape, dtype=bool), ju, jd, guess)
+        rest = np.flatnonzero(~small)
+        shrink = np.minimum(1.0, max_step / np.maximum(big[rest], 1e-300))
+        sub = self.newton([v[rest] + d[rest] * shrink for v, d in zip(x, dx, strict=True)],
+                          [d[rest] for d in driving], tol, max(max_iter - 1, 0), max_step)
+        out = [np.where(small, v + d, 0.0) for v, d in zip(x, dx, strict=True)]
+        for full, part in zip(out, sub.x, strict=True):
+            full[rest] = part
+        converged = small.copy()
+        converged[rest] = sub.converged
+        merged = []
+        for m, m_sub in ((ju, sub.ju), (jd, sub.jd)):
+            merged.append([[np.array(e) for e in row] for row in m])
+            for row, row_sub in zip(merged[-1], m_sub, strict=True):
+                for full, part in zip(row, row_sub, strict=True):
+                    full[rest] = part
+        return self._corrected(out, converged, merged[0], merged[1], guess)
+
+    def _corrected(self, x: list[Column], converged: Column, ju: Entries, jd: Entries,
+                   guess: list[Column]) -> Corrected:
         moved = np.abs(x[0] - guess[0]) / self.su[0]
         for i in range(1, len(x)):
             moved = np.maximum(moved, np.abs(x[i] - guess[i]) / self.su[i])
-        return Corrected(x, ~todo, ju, jd, moved, _sign(_det(ju)))
+        return Corrected(x, converged, ju, jd, moved, _sign(_det(ju)))
 
     @staticmethod
     def gains(ju: Entries, jd: Entries) -> np.ndarray:

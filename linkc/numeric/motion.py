@@ -572,8 +572,9 @@ class _Solver:
 
     def _round_columns(self, targets: np.ndarray, jump: float, quick: bool) -> np.ndarray:
         """A first round of :meth:`refine` over coordinate columns
-        (:mod:`linkc.numeric.columns`); ``quick``: the last level's one-step acceptance
-        (STEP_TOL), gains computed when needed. Returns the targets left unsolved."""
+        (:mod:`linkc.numeric.columns`); ``quick``: the last level (a frame is accepted after
+        a first Newton step of at most STEP_TOL, gains computed only when a later prediction
+        needs them). Returns the targets left unsolved."""
         cs = self.columns
         pred, before = self.hermite(targets)
         driving = [np.take(self.drivers[:, i], targets) for i in range(self.di.size)]
