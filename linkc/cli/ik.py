@@ -57,7 +57,7 @@ def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
         for b, br in enumerate(sol.branches):
             table.add_row(str(b), " ".join(str(br.choices[k]) for k in forks), str(ver.real[b]),
                           f"{ver.max_error[b]:.1e}",
-                          "yes" if model_ik.verified[b] else "[red]FAILED[/red]")
+                          _verdict(model_ik, b))
         console.print(table)
     if target is not None:
         q, errors = target.q, target.errors
@@ -72,6 +72,17 @@ def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
                     for v, a in zip(q[b], sol.angle_unknowns, strict=True)]
             table.add_row(str(b), *vals, f"{errors[b]:.1e}")
         console.print(table)
+
+
+def _verdict(model_ik: ModelIK, b: int) -> str:
+    """The branch table's "verified" cell: yes, selective (it reproduces the sampled
+    targets it fits, the others fit another branch) or FAILED."""
+    ver = model_ik.solution.verification
+    if model_ik.verified[b]:
+        return "yes"
+    if ver is not None and ver.selective and ver.real[b] > ver.failures[b]:
+        return f"[yellow]selective ({ver.real[b] - ver.failures[b]})[/yellow]"
+    return "[red]FAILED[/red]"
 
 
 @app.command("ik")
@@ -112,6 +123,9 @@ def ik_command(
         "--emit", help="Write generated code: 'python' (a numpy-only module; needs -o).")] = None,
     output: Annotated[str | None, typer.Option("-o", "--output", help="Output file.")] = None,
     param: ParamOpt = None,
+    position_only: Annotated[bool, typer.Option(
+        "--position-only", help="Solve for the end marker's origin alone (x,y,z; IKFast's "
+        "Translation3D), e.g. for a 3-joint arm.")] = False,
     force: ForceOpt = False,
 ) -> None:
     """Solve the inverse kinematics of a chain in closed form.
@@ -150,7 +164,7 @@ def ik_command(
             unknowns=parse_names(unknowns) if unknowns else None, templates=user,
             use_base_templates=not no_base_templates, excluded=parse_names(exclude),
             samples=samples, seed=seed, free=free_from_text(free, values), method=method,
-            budget=budget)
+            budget=budget, position_only=position_only)
         doc = ik_document(result)
         unsolved = ik_report.unsolved_error(result)
         if unsolved is not None:

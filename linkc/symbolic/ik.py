@@ -147,10 +147,20 @@ class Verification:
     failures: list[int]
     generating_found: int
     tolerance: float
+    #: sampled targets reproduced by at least one branch
+    covered: int = 0
 
     @property
     def ok(self) -> bool:
         return not any(self.failures) and self.generating_found == self.samples
+
+    @property
+    def selective(self) -> bool:
+        """No branch reproduces every sampled target, but each target is reproduced by
+        one of them (and its generating values are among the branches): the target has
+        more constraints than the chain has unknowns, and the target selects the branch."""
+        return bool(any(self.failures)) and self.covered == self.samples == \
+            self.generating_found
 
     def failing_branches(self) -> list[int]:
         return [b for b, f in enumerate(self.failures) if f]
@@ -274,6 +284,7 @@ class IKSolution:
         q = self.evaluate(targets if symbolic_target else None, inputs)
         nb = q.shape[1]
         real, errs, fails = [0] * nb, [0.0] * nb, [0] * nb
+        covered = np.zeros(n_samples, dtype=bool)
         for b in range(nb):
             ok = ~np.isnan(q[:, b, 0])
             real[b] = int(ok.sum())
@@ -287,6 +298,7 @@ class IKSolution:
             err = _relative_error(got, ref, self.position_only)
             errs[b] = float(err.max())
             fails[b] = int((err > rtol).sum())
+            covered[np.flatnonzero(ok)[err <= rtol]] = True
         found = n_samples
         if symbolic_target:
             gen = np.stack([np.asarray(values[u.name]) for u in self.unknowns], axis=1)
@@ -298,7 +310,7 @@ class IKSolution:
             gap[np.isnan(gap)] = np.inf
             close = gap.max(axis=2) < 1e-6
             found = int(np.any(close, axis=1).sum())
-        return Verification(n_samples, real, errs, fails, found, rtol)
+        return Verification(n_samples, real, errs, fails, found, rtol, int(covered.sum()))
 
 
 def live_program(program: Program) -> Program:
@@ -504,7 +516,7 @@ class ModelIK:
                 values[u.name] = q[ok, k]
             got = self.solution.forward(values)
             ref = np.repeat(np.asarray(target, dtype=float)[None], int(ok.sum()), axis=0)
-            errors[ok] = _relative_error(got, ref, False)
+            errors[ok] = _relative_error(got, ref, self.solution.position_only)
         return q, errors
 
     def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
@@ -533,6 +545,7 @@ class ModelIK:
                             failed = (cond, value)
                             break
                     for u, expr in step.branches[choice]:
+                        failed = failed or _undetermined_angle(expr, env, step.template)
                         env[u] = float(_eval(expr, env))
                 if failed is not None or any(math.isnan(env[u]) for u in step.unknowns):
                     cond, value = failed or (step.conditions[0] if step.conditions else
@@ -541,6 +554,20 @@ class ModelIK:
                     out.append((b, step, expanded, value))
                     break
         return out
+
+
+def _undetermined_angle(expr: sp.Expr, env: Mapping, template: str
+                        ) -> tuple[Condition, float] | None:
+    """The condition ``y^2 + x^2 != 0`` of an ``atan2(y, x)`` in ``expr`` whose arguments
+    both vanish at ``env`` (the angle is undetermined there; the generated program, which
+    takes cos and sin of such angles as x / r and y / r, gives no real value), else None."""
+    from .program import evaluate_expression as _eval
+
+    for a in sorted(expr.atoms(sp.atan2), key=sp.default_sort_key):
+        y, x = (float(_eval(arg, env)) for arg in a.args)
+        if y == 0.0 and x == 0.0:
+            return Condition("nonzero", a.args[0] ** 2 + a.args[1] ** 2, template), 0.0
+    return None
 
 
 def solve_model_ik(
@@ -561,9 +588,11 @@ def solve_model_ik(
     free: Mapping[str, float | None] | Sequence[str] = (),
     method: str = "auto",
     budget: int = DEFAULT_BUDGET,
+    position_only: bool = False,
 ) -> ModelIK:
     """Closed-form IK of ``end`` relative to ``base`` of a compiled linkage, verified on
-    ``samples`` random reachable targets. Unknowns default to the chain's joint variables
+    ``samples`` random reachable targets (of the end marker's origin alone with
+    ``position_only``, IKFast's Translation3D). Unknowns default to the chain's joint variables
     except the ``free`` ones (kept as inputs: name -> value, None for the model's value);
     every other name (parameters, derived parameters, other variables) takes its value at
     the linkage's reference state. ``timeout`` is accepted and ignored."""
@@ -583,7 +612,8 @@ def solve_model_ik(
                                         parameters=parameters, templates=templates,
                                         use_base_templates=use_base_templates,
                                         excluded=excluded, method=method, budget=budget,
-                                        free=sorted(free_values))
+                                        free=sorted(free_values),
+                                        position_only=position_only)
     if not solution.unsolved and samples > 0:
         solution.verification = solution.verify(
             n_samples=samples, seed=seed, rtol=rtol,
@@ -750,7 +780,8 @@ def _branch_entry(sol: IKSolution, b: int, br: Branch, verified: bool,
         entry["values"] = {n.name: expression_text(e) for n, e, _ in seq}
     if ver is not None:
         entry["verification"] = {"real": ver.real[b], "failures": ver.failures[b],
-                                 "max_error": ver.max_error[b]}
+                                 "max_error": ver.max_error[b],
+                                 "reproduced": ver.real[b] - ver.failures[b]}
     return entry
 
 
@@ -778,5 +809,7 @@ def ik_document(model: ModelIK, *, expressions: bool = True) -> dict:
         "verification": None if ver is None else {
             "samples": ver.samples, "tolerance": ver.tolerance,
             "generating_found": ver.generating_found, "ok": ver.ok,
-            "failing_branches": ver.failing_branches()},
+            "failing_branches": ver.failing_branches(), "covered": ver.covered,
+            "selective": ver.selective},
+        "position_only": sol.position_only,
     }

@@ -35,6 +35,15 @@ def verification_warnings(model: ModelIK) -> list[str]:
     ver = model.solution.verification
     if ver is None:
         return []
+    if ver.selective:
+        sol = model.solution
+        counts = ", ".join(f"branch {b}: {r - f}" for b, (r, f) in
+                           enumerate(zip(ver.real, ver.failures, strict=True)))
+        hint = "" if sol.position_only else "; --position-only solves for the end point alone"
+        return [f"no branch reproduces every sampled target, but each of the {ver.samples} "
+                f"is reproduced by one of them ({counts}): {len(sol.unknowns)} unknowns for "
+                f"the {3 if sol.position_only else 6} constraints of the target, so the "
+                f"target selects the branch{hint}"]
     return [f"branch {b} does not reproduce {ver.failures[b]} of {ver.real[b]} sampled "
             f"targets (largest error {ver.max_error[b]:.2e})" for b in ver.failing_branches()]
 
