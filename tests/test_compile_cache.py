@@ -300,10 +300,13 @@ def test_two_processes_writing_the_same_entry(cache_on: Path, tmp_path: Path) ->
     assert cache._decode(entry.read_bytes(), entry.stem) is not None
 
 
-def test_warm_pose_imports_no_sympy(cache_on: Path) -> None:
+@pytest.mark.parametrize("command", [["pose", "--json"],
+                                     ["animate", "--motion", "quick_tour", "--json", "-"]])
+def test_warm_pose_and_animate_import_no_sympy(cache_on: Path, command: list[str]) -> None:
     env = {**os.environ, "LINKC_CACHE_DEBUG": "0", "PYTHONPATH": str(ROOT)}
     model = str(MODELS / "fourbar.yaml")
-    code = (f"import sys, runpy\nsys.argv = ['linkc', 'pose', {model!r}, '--json']\n"
+    argv = ["linkc", command[0], model, *command[1:]]
+    code = (f"import sys, runpy\nsys.argv = {argv!r}\n"
             "try:\n    runpy.run_module('linkc', run_name='__main__')\n"
             "except SystemExit:\n    pass\n"
             "heavy = 'sympy' in sys.modules or 'linkc.schema' in sys.modules\n"

@@ -82,6 +82,24 @@ class State:
         return replace(self, x=x)
 
 
+@dataclass(frozen=True)
+class MotionValues:
+    """A motion of ``motions:`` with its expressions evaluated (numbers only): keyframes
+    (variable -> value, radians / model lengths), the resolution as written, traces as
+    ``(link, point, location)``, the cycle time (seconds) or None, with the locations of
+    :class:`~linkc.compiler.resolved.ResolvedMotion`."""
+
+    keyframes: tuple[dict[str, float], ...]
+    key_locations: tuple[Mapping[str, Location], ...]
+    resolution: int | tuple[int, ...] | None
+    resolution_location: Location
+    trace: tuple[tuple[str, tuple[float, ...], Location], ...]
+    cycle_time: float | None
+    cycle_time_location: Location
+    location: Location
+    keyframe_locations: tuple[Location, ...]
+
+
 @dataclass(frozen=True, eq=False)
 class Linkage:
     """A compiled linkage. Never changes after compilation; holds no current pose except
@@ -131,6 +149,8 @@ class Linkage:
             state["_deferred"] = d["_deferred"]
         else:
             state["_deferred"] = Deferred({k: d[k] for k in _DEFERRED})
+        state["_derived_at_reference"] = tuple(self.derived_values(self.reference.p).items())
+        state["_motions_at_reference"] = tuple(self.motion_values().items())
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -154,6 +174,37 @@ class Linkage:
     def motions(self) -> Mapping[str, ResolvedMotion]:
         """The model's resolved ``motions:``, in file order."""
         return self.resolved.motions
+
+    def motion_values(self) -> dict[str, MotionValues | None]:
+        """Every motion of ``motions:`` (file order) with its expressions evaluated at the
+        linkage's parameters; None for one whose expressions do not evaluate (its caller
+        then reports why from :attr:`motions`). At the reference parameters these come
+        from the pickled numbers: a warm compile-cache load animates without sympy."""
+        cached = self.__dict__.get("_motions_at_reference")
+        if cached is not None:
+            return dict(cached)
+        from linkc.errors import LinkcError
+        from linkc.expr import evaluate
+
+        values = self.expression_values()
+        out: dict[str, MotionValues | None] = {}
+        for name, m in self.motions.items():
+            try:
+                keyframes = tuple({v: float(evaluate(e, values, locs[v])) for v, e in kf.items()}
+                                  for kf, locs in zip(m.keyframes, m.value_locations,
+                                                      strict=True))
+                trace = tuple((tr.link, tuple(float(evaluate(v, values, tr.location))
+                                              for v in tr.point), tr.location)
+                              for tr in m.trace)
+                cycle = None if m.cycle_time is None else float(
+                    evaluate(m.cycle_time, values, m.cycle_time_location))
+            except LinkcError:
+                out[name] = None
+                continue
+            out[name] = MotionValues(keyframes, m.key_locations, m.resolution,
+                                     m.resolution_location, trace, cycle,
+                                     m.cycle_time_location, m.location, m.keyframe_locations)
+        return out
 
     @property
     def locations(self) -> Mapping[str, Location]:
@@ -213,16 +264,26 @@ class Linkage:
         """Values of every name an expression of the model may use at ``state``: simple
         and derived parameters and every joint/implicit variable."""
 
-        from linkc.expr import as_expr, symbol
-
         st = state or self.reference
         out = self.parameter_values(st)
-        subs = {symbol(k): v for k, v in out.items()}
+        out.update(self.derived_values(st.p))
+        out.update(self.variable_values(st))
+        return out
+
+    def derived_values(self, p: np.ndarray) -> dict[str, float]:
+        """Derived parameter values at simple parameters ``p``, in definition order (at the
+        reference parameters from the pickled numbers: no sympy on a warm cache load)."""
+        cached = self.__dict__.get("_derived_at_reference")
+        if cached is not None and np.array_equal(p, self.reference.p):
+            return dict(cached)
+        from linkc.expr import as_expr, symbol
+
+        out: dict[str, float] = {}
+        subs = {symbol(k): float(v) for k, v in zip(self.parameter_names, p, strict=True)}
         for name, expr in self.derived.items():
             value = float(as_expr(expr).xreplace(subs))
             out[name] = value
             subs[symbol(name)] = value
-        out.update(self.variable_values(st))
         return out
 
     # ----------------------------------------------------------------- numeric kernels

@@ -195,7 +195,7 @@ def driver_frames(linkage: Linkage, spec: MotionSpec) -> tuple[np.ndarray, np.nd
 
 def motion_names(linkage: Linkage) -> list[str]:
     """Names of the model's ``motions:``, in file order."""
-    return list(linkage.motions)
+    return list(linkage.motion_values())
 
 
 def motion_from_document(
@@ -206,26 +206,24 @@ def motion_from_document(
     frames: int | None = None,
     cycle_time: float | None = None,
 ) -> MotionSpec:
-    """The model's motion ``name`` (expressions evaluated with the linkage's values).
-    ``resolution``/``frames``/``cycle_time`` override the file's. Unknown names are usage
-    errors (:class:`ArgumentError`) with a did-you-mean hint."""
-    from linkc.expr import evaluate
-
-    motions = linkage.motions
+    """The model's motion ``name`` (expressions evaluated with the linkage's values,
+    :meth:`~linkc.compiler.model.Linkage.motion_values`). ``resolution``/``frames``/
+    ``cycle_time`` override the file's. Unknown names are usage errors
+    (:class:`ArgumentError`) with a did-you-mean hint."""
+    motions = linkage.motion_values()
     if name not in motions:
         close = difflib.get_close_matches(name, list(motions), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         known = ", ".join(motions) or "none"
         raise ArgumentError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
     m = motions[name]
-    values = linkage.expression_values()
+    if m is None:  # an expression that does not evaluate: say which, located
+        _raise_unevaluated(linkage, name)
     keyframes = []
-    for kf, keys, locs in zip(m.keyframes, m.key_locations, m.value_locations, strict=True):
-        out = {}
-        for var, expr in kf.items():
-            out[var] = float(evaluate(expr, values, locs[var]))
-            check_keyframe_names(linkage, {var: out[var]}, keys[var])
-        keyframes.append(out)
+    for kf, keys in zip(m.keyframes, m.key_locations, strict=True):
+        for var, value in kf.items():
+            check_keyframe_names(linkage, {var: value}, keys[var])
+        keyframes.append(dict(kf))
     segments = len(keyframes) - 1
     if frames is not None:
         res = distribute_frames(linkage, keyframes, frames)
@@ -234,21 +232,36 @@ def motion_from_document(
     else:
         res = resolutions(m.resolution, segments, m.resolution_location)
     traces = []
-    for tr in m.trace:
-        if tr.link not in linkage.link_index:
-            raise SemanticError(unknown_link(linkage, tr.link), tr.location)
-        point = tuple(float(evaluate(v, values, tr.location)) for v in tr.point)
-        traces.append(TracePoint(tr.link, point, tr.location))  # type: ignore[arg-type]
+    for link, point, where in m.trace:
+        if link not in linkage.link_index:
+            raise SemanticError(unknown_link(linkage, link), where)
+        traces.append(TracePoint(link, point, where))  # type: ignore[arg-type]
     if cycle_time is None:
         cycle_time = DEFAULT_CYCLE_TIME
         if m.cycle_time is not None:
-            cycle_time = budgets.check_cycle_time(
-                float(evaluate(m.cycle_time, values, m.cycle_time_location)),
-                m.cycle_time_location)
+            cycle_time = budgets.check_cycle_time(m.cycle_time, m.cycle_time_location)
     else:
         cycle_time = budgets.check_cycle_time(cycle_time, usage=True, what="`cycle_time`")
     return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time),
                       m.location, tuple(m.keyframe_locations))
+
+
+def _raise_unevaluated(linkage: Linkage, name: str) -> None:
+    """Raise the located error of the first expression of motion ``name`` that does not
+    evaluate at the linkage's values."""
+    from linkc.expr import evaluate
+
+    m = linkage.motions[name]
+    values = linkage.expression_values()
+    for kf, locs in zip(m.keyframes, m.value_locations, strict=True):
+        for var, expr in kf.items():
+            evaluate(expr, values, locs[var])
+    for tr in m.trace:
+        for v in tr.point:
+            evaluate(v, values, tr.location)
+    if m.cycle_time is not None:
+        evaluate(m.cycle_time, values, m.cycle_time_location)
+    raise AssertionError(f"motion {name!r} evaluates")  # pragma: no cover
 
 
 def motion_from_keyframes(

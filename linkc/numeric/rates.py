@@ -27,7 +27,6 @@ import numpy as np
 from linkc import joint_types
 from linkc.compiler.model import Linkage, State
 from linkc.errors import ArgumentError, Location, SolveError
-from linkc.expr import as_expr
 from linkc.joint_types import Motion
 
 #: a closed-form derivative provider: ``provider(linkage, order)`` returns an object whose
@@ -392,6 +391,8 @@ def driver_law(linkage: Linkage, overrides: Mapping[str, float] | None = None,
             rates[name] = evaluate(model.rates[name], values, model.location_of(f"rates.{name}"))
         else:
             rates[name] = 0.0 if timed else 1.0
+    from linkc.expr import as_expr
+
     subs = {symbol(k): sympy.Float(v) for k, v in linkage.parameter_values(state).items()}
     functions = {v: as_expr(e).xreplace(subs) for v, e in timed.items()}
     return DriverLaw(rates, functions)
