@@ -300,12 +300,20 @@ def test_two_processes_writing_the_same_entry(cache_on: Path, tmp_path: Path) ->
     assert cache._decode(entry.read_bytes(), entry.stem) is not None
 
 
-@pytest.mark.parametrize("command", [["pose", "--json"],
-                                     ["animate", "--motion", "quick_tour", "--json", "-"]])
-def test_warm_pose_and_animate_import_no_sympy(cache_on: Path, command: list[str]) -> None:
+@pytest.mark.parametrize("model_name, command", [
+    ("fourbar", ["pose", "--json"]),
+    ("fourbar", ["animate", "--motion", "quick_tour", "--json", "-"]),
+    ("fourbar", ["animate", "--motion", "crank", "--vrml", "{tmp}/a.wrl", "--gltf",
+                 "{tmp}/a.glb"]),
+    ("jansen_leg", ["pose", "--vrml", "{tmp}/p.wrl", "--gltf", "{tmp}/p.glb"]),  # drawn links
+    ("puma560", ["pose", "--vrml", "{tmp}/p.wrl"]),  # Denavit-Hartenberg pairs
+])
+def test_warm_commands_import_no_sympy(cache_on: Path, tmp_path: Path, model_name: str,
+                                       command: list[str]) -> None:
     env = {**os.environ, "LINKC_CACHE_DEBUG": "0", "PYTHONPATH": str(ROOT)}
-    model = str(MODELS / "fourbar.yaml")
-    argv = ["linkc", command[0], model, *command[1:]]
+    model = str(MODELS / f"{model_name}.yaml")
+    argv = ["linkc", command[0], model, *(c.replace("{tmp}", str(tmp_path))
+                                          for c in command[1:])]
     code = (f"import sys, runpy\nsys.argv = {argv!r}\n"
             "try:\n    runpy.run_module('linkc', run_name='__main__')\n"
             "except SystemExit:\n    pass\n"

@@ -18,7 +18,7 @@ from linkc.compiler import immutable
 from linkc.compiler.graph import KinematicGraph
 from linkc.compiler.implicit import ImplicitSystem
 from linkc.compiler.kinematics import ClosureRow, Kernel
-from linkc.errors import Location
+from linkc.errors import LinkcError, Location
 from linkc.joint_types import Equation
 
 if TYPE_CHECKING:
@@ -100,6 +100,17 @@ class MotionValues:
     keyframe_locations: tuple[Location, ...]
 
 
+@dataclass(frozen=True)
+class GeometryValues:
+    """A geometry item (as :class:`~linkc.compiler.resolved.GeometryItem`) whose
+    expressions are evaluated: ``data`` holds plain numbers, dicts and tuples only."""
+
+    kind: str
+    data: Mapping[str, Any]
+    location: Location
+    base_dir: str = "."
+
+
 @dataclass(frozen=True, eq=False)
 class Linkage:
     """A compiled linkage. Never changes after compilation; holds no current pose except
@@ -151,6 +162,12 @@ class Linkage:
             state["_deferred"] = Deferred({k: d[k] for k in _DEFERRED})
         state["_derived_at_reference"] = tuple(self.derived_values(self.reference.p).items())
         state["_motions_at_reference"] = tuple(self.motion_values().items())
+        geometry = self.geometry_values()
+        state["_geometry_at_reference"] = None if geometry is None else tuple(geometry.items())
+        try:
+            state["_markers_at_reference"] = self.marker_values()
+        except LinkcError:
+            pass  # a marker that does not evaluate: exporters report it from the model
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -175,6 +192,54 @@ class Linkage:
         """The model's resolved ``motions:``, in file order."""
         return self.resolved.motions
 
+    def geometry_values(self) -> dict[str, tuple[GeometryValues, ...]] | None:
+        """Every link's geometry items (attached models' included, as
+        :func:`~linkc.compiler.attach.attached_geometry`) with their expressions evaluated
+        at the linkage's parameters (plain numbers, which the geometry builders take as
+        they are); None when one does not evaluate or names a joint variable (the caller
+        then builds from the expressions, at its state, and reports errors). From the
+        pickled numbers at the reference parameters: a warm compile-cache load exports
+        without sympy."""
+        if "_geometry_at_reference" in self.__dict__:
+            cached = self.__dict__["_geometry_at_reference"]
+            return None if cached is None else dict(cached)
+        from linkc.compiler.attach import attached_geometry
+
+        values = self.parameter_values()
+        values.update(self.derived_values(self.reference.p))  # parameters only
+        try:
+            return {link: tuple(GeometryValues(item.kind, _evaluated(item.data, values,
+                                                                     item.location),
+                                               item.location, item.base_dir)
+                                for item in items)
+                    for link, items in attached_geometry(self.resolved).items()}
+        except LinkcError:
+            return None
+
+    def marker_values(self) -> tuple[tuple[str, str, str, bool, np.ndarray, np.ndarray], ...]:
+        """Per pair (definition order): ``(type, lower, upper, is_dh, lower marker, upper
+        marker)``, the markers as 4x4 arrays at the linkage's parameters (identities for a
+        Denavit-Hartenberg pair; pickled at the reference parameters, as
+        :meth:`geometry_values`)."""
+        cached = self.__dict__.get("_markers_at_reference")
+        if cached is not None:
+            return cached
+        from linkc.expr import evaluate
+
+        values = self.parameter_values()
+        values.update(self.derived_values(self.reference.p))  # parameters only
+
+        def matrix(m, where) -> np.ndarray:
+            return np.array([[float(evaluate(m[i, j], values, where)) for j in range(4)]
+                             for i in range(4)])
+
+        eye = np.eye(4)
+        return tuple((pair.type, pair.lower, pair.upper, True, eye, eye) if pair.dh is not None
+                     else (pair.type, pair.lower, pair.upper, False,
+                           matrix(pair.lower_marker, pair.location),
+                           matrix(pair.upper_marker, pair.location))
+                     for pair in self.resolved.pairs)
+
     def motion_values(self) -> dict[str, MotionValues | None]:
         """Every motion of ``motions:`` (file order) with its expressions evaluated at the
         linkage's parameters; None for one whose expressions do not evaluate (its caller
@@ -183,7 +248,6 @@ class Linkage:
         cached = self.__dict__.get("_motions_at_reference")
         if cached is not None:
             return dict(cached)
-        from linkc.errors import LinkcError
         from linkc.expr import evaluate
 
         values = self.expression_values()
@@ -459,6 +523,20 @@ class Linkage:
         from linkc.compiler.symbolic import SymbolicLinkage
 
         return SymbolicLinkage(self)
+
+
+def _evaluated(value: Any, values: Mapping[str, float], where: Location) -> Any:
+    """``value`` (a geometry item's data) with every expression evaluated to a float and
+    mappings as plain dicts (picklable)."""
+    if isinstance(value, Mapping):
+        return {k: _evaluated(v, values, where) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return type(value)(_evaluated(v, values, where) for v in value)
+    if getattr(value, "is_Atom", None) is not None:  # a sympy expression
+        from linkc.expr import evaluate
+
+        return float(evaluate(value, values, where))
+    return value
 
 
 #: fields a pickled linkage restores on first access

@@ -16,7 +16,7 @@ import numpy as np
 from linkc.budgets import SceneBudget
 from linkc.compiler.kinematics import rigid_inverse
 from linkc.compiler.model import Linkage, State
-from linkc.errors import ArgumentError, Location, SemanticError, SolveError
+from linkc.errors import ArgumentError, LinkcError, Location, SemanticError, SolveError
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -54,10 +54,14 @@ def link_shapes(linkage: Linkage, state: State | None = None) -> dict[str, tuple
     """Shapes of every link (LLRF, model units) at ``state`` (default: the reference): its
     ``geometry:`` (an attached model's own geometry included), else the default drawn from
     its joint markers (:mod:`linkc.geometry.defaults`). A link with neither is left out."""
-    from linkc.compiler.attach import attached_geometry
     from linkc.geometry import build_shapes
 
-    geometry = attached_geometry(linkage.resolved)
+    same_parameters = state is None or np.array_equal(state.p, linkage.reference.p)
+    geometry = linkage.geometry_values() if same_parameters else None
+    if geometry is None:  # other parameters, or an expression that does not evaluate
+        from linkc.compiler.attach import attached_geometry
+
+        geometry = attached_geometry(linkage.resolved)
     values = linkage.expression_values(state)
     budget = SceneBudget()  # the triangles of the whole scene
     out: dict[str, tuple[Shape, ...]] = {}
@@ -85,15 +89,23 @@ def joint_sites(linkage: Linkage, state: State, values: Mapping[str, float]
     t = linkage.link_transforms(state)
     index = linkage.link_index
     sites: dict[str, list[JointSite]] = {}
-    for pair in linkage.resolved.pairs:
-        kinds = [(m.kind, m.axis) for _, m in get(pair.type).motions]
-        if pair.dh is not None:
+    pairs = None
+    if np.array_equal(state.p, linkage.reference.p):
+        try:
+            pairs = linkage.marker_values()  # numbers (pickled with the linkage)
+        except LinkcError:  # a marker naming a joint variable: evaluated at ``state``
+            pairs = None
+    if pairs is None:
+        pairs = tuple((pair.type, pair.lower, pair.upper, pair.dh is not None,
+                       _matrix(pair.lower_marker, values, pair.location),
+                       _matrix(pair.upper_marker, values, pair.location))
+                      for pair in linkage.resolved.pairs)
+    for kind, lower_link, upper_link, dh, lower, upper in pairs:
+        kinds = [(m.kind, m.axis) for _, m in get(kind).motions]
+        if dh:
             lower = np.eye(4)
-            upper = rigid_inverse(t[index[pair.upper]]) @ t[index[pair.lower]]
-        else:
-            lower = _matrix(pair.lower_marker, values, pair.location)
-            upper = _matrix(pair.upper_marker, values, pair.location)
-        for link, frame, is_lower in ((pair.lower, lower, True), (pair.upper, upper, False)):
+            upper = rigid_inverse(t[index[upper_link]]) @ t[index[lower_link]]
+        for link, frame, is_lower in ((lower_link, lower, True), (upper_link, upper, False)):
             glyph, axis = glyphs_of_motions(kinds, is_lower)
             sites.setdefault(link, []).append(JointSite(frame, glyph, axis, is_lower))
     return sites

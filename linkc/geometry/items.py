@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from linkc import budgets
-from linkc.compiler.resolved import GeometryItem
 from linkc.errors import Location, SchemaError, SemanticError, SourceError, quote
 from linkc.geometry import primitives
 from linkc.geometry.colors import parse_color
@@ -22,6 +21,7 @@ from linkc.geometry.shapes import Shape
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from numpy import ndarray
 
+    from linkc.compiler.resolved import GeometryItem
     from linkc.geometry.mesh import Mesh
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
