@@ -74,6 +74,34 @@ def pose_rows() -> list[tuple[str, float, str, float, float | None]]:
     return rows
 
 
+def export_rows() -> list[tuple[str, float, str, float, float | None]]:
+    """Warm-cache ``animate`` (JSON; VRML + glTF) and ``pose`` exports of the four-bar,
+    interleaved with the same peer: none of them imports sympy (the cache entry carries the
+    motions, geometry and joint markers evaluated)."""
+    peer_name = "`python -c \"import numpy, yaml\"`"
+    rows = []
+    with tempfile.TemporaryDirectory() as cache_home, tempfile.TemporaryDirectory() as out:
+        env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}
+        cmds = {
+            "`linkc animate fourbar --motion crank --json F`": [
+                "animate", "models/fourbar.yaml", "--motion", "crank", "--json",
+                f"{out}/m.json"],
+            "`linkc animate fourbar --motion crank --vrml F --gltf F`": [
+                "animate", "models/fourbar.yaml", "--motion", "crank", "--vrml",
+                f"{out}/m.wrl", "--gltf", f"{out}/m.glb"],
+            "`linkc pose fourbar --vrml F --gltf F`": [
+                "pose", "models/fourbar.yaml", "--vrml", f"{out}/p.wrl", "--gltf",
+                f"{out}/p.glb"],
+        }
+        for args in cmds.values():
+            best(LINKC + args, 1, env)  # fills the cache
+        t = interleaved({"peer": (PY + ["-c", "import numpy, yaml"], {}),
+                         **{k: (LINKC + a, env) for k, a in cmds.items()}})
+        for what in cmds:
+            rows.append((f"{what} (cache warm)", t[what], peer_name, t["peer"], None))
+    return rows
+
+
 PROSE = (
     "The compile cache (`$XDG_CACHE_HOME/linkc`, README \"Compile cache\") stores the compiled "
     "linkage; a warm `pose` unpickles it (kernels as generated source and code, the sympy "
@@ -121,6 +149,7 @@ def main() -> str:
     rows.append(("`linkc --help`", help_s, "`python -c \"import typer\"`", typer_s, 1.5))
     help_note = help_prose()
     rows += pose_rows()
+    rows += export_rows()
     with tempfile.TemporaryDirectory() as tmp:
         def animate(frames: int) -> float:
             return best(LINKC + ["animate", "models/fourbar.yaml", "--drive",
