@@ -46,13 +46,19 @@ class Table:
         return Location(self.path, row.line, _column_of(row, column))
 
     def value(self, row: Row, column: int, known: Mapping[str, float]) -> float:
-        """Cell ``column`` of ``row`` evaluated as a linkc expression of ``known`` names."""
-        from linkc.expr import evaluate, parse_expression
+        """Cell ``column`` of ``row`` evaluated as a linkc expression of ``known`` names
+        (a plain literal without the parser: :mod:`linkc.literals`)."""
+        from linkc.literals import literal_value
 
         where = self.location(row, column)
         text = row.cells[column].strip()
         if not text:
             raise SourceError(f"empty value in column {quote(self.header[column])}", where)
+        literal = literal_value(text)
+        if literal is not None:
+            return literal
+        from linkc.expr import evaluate, parse_expression
+
         try:
             return float(evaluate(parse_expression(text, where), dict(known), where))
         except LinkcError as error:

@@ -23,7 +23,8 @@ LAYERS: dict[str, int] = {
     "colors": 1,
     "joint_types": 1,  # the joint-type registry: errors only (numpy/sympy lazily)
     "schema": 2,
-    "csv_input": 2,  # CSV tables of the command line (pose --sets, synth --points)
+    "literals": 2,  # plain numeric literals read without sympy (the parser for the rest)
+    "csv_input": 3,  # CSV tables of the command line (pose --sets, synth --points)
     "interop": 3,
     "compiler": 3,
     "geometry": 4,

@@ -24,10 +24,10 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 def evaluate_text(text: str, values: Mapping[str, float], where: Location) -> float:
     """An option's linkc expression evaluated with ``values``; errors: usage errors at ``where``."""
-    from linkc.expr import evaluate, parse_expression_naming
+    from linkc.literals import value_of_text
 
     try:
-        return float(evaluate(parse_expression_naming(text, where, values), values, where))
+        return value_of_text(text, values, where)
     except LinkcError as error:  # a bad option value is a usage error (exit 2)
         raise UsageError(diagnostics=error.diagnostics) from None
 
