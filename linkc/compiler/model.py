@@ -162,6 +162,7 @@ class Linkage:
             state["_deferred"] = Deferred({k: d[k] for k in _DEFERRED})
         state["_derived_at_reference"] = tuple(self.derived_values(self.reference.p).items())
         state["_motions_at_reference"] = tuple(self.motion_values().items())
+        state["_locations"] = immutable.frozen(dict(self.locations))
         geometry = self.geometry_values()
         state["_geometry_at_reference"] = None if geometry is None else tuple(geometry.items())
         try:
@@ -274,11 +275,12 @@ class Linkage:
     def locations(self) -> Mapping[str, Location]:
         """Where each named entity is in the source: ``"parameters.l1"``, ``"pairs.3"``,
         ``"drive.theta1"``, ``"geometry.link1"``, ``"motions.crank"``, ..."""
-        return self.resolved.locations
+        cached = self.__dict__.get("_locations")  # pickled with the linkage: no sympy
+        return cached if cached is not None else self.resolved.locations
 
     def location_of(self, key: str) -> Location:
         """Best known location of ``key`` (falls back to the model file)."""
-        return self.resolved.location_of(key)
+        return self.locations.get(key, Location(self.path))
 
     @property
     def mobility(self) -> int:
