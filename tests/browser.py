@@ -54,6 +54,14 @@ class PageLog:
     requests: list[str] = field(default_factory=list)
 
 
+def _same_origin(request: str, url: str) -> bool:
+    """Whether the page at ``url`` may load ``request``: for a file only the file itself,
+    otherwise anything of the same origin (scheme, host and port)."""
+    if url.startswith("file:"):
+        return request == url.split("#", 1)[0]
+    return request.split("/", 3)[:3] == url.split("/", 3)[:3]
+
+
 def open_page(browser: Any, url: str, *, block_other: bool = True,
               size: tuple[int, int] = (800, 600)) -> tuple[Any, PageLog]:
     """Open ``url`` in a new page and wait for ``window.linkc.ready``. Every request is
@@ -63,14 +71,10 @@ def open_page(browser: Any, url: str, *, block_other: bool = True,
     log = PageLog()
     page.on("console", lambda m: log.errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: log.errors.append(f"page error: {e}"))
-    origin = url.split("/", 3)[:3]
-    document = url.split("#", 1)[0]
 
     def route(r: Any) -> None:
         log.requests.append(r.request.url)
-        same = (r.request.url == document) if url.startswith("file:") else (
-            r.request.url.split("/", 3)[:3] == origin)
-        if block_other and not same:
+        if block_other and not _same_origin(r.request.url, url):
             r.abort()
         else:
             r.continue_()
@@ -79,6 +83,41 @@ def open_page(browser: Any, url: str, *, block_other: bool = True,
     page.goto(url)
     page.evaluate("window.linkc.ready")
     return page, log
+
+
+class Tab:
+    """One page (browser tab) reused for many documents: :meth:`open` loads each fresh
+    (through ``about:blank``, so a fragment change is a new load too) with the same logging
+    and blocking as :func:`open_page`; ``log`` is the current document's. Opening a page is
+    a tenth of a second of chromium's time, so a module of page tests shares one."""
+
+    def __init__(self, browser: Any) -> None:
+        self.page = browser.new_page()
+        self.log = PageLog()
+        self._url = ""
+        self.page.on("console",
+                     lambda m: self.log.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.log.errors.append(f"page error: {e}"))
+        self.page.route("**/*", self._route)
+
+    def _route(self, r: Any) -> None:
+        self.log.requests.append(r.request.url)
+        if not _same_origin(r.request.url, self._url):
+            r.abort()
+        else:
+            r.continue_()
+
+    def open(self, url: str, size: tuple[int, int] = (800, 600)) -> tuple[Any, PageLog]:
+        """Load ``url`` at viewport ``size`` and wait for ``window.linkc.ready``."""
+        self.page.goto("about:blank")
+        self.log, self._url = PageLog(), url
+        self.page.set_viewport_size({"width": size[0], "height": size[1]})
+        self.page.goto(url)
+        self.page.evaluate("window.linkc.ready")
+        return self.page, self.log
+
+    def close(self) -> None:
+        self.page.close()
 
 
 def screenshot_pixels(page: Any) -> Any:

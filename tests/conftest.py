@@ -48,6 +48,16 @@ def compiled(name: str):
     return linkc.compile_file(MODELS / name)
 
 
+@functools.cache
+def closed_form(name: str):
+    """The closed form (``ClosedFormLinkage``) of the bundled model ``models/<name>``,
+    resolved once per session: sympy's resolution takes up to seconds per model and tests
+    only read it."""
+    from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    return ClosedFormLinkage(compiled(name))
+
+
 @pytest.fixture
 def models_dir() -> Path:
     return MODELS

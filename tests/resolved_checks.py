@@ -4,13 +4,14 @@ numeric solve continued along the same branch."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 from arith import evaluate_branch
-from conftest import run_cli
+from conftest import MODELS, run_cli
 
 TOL = 1e-9
 
@@ -57,9 +58,24 @@ def branches_of_modes(path: Path | str, lk, cf) -> list[int]:
 
 
 def compile_closed_form(path: Path | str) -> dict:
+    """``linkc compile PATH --closed-form`` (in-process) as a JSON document; for a bundled
+    model (which no test rewrites) the command's output is the session's first run of it."""
+    if Path(path).resolve().parent == MODELS:
+        return json.loads(bundled_closed_form_text(Path(path).name))
+    return json.loads(closed_form_text(path))
+
+
+def closed_form_text(path: Path | str) -> str:
+    """The output of ``linkc compile PATH --closed-form``, run now."""
     res = run_cli(["compile", str(path), "--closed-form"])
     assert res.exit_code == 0, res.stderr
-    return json.loads(res.stdout)
+    return res.stdout
+
+
+@functools.cache
+def bundled_closed_form_text(name: str) -> str:
+    """:func:`closed_form_text` of ``models/<name>``, run once per session."""
+    return closed_form_text(MODELS / name)
 
 
 def inputs(lk) -> dict[str, float]:
@@ -191,7 +207,6 @@ def shuffled_stephenson(folder: Path, loop_variables: dict[str, list[str]]) -> P
     its loops), ``loop_variables`` set on the pairs named; written into ``folder``. Without
     loop variables the compiler drives it at its dyad's pivot O3."""
     import yaml
-    from conftest import MODELS
 
     doc = yaml.safe_load((MODELS / "stephenson_sixbar.yaml").read_text())
     pairs = doc["pairs"]

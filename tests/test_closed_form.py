@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled, run_cli
+from conftest import MODELS, closed_form, run_cli
 
 import linkc
 from linkc.errors import ArgumentError, SolveError
@@ -20,12 +20,12 @@ from linkc.symbolic.closed_form import ClosedFormLinkage, wrap_angles
 
 @pytest.fixture(scope="module")
 def fourbar():
-    return ClosedFormLinkage(compiled("fourbar.yaml"))
+    return closed_form("fourbar.yaml")
 
 
 @pytest.fixture(scope="module")
 def crank_slider():
-    return ClosedFormLinkage(compiled("crank_slider.yaml"))
+    return closed_form("crank_slider.yaml")
 
 
 def _linkc(*args: str):
@@ -106,7 +106,7 @@ def test_crank_slider_branches_are_the_manual_formula(crank_slider):
 
 
 def test_branch_out_of_range_and_unreachable_frames():
-    cf = ClosedFormLinkage(compiled("crank_slider.yaml"))
+    cf = closed_form("crank_slider.yaml")
     with pytest.raises(ArgumentError, match="out of range"):
         cf.solve({"theta1": 0.1}, branch=2)
     # l1 > l2 + |loffs|: the rod cannot reach the guide at theta1 = 90deg
@@ -133,7 +133,7 @@ def test_without_a_closed_form_it_says_why(tmp_path):
 def test_the_cardan_shaft_is_solved_by_the_template_fallback():
     """Not planar, not spherical: the templates solve it, with the equations of the second
     cross's centre, which lies on the closing (driven shaft's) axis."""
-    cf = ClosedFormLinkage(compiled("cardan_shaft.yaml"))
+    cf = closed_form("cardan_shaft.yaml")
     assert cf.available
     (unit,) = cf.units
     assert unit.method == "template" and unit.valid == [0, 1, 2, 3]

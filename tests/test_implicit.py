@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled, run_cli
+from conftest import MODELS, closed_form, compiled, run_cli
 
 import linkc
 from linkc.errors import CompileError, LinkcError
@@ -142,9 +142,8 @@ def test_a_whole_crank_turn_stays_on_the_branch(tmp_path: Path) -> None:
 
 def test_no_closed_form_with_implicit_equations() -> None:
     """(``pose --branch`` then solves numerically with a note: tests/test_closed_form.py.)"""
-    from linkc.symbolic.closed_form import ClosedFormLinkage
 
-    cf = ClosedFormLinkage(compiled("strut_rocker.yaml"))
+    cf = closed_form("strut_rocker.yaml")
     assert not cf.available and "implicit derived parameters" in cf.reason
     assert cf.document()["fallback"] == "numeric"
 

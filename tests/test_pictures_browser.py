@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import chromium, open_page, requires_browser, screenshot_pixels
+from browser import Tab, chromium, requires_browser, screenshot_pixels
 from conftest import MODELS, run_cli
 
 BACKGROUND = np.array([243, 244, 246])  # the page's background (viewer.js)
@@ -23,6 +23,14 @@ def browser():
         yield b
 
 
+@pytest.fixture(scope="module")
+def tab(browser):
+    """One tab for the module's pages, each loaded afresh."""
+    tab = Tab(browser)
+    yield tab
+    tab.close()
+
+
 def _mechanism(pixels: np.ndarray) -> np.ndarray:
     """Pixels far from the background (the floor grid's lines are not)."""
     return np.abs(pixels.astype(int) - BACKGROUND).max(axis=2) > 70
@@ -30,19 +38,18 @@ def _mechanism(pixels: np.ndarray) -> np.ndarray:
 
 @requires_browser
 @pytest.mark.parametrize("name", BUNDLED)
-def test_bundled_model_pictures(browser, tmp_path: Path, name: str) -> None:
+def test_bundled_model_pictures(tab: Tab, tmp_path: Path, name: str) -> None:
     page_file = tmp_path / f"{name}.html"
     # --numeric: no closed-form search (the Delta's takes a minute); the page is the same
     res = run_cli(["view", str(MODELS / f"{name}.yaml"), "-o", str(page_file), "--numeric"])
     assert res.exit_code == 0, res.stderr
-    page, log = open_page(browser, page_file.as_uri(), size=(640, 400))
+    page, log = tab.open(page_file.as_uri(), size=(640, 400))
     page.wait_for_timeout(150)
     with_panel = screenshot_pixels(page)
     assert page.locator("#linkc-panel").is_visible()
     assert _mechanism(with_panel).mean() > 0.01
-    page.close()
     url = page_file.as_uri() + "#picture"
-    page, picture_log = open_page(browser, url)
+    page, picture_log = tab.open(url)
     page.wait_for_timeout(150)
     pixels = screenshot_pixels(page)
     height, width = pixels.shape[:2]
@@ -57,4 +64,3 @@ def test_bundled_model_pictures(browser, tmp_path: Path, name: str) -> None:
     assert not (ys.min() == 0 and ys.max() == height - 1)
     assert log.errors == [] and picture_log.errors == []
     assert log.requests == [page_file.as_uri()]
-    page.close()

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import MODELS
+from conftest import closed_form
 from resolved_checks import (
     check_every_loop_solved,
     check_motion_matches_numeric,
@@ -560,7 +560,7 @@ def test_shuffled_pairs_give_the_same_mechanism(tmp_path):
     other loop variables): the same link placements on every branch."""
     lk = linkc.compile_file(shuffled_stephenson(tmp_path, {"E": ["q_o3", "q_g"],
                                                            "O2": ["q_a", "q_b"]}))
-    original = ClosedFormLinkage(linkc.compile_file(MODELS / "stephenson_sixbar.yaml"))
+    original = closed_form("stephenson_sixbar.yaml")
     shuffled = ClosedFormLinkage(lk)
     assert shuffled.available and shuffled.linkage.driving_variables == ("theta",)
     assert [p.name for p in shuffled.linkage.pairs if p.loop_closing] != \

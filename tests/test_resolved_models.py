@@ -8,17 +8,17 @@ import json
 
 import numpy as np
 import pytest
-from conftest import MODELS, compiled, run_cli
+from conftest import MODELS, closed_form, compiled, run_cli
 from resolved_checks import (
+    bundled_closed_form_text,
     check_every_loop_solved,
     check_motion_matches_numeric,
     check_printed_branches,
+    closed_form_text,
     compile_closed_form,
     driver_frames,
     shuffled_stephenson,
 )
-
-from linkc.symbolic.closed_form import ClosedFormLinkage
 
 #: model -> (motion, structure of its units in order)
 LOOP_MODELS = {
@@ -41,7 +41,7 @@ def resolved(request):
     name = request.param
     path = MODELS / f"{name}.yaml"
     lk = compiled(f"{name}.yaml")
-    return name, path, lk, ClosedFormLinkage(lk), compile_closed_form(path)
+    return name, path, lk, closed_form(f"{name}.yaml"), compile_closed_form(path)
 
 
 def test_every_loop_is_solved(resolved):
@@ -68,8 +68,8 @@ def test_branches_follow_the_numeric_pose_over_a_motion(resolved):
 
 def test_the_same_model_gives_byte_identical_json():
     for name in ("fourbar", "jansen_leg", "cardan_shaft", "spherical_fourbar"):
-        first = run_cli(["compile", str(MODELS / f"{name}.yaml"), "--closed-form"]).stdout
-        second = run_cli(["compile", str(MODELS / f"{name}.yaml"), "--closed-form"]).stdout
+        first = bundled_closed_form_text(f"{name}.yaml")  # the session's first run
+        second = closed_form_text(MODELS / f"{name}.yaml")  # and one now
         assert first == second
 
 

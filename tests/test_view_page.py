@@ -275,6 +275,15 @@ def test_fresh_open_chain_page(browser, tmp_path: Path) -> None:
     page.close()
 
 
+def _hover_scan(pixels: np.ndarray) -> list[tuple[int, int]]:
+    """The points of the hover scan (a 20 px grid over the middle of the page): first
+    those where something is drawn (far from the page's background colour), then the
+    rest, each part row by row."""
+    grid = [(x, y) for y in range(120, 520, 20) for x in range(120, 700, 20)]
+    drawn = np.abs(pixels.astype(int) - pixels[5, 5].astype(int)).max(axis=2) > 70
+    return sorted(grid, key=lambda p: not drawn[p[1], p[0]])
+
+
 @requires_browser
 def test_play_hover_and_toggles(browser, tmp_path: Path) -> None:
     model = MODELS / "fourbar.yaml"
@@ -298,14 +307,11 @@ def test_play_hover_and_toggles(browser, tmp_path: Path) -> None:
     # link names on hover
     names = set(page.evaluate("window.linkc.data.drawn"))
     found = None
-    for y in range(120, 520, 20):
-        for x in range(120, 700, 20):
-            page.mouse.move(x, y)
-            tip = page.locator("#linkc-hover")
-            if tip.is_visible():
-                found = tip.inner_text()
-                break
-        if found:
+    for x, y in _hover_scan(screenshot_pixels(page)):
+        page.mouse.move(x, y)
+        tip = page.locator("#linkc-hover")
+        if tip.is_visible():
+            found = tip.inner_text()
             break
     assert found in names
     page.locator("#toggle-markers").check()
