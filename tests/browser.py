@@ -89,7 +89,8 @@ class Tab:
     """One page (browser tab) reused for many documents: :meth:`open` loads each fresh
     (through ``about:blank``, so a fragment change is a new load too) with the same logging
     and blocking as :func:`open_page`; ``log`` is the current document's. Opening a page is
-    a tenth of a second of chromium's time, so a module of page tests shares one."""
+    a tenth of a second of chromium's time, so a module of page tests shares one (and
+    blanks it after each test: an open viewer page draws every frame)."""
 
     def __init__(self, browser: Any) -> None:
         self.page = browser.new_page()
@@ -109,12 +110,16 @@ class Tab:
 
     def open(self, url: str, size: tuple[int, int] = (800, 600)) -> tuple[Any, PageLog]:
         """Load ``url`` at viewport ``size`` and wait for ``window.linkc.ready``."""
-        self.page.goto("about:blank")
+        self.blank()
         self.log, self._url = PageLog(), url
         self.page.set_viewport_size({"width": size[0], "height": size[1]})
         self.page.goto(url)
         self.page.evaluate("window.linkc.ready")
         return self.page, self.log
+
+    def blank(self) -> None:
+        """Unload the document (a page draws continuously while it is open)."""
+        self.page.goto("about:blank")
 
     def close(self) -> None:
         self.page.close()

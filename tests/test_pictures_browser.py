@@ -24,11 +24,17 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def tab(browser):
-    """One tab for the module's pages, each loaded afresh."""
+def shared_tab(browser):
     tab = Tab(browser)
     yield tab
     tab.close()
+
+
+@pytest.fixture
+def tab(shared_tab: Tab):
+    """The module's tab: each page loaded afresh, unloaded after the test."""
+    yield shared_tab
+    shared_tab.blank()
 
 
 def _mechanism(pixels: np.ndarray) -> np.ndarray:

@@ -502,6 +502,11 @@ MECHANISMS = {
 }
 
 
+#: the module's tests share their mechanisms' resolution (a module fixture): one
+#: worker runs them all (pytest-xdist, ``--dist loadgroup``)
+pytestmark = pytest.mark.xdist_group("resolved_mechanisms")
+
+
 @pytest.fixture(scope="module", params=sorted(MECHANISMS))
 def mechanism(request, tmp_path_factory):
     name = request.param

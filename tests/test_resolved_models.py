@@ -36,6 +36,11 @@ LOOP_MODELS = {
 }
 
 
+#: the module's tests share their mechanisms' resolution (a module fixture): one
+#: worker runs them all (pytest-xdist, ``--dist loadgroup``)
+pytestmark = pytest.mark.xdist_group("resolved_models")
+
+
 @pytest.fixture(scope="module", params=sorted(LOOP_MODELS))
 def resolved(request):
     name = request.param

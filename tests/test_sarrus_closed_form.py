@@ -110,6 +110,11 @@ MODELS = {
 }
 
 
+#: the module's tests share their mechanisms' resolution (a module fixture): one
+#: worker runs them all (pytest-xdist, ``--dist loadgroup``)
+pytestmark = pytest.mark.xdist_group("sarrus_closed_form")
+
+
 @pytest.fixture(scope="module", params=sorted(MODELS))
 def model(request, tmp_path_factory):
     name = request.param
