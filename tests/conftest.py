@@ -126,6 +126,16 @@ def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
                 monkeypatch.setitem(state, key, default)
 
 
+def as_a_foreground_job() -> None:
+    """``preexec_fn`` of a subprocess that a test interrupts with SIGINT: in the child before
+    exec, SIGINT at its default, as a shell starts a foreground job (a test run started in
+    the background, ``pytest &`` or under ``nohup``, ignores SIGINT, and an ignored signal
+    stays ignored across exec: the child would never see the Ctrl-C)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_cli(args: list[str], env: dict[str, str] | None = None, input: str | None = None):
     """Run the ``linkc`` command line in this process (typer's CliRunner); the result has
     ``exit_code``, ``stdout`` and ``stderr``. Exceptions other than the command line's own

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, run_cli
+from conftest import ROOT, as_a_foreground_job, run_cli
 
 HANG_GUARD_SECONDS = 120
 HEAVY = ("sympy", "scipy", "numpy", "trimesh", "pydantic", "matplotlib")
@@ -93,13 +93,6 @@ def test_exit_2_on_a_usage_error(tmp_path: Path) -> None:
     assert result.stderr == f"{missing}: error: no such file or folder: '{missing}'\n"
 
 
-def _as_a_foreground_job() -> None:
-    """In the child before exec: SIGINT at its default, as a shell starts a foreground job
-    (a test run started in the background, ``pytest &``, ignores SIGINT, and an ignored
-    signal stays ignored across exec)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _cpu_seconds(pid: int) -> float:
     """User plus system CPU time of a running process (Linux ``/proc``)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -126,7 +119,7 @@ def test_sigint_exits_130_without_a_traceback(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "linkc", "compile", str(model), "-o",
                              str(tmp_path / "out.json")], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_as_a_foreground_job)
+                            preexec_fn=as_a_foreground_job)
     try:
         _wait_for_cpu_seconds(proc, 1.5)  # past the imports, inside the compilation
         assert proc.poll() is None, "the command finished before it could be interrupted"

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import MODELS, run_cli
+from conftest import MODELS, as_a_foreground_job, run_cli
 
 from linkc.errors import LinkcError
 from linkc.export.atomic import OutputSet, atomic_open, write_bytes_atomic, write_text_atomic
@@ -177,7 +177,8 @@ def test_signals_remove_temporary_files(tmp_path: Path, signum: int, status: int
     target.write_text("old")
     proc = subprocess.Popen([sys.executable, "-m", "linkc", "animate", str(FOURBAR), "--motion",
                              "crank", "--gltf", str(target), "--json", str(fifo)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=as_a_foreground_job)
     try:
         deadline = time.monotonic() + HANG_GUARD_SECONDS
         while not temp_files(tmp_path) and time.monotonic() < deadline:
