@@ -48,6 +48,16 @@ def compiled(name: str):
     return linkc.compile_file(MODELS / name)
 
 
+@functools.cache
+def closed_form(name: str):
+    """The closed form (``ClosedFormLinkage``) of the bundled model ``models/<name>``,
+    resolved once per session: sympy's resolution takes up to seconds per model and tests
+    only read it."""
+    from linkc.symbolic.closed_form import ClosedFormLinkage
+
+    return ClosedFormLinkage(compiled(name))
+
+
 @pytest.fixture
 def models_dir() -> Path:
     return MODELS
@@ -114,6 +124,16 @@ def _reset_cli_state(monkeypatch: pytest.MonkeyPatch) -> None:
         for key, default in CLI_STATE_DEFAULTS.items():
             if key in state:
                 monkeypatch.setitem(state, key, default)
+
+
+def as_a_foreground_job() -> None:
+    """``preexec_fn`` of a subprocess that a test interrupts with SIGINT: in the child before
+    exec, SIGINT at its default, as a shell starts a foreground job (a test run started in
+    the background, ``pytest &`` or under ``nohup``, ignores SIGINT, and an ignored signal
+    stays ignored across exec: the child would never see the Ctrl-C)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def run_cli(args: list[str], env: dict[str, str] | None = None, input: str | None = None):
