@@ -234,6 +234,32 @@ def test_moving_the_slider_changes_pose_and_picture(browser, tmp_path: Path) -> 
 
 
 @requires_browser
+def test_an_idle_page_draws_no_frames(browser, tmp_path: Path) -> None:
+    """Frames are drawn when something changes (pose, camera, toggles, size), not at every
+    animation frame: an open page costs no CPU while nothing moves."""
+    page, log = open_page(browser, _view(MODELS / "fourbar.yaml", tmp_path / "fb.html",
+                                         "--motion", "crank").as_uri())
+    page.wait_for_timeout(300)
+    idle = page.evaluate("window.linkc.frames()")
+    page.wait_for_timeout(500)
+    assert page.evaluate("window.linkc.frames()") == idle
+    page.evaluate("window.linkc.set({theta1: 1.0})")
+    page.evaluate("window.linkc.idle()")
+    page.wait_for_timeout(200)
+    moved = page.evaluate("window.linkc.frames()")
+    assert moved > idle
+    page.locator("#toggle-markers").check()
+    page.wait_for_timeout(200)
+    assert page.evaluate("window.linkc.frames()") > moved
+    page.locator("#linkc-play").click()  # playing draws every frame
+    page.wait_for_timeout(500)
+    page.locator("#linkc-play").click()
+    assert page.evaluate("window.linkc.frames()") > moved + 5
+    assert log.errors == []
+    page.close()
+
+
+@requires_browser
 @pytest.mark.parametrize("text", [ROCKER, ROCKER_C], ids=["closed-at-D", "closed-at-C"])
 def test_fresh_rocker_unreachable_value_keeps_last_pose(browser, tmp_path: Path,
                                                         text: str) -> None:

@@ -358,6 +358,10 @@
   const camera = new THREE.PerspectiveCamera(40, 1, 1e-4, 1e4);
   const controls = new THREE.OrbitControls(camera, canvas);
   controls.enableDamping = false;
+  // frames are drawn only when something changed (an idle page costs no CPU)
+  let needsDraw = true;
+  function redraw() { needsDraw = true; }
+  controls.addEventListener("change", redraw);
   scene.add(new THREE.HemisphereLight(0xffffff, 0x5b606b, 0.9));
   const headlight = new THREE.DirectionalLight(0xffffff, 1.5);
   camera.add(headlight);
@@ -383,6 +387,7 @@
       node.matrixWorldNeedsUpdate = true;
     }
     updateReadout();
+    redraw();
   }
   function axesObject(frame, size) {
     const p = [frame[3], frame[7], frame[11]].map((v) => v * mpu);
@@ -409,6 +414,7 @@
       node.add(o);
       markerObjects.push(o);
     }
+    redraw();
   }
   function traceCurves() {
     const tab = data.table;
@@ -430,6 +436,7 @@
       ground.add(line);
       traceObjects.push(line);
     }
+    redraw();
   }
   function gridObject() {
     // a floor grid under the whole motion, in the Ground frame's xy-plane
@@ -471,6 +478,7 @@
     sun.position.set(c.x + r, c.y + 3 * r, c.z + 2 * r);
     sun.target.position.copy(c);
     scene.add(sun.target);
+    redraw();
   }
 
   function decode(b64) {
@@ -500,6 +508,7 @@
           linkNodes.set(i, o);
         });
         scene.add(root);
+        redraw();
         if (ground) ground.add(gridObject());
         buildMarkers();
         buildTraces();
@@ -578,11 +587,13 @@
     $("toggle-markers").checked = !!data.markersShown;
     $("toggle-markers").addEventListener("change", (e) => {
       markerObjects.forEach((o) => { o.visible = e.target.checked; });
+      redraw();
     });
     $("toggle-traces").checked = data.traces.length > 0 && data.tracesShown;
     $("toggle-traces").disabled = !data.traces.length;
     $("toggle-traces").addEventListener("change", (e) => {
       traceObjects.forEach((o) => { o.visible = e.target.checked; });
+      redraw();
     });
     const play = $("linkc-play");
     play.disabled = !data.motion;
@@ -618,7 +629,10 @@
       enqueue(() => setDrivers(values)).finally(() => { busy = false; });
     }
     resize();
-    renderer.render(scene, camera);
+    if (needsDraw) {
+      needsDraw = false;
+      renderer.render(scene, camera);
+    }
     requestAnimationFrame(tick);
   }
   function resize() {
@@ -628,6 +642,7 @@
       renderer.setSize(w, h, false);
       camera.aspect = w / Math.max(h, 1);
       camera.updateProjectionMatrix();
+      redraw();
     }
   }
 
@@ -662,6 +677,7 @@
     idle: () => queue.then(() => true, () => true),
     play: start,
     pause,
+    frames: () => renderer.info.render.frame, // frames drawn so far
     data,
   };
 })();
