@@ -231,10 +231,10 @@ class Linkage:
         values.update(self.derived_values(self.reference.p))  # parameters only
 
         def matrix(m, where) -> np.ndarray:
-            return np.array([[float(evaluate(m[i, j], values, where)) for j in range(4)]
-                             for i in range(4)])
+            return immutable.readonly([[float(evaluate(m[i, j], values, where))
+                                        for j in range(4)] for i in range(4)])
 
-        eye = np.eye(4)
+        eye = immutable.readonly(np.eye(4))
         return tuple((pair.type, pair.lower, pair.upper, True, eye, eye) if pair.dh is not None
                      else (pair.type, pair.lower, pair.upper, False,
                            matrix(pair.lower_marker, pair.location),
