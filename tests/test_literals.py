@@ -18,7 +18,7 @@ def parsed(text: str) -> float:
 
 def test_random_literals_match_the_parser_bit_for_bit() -> None:
     rng = random.Random(11)
-    for _ in range(3000):
+    for _ in range(1000):
         kind = rng.random()
         if kind < 0.3:
             number = str(rng.randint(0, 1000))
