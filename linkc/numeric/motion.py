@@ -7,13 +7,16 @@ single segment of resolution 10 gives 11 frames, as AnimateLinkage does).
 
 Solving keeps the assembly branch:
 
-1. the first frame is reached from the reference state by continuation (``solve_pose``);
+1. the first frame is reached from the reference state by the same march as step 2
+   (``solve_pose`` when that march stops: its errors say why);
 2. a coarse sequential pass marches over every ``stride``-th frame with a tangent predictor
    ``dx/ds = -J_x^-1 J_d dd/ds``, a Newton corrector and step halving when Newton fails or
-   the corrected point jumps away from the prediction (a branch change);
+   the corrected point jumps away from the prediction (a branch change), on Python floats
+   for small square systems (:mod:`linkc.numeric.single`);
 3. finer levels are predicted by cubic Hermite interpolation between solved frames (using
    their tangents) and corrected by a batched square Newton over all their frames at once
-   (stacked ``np.linalg.solve``);
+   (over coordinate columns for up to three unknowns, :mod:`linkc.numeric.columns`; the last
+   level accepts a frame after one step of at most STEP_TOL);
 4. frames whose correction did not converge or moved far from the prediction are re-solved
    sequentially from their predecessor.
 
