@@ -206,8 +206,7 @@ class Linkage:
             return None if cached is None else dict(cached)
         from linkc.compiler.attach import attached_geometry
 
-        values = self.parameter_values()
-        values.update(self.derived_values(self.reference.p))  # parameters only
+        values = self.constant_values()
         try:
             return {link: tuple(GeometryValues(item.kind, _evaluated(item.data, values,
                                                                      item.location),
@@ -227,8 +226,7 @@ class Linkage:
             return cached
         from linkc.expr import evaluate
 
-        values = self.parameter_values()
-        values.update(self.derived_values(self.reference.p))  # parameters only
+        values = self.constant_values()
 
         def matrix(m, where) -> np.ndarray:
             return immutable.readonly([[float(evaluate(m[i, j], values, where))
@@ -249,26 +247,13 @@ class Linkage:
         cached = self.__dict__.get("_motions_at_reference")
         if cached is not None:
             return dict(cached)
-        from linkc.expr import evaluate
-
         values = self.expression_values()
         out: dict[str, MotionValues | None] = {}
         for name, m in self.motions.items():
             try:
-                keyframes = tuple({v: float(evaluate(e, values, locs[v])) for v, e in kf.items()}
-                                  for kf, locs in zip(m.keyframes, m.value_locations,
-                                                      strict=True))
-                trace = tuple((tr.link, tuple(float(evaluate(v, values, tr.location))
-                                              for v in tr.point), tr.location)
-                              for tr in m.trace)
-                cycle = None if m.cycle_time is None else float(
-                    evaluate(m.cycle_time, values, m.cycle_time_location))
+                out[name] = evaluated_motion(m, values)
             except LinkcError:
                 out[name] = None
-                continue
-            out[name] = MotionValues(keyframes, m.key_locations, m.resolution,
-                                     m.resolution_location, trace, cycle,
-                                     m.cycle_time_location, m.location, m.keyframe_locations)
         return out
 
     @property
@@ -335,6 +320,11 @@ class Linkage:
         out.update(self.derived_values(st.p))
         out.update(self.variable_values(st))
         return out
+
+    def constant_values(self) -> dict[str, float]:
+        """Simple and derived parameter values at the reference parameters (the names
+        geometry and joint markers may use)."""
+        return {**self.parameter_values(), **self.derived_values(self.reference.p)}
 
     def derived_values(self, p: np.ndarray) -> dict[str, float]:
         """Derived parameter values at simple parameters ``p``, in definition order (at the
@@ -525,6 +515,21 @@ class Linkage:
         from linkc.compiler.symbolic import SymbolicLinkage
 
         return SymbolicLinkage(self)
+
+
+def evaluated_motion(m: ResolvedMotion, values: Mapping[str, float]) -> MotionValues:
+    """Motion ``m`` with its expressions evaluated with ``values``; a located
+    :class:`~linkc.errors.ExpressionError` at the first that does not evaluate."""
+    from linkc.expr import evaluate
+
+    keyframes = tuple({v: float(evaluate(e, values, locs[v])) for v, e in kf.items()}
+                      for kf, locs in zip(m.keyframes, m.value_locations, strict=True))
+    trace = tuple((tr.link, tuple(float(evaluate(v, values, tr.location)) for v in tr.point),
+                   tr.location) for tr in m.trace)
+    cycle = None if m.cycle_time is None else float(
+        evaluate(m.cycle_time, values, m.cycle_time_location))
+    return MotionValues(keyframes, m.key_locations, m.resolution, m.resolution_location,
+                        trace, cycle, m.cycle_time_location, m.location, m.keyframe_locations)
 
 
 def _evaluated(value: Any, values: Mapping[str, float], where: Location) -> Any:

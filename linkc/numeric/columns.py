@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linkc.compiler.codegen import Generated
+from linkc.numeric.single import SquareLayout, square_unknowns
 
 #: Largest number of unknowns solved by Cramer's rule over columns.
 COLUMNS_MAX = 3
@@ -31,10 +31,7 @@ Entries = list[list[Column]]
 
 def usable(linkage) -> bool:
     """Generated, square, at most COLUMNS_MAX unknowns, no implicit equations."""
-    ps = linkage.pose_system
-    k = len(linkage.unknown_index)
-    return (ps is not None and linkage.implicit is None and 0 < k <= COLUMNS_MAX
-            and ps.m == k and len(linkage.coordinates) == ps.n_tree)
+    return 0 < square_unknowns(linkage) <= COLUMNS_MAX
 
 
 def _det(a: Entries) -> Column:
@@ -80,21 +77,12 @@ class Corrected:
     orientation: Column
 
 
-class ColumnSystem:
+class ColumnSystem(SquareLayout):
     """The pose system of ``linkage`` at its reference parameters, over columns."""
 
     def __init__(self, linkage) -> None:
-        ps = linkage.pose_system
-        mats, scalars = linkage.kernel.constants(linkage.reference.p)
-        self.c, self.s = Generated.bind(mats, scalars)
-        self.kernel = ps.system._batch
-        self.m, self.n = ps.m, ps.n_tree
-        self.u = [int(i) for i in linkage.unknown_index]
-        self.d = [int(i) for i in linkage.driving_index]
-        self.su = [float(linkage.col_scale[i]) for i in self.u]
-        where = {(int(r), int(c)): self.m + e for e, (r, c) in enumerate(ps.pattern)}
-        self.ju = [[where.get((r, c), -1) for c in self.u] for r in range(self.m)]
-        self.jd = [[where.get((r, c), -1) for c in self.d] for r in range(self.m)]
+        super().__init__(linkage, linkage.reference.p)
+        self.kernel = linkage.pose_system.system._batch
         self.reference = linkage.reference.x
 
     def evaluate(self, x: list[Column | float], n: int) -> tuple[list[Column], Entries,

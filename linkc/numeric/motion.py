@@ -38,7 +38,7 @@ import numpy as np
 
 from linkc import budgets
 from linkc.compiler.constraints import generated_rows
-from linkc.compiler.model import Linkage, State
+from linkc.compiler.model import Linkage, State, evaluated_motion
 from linkc.compiler.values import linalg_boundary
 from linkc.errors import ArgumentError, Diagnostic, Location, SemanticError, SolveError
 from linkc.numeric import columns, single
@@ -220,8 +220,8 @@ def motion_from_document(
         known = ", ".join(motions) or "none"
         raise ArgumentError(f"{linkage.name} has no motion {name!r} (motions: {known}){hint}")
     m = motions[name]
-    if m is None:  # an expression that does not evaluate: say which, located
-        _raise_unevaluated(linkage, name)
+    if m is None:  # an expression that does not evaluate: its located error
+        m = evaluated_motion(linkage.motions[name], linkage.expression_values())
     keyframes = []
     for kf, keys in zip(m.keyframes, m.key_locations, strict=True):
         for var, value in kf.items():
@@ -247,24 +247,6 @@ def motion_from_document(
         cycle_time = budgets.check_cycle_time(cycle_time, usage=True, what="`cycle_time`")
     return MotionSpec(name, tuple(keyframes), res, tuple(traces), float(cycle_time),
                       m.location, tuple(m.keyframe_locations))
-
-
-def _raise_unevaluated(linkage: Linkage, name: str) -> None:
-    """Raise the located error of the first expression of motion ``name`` that does not
-    evaluate at the linkage's values."""
-    from linkc.expr import evaluate
-
-    m = linkage.motions[name]
-    values = linkage.expression_values()
-    for kf, locs in zip(m.keyframes, m.value_locations, strict=True):
-        for var, expr in kf.items():
-            evaluate(expr, values, locs[var])
-    for tr in m.trace:
-        for v in tr.point:
-            evaluate(v, values, tr.location)
-    if m.cycle_time is not None:
-        evaluate(m.cycle_time, values, m.cycle_time_location)
-    raise AssertionError(f"motion {name!r} evaluates")  # pragma: no cover
 
 
 def motion_from_keyframes(

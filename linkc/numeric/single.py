@@ -29,13 +29,40 @@ SINGLE_MAX = 6
 Matrix = list[list[float]]
 
 
-def usable(linkage) -> bool:
-    """Whether ``linkage``'s pose system can be marched here: generated, square (one
-    closure row per unknown), at most SINGLE_MAX unknowns, no implicit equations."""
+def square_unknowns(linkage) -> int:
+    """The number of unknowns of ``linkage``'s pose system when it is generated, square (one
+    closure row per unknown) and without implicit equations, else 0."""
     ps = linkage.pose_system
     k = len(linkage.unknown_index)
-    return (ps is not None and linkage.implicit is None and 0 < k <= SINGLE_MAX
-            and ps.m == k and len(linkage.coordinates) == ps.n_tree)
+    square = (ps is not None and linkage.implicit is None and ps.m == k
+              and len(linkage.coordinates) == ps.n_tree)
+    return k if square else 0
+
+
+def usable(linkage) -> bool:
+    """Whether ``linkage``'s pose system can be marched here: generated, square, at most
+    SINGLE_MAX unknowns, no implicit equations."""
+    return 0 < square_unknowns(linkage) <= SINGLE_MAX
+
+
+class SquareLayout:
+    """Where the generated pose system of ``linkage`` at parameters ``p`` keeps what a
+    square solve needs: its constants ``c``, ``s``; rows ``m``; unknown and driving columns
+    ``u``, ``d`` and their scales ``su``, ``sd``; the output index of each J_u and J_d entry
+    (``ju``, ``jd``: m lists, -1 where the entry is structurally zero)."""
+
+    def __init__(self, linkage, p: np.ndarray) -> None:
+        ps = linkage.pose_system
+        mats, scalars = linkage.kernel.constants(p)
+        self.c, self.s = Generated.bind(mats, scalars)
+        self.m = ps.m
+        self.u = [int(i) for i in linkage.unknown_index]
+        self.d = [int(i) for i in linkage.driving_index]
+        self.su = [float(linkage.col_scale[i]) for i in self.u]
+        self.sd = [float(linkage.col_scale[i]) for i in self.d]
+        where = {(int(r), int(c)): self.m + e for e, (r, c) in enumerate(ps.pattern)}
+        self.ju = [[where.get((r, c), -1) for c in self.u] for r in range(self.m)]
+        self.jd = [[where.get((r, c), -1) for c in self.d] for r in range(self.m)]
 
 
 class Singular(Exception):
@@ -111,24 +138,12 @@ class Stuck(Exception):
         self.reached, self.x = reached, x
 
 
-class SingleFrame:
+class SingleFrame(SquareLayout):
     """The pose system of ``linkage`` at parameters ``p`` on one frame of floats."""
 
     def __init__(self, linkage, p: np.ndarray) -> None:
-        ps = linkage.pose_system
-        mats, scalars = linkage.kernel.constants(p)
-        self.c, self.s = Generated.bind(mats, scalars)
-        self.kernel = ps.system._scalar
-        self.m = ps.m
-        self.u = [int(i) for i in linkage.unknown_index]
-        self.d = [int(i) for i in linkage.driving_index]
-        self.su = [float(linkage.col_scale[i]) for i in self.u]
-        self.sd = [float(linkage.col_scale[i]) for i in self.d]
-        # output index of each J_u and J_d entry; -1 (a zero appended to the outputs) where
-        # the entry is structurally zero
-        where = {(int(r), int(c)): self.m + e for e, (r, c) in enumerate(ps.pattern)}
-        self.ju = [[where.get((r, c), -1) for c in self.u] for r in range(self.m)]
-        self.jd = [[where.get((r, c), -1) for c in self.d] for r in range(self.m)]
+        super().__init__(linkage, p)
+        self.kernel = linkage.pose_system.system._scalar
         self.linkage, self.p = linkage, p
         self.static_bad = (bool(linkage.false_roots(linkage.reference.x[None], p)[0])
                            if linkage.static_false_roots else None)
@@ -137,7 +152,7 @@ class SingleFrame:
         """Closure rows F (m,), J_u (m, k) and J_d (m, number of drivers) at coordinates
         ``x`` (n,)."""
         out = self.kernel(x, self.c, self.s)
-        out.append(0.0)
+        out.append(0.0)  # what the -1 of a structurally zero entry reads
         return (out[: self.m], [[out[i] for i in row] for row in self.ju],
                 [[out[i] for i in row] for row in self.jd])
 
