@@ -82,7 +82,7 @@ class ColumnSystem(SquareLayout):
 
     def __init__(self, linkage) -> None:
         super().__init__(linkage, linkage.reference.p)
-        self.kernel = linkage.pose_system.system._batch
+        self.kernel = self.batch_kernel
         self.reference = linkage.reference.x
 
     def evaluate(self, x: list[Column | float], n: int) -> tuple[list[Column], Entries,

@@ -20,7 +20,8 @@ import weakref
 
 import numpy as np
 
-from linkc.compiler.codegen import Generated
+from linkc.compiler.codegen import Generated, kernel_functions
+from linkc.compiler.folding import FoldError, fold_constants
 from linkc.numeric.core import CROSSING_TOL
 
 #: Largest number of unknowns marched on floats (elimination is cubic in it).
@@ -49,7 +50,9 @@ class SquareLayout:
     """Where the generated pose system of ``linkage`` at parameters ``p`` keeps what a
     square solve needs: its constants ``c``, ``s``; rows ``m``; unknown and driving columns
     ``u``, ``d`` and their scales ``su``, ``sd``; the output index of each J_u and J_d entry
-    (``ju``, ``jd``: m lists, -1 where the entry is structurally zero)."""
+    (``ju``, ``jd``: m lists, -1 where the entry is structurally zero); the kernel's float
+    and numpy functions with ``c`` and ``s`` folded in (``scalar_kernel``, ``batch_kernel``:
+    :func:`linkc.compiler.folding.fold_constants`, the same values)."""
 
     def __init__(self, linkage, p: np.ndarray) -> None:
         ps = linkage.pose_system
@@ -63,6 +66,13 @@ class SquareLayout:
         where = {(int(r), int(c)): self.m + e for e, (r, c) in enumerate(ps.pattern)}
         self.ju = [[where.get((r, c), -1) for c in self.u] for r in range(self.m)]
         self.jd = [[where.get((r, c), -1) for c in self.d] for r in range(self.m)]
+        system = ps.system
+        try:
+            folded = fold_constants(system._scalar.source, self.c, self.s)
+        except FoldError:
+            self.scalar_kernel, self.batch_kernel = system._scalar, system._batch
+        else:
+            self.scalar_kernel, self.batch_kernel = kernel_functions(folded)
 
 
 class Singular(Exception):
@@ -143,7 +153,7 @@ class SingleFrame(SquareLayout):
 
     def __init__(self, linkage, p: np.ndarray) -> None:
         super().__init__(linkage, p)
-        self.kernel = linkage.pose_system.system._scalar
+        self.kernel = self.scalar_kernel
         self.linkage, self.p = linkage, p
         self.static_bad = (bool(linkage.false_roots(linkage.reference.x[None], p)[0])
                            if linkage.static_false_roots else None)
