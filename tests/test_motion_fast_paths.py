@@ -232,6 +232,28 @@ def test_float_lu_matches_lapack(k) -> None:
         single._lu([[1.0] * k for _ in range(k)] if k > 1 else [[0.0]])
 
 
+def test_two_unknown_gains_are_the_general_elimination_bit_for_bit() -> None:
+    """The written-out 2x2 orientation and gains give the numbers of the general LU path
+    (row swaps included), and refuse singular and overflowed Jacobians the same way."""
+    rng = np.random.default_rng(5)
+    for n in range(300):
+        ju = rng.normal(size=(2, 2)) * (10.0 ** rng.integers(-3, 4))
+        if n % 3 == 0:
+            ju[1, 0] = 4.0 * ju[0, 0]  # force the row swap
+        jd = rng.normal(size=(2, int(rng.integers(1, 4))))
+        sign, gains = single._orientation_and_gains_2(ju.tolist(), jd.tolist())
+        lu, perm, s = single._lu(ju.tolist())
+        for i in range(2):
+            s = s if lu[i][i] > 0.0 else -s
+        cols = [single._solve(lu, perm, list(col)) for col in jd.T.tolist()]
+        assert sign == s == np.sign(np.linalg.det(ju))
+        assert gains == [[c[i] for c in cols] for i in range(2)]
+        assert np.allclose(gains, np.linalg.solve(ju, jd), rtol=1e-9, atol=1e-12)
+    for bad in ([[1.0, 2.0], [2.0, 4.0]], [[0.0, 1.0], [0.0, 3.0]], [[math.inf, 1.0], [0.0, 1.0]]):
+        with pytest.raises(single.Singular):
+            single._orientation_and_gains_2(bad, [[1.0], [1.0]])
+
+
 def test_column_newton_accepts_tiny_first_steps_and_iterates_the_rest(models_dir) -> None:
     lk = linkc.compile_file(models_dir / "fourbar.yaml")
     cs = columns.for_linkage(lk)

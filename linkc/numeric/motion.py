@@ -564,7 +564,8 @@ class _Solver:
         self.x[b] = xb
         self.solved[b] = self.has_gain[b] = True
         self.polished[b] = tol <= TOL
-        self.gain[b] = np.reshape(gain_b, self.gain.shape[1:])  # (k, d), also k = 0
+        if gain_b:  # (k, d); nothing to store for k = 0
+            self.gain[b] = gain_b
         self.orient[b] = sign
         return True
 

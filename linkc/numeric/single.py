@@ -16,6 +16,7 @@ Numpy only for the inputs and the false-root check of non-planar loops.
 from __future__ import annotations
 
 import math
+import operator
 import weakref
 
 import numpy as np
@@ -83,7 +84,7 @@ def _lu(a: Matrix) -> tuple[Matrix, list[int], float]:
     """LU factors of the square ``a`` (copied) with partial pivoting (the first largest
     pivot, as LAPACK): ``(lu, permutation, sign of the permutation)``."""
     k = len(a)
-    lu = [row[:] for row in a]
+    lu = [list(row) for row in a]
     perm = list(range(k))
     sign = 1.0
     for j in range(k):
@@ -140,6 +141,35 @@ def _newton_step(ju: Matrix, su: list[float], f: list[float]) -> list[float]:
     return _solve(lu, perm, [-v for v in f])
 
 
+def _orientation_and_gains_2(ju: Matrix, jd: Matrix) -> tuple[float, Matrix]:
+    """:meth:`SingleFrame.orientation_and_gains` for two unknowns: the operations of
+    :func:`_lu` and :func:`_solve` written out (the same numbers)."""
+    (a00, a01), (a10, a11) = ju
+    sign, swap = 1.0, abs(a10) > abs(a00)
+    if swap:
+        a00, a01, a10, a11 = a10, a11, a00, a01
+        sign = -1.0
+    big = abs(a00)
+    if not big > 0.0 or big == math.inf:
+        raise Singular
+    f = a10 / a00
+    u11 = a11 - f * a01
+    big = abs(u11)
+    if not big > 0.0 or big == math.inf:
+        raise Singular
+    sign = sign if a00 > 0.0 else -sign
+    sign = sign if u11 > 0.0 else -sign
+    top, bottom = jd
+    if swap:
+        top, bottom = bottom, top
+    row0, row1 = [], []
+    for y0, y1 in zip(top, bottom, strict=True):
+        y1 = (y1 - f * y0) / u11
+        row0.append((y0 - a01 * y1) / a00)
+        row1.append(y1)
+    return sign, [row0, row1]
+
+
 class Stuck(Exception):
     """The march could not go past ``reached`` (0..1) of its step; ``x`` there."""
 
@@ -148,12 +178,24 @@ class Stuck(Exception):
         self.reached, self.x = reached, x
 
 
+def _row_getter(row: list[int]):
+    """``out -> tuple(out[i] for i in row)``."""
+    if len(row) >= 2:
+        return operator.itemgetter(*row)
+    if row:
+        i = row[0]
+        return lambda out: (out[i],)
+    return lambda out: ()
+
+
 class SingleFrame(SquareLayout):
     """The pose system of ``linkage`` at parameters ``p`` on one frame of floats."""
 
     def __init__(self, linkage, p: np.ndarray) -> None:
         super().__init__(linkage, p)
         self.kernel = self.scalar_kernel
+        #: one getter per row of J_u and of J_d (its entries as a tuple)
+        self._rows = tuple(tuple(map(_row_getter, m)) for m in (self.ju, self.jd))
         self.linkage, self.p = linkage, p
         self.static_bad = (bool(linkage.false_roots(linkage.reference.x[None], p)[0])
                            if linkage.static_false_roots else None)
@@ -163,8 +205,8 @@ class SingleFrame(SquareLayout):
         ``x`` (n,)."""
         out = self.kernel(x, self.c, self.s)
         out.append(0.0)  # what the -1 of a structurally zero entry reads
-        return (out[: self.m], [[out[i] for i in row] for row in self.ju],
-                [[out[i] for i in row] for row in self.jd])
+        ju, jd = self._rows
+        return out[: self.m], [g(out) for g in ju], [g(out) for g in jd]
 
     def newton(self, x: list[float], tol: float, max_iter: int, max_step: float
                ) -> tuple[list[float], float, tuple[Matrix, Matrix]]:
@@ -198,6 +240,8 @@ class SingleFrame(SquareLayout):
         """sign(det J_u) and the tangent gains ``G = J_u^-1 J_d`` (k, d) from ``(J_u,
         J_d)``."""
         ju, jd = state
+        if len(ju) == 2:
+            return _orientation_and_gains_2(ju, jd)
         lu, perm, sign = _lu(ju)
         for i in range(len(lu)):
             sign = sign if lu[i][i] > 0.0 else -sign
