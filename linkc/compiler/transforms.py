@@ -43,9 +43,18 @@ def _axis_vector(axis: str | Sequence[Any]) -> sympy.Matrix:
 
     if isinstance(axis, str):
         return sympy.Matrix(AXES[axis])
-    v = sympy.Matrix([sympy.S(c) for c in axis])
-    norm = sympy.sqrt(sum(c**2 for c in v))
-    return v / norm
+    return _normalized(sympy.Matrix([sympy.S(c) for c in axis]))
+
+
+def _normalized(v: sympy.Matrix) -> sympy.Matrix:
+    """``v / |v|``; ``v`` itself when |v|^2 expands to exactly 1 (``[cos(15deg),
+    sin(15deg), 0]``: no division by a square root that is one)."""
+    import sympy
+
+    norm2 = sum(c**2 for c in v)
+    if sympy.expand(norm2) == 1:
+        return v
+    return v / sympy.sqrt(norm2)
 
 
 def rotation3(axis: str | Sequence[Any], angle: Any) -> sympy.Matrix:
@@ -86,8 +95,7 @@ def from_origin_z(origin: Sequence[Any], z: Sequence[Any]) -> sympy.ImmutableMat
     """
     import sympy
 
-    zv = sympy.Matrix([sympy.S(c) for c in z])
-    zv = zv / sympy.sqrt(sum(c**2 for c in zv))
+    zv = _normalized(sympy.Matrix([sympy.S(c) for c in z]))
     ez = sympy.Matrix([0, 0, 1])
     cross = ez.cross(zv)
     if all(sympy.simplify(c) == 0 for c in cross):
