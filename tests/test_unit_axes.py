@@ -10,7 +10,7 @@ import json
 import math
 from pathlib import Path
 
-from tests.conftest import run_cli
+from conftest import run_cli
 
 R, L, E, TILT = 2.0, 7.0, 1.0, math.radians(15.0)
 
