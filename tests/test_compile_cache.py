@@ -359,3 +359,94 @@ def test_bundled_models_identical_cold_and_warm(cache_on: Path, tmp_path: Path,
     for name in cold:
         assert cold[name] == stored[name], f"{model}: {name} differs after a store"
         assert cold[name] == warm[name], f"{model}: {name} differs from the cache"
+
+
+ARM = """\
+linkc: 1
+name: Crane
+workbench: pedestal
+parameters: {h: 0.6, reach: 0.9, tip: 0.4}
+pairs:
+  - {type: rotational, name: slew, variables: [s1], lower: pedestal, upper: mast}
+  - type: rotational
+    name: luff
+    variables: [s2]
+    lower: {link: mast, marker: {translate: [0, 0, h], rotate: {axis: x, angle: 90deg}}}
+    upper: boom
+  - type: rotational
+    name: knuckle
+    variables: [s3]
+    lower: {link: boom, marker: {translate: [reach, 0, 0]}}
+    upper: jib
+drive: {s1: 0.2, s2: 0.4, s3: -0.5}
+"""
+
+
+def derived_entries(folder: Path) -> list[Path]:
+    return sorted(folder.glob("*.drv")) if folder.is_dir() else []
+
+
+def ik_run(model: Path, *args: str):
+    result = run_cli(["ik", str(model), "--base", "pedestal", "--end", "jib",
+                      "--end-marker", "0.4,0,0", "--position-only", "--samples", "200",
+                      "--target", "0.5,0.3,0.9", *args])
+    assert result.exit_code == 0, result.stderr
+    return result
+
+
+def test_ik_derivation_is_cached_and_invalidated(cache_on: Path, tmp_path: Path) -> None:
+    """A second `linkc ik` reads the derivation back (same table, same joint values); an
+    edited model, another option or an edited templates file derives again; a truncated
+    entry is ignored without an error; --no-cache stores nothing."""
+    model = tmp_path / "crane.yaml"
+    model.write_text(ARM)
+    first = ik_run(model)
+    assert "miss" in first.stderr and ".drv" in first.stderr
+    assert len(derived_entries(cache_on)) == 1
+    second = ik_run(model)
+    assert f"hit {derived_entries(cache_on)[0]}" in second.stderr
+    assert second.stdout == first.stdout
+    json1, json2 = (json.loads(ik_run(model, "--json").stdout) for _ in range(2))
+    assert json1 == json2 and len(derived_entries(cache_on)) == 1  # --json: same derivation
+    # ... keyed by the derivation's options and invalidated by an edit of the model
+    ik_run(model, "--seed", "3")
+    assert len(derived_entries(cache_on)) == 2
+    model.write_text(ARM.replace("reach: 0.9", "reach: 0.8"))
+    edited = ik_run(model)
+    assert "hit" not in "".join(line for line in edited.stderr.splitlines() if ".drv" in line)
+    assert edited.stdout != first.stdout  # another arm, other joint values
+    # a templates file is part of the key by its bytes
+    templates = tmp_path / "mine.yaml"
+    templates.write_text("templates: []\n")
+    ik_run(model, "--templates", str(templates))
+    again = ik_run(model, "--templates", str(templates))
+    assert any("hit" in line and ".drv" in line for line in again.stderr.splitlines())
+    templates.write_text("templates: []\n# edited\n")
+    changed = ik_run(model, "--templates", str(templates))
+    assert not any("hit" in line and ".drv" in line for line in changed.stderr.splitlines())
+    # a truncated entry is ignored and rewritten
+    for entry in derived_entries(cache_on):
+        entry.write_bytes(entry.read_bytes()[:40])
+    cut = ik_run(model)
+    assert "ignored" in cut.stderr and cut.stdout == edited.stdout
+    # --no-cache neither reads nor stores
+    before = len(derived_entries(cache_on))
+    result = run_cli(["--no-cache", "ik", str(model), "--base", "pedestal", "--end", "jib",
+                      "--end-marker", "0.4,0,0", "--position-only", "--seed", "9"])
+    assert result.exit_code == 0, result.stderr
+    assert len(derived_entries(cache_on)) == before
+
+
+def test_derived_value_needs_the_linkage_manifest_and_errors_store_nothing(
+        cache_on: Path, tmp_path: Path) -> None:
+    """A derivation that fails stores nothing; a value whose linkage was not compiled
+    through the cache (no manifest known) is not stored either."""
+    model = tmp_path / "crane.yaml"
+    model.write_text(ARM)
+    result = run_cli(["ik", str(model), "--base", "pedestal", "--end", "hook"])
+    assert result.exit_code == 2 and "hook" in result.stderr  # a usage error
+    assert derived_entries(cache_on) == []
+    other = tmp_path / "other.yaml"
+    other.write_text(ARM.replace("Crane", "Other"))
+    assert cache.derived_cached(other, {}, ("x",), lambda: 42) == 42
+    assert derived_entries(cache_on) == []  # nothing compiled `other` through the cache

@@ -10,7 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import free_from_text, parse_names, transform_from_text
-from linkc.cli.linkage import compile_model
+from linkc.cli.linkage import compile_model, derived
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.run import run
 from linkc.errors import UsageError
@@ -136,7 +136,7 @@ def ik_command(
         from linkc.export.json_out import dumps
         from linkc.export.registry import ExportRequest, exporter_for
         from linkc.symbolic import ik_report
-        from linkc.symbolic.ik import METHODS, ik_document, solve_model_ik
+        from linkc.symbolic.ik import METHODS, ModelIK, ik_document, solve_model_ik
 
         if method not in METHODS:
             raise UsageError(f"--method must be one of {', '.join(METHODS)}, not {method!r}")
@@ -152,19 +152,31 @@ def ik_command(
         values = linkage.expression_values()
         markers = {what: transform_from_text(text, values, what) for what, text in (
             ("--base-marker", base_marker), ("--end-marker", end_marker)) if text is not None}
-        user = None
-        if templates:
-            from linkc.source import load_source
-            from linkc.symbolic.templates import load_templates
+        free_values = free_from_text(free, values)
 
-            user = load_templates(load_source(templates))
-        result = solve_model_ik(
-            linkage, base, end, base_marker=markers.get("--base-marker"),
-            end_marker=markers.get("--end-marker"),
-            unknowns=parse_names(unknowns) if unknowns else None, templates=user,
-            use_base_templates=not no_base_templates, excluded=parse_names(exclude),
-            samples=samples, seed=seed, free=free_from_text(free, values), method=method,
-            budget=budget, position_only=position_only)
+        def derive() -> tuple:
+            user = None
+            if templates:
+                from linkc.source import load_source
+                from linkc.symbolic.templates import load_templates
+
+                user = load_templates(load_source(templates))
+            found = solve_model_ik(
+                linkage, base, end, base_marker=markers.get("--base-marker"),
+                end_marker=markers.get("--end-marker"),
+                unknowns=parse_names(unknowns) if unknowns else None, templates=user,
+                use_base_templates=not no_base_templates, excluded=parse_names(exclude),
+                samples=samples, seed=seed, free=free_values, method=method,
+                budget=budget, position_only=position_only)
+            return found.solution, found.locations
+
+        from linkc.compiler.cache import file_digest
+
+        asked = ("ik", base, end, base_marker, end_marker, unknowns, exclude,
+                 templates and file_digest(templates), no_base_templates, free, method, budget,
+                 samples, seed, position_only)
+        solution, locations = derived(model, param, asked, derive)
+        result = ModelIK(linkage, base, end, solution, locations)
         doc = ik_document(result)
         unsolved = ik_report.unsolved_error(result)
         if unsolved is not None:

@@ -23,13 +23,32 @@ def compile_model(model: str, params: list[str] | None, *, name: str | None = No
     from linkc.cli.run import settings
     from linkc.compiler.cache import compile_cached
 
-    options = {"params": list(params or []), "name": name, "placement": placement,
-               "relative": relative}
+    options = _compile_options(params, name, placement, relative)
     linkage = compile_cached(model, options,
                              lambda: _compile(model, params, name, placement, relative),
                              enabled=not settings.get("no_cache", False))
     warn(linkage.warnings)
     return linkage
+
+
+def _compile_options(params: list[str] | None, name: str | None, placement: str | None,
+                     relative: bool) -> dict:
+    """What the compile cache keys a command's linkage by, besides the model file."""
+    return {"params": list(params or []), "name": name, "placement": placement,
+            "relative": relative}
+
+
+def derived(model: str, params: list[str] | None, what: tuple, build, *,
+            name: str | None = None, placement: str | None = None,
+            relative: bool = False):
+    """``build()`` (which compiles by :func:`compile_model` with the same arguments)
+    through the cache of derived values, keyed by the linkage and ``what``
+    (:func:`linkc.compiler.cache.derived_cached`; off with ``--no-cache``)."""
+    from linkc.cli.run import settings
+    from linkc.compiler.cache import derived_cached
+
+    return derived_cached(model, _compile_options(params, name, placement, relative), what,
+                          build, enabled=not settings.get("no_cache", False))
 
 
 def _compile(model: str, params: list[str] | None, name: str | None, placement: str | None,

@@ -16,6 +16,11 @@ concurrent writers leave one whole entry. ``LINKC_NO_CACHE=1`` (or ``enabled=Fal
 command line's ``--no-cache``) turns the cache off; ``LINKC_CACHE_DEBUG=1`` says on stderr
 what the cache did. Deleting the folder is always safe.
 
+Derived values (:func:`derived_cached`: what ``linkc ik`` derives, the documents of
+``linkc compile``) are stored next to the linkages, keyed by the linkage's key and what was
+asked, with the manifest of the linkage they were derived from: the same edits invalidate
+both.
+
 Standard library only until an entry is loaded (the pose path of a cached linkage never
 imports sympy or pydantic).
 """
@@ -35,12 +40,17 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.compiler.model import Linkage
 
 MAGIC = b"linkc-compile-cache 1\n"
+#: the header of a derived value's entry (``<key>.drv``)
+DERIVED_MAGIC = b"linkc-derived-cache 1\n"
 #: largest entry read back (bigger files are ignored)
 MAX_ENTRY_BYTES = 256 * 1024 * 1024
 #: entries kept in the folder (the least recently used beyond are deleted on a store)
 MAX_ENTRIES = 512
 #: what the cache did in this process (tests read it): hit, miss, stored, ignored
 COUNTS: dict[str, int] = {"hit": 0, "miss": 0, "stored": 0, "ignored": 0}
+#: the manifest of each linkage this process compiled or loaded, by its key (a derived
+#: value is stored with it)
+_MANIFESTS: dict[str, tuple[tuple[str, str], ...]] = {}
 
 
 def enabled_by_environment() -> bool:
@@ -94,6 +104,77 @@ def compile_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     return linkage
 
 
+def derived_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
+                   what: Sequence[Any], build: Callable[[], Any], *,
+                   enabled: bool = True) -> Any:
+    """``build()``, a value derived from the linkage that :func:`compile_cached` gives for
+    ``model`` and ``options`` and from ``what`` (the derivation's own options, compared by
+    ``repr``), from the cache when a valid entry exists. ``build`` must compile through
+    :func:`compile_cached`; the value is stored (pickled) only when that linkage's manifest
+    is known (it was stored or loaded), so an edit of the model, an attached file or a mesh
+    invalidates it as it does the linkage. Errors of ``build`` propagate (nothing stored)."""
+    path = os.fspath(model)
+    if not (enabled and enabled_by_environment()) or path in ("", "-"):
+        return build()
+    try:
+        key = _key(path, options)
+    except OSError:
+        return build()
+    derived = hashlib.sha256(f"{key}\0{what!r}".encode("utf-8", "surrogateescape")).hexdigest()
+    folder = _usable_dir(create=False)
+    entry = folder / f"{derived}.drv" if folder is not None else None
+    if entry is not None:
+        raw = _read_entry(entry)
+        if raw is not None:
+            try:
+                found = _decode_derived(raw, derived)
+            except Exception as exc:  # noqa: BLE001 - a bad entry is ignored
+                _count("ignored", f"ignored {entry} ({type(exc).__name__}: {exc})")
+            else:
+                if found is not None:
+                    _count("hit", f"hit {entry}")
+                    with _suppress():
+                        os.utime(entry, follow_symlinks=False)
+                    return found[0]
+                _count("ignored", f"ignored {entry} (stale)")
+    _count("miss", f"miss {path} {what!r}")
+    value = build()
+    manifest = _MANIFESTS.get(key)
+    if manifest is not None:
+        import pickle
+
+        try:
+            blob = pickle.dumps(value, protocol=5)
+        except Exception as exc:  # noqa: BLE001 - a value that cannot be pickled
+            _debug(f"not stored ({type(exc).__name__}: {exc})")
+        else:
+            _write_entry(derived, "drv", DERIVED_MAGIC, (derived, manifest, blob))
+    return value
+
+
+def _decode_derived(raw: bytes, key: str) -> tuple[Any] | None:
+    """``(value,)`` of a derived entry, None when a file of its manifest changed."""
+    import pickle
+
+    stored_key, manifest, blob = pickle.loads(_payload(raw, DERIVED_MAGIC))
+    if stored_key != key:
+        raise ValueError("another key")
+    if any(_digest(path) != was for path, was in manifest):
+        return None
+    return (pickle.loads(blob),)
+
+
+def _payload(raw: bytes, magic: bytes) -> bytes:
+    """The checked payload of an entry's bytes (header ``magic``, SHA-256, payload)."""
+    head = len(magic)
+    if raw[:head] != magic:
+        raise ValueError("not a cache entry")
+    digest, payload = raw[head: head + 32], raw[head + 32:]
+    if hashlib.sha256(payload).digest() != digest:
+        raise ValueError("checksum mismatch (truncated or corrupt)")
+    return payload
+
+
 # ----------------------------------------------------------------- key and manifest
 def _fingerprint() -> list[str]:
     """linkc's version, Python's, and sizes/mtimes of linkc's code and the libraries a
@@ -130,6 +211,12 @@ def _key(path: str, options: Mapping[str, Any]) -> str:
     budgets = sorted((k, v) for k, v in os.environ.items() if k.startswith("LINKC_MAX_"))
     h.update(repr(budgets).encode("utf-8", "surrogateescape"))
     return h.hexdigest()
+
+
+def file_digest(path: str) -> str:
+    """``sha256:<hex>`` of the file at ``path`` (``missing``, ``node:...`` when it is not a
+    regular file): for the key of a derived value that reads another file."""
+    return _digest(os.path.abspath(path))
 
 
 def _digest(path: str) -> str:
@@ -221,13 +308,7 @@ def _decode(raw: bytes, key: str) -> Linkage | None:
     """The linkage of an entry: header, checksum, key, manifest (every file unchanged)."""
     import pickle
 
-    head = len(MAGIC)
-    if raw[:head] != MAGIC:
-        raise ValueError("not a cache entry")
-    digest, payload = raw[head: head + 32], raw[head + 32:]
-    if hashlib.sha256(payload).digest() != digest:
-        raise ValueError("checksum mismatch (truncated or corrupt)")
-    stored_key, manifest, blob = pickle.loads(payload)
+    stored_key, manifest, blob = pickle.loads(_payload(raw, MAGIC))
     if stored_key != key:
         raise ValueError("another key")
     if any(_digest(path) != was for path, was in manifest):
@@ -238,14 +319,13 @@ def _decode(raw: bytes, key: str) -> Linkage | None:
     linkage = loads(blob)
     if not isinstance(linkage, Linkage):
         raise ValueError("not a linkage")
+    _MANIFESTS[key] = tuple(manifest)
     return linkage
 
 
 def _store(key: str, linkage: Linkage, reads: Sequence[tuple[str, str | None]]) -> None:
     """Write the entry (silently skipped when the linkage cannot be pickled or the folder
     cannot be written)."""
-    import pickle
-
     from linkc.compiler.serial import dumps
 
     try:
@@ -257,29 +337,39 @@ def _store(key: str, linkage: Linkage, reads: Sequence[tuple[str, str | None]]) 
     if manifest is None:
         _debug("not stored (a file changed during the compile)")
         return
-    payload = pickle.dumps((key, manifest, blob), protocol=5)
-    data = MAGIC + hashlib.sha256(payload).digest() + payload
+    if _write_entry(key, "lkc", MAGIC, (key, manifest, blob)):
+        _MANIFESTS[key] = manifest
+
+
+def _write_entry(key: str, suffix: str, magic: bytes, content: tuple) -> bool:
+    """Write ``<key>.<suffix>`` (header, checksum, pickled ``content``) through a temporary
+    file and ``os.replace``; False when the folder cannot be written."""
+    import pickle
+
+    payload = pickle.dumps(content, protocol=5)
+    data = magic + hashlib.sha256(payload).digest() + payload
     folder = _usable_dir(create=True)
     if folder is None:
-        return
+        return False
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".lkc", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=f".{suffix}", dir=folder)
     except OSError as exc:
         _debug(f"not stored ({exc})")
-        return
+        return False
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, folder / f"{key}.lkc")
+        os.replace(tmp, folder / f"{key}.{suffix}")
     except OSError as exc:
         _debug(f"not stored ({exc})")
         with _suppress():
             os.unlink(tmp)
-        return
-    _count("stored", f"stored {folder / f'{key}.lkc'}")
+        return False
+    _count("stored", f"stored {folder / f'{key}.{suffix}'}")
     _prune(folder)
+    return True
 
 
 def _prune(folder: Path) -> None:
@@ -293,7 +383,7 @@ def _prune(folder: Path) -> None:
         return
     now = time.time()
     stale = [e for t, e in items if e.name.startswith(".tmp-") and now - t > 3600]
-    entries = sorted(((t, e) for t, e in items if e.name.endswith(".lkc")
+    entries = sorted(((t, e) for t, e in items if e.name.endswith((".lkc", ".drv"))
                       and not e.name.startswith(".")), key=lambda te: te[0])
     stale += [e for _, e in entries[: max(0, len(entries) - MAX_ENTRIES)]]
     for e in stale:
