@@ -307,6 +307,7 @@ def test_two_processes_writing_the_same_entry(cache_on: Path, tmp_path: Path) ->
                  "{tmp}/a.glb"]),
     ("jansen_leg", ["pose", "--vrml", "{tmp}/p.wrl", "--gltf", "{tmp}/p.glb"]),  # drawn links
     ("puma560", ["pose", "--vrml", "{tmp}/p.wrl"]),  # Denavit-Hartenberg pairs
+    ("jansen_leg", ["compile", "--closed-form"]),  # the document read back
 ])
 def test_warm_commands_import_no_sympy(cache_on: Path, tmp_path: Path, model_name: str,
                                        command: list[str]) -> None:
@@ -355,7 +356,9 @@ def test_bundled_models_identical_cold_and_warm(cache_on: Path, tmp_path: Path,
     assert len(entries(cache_on)) == 1
     hits = cache.COUNTS["hit"]
     warm = _outputs(path, tmp_path / "warm")
-    assert cache.COUNTS["hit"] == hits + 2  # pose and compile both from the entry
+    # pose and compile both from the entry, and compile's document from its own
+    assert cache.COUNTS["hit"] == hits + 3
+    assert len(derived_entries(cache_on)) == 1
     for name in cold:
         assert cold[name] == stored[name], f"{model}: {name} differs after a store"
         assert cold[name] == warm[name], f"{model}: {name} differs from the cache"
@@ -450,3 +453,20 @@ def test_derived_value_needs_the_linkage_manifest_and_errors_store_nothing(
     other.write_text(ARM.replace("Crane", "Other"))
     assert cache.derived_cached(other, {}, ("x",), lambda: 42) == 42
     assert derived_entries(cache_on) == []  # nothing compiled `other` through the cache
+
+
+def test_compile_document_is_cached_with_its_notes(cache_on: Path, models_dir: Path) -> None:
+    """`linkc compile` (and `--closed-form`) reads its JSON text back on a second call, with
+    the same notes on stderr (here: strut_rocker has no closed form)."""
+    model = str(models_dir / "strut_rocker.yaml")
+    for extra in ([], ["--closed-form"]):
+        first = run_cli(["compile", model, *extra])
+        second = run_cli(["compile", model, *extra])
+        assert first.exit_code == second.exit_code == 0, first.stderr
+        assert any("hit" in line and ".drv" in line for line in second.stderr.splitlines())
+        assert second.stdout == first.stdout
+        notes = [[line for line in r.stderr.splitlines() if line.startswith("note:")]
+                 for r in (first, second)]
+        assert notes[0] == notes[1] and (("has no closed form" in "".join(notes[0]))
+                                         == bool(extra))
+    assert "closed_form" in json.loads(second.stdout)
