@@ -470,3 +470,23 @@ def test_compile_document_is_cached_with_its_notes(cache_on: Path, models_dir: P
         assert notes[0] == notes[1] and (("has no closed form" in "".join(notes[0]))
                                          == bool(extra))
     assert "closed_form" in json.loads(second.stdout)
+
+
+def test_view_page_is_cached_with_its_notes(cache_on: Path, models_dir: Path,
+                                            tmp_path: Path) -> None:
+    """`linkc view` writes the page read back on a second call (same bytes, same note);
+    another option derives again; the viewer's scripts are part of linkc's fingerprint."""
+    model = str(models_dir / "strut_rocker.yaml")
+    pages = []
+    for i in range(2):
+        page = tmp_path / f"v{i}.html"
+        r = run_cli(["view", model, "-o", str(page)])
+        assert r.exit_code == 0, r.stderr
+        assert "has no closed form" in r.stderr
+        pages.append(page.read_bytes())
+    assert any("hit" in line and ".drv" in line for line in r.stderr.splitlines())
+    assert pages[0] == pages[1] and b"<html" in pages[0].lower()
+    r = run_cli(["view", model, "-o", str(tmp_path / "n.html"), "--numeric"])
+    assert r.exit_code == 0 and not any("hit" in line and ".drv" in line
+                                        for line in r.stderr.splitlines())
+    assert any(f"page{os.sep}viewer.js:" in part for part in cache._fingerprint())

@@ -9,9 +9,9 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_markers, parse_trace
-from linkc.cli.linkage import compile_model
+from linkc.cli.linkage import compile_model, derived
 from linkc.cli.options import ForceOpt, MarkersOpt, ModelArg, ParamOpt, TraceOpt
-from linkc.cli.run import run, write_exports
+from linkc.cli.run import run, write_output
 from linkc.errors import UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -55,18 +55,40 @@ def page_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None
     return spec
 
 
-def page_closed_form(linkage: Linkage) -> ClosedFormLinkage | None:
-    """The closed form the page evaluates, or None (with a note: the page solves by Newton
-    from the last pose) when a loop has none."""
+def page_closed_form(linkage: Linkage, notes: list[str]) -> ClosedFormLinkage | None:
+    """The closed form the page evaluates, or None (with a note appended to ``notes``: the
+    page solves by Newton from the last pose) when a loop has none."""
     from linkc.symbolic.closed_form import ClosedFormLinkage
 
     cf = ClosedFormLinkage(linkage)
     if cf.available:
         return cf
     names = ", ".join(repr(lc.pair) for lc in cf.numeric_loops) or "none"
-    print(f"note: {linkage.name} has no closed form ({cf.reason}); loops left numeric: "
-          f"{names}; the page solves them by Newton", file=sys.stderr)
+    notes.append(f"note: {linkage.name} has no closed form ({cf.reason}); loops left numeric: "
+                 f"{names}; the page solves them by Newton")
     return None
+
+
+def page_text(linkage: Linkage, spec: MotionSpec | None, traces: list, markers,
+              numeric: bool) -> tuple[str, list[str]]:
+    """The viewer page of ``linkage`` playing ``spec`` (exact poses from its closed form
+    unless ``numeric`` or there is none) and the notes to print."""
+    from linkc.export.registry import ExportRequest, exporter_for
+    from linkc.numeric.motion import solve_motion
+
+    notes: list[str] = []
+    cf = None if numeric or not linkage.loops else page_closed_form(linkage, notes)
+    solved = None
+    if spec is not None:
+        if cf is not None:
+            from linkc.symbolic.closed_form import closed_form_motion
+
+            solved = closed_form_motion(cf, spec)
+        else:
+            solved = solve_motion(linkage, spec)
+    request = ExportRequest(linkage, motion=solved, closed_form=cf, traces=traces,
+                            markers=markers)
+    return exporter_for("page.html", "html").render(request, "page.html"), notes
 
 
 @app.command("view")
@@ -92,28 +114,22 @@ def view_command(
     def action() -> int:
         from pathlib import Path
 
-        from linkc.export.registry import ExportRequest
-        from linkc.numeric.motion import solve_motion
-
         if Path(output).suffix.lower() not in (".html", ".htm"):
             raise UsageError(f"-o must name an .html page, got {output!r}")
         linkage = compile_model(model, param)
-        spec = page_motion(linkage, motion=motion, drive=drive, keyframe=keyframe,
-                           cycle_time=cycle_time)
-        known = linkage.expression_values()
-        traces = [parse_trace(t, linkage, known) for t in trace or []]
-        cf = None if numeric or not linkage.loops else page_closed_form(linkage)
-        solved = None
-        if spec is not None:
-            if cf is not None:
-                from linkc.symbolic.closed_form import closed_form_motion
 
-                solved = closed_form_motion(cf, spec)
-            else:
-                solved = solve_motion(linkage, spec)
-        request = ExportRequest(linkage, motion=solved, closed_form=cf, traces=traces,
-                                markers=parse_markers(markers))
-        write_exports(request, [("html", output)])
+        def build() -> tuple[str, list[str]]:
+            spec = page_motion(linkage, motion=motion, drive=drive, keyframe=keyframe,
+                               cycle_time=cycle_time)
+            known = linkage.expression_values()
+            traces = [parse_trace(t, linkage, known) for t in trace or []]
+            return page_text(linkage, spec, traces, parse_markers(markers), numeric)
+
+        asked = ("view", motion, drive, keyframe, cycle_time, trace, markers, numeric)
+        page, notes = derived(model, param, asked, build)
+        for note in notes:
+            print(note, file=sys.stderr)
+        write_output(output, page)
         print(f"wrote {output}", file=sys.stderr)
         return 0
 

@@ -189,8 +189,9 @@ def _fingerprint() -> list[str]:
         spec = importlib.util.find_spec(name)
         if spec is not None and spec.origin:
             roots.append(Path(spec.origin))
-    for root in roots:
-        files = [root] if root.is_file() else sorted(root.rglob("*.py"))
+    for root in roots:  # linkc: every file (the viewer's scripts too); libraries: code
+        files = [root] if root.is_file() else sorted(
+            f for f in root.rglob("*") if f.is_file() and "__pycache__" not in f.parts)
         for f in files:
             try:
                 st = f.stat()
