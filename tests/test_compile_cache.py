@@ -490,3 +490,27 @@ def test_view_page_is_cached_with_its_notes(cache_on: Path, models_dir: Path,
     assert r.exit_code == 0 and not any("hit" in line and ".drv" in line
                                         for line in r.stderr.splitlines())
     assert any(f"page{os.sep}viewer.js:" in part for part in cache._fingerprint())
+
+
+def test_robot_export_is_cached_by_format_name_and_pose(cache_on: Path, models_dir: Path,
+                                                        tmp_path: Path) -> None:
+    """`linkc export` writes the description and its meshes read back on a second call
+    (same bytes); another file name (the meshes are named after it) or --set derives
+    again."""
+    model = str(models_dir / "jansen_leg.yaml")
+
+    def export(folder: str, name: str, *args: str) -> dict[str, bytes]:
+        out = tmp_path / folder
+        out.mkdir()
+        r = run_cli(["export", model, "-o", str(out / name), *args])
+        assert r.exit_code == 0, r.stderr
+        export.hit = any("hit" in line and ".drv" in line for line in r.stderr.splitlines())
+        return {f.name: f.read_bytes() for f in sorted(out.iterdir())}
+
+    first = export("a", "leg.urdf")
+    assert not export.hit and any(n.startswith("leg_") and n.endswith(".stl") for n in first)
+    assert export("b", "leg.urdf") == first and export.hit
+    other = export("c", "walker.urdf")
+    assert not export.hit and any(n.startswith("walker_") for n in other)
+    posed = export("d", "leg.urdf", "--set", "theta=40deg")
+    assert not export.hit and posed != first

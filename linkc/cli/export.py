@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Annotated
 
@@ -9,9 +10,9 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_assignments
-from linkc.cli.linkage import compile_model
+from linkc.cli.linkage import compile_model, derived
 from linkc.cli.options import ForceOpt, ModelArg, ModeOpt, ParamOpt
-from linkc.cli.run import run, warn
+from linkc.cli.run import run
 
 #: the option of each library parameter an error may name
 OPTIONS = {"format": "--format", "path": "-o", "mode": "--mode"}
@@ -48,7 +49,7 @@ def export_command(
 
     def action() -> int:
         from linkc.errors import UsageError
-        from linkc.export.registry import ExportRequest, exporter_for
+        from linkc.export.registry import ExportRequest, exporter_for, write_rendered
 
         if output_format is not None and output_format not in ROBOT_FORMATS:
             raise UsageError(f"--format must be one of {', '.join(ROBOT_FORMATS)}, "
@@ -59,22 +60,30 @@ def export_command(
                              "(.xml/.mjcf, .urdf, .sdf); use linkc pose or animate for "
                              f"{exporter.description}")
         linkage = compile_model(model, param)
-        pose = None
-        values = parse_assignments(set_, "--set", linkage.parameter_values())
-        if mode is not None:
-            from linkc.numeric.modes import mode_pose
-            from linkc.numeric.pose import finish_pose
 
-            if from_guess:
-                raise UsageError("--mode and --from-guess cannot be combined; choose one")
-            pose = finish_pose(linkage, mode_pose(linkage, mode, values).state)
-            warn(pose.warnings)
-        elif values:
-            from linkc.numeric.pose import solve_pose
+        def build() -> tuple:
+            pose = None
+            values = parse_assignments(set_, "--set", linkage.parameter_values())
+            if mode is not None:
+                from linkc.numeric.modes import mode_pose
+                from linkc.numeric.pose import finish_pose
 
-            pose = solve_pose(linkage, values, from_guess=from_guess)
-            warn(pose.warnings)
-        exporter.write(ExportRequest(linkage, pose=pose), output)
+                if from_guess:
+                    raise UsageError("--mode and --from-guess cannot be combined; choose one")
+                pose = finish_pose(linkage, mode_pose(linkage, mode, values).state)
+            elif values:
+                from linkc.numeric.pose import solve_pose
+
+                pose = solve_pose(linkage, values, from_guess=from_guess)
+            content = exporter.render(ExportRequest(linkage, pose=pose), output)
+            return content, [str(w) for w in (pose.warnings if pose is not None else ())]
+
+        # the content depends on the output's file name (mesh files are named after it)
+        asked = ("export", exporter.name, os.path.basename(output), set_, from_guess, mode)
+        content, notes = derived(model, param, asked, build)
+        for note in notes:
+            print(note, file=sys.stderr)
+        write_rendered([(output, content)])
         if output != "-":
             print(f"wrote {output} ({exporter.description})", file=sys.stderr)
         return 0

@@ -186,9 +186,16 @@ def write_all(request: ExportRequest, outputs: Sequence[tuple[Exporter, str | Pa
     first, then the renames; nothing replaced when one fails; ``-``: text to standard
     output). The companions of a :class:`RenderedFiles` (meshes) go beside its main file,
     and the ``extra`` files already rendered (a plot), in the same transaction."""
+    write_rendered([(path, exporter.render(request, path)) for exporter, path in outputs],
+                   extra)
+
+
+def write_rendered(rendered: Sequence[tuple[str | Path, Rendered]],
+                   extra: Sequence[tuple[str | Path, bytes]] = ()) -> None:
+    """Write contents already rendered (``(path, content)``) and the ``extra`` files as one
+    transaction, as :func:`write_all` does."""
     from linkc.export.atomic import OutputSet
 
-    rendered = [(path, exporter.render(request, path)) for exporter, path in outputs]
     for path, content in rendered:
         if isinstance(content, RenderedFiles) and str(path) == "-":
             raise ArgumentError("`path`: this format writes several files; give a file "
