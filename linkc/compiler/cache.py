@@ -177,8 +177,18 @@ def _payload(raw: bytes, magic: bytes) -> bytes:
 
 # ----------------------------------------------------------------- key and manifest
 def _fingerprint() -> list[str]:
-    """linkc's version, Python's, and sizes/mtimes of linkc's code and the libraries a
-    pickled linkage refers to (an edited checkout or an upgrade invalidates every entry)."""
+    """linkc's version, Python's, and sizes/mtimes of linkc's files and the libraries a
+    pickled linkage refers to (an edited checkout or an upgrade invalidates every entry);
+    taken once per process (a command computes several keys)."""
+    if not _FINGERPRINT:
+        _FINGERPRINT.extend(_take_fingerprint())
+    return list(_FINGERPRINT)
+
+
+_FINGERPRINT: list[str] = []
+
+
+def _take_fingerprint() -> list[str]:
     import importlib.util
 
     import linkc
