@@ -213,6 +213,33 @@ def test_sigterm_in_the_library_removes_the_temporary_file(tmp_path: Path) -> No
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize(("signame", "status"), [("SIGTERM", -signal.SIGTERM),
+                                                 ("SIGHUP", -signal.SIGHUP),
+                                                 ("SIGINT", 1)])
+def test_signal_right_after_the_temporary_file_is_made(tmp_path: Path, signame: str,
+                                                        status: int) -> None:
+    """A signal that arrives the moment the temporary file exists (before linkc could note
+    it) still removes it: the signals are held while the file and its record are made."""
+    code = (
+        "import os, signal, sys, tempfile\n"
+        "made = tempfile.mkstemp\n"
+        "def mkstemp(*args, **kwargs):\n"
+        "    out = made(*args, **kwargs)\n"
+        f"    os.kill(os.getpid(), signal.{signame})\n"
+        "    return out\n"
+        "tempfile.mkstemp = mkstemp\n"
+        "from linkc.export.atomic import write_text_atomic\n"
+        "try:\n"
+        f"    write_text_atomic({str(tmp_path / 'out.txt')!r}, 'never')\n"
+        "except KeyboardInterrupt:\n"
+        "    sys.exit(1)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=HANG_GUARD_SECONDS)
+    assert result.returncode == status, result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_previous_signal_handlers_come_back(tmp_path: Path) -> None:
     before = signal.getsignal(signal.SIGTERM)
     with OutputSet() as outputs:

@@ -209,12 +209,14 @@ class OutputSet:
         folder = os.path.dirname(plan.final) or "."
         base = os.path.basename(plan.final)
         _remember(self)
-        try:
-            fd, tmp_name = tempfile.mkstemp(prefix=f".{base[:100]}.", suffix=".tmp", dir=folder)
-        except (OSError, ValueError) as exc:
-            raise _error(plan.path, getattr(exc, "strerror", None) or str(exc)) from None
-        item = _Staged(plan, Path(tmp_name))
-        self._staged.append(item)
+        with _signals_held():  # the file and its record together: a signal removes both
+            try:
+                fd, tmp_name = tempfile.mkstemp(prefix=f".{base[:100]}.", suffix=".tmp",
+                                                dir=folder)
+            except (OSError, ValueError) as exc:
+                raise _error(plan.path, getattr(exc, "strerror", None) or str(exc)) from None
+            item = _Staged(plan, Path(tmp_name))
+            self._staged.append(item)
         try:
             if mode == "w":
                 handle: IO = os.fdopen(fd, "w", encoding="utf-8", newline="\n")
@@ -287,6 +289,21 @@ def _on_signal(signum: int, frame: object) -> None:
         return
     signal.signal(signum, signal.SIG_DFL)
     os.kill(os.getpid(), signum)  # end the way the sender meant
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP until the block ends (they are delivered then), so a
+    temporary file is never created without its record in the set that removes it."""
+    held = {getattr(signal, "SIGINT", None), *_SIGNALS} - {None}
+    if not hasattr(signal, "pthread_sigmask") or not held:
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _remember(outputs: OutputSet) -> None:
