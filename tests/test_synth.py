@@ -172,3 +172,71 @@ def test_bad_points_file_is_located(tmp_path: Path):
                       "--vary", "l1", "-o", tmp_path / "o.yaml"])
     assert result.exit_code == 1
     assert f"{pts}:3:" in result.stderr
+
+
+SLIDER = """\
+linkc: 1
+name: TiltedSlider
+workbench: ground
+parameters: {r: 2.0, l: 7.0, e: 1.0}   # one flow mapping: every edit on this line
+pairs:
+  - type: translational
+    name: guide
+    variables: [s]
+    lower: {link: ground, marker: {origin: [0, e, 0], z: [cos(15deg), sin(15deg), 0]}}
+    upper: {link: slider, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+  - {type: rotational, name: crank, variables: [th], lower: ground, upper: crank}
+  - type: rotational
+    name: crankpin
+    variables: [a]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: rod
+  - type: rotational
+    name: wristpin
+    variables: [b]
+    lower: {link: rod, marker: {translate: [l, 0, 0]}}
+    upper: slider
+drive: {th: 30deg}
+"""
+
+
+def _slider_targets(r: float, rod: float, e: float) -> list[tuple[float, float]]:
+    """Path of the rod point (3, 0.5) of a slider-crank on the guide through (0, e) at 15
+    deg, crank angles 0, 30, ..., 330 deg (the slider ahead of the crank pin)."""
+    ux, uy = math.cos(math.radians(15)), math.sin(math.radians(15))
+    out = []
+    for k in range(0, 360, 30):
+        th = math.radians(k)
+        bx, by = r * math.cos(th), r * math.sin(th)
+        wx, wy = bx, by - e
+        along = wx * ux + wy * uy
+        s = along + math.sqrt(rod * rod - (wx * wx + wy * wy - along * along))
+        px, py = s * ux, e + s * uy
+        ang = math.atan2(py - by, px - bx)
+        out.append((bx + 3 * math.cos(ang) - 0.5 * math.sin(ang),
+                    by + 3 * math.sin(ang) + 0.5 * math.cos(ang)))
+    return out
+
+
+def test_flow_mapping_parameters_are_written_in_their_own_places(tmp_path: Path):
+    """A fresh slider-crank whose parameters share one flow mapping: the fit recovers the
+    design the targets were made from and the written file holds each value at its own key
+    (an edit that lengthened an earlier value used to shift the later ones onto the wrong
+    key)."""
+    model = tmp_path / "slider.yaml"
+    model.write_text(SLIDER)
+    points = tmp_path / "points.csv"
+    points.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in
+                                        _slider_targets(2.5, 6.5, 1.2)))
+    best = tmp_path / "best.yaml"
+    res = run_cli(["synth", str(model), "--points", str(points), "--trace", "rod:3,0.5,0",
+                   "--vary", "r,l,e", "--bounds", "r=1..4", "--bounds", "l=4..9",
+                   "--bounds", "e=0..2", "--samples", "400", "--seed", "1", "-o", str(best)])
+    assert res.exit_code == 0, res.stderr
+    assert "warning" not in res.stderr
+    written = yaml.safe_load(best.read_text())["parameters"]
+    assert written == pytest.approx({"r": 2.5, "l": 6.5, "e": 1.2}, abs=1e-9)
+    text = best.read_text()
+    assert "# one flow mapping: every edit on this line" in text
+    others = [[line for i, line in enumerate(t.splitlines()) if i != 3] for t in (text, SLIDER)]
+    assert others[0] == others[1]  # only the parameters line changed

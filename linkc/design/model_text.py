@@ -3,7 +3,8 @@ comments, order and layout stay as they were.
 
 Each edited entry (``parameters.NAME``, ``drive.NAME``) is found at its key's recorded
 position; its value (a plain or quoted scalar on the key's line, in block or flow style) is
-replaced by the new number written by ``repr``.
+replaced by the new number written by ``repr``, right to left on a line, so that the entries
+of one flow mapping (``{r: 2, l: 7}``) keep their positions.
 """
 
 from __future__ import annotations
@@ -64,16 +65,17 @@ def edited_model(text: str, linkage: Linkage, parameters: Mapping[str, float],
     edits = [(f"parameters.{n}", v) for n, v in values.items()]
     edits += [(f"drive.{n}", v) for n, v in (drive or {}).items()]
     lines = text.split("\n")
+    spans: list[tuple[int, int, int, str]] = []  # (line index, start, end, new text)
     for key, value in edits:
         loc = linkage.locations.get(key)
         if loc is None or loc.line <= 0:
             raise ArgumentError(f"`parameters`: {key} is not written in {linkage.path}")
-        row = lines[loc.line - 1]
         name = key.partition(".")[2]
-        try:
-            a, b = _value_span(row, loc.column - 1 + len(name))
+        try:  # spans on the original text: several entries may share a line
+            a, b = _value_span(lines[loc.line - 1], loc.column - 1 + len(name))
         except ValueError as exc:
             raise ArgumentError(f"`parameters`: cannot edit {key} at {loc}: {exc}") from None
-        number = repr(float(value))
-        lines[loc.line - 1] = row[:a] + number + row[b:]
+        spans.append((loc.line - 1, a, b, repr(float(value))))
+    for row, a, b, number in sorted(spans, reverse=True):  # right to left on each line
+        lines[row] = lines[row][:a] + number + lines[row][b:]
     return "\n".join(lines)
