@@ -192,8 +192,15 @@ def main() -> str:
         "coordinate columns (`linkc/numeric/columns.py`: the kernel's outputs as they come, "
         "Cramer's rule; numpy gathers and scatters rows of 2-D arrays ~10x slower than it "
         "takes from 1-D ones), the last level accepts a frame after one Newton step of at "
-        "most 1e-8 (scaled) from its prediction, and a planar loop's false-root check is "
-        "decided once (every entry it reads is structurally constant).",
+        "most 1e-8 (scaled) from its prediction, a planar loop's false-root check is "
+        "decided once (every entry it reads is structurally constant), the kernels of these "
+        "paths have the solve's constants folded in (`linkc/compiler/folding.py`: the "
+        "four-bar's identity marker rotations and zero offsets vanish, 48 -> 32 lines, the "
+        "same values bit for bit) and the two-unknown gains are written out (18x -> 15x). "
+        "What is left is numpy's per-call overhead on the batched levels (about 250 calls on "
+        "248 frames, then a kernel evaluation, a Hermite prediction, a Newton step and the "
+        "checks on 3,340) and the coarse pass's 11 marches; meeting 10x would take dropping a "
+        "level, which loosens the branch-keeping margins.",
         "",
         *floor_lines(fourbar, turn, closed[0]),
         "",
