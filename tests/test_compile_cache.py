@@ -318,7 +318,7 @@ def test_warm_commands_import_no_sympy(cache_on: Path, tmp_path: Path, model_nam
     code = (f"import sys, runpy\nsys.argv = {argv!r}\n"
             "try:\n    runpy.run_module('linkc', run_name='__main__')\n"
             "except SystemExit:\n    pass\n"
-            "heavy = 'sympy' in sys.modules or 'linkc.schema' in sys.modules\n"
+            "heavy = any(m in sys.modules for m in ('sympy', 'linkc.schema', 'pydantic'))\n"
             "print('SYMPY' if heavy else 'NOSYMPY', file=sys.stderr)\n")
     runs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                            text=True, cwd=ROOT, timeout=300) for _ in range(2)]

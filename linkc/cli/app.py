@@ -19,6 +19,7 @@ import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
 from linkc import __version__
+from linkc.cli import coercion
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from typer import Context
@@ -45,6 +46,7 @@ _TYPER_OPTION_TYPE = TyperOption.display_type_rich
 _TYPER_ARGUMENT_TYPE = TyperArgument.display_type_rich
 TyperOption.display_type_rich = _option_type  # type: ignore[method-assign]
 TyperArgument.display_type_rich = _argument_type  # type: ignore[method-assign]
+coercion.install()  # option values converted without importing pydantic
 
 
 class CommandEntry(NamedTuple):
