@@ -77,7 +77,8 @@ def pose_rows() -> list[tuple[str, float, str, float, float | None]]:
 def export_rows() -> list[tuple[str, float, str, float, float | None]]:
     """Warm-cache ``animate`` (JSON; VRML + glTF) and ``pose`` exports of the four-bar,
     interleaved with the same peer: none of them imports sympy (the cache entry carries the
-    motions, geometry and joint markers evaluated)."""
+    motions, geometry and joint markers evaluated); and commands whose derivation is read
+    back from the cache (``compile --closed-form``, ``ik``, ``view``, ``export``)."""
     peer_name = "`python -c \"import numpy, yaml\"`"
     rows = []
     with tempfile.TemporaryDirectory() as cache_home, tempfile.TemporaryDirectory() as out:
@@ -92,6 +93,15 @@ def export_rows() -> list[tuple[str, float, str, float, float | None]]:
             "`linkc pose fourbar --vrml F --gltf F`": [
                 "pose", "models/fourbar.yaml", "--vrml", f"{out}/p.wrl", "--gltf",
                 f"{out}/p.glb"],
+            # derived values read back (README "Compile cache")
+            "`linkc compile jansen_leg --closed-form`": [
+                "compile", "models/jansen_leg.yaml", "--closed-form", "-o", f"{out}/c.json"],
+            "`linkc ik puma560 --target ...`": [
+                "ik", "models/puma560.yaml", "--base", "link0", "--end", "link6", "--target",
+                "400,175,825,0,90deg,0"],
+            "`linkc view fourbar -o F`": ["view", "models/fourbar.yaml", "-o", f"{out}/v.html"],
+            "`linkc export jansen_leg -o F.urdf`": [
+                "export", "models/jansen_leg.yaml", "-o", f"{out}/leg.urdf"],
         }
         for args in cmds.values():
             best(LINKC + args, 1, env)  # fills the cache
