@@ -132,6 +132,14 @@ class JointType:
         return sum(k == "R" for k in self.freedoms), sum(k == "T" for k in self.freedoms)
 
     @property
+    def periodic(self) -> tuple[bool, ...]:
+        """Per freedom: whether the joint is the same at q and q + 2 pi (every motion it
+        drives a rotation by +-q; not a helical joint, whose rotation also translates)."""
+        return tuple(all(mo.kind == "R" and abs(mo.coefficient) == 1.0
+                         for k, mo in self.motions if k == f)
+                     for f in range(len(self.freedoms)))
+
+    @property
     def full(self) -> tuple[Equation, ...]:
         """Rows without spurious roots (least-squares assembly): generated + exclusions."""
         if self.generated is None:

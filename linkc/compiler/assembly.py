@@ -270,6 +270,35 @@ def within_limits(linkage: Linkage, x: np.ndarray, p: np.ndarray) -> np.ndarray:
     return ok
 
 
+def periodic_columns(pairs: Sequence[tuple[str, Sequence[str]]], index: dict[str, int]
+                     ) -> frozenset[int]:
+    """The coordinates (``index``: tree coordinate name -> column) that are angles of period
+    2 pi in every tree pair they drive (``pairs``: ``(type, variables)`` of the tree pairs;
+    a helical freedom is not periodic)."""
+    from linkc import joint_types
+
+    seen: dict[int, bool] = {}
+    for kind, variables in pairs:
+        for v, per in zip(variables, joint_types.get(kind).periodic, strict=True):
+            if v in index:
+                seen[index[v]] = seen.get(index[v], True) and per
+    return frozenset(c for c, per in seen.items() if per)
+
+
+def into_limits(x: np.ndarray, limits: dict[int, tuple[float, float]],
+                periodic: frozenset[int]) -> np.ndarray:
+    """``x`` (..., n) with every periodic coordinate that has limits moved by a whole
+    number of turns into its interval where one fits (the same placement of every link:
+    Newton lands on an angle modulo 2 pi); other values unchanged. A copy."""
+    from linkc.compiler.model import turns_into_limits
+
+    out = np.array(x, dtype=float, copy=True)
+    for c, (lo, hi) in limits.items():
+        if c in periodic:
+            out[..., c] = turns_into_limits(out[..., c], lo, hi)
+    return out
+
+
 def _wrap(v: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - v, 2.0 * np.pi)
 
@@ -345,6 +374,8 @@ def find_modes(linkage: Linkage, x_fixed: np.ndarray, p: np.ndarray, *,
     x, singular = _solve_starts(linkage, fn, pts, p, tol)
     if x.shape[0]:
         x = x[distinct(pose_features(linkage, x, p))]
+        tree = [(pr.type, pr.variables) for pr in linkage.pairs if not pr.loop_closing]
+        x = into_limits(x, lim, periodic_columns(tree, linkage.index))
     inside = within_limits(linkage, x, p) if limits else np.ones(x.shape[0], dtype=bool)
     kept, out = x[inside], x[~inside]
     kept = kept[mode_order(linkage, kept)] if kept.shape[0] else kept

@@ -23,7 +23,12 @@ import numpy as np
 
 from linkc.compiler import constraints as cons
 from linkc.compiler.analysis_kernel import AnalysisKernel
-from linkc.compiler.assembly import coordinate_box, search_assembly
+from linkc.compiler.assembly import (
+    coordinate_box,
+    into_limits,
+    periodic_columns,
+    search_assembly,
+)
 from linkc.compiler.loop_choice import LoopChoice, LoopChooser
 from linkc.compiler.model import Loop, State
 from linkc.compiler.resolved import ResolvedPair
@@ -108,10 +113,15 @@ class _Analysis:
         lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
         fn = self.system(self.full_rows)
 
-        def inside(x: np.ndarray) -> bool:
+        held = {self.cindex[n] for n in (st.model.actuated or ()) if self.cindex.get(n) in given}
+        closing = set(st.graph.closing)
+        periodic = periodic_columns([(pr.type, pr.variables) for k, pr in enumerate(st.pairs)
+                                     if k not in closing], self.cindex) - held
+
+        def inside(x: np.ndarray) -> bool:  # Newton lands on angles modulo 2 pi
+            x = into_limits(x, limits, periodic)
             return all(a - 1e-9 <= x[c] <= b + 1e-9 for c, (a, b) in limits.items())
 
-        held = {self.cindex[n] for n in (st.model.actuated or ()) if self.cindex.get(n) in given}
         found = None
         if held:  # the actuators stay at their drive: values while the loops close
             found = search_assembly(fn, guess, np.array([c for c in free if c not in held]),
@@ -128,7 +138,7 @@ class _Analysis:
                 "drive: guess alone did not close the loops, or closed them on a degenerate "
                 "branch); `linkc modes` lists the assembly modes, expect: {mode: K} pins one",
                 st.model.location_of("drive"), "note"))
-        return found.x
+        return into_limits(found.x, limits, periodic)
 
     def assembly_error(self, x: np.ndarray, starts: int = 1) -> None:
         st = self.st

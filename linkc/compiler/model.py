@@ -32,6 +32,15 @@ if TYPE_CHECKING:
 DROPPED_TOL = 1e-7
 
 
+def turns_into_limits(v: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Angles ``v`` (any shape, radians) moved by whole turns into ``[lo, hi]`` where they
+    are outside it and a turn fits (the same joint position); others unchanged."""
+    v = np.asarray(v, dtype=float)
+    moved = v + 2.0 * np.pi * np.ceil((lo - 1e-9 - v) / (2.0 * np.pi))
+    fits = np.isfinite(moved) & (moved <= hi + 1e-9) & ((v < lo - 1e-9) | (v > hi + 1e-9))
+    return np.where(fits, moved, v)
+
+
 @dataclass(frozen=True)
 class PairInfo:
     """A kinematic pair of the compiled linkage (index 0 is the Base pair)."""
@@ -412,17 +421,35 @@ class Linkage:
         values = {name: column.tolist() for name, column in columns.items()}
         return [{name: v[i] for name, v in values.items()} for i in range(x.shape[0])]
 
+    @property
+    def closing_angles(self) -> tuple[str, ...]:
+        """The loop-closing pairs' angles of period 2 pi (given in (-pi, pi] plus the pair's
+        pose offset by the loop pose, so a path through frames must unwrap them)."""
+        from linkc import joint_types
+
+        out: list[str] = []
+        for lp in self.loops:
+            pair = self.pairs[lp.pair_index]
+            periodic = joint_types.get(pair.type).periodic
+            out += [v for v, per in zip(pair.variables, periodic, strict=True)
+                    if per and v in lp.closing_variables]
+        return tuple(out)
+
     def variable_columns(self, x: np.ndarray, es: list[np.ndarray]) -> dict[str, np.ndarray]:
         """Every joint variable (tree pairs, closing pairs from the loop poses ``es``) and
         implicit variable at rows ``x`` (r, n): name -> (r,), in pair definition order."""
+        from linkc import joint_types
         from linkc.compiler.joints import joint_values_from_transform
 
         closing: dict[str, np.ndarray] = {}
         for lp, e in zip(self.loops, es, strict=True):
             vals = joint_values_from_transform(lp.joint_type, e)
             pair = self.pairs[lp.pair_index]
+            periodic = joint_types.get(pair.type).periodic
             for k, name in enumerate(lp.closing_variables):
                 closing[name] = vals[:, k] - pair.pose.get(name, 0.0)
+                if name in pair.limits and periodic[pair.variables.index(name)]:
+                    closing[name] = turns_into_limits(closing[name], *pair.limits[name])
         out: dict[str, np.ndarray] = {}
         for pair in self.pairs:
             for v in pair.variables:

@@ -328,8 +328,14 @@ class Motion:
 
     @cached_property
     def variables(self) -> list[dict[str, float]]:
-        """Every joint variable's value per frame."""
-        return self.linkage.variable_values_batch(self.x, self.p)
+        """Every joint variable's value per frame; the loop-closing pairs' angles unwrapped
+        frame to frame from the first (continuous along the motion, like the tree ones)."""
+        lk = self.linkage
+        columns = lk.variable_columns(self.x, lk.loop_poses(self.x, self.p))
+        for name in lk.closing_angles:
+            columns[name] = np.unwrap(columns[name])
+        values = {name: column.tolist() for name, column in columns.items()}
+        return [{name: v[i] for name, v in values.items()} for i in range(self.x.shape[0])]
 
     def pose(self, f: int):
         """Frame ``f`` as a :class:`linkc.numeric.pose.Pose`."""

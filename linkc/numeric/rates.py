@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from linkc import joint_types
-from linkc.compiler.model import Linkage, State
+from linkc.compiler.model import Linkage, State, turns_into_limits
 from linkc.errors import ArgumentError, Location, SolveError
 from linkc.joint_types import Motion
 
@@ -516,6 +516,11 @@ def analyse(linkage: Linkage, states: Sequence[State], order: int, *,
     xd = coordinate_derivatives(linkage, xd, p, method=method)
     variables: dict[str, np.ndarray] = {}
     closing = closing_derivatives(linkage, xd, p) if linkage.loops else {}
+    for pair in linkage.pairs:  # closing angles as in poses and motions: limits, unwrapped
+        for name in set(pair.variables) & set(linkage.closing_angles) & set(closing):
+            if name in pair.limits:
+                closing[name][0] = turns_into_limits(closing[name][0], *pair.limits[name])
+            closing[name][0] = np.unwrap(closing[name][0])
     for pair in linkage.pairs:
         for v in pair.variables:
             variables[v] = closing[v] if v in closing else xd[:, :, linkage.index[v]]
