@@ -143,7 +143,8 @@ def test_four_bar_closed_at_its_ground_pivot(tmp_path):
     assert [u["method"] for u in doc["closed_form"]["units"]] == ["planar"]
     frames = _frames(path, "turn")
     assert len(frames) == 73
-    got, expected = _rocker_pins(frames)
+    got_pins, expected = _rocker_pins(frames)
+    got = got_pins
     assert _same_branch(got, expected) < 1e-9  # one branch over the whole turn
     # the closing angle: the rocker's direction D -> B plus the marker's 30deg, continuous
     qd = np.array([f["variables"]["qd"] for f in frames])
@@ -152,6 +153,29 @@ def test_four_bar_closed_at_its_ground_pivot(tmp_path):
     assert np.max(np.abs(np.diff(qd))) < 0.2  # no 2 pi jump where it passes 180deg
     assert qd.max() > math.pi > qd.min()
     _branch_equals_numeric(path, "turn", doc, frames)
+    # transmission angles (between the links drawn from each joint to the next) over a turn
+    res = run_cli(["sweep", path, "--param", "g=7..7:1", "--measure", "transmission:pinB",
+                   "--measure", "transmission:rockerpivot", "--frames", "721", "-o", "-",
+                   "--scheduler", "serial"])
+    assert res.exit_code == 0, res.stderr
+    header, row = res.stdout.strip().splitlines()[:2]
+    got = dict(zip(header.split(","), map(float, row.split(",")), strict=True))
+    phi = np.radians(np.linspace(0, 360, 721))
+    o, dd = np.array([1.0, 1.0]), np.array([8.0, 1.0])
+    pins_a = o + 2.5 * np.stack([np.cos(math.radians(20) + phi), np.sin(math.radians(20) + phi)], 1)
+    k = int(np.argmin([np.linalg.norm(got_b - e) for got_b, e in zip([got_pins[0]] * 2,
+                                                                      expected[0], strict=True)]))
+    pins_b = np.array([_circles(a, 6.0, dd, 4.5)[k] for a in pins_a])
+
+    def angle(p, q, r):
+        u, v = q - p, r - p
+        return np.arccos(np.sum(u * v, 1) / np.linalg.norm(u, axis=1) / np.linalg.norm(v, axis=1))
+
+    at_b, at_d = angle(pins_b, pins_a, dd), angle(dd + 0 * pins_b, pins_b, o + 0 * pins_b)
+    assert abs(got["transmission:pinB:min"] - at_b.min()) < 1e-9
+    assert abs(got["transmission:pinB:max"] - at_b.max()) < 1e-9
+    assert abs(got["transmission:rockerpivot:min"] - at_d.min()) < 1e-9
+    assert abs(got["transmission:rockerpivot:max"] - at_d.max()) < 1e-9
 
 
 def test_closing_angles_are_continuous_in_csv_and_kinematics(tmp_path):
@@ -674,3 +698,69 @@ def test_spherical_four_bar_off_the_origin(tmp_path):
         for link in ("crank", "coupler", "follower"):
             assert np.allclose(np.array(f["links"][link])[:3, 3], [3, -2, 1], atol=1e-9)
     _branch_equals_numeric(path, "turn", doc, frames)
+
+
+BENNETT = """\
+linkc: 1
+name: BennettLoop
+workbench: ground
+parameters: {a1: 3, a2: 4, al1: 30deg, al2: asin(4*sin(30deg)/3)}
+pairs:
+  - {type: rotational, name: J1, variables: [q1], lower: ground, upper: L1}
+  - type: rotational
+    name: J2
+    variables: [q2]
+    lower: {link: L1, marker: [{translate: [a1, 0, 0]}, {rotate: {axis: x, angle: al1}}]}
+    upper: L2
+  - type: rotational
+    name: J3
+    variables: [q3]
+    lower: {link: L2, marker: [{translate: [a2, 0, 0]}, {rotate: {axis: x, angle: al2}}]}
+    upper: L3
+  - type: rotational
+    name: J4
+    variables: [q4]
+    lower: {link: L3, marker: [{translate: [a1, 0, 0]}, {rotate: {axis: x, angle: al1}}]}
+    upper: {link: ground, marker: [{rotate: {axis: x, angle: -al2}}, {translate: [-a2, 0, 0]}]}
+actuated: [q1]
+drive: {q1: 50deg}
+motions:
+  turn: {keyframes: [{q1: 0deg}, {q1: 360deg}], resolution: 72}
+"""
+
+
+def test_bennett_linkage_is_mobile_although_overconstrained(tmp_path):
+    """Four skew revolutes (Grubler: mobility -2) with Bennett's proportions move with one
+    freedom: tan(q1/2) tan(q2/2) = sin((al2 + al1)/2) / sin((al2 - al1)/2)."""
+    path = _model(tmp_path, "bennett", BENNETT)
+    doc = _compiled(path)
+    (loop,) = doc["loops"]
+    assert doc["mobility"] == 1 and loop["equations_non_redundant"] == 2
+    assert loop["redundancy_residual"] < 1e-9
+    al1, al2 = math.radians(30), math.asin(4 * math.sin(math.radians(30)) / 3)
+    ratio = math.sin((al2 + al1) / 2) / math.sin((al2 - al1) / 2)
+    frames = _frames(path, "turn")
+    for f in frames:
+        q1, q2 = f["variables"]["q1"], f["variables"]["q2"]
+        if abs(math.cos(q1 / 2)) > 1e-3 and abs(math.cos(q2 / 2)) > 1e-3:
+            assert abs(math.tan(q1 / 2) * math.tan(q2 / 2) - ratio) < 1e-8 * ratio
+        assert abs(_wrap(f["variables"]["q3"] + q1)) < 1e-9  # the opposite joint mirrors
+    _branch_equals_numeric(path, "turn", doc, frames)
+
+
+def test_four_bar_closed_by_a_cylindrical_pair(tmp_path):
+    """The rocker's pivot as a cylindrical pair (no planar overconstraint): the same motion
+    as with a revolute there, its slide staying 0 (solved numerically)."""
+    text = GROUND_CLOSED.replace("  - type: rotational            # closes the loop at the "
+                                 "rocker's ground pivot\n    name: rockerpivot\n"
+                                 "    variables: [qd]",
+                                 "  - type: cylindrical\n    name: rockerpivot\n"
+                                 "    variables: [qd, zd]")
+    assert "cylindrical" in text
+    path = _model(tmp_path, "cylinder_closed", text)
+    doc = _json(["compile", path])
+    assert doc["mobility"] == 1 and doc["loops"][0]["equations_non_redundant"] == 2
+    frames = _frames(path, "turn")
+    got, expected = _rocker_pins(frames)
+    assert _same_branch(got, expected) < 1e-9
+    assert max(abs(f["variables"]["zd"]) for f in frames) < 1e-9

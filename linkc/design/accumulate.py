@@ -103,7 +103,9 @@ class TransmissionAccumulator(Accumulator):
     """``transmission:PAIR``: the angle between the two links at a pair (radians, 0..pi),
     each link drawn from the pair's joint to its next joint (the first other pair of the
     link in definition order; its axis when that joint coincides with the pair's and
-    slides)."""
+    slides). At a pair that turns about one axis (rotational, cylindrical) both links are
+    seen along that axis (projected onto the plane normal to it), so links stacked at other
+    heights along the axis give the angle of the mechanism's plane."""
 
     def __init__(self, bound: Bound, measure: Measure, P: np.ndarray) -> None:
         self.m = measure
@@ -126,7 +128,12 @@ class TransmissionAccumulator(Accumulator):
                 om[i, 2] for i in range(3)]
             self.sides.append((lk.link_index[link], other.type in ("translational",
                                                                    "cylindrical")))
-        self.values = parameter_function(lk, exprs)(P)  # (R, 2 * 9)
+        from linkc import joint_types
+
+        turns = [mo for _, mo in joint_types.get(pr.type).motions if mo.kind == "R"]
+        self.project = len(turns) == 1 and turns[0].axis == 2
+        exprs += [pr.lower_marker[i, 2] for i in range(3)]  # the joint axis (lower link)
+        self.values = parameter_function(lk, exprs)(P)  # (R, 2 * 9 + 3)
 
     def update(self, fd: FrameData) -> None:
         v = self.values[fd.rows]
@@ -143,6 +150,15 @@ class TransmissionAccumulator(Accumulator):
                 d[small] = axis[small]
             dirs.append(d)
         a, b = dirs
+        if self.project:
+            n = np.einsum("rij,rj->ri", fd.t[:, self.sides[0][0], :3, :3], v[:, 18:21])
+            n = n / np.linalg.norm(n, axis=1)[:, None]
+            pa = a - np.einsum("ri,ri->r", a, n)[:, None] * n
+            pb = b - np.einsum("ri,ri->r", b, n)[:, None] * n
+            seen = ((np.linalg.norm(pa, axis=1) > 1e-9 * np.linalg.norm(a, axis=1))
+                    & (np.linalg.norm(pb, axis=1) > 1e-9 * np.linalg.norm(b, axis=1)))
+            a = np.where(seen[:, None], pa, a)  # a link along the axis: its own direction
+            b = np.where(seen[:, None], pb, b)
         na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
         with np.errstate(all="ignore"):
             c = np.clip(np.einsum("ri,ri->r", a, b) / (na * nb), -1.0, 1.0)
