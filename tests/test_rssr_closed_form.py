@@ -1,9 +1,11 @@
 """Spatial RSSR four-bars resolved in closed form (a rod on a rocker, issue 16): an input
-crank on a revolute, a rod with spherical ends, an output rocker on a revolute. Two models
+crank on a revolute, a rod with spherical ends, an output rocker on a revolute. Three models
 written here: the issue's reproducer (output axis along x, the rod along its spin axis, the
 rocker-rod pair closing the loop) and an oblique one (input axis along (0, 1, 1), output axis
 along y, the rod's end off its spin axis, the rocker-rod pair written rod first, the output
-revolute closing the loop). Checked: every loop solved, printed branches against
+revolute closing the loop) and one whose rod hangs from the rocker (the rocker-rod pair in
+the tree with its spin frozen, the crank's spherical pair closing the loop, oblique axes).
+Checked: every loop solved, printed branches against
 ``pose --branch K``, every branch against the numeric pose continued along a motion, the
 output's positions against a circle-sphere intersection computed here, byte-identical JSON."""
 
@@ -83,6 +85,41 @@ motions:
   swing: {keyframes: [{phi_in: 20deg}, {phi_in: 70deg}], resolution: 25}
 """
 
+#: the rod hung from the rocker: the rocker-rod pair in the tree (the rod its upper link,
+#: its spin frozen), the crank's spherical pair closing the loop; every axis oblique
+HANGING = """\
+linkc: 1
+name: TwistedRSSR
+workbench: base
+parameters: {r: 2, l: 8, h: 3.5, gx: 5, gy: -1, gz: 3}
+pairs:
+  - type: rotational
+    name: outp
+    variables: [psi]
+    lower: {link: base, marker: {origin: [gx, gy, gz], z: [1, 0, 1]}}
+    upper: {link: rocker, marker: {rotate: {axis: z, angle: 40deg}}}
+  - type: spherical
+    name: s_rocker
+    variables: [k1, k2, k3]
+    lower: {link: rocker, marker: {origin: [h, 0, 0], z: [0, 1, 0]}}
+    upper: {link: rod, marker: {origin: [0, 0, l], z: [1, 0, 0]}}
+  - type: rotational
+    name: inp
+    variables: [th]
+    lower: {link: base, marker: {origin: [0, 0, 0], z: [0, 1, 1]}}
+    upper: {link: crank, marker: {rotate: {axis: x, angle: 180deg}}}
+  - type: spherical
+    name: s_crank
+    variables: [e1, e2, e3]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: {link: rod, marker: {rotate: {axis: y, angle: 30deg}}}
+actuated: [th]
+freeze: [k3]
+drive: {th: 20deg}
+motions:
+  part: {keyframes: [{th: -60deg}, {th: 70deg}], resolution: 52}
+"""
+
 #: name -> (text, motion, driver, rod's first-end link, rocker link, rocker pin (rocker
 #: frame), rocker axis point and direction (world), rod length)
 MODELS = {
@@ -90,6 +127,8 @@ MODELS = {
              [6, 0, 3], [1, 0, 0], 8.0),
     "oblique": (OBLIQUE, "swing", "phi_in", "crank", "lever", [4, 0, 0],
                 [5, 2, 1], [0, 1, 0], math.hypot(7, 0.5)),
+    "hanging": (HANGING, "part", "th", "crank", "rocker", [3.5, 0, 0],
+                [5, -1, 3], [math.sqrt(0.5), 0, math.sqrt(0.5)], 8.0),
 }
 
 
@@ -168,8 +207,8 @@ def test_the_rocker_meets_the_rod_where_circle_and_sphere_intersect(model):
 
 
 def _rod_start(lk, t) -> np.ndarray:
-    """The centre of the rod's first spherical pair (world): the rod's origin, where the
-    pair's joint frame sits in both models."""
+    """The centre of the rod's spherical pair at the crank (world): the rod's origin, where
+    that pair's joint frame sits in every model."""
     k = next(i for i, p in enumerate(lk.pairs) if p.type == "spherical")
     return t[lk.graph.edges[k].upper][:3, 3]
 

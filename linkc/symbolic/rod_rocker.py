@@ -15,7 +15,10 @@ in the pair's joint frame, ``Rx(phi) g`` must have ``z``'s third component:
 turned about its aim), then ``theta`` turns ``Rx(phi) g`` onto ``z`` about the first axis.
 The rocker-rod pair's angles follow from the relative rotation of its links (``phi`` in
 [0, pi] when it closes the loop, as the numeric solver reports it; else with the sign of the
-model's assembly).
+model's assembly). The rod may instead hang from the rocker (the rocker-rod pair in the
+spanning tree, the rod its upper link with its spin given, the pair to the known link closing
+the loop): the rod is then aimed from the rocker's end at ``P`` by the rocker-rod pair, and
+the known pair's angles follow from the rotations.
 """
 
 from __future__ import annotations
@@ -57,8 +60,10 @@ class RodRockerPlan:
         if self.rocker == self.rod:
             raise NotSolvable("not a rod on a rocker: one link carries both known pairs")
         self._check_forms()
+        self.aim = self._aim_pair()
+        self.far = self.knee if self.aim == self.rod_pair else self.rod_pair
         self.rel = self._relative_poses()
-        self.sigma = self._knee_sign()
+        self.sigma = self._far_sign()
 
     # ----------------------------------------------------------------- recognition
     def _ends(self, k: int) -> tuple[int, int]:
@@ -87,28 +92,38 @@ class RodRockerPlan:
 
     def _check_forms(self) -> None:
         st = self.st
-        lk = st.linkage
-        fr, fs = st.forms[self.rocker_pair], st.forms[self.rod_pair]
+        fr = st.forms[self.rocker_pair]
         (m, _, _), = fr.motions
         if m.kind != "R" or m.axis != 2 or m.coefficient != 1.0:
             raise NotSolvable(f"pair {fr.name!r}: not a plain rotation about its z axis")
-        for f in (fs, st.forms[self.knee]):
+        for f in (st.forms[self.rod_pair], st.forms[self.knee]):
             if [(mm.kind, mm.axis, mm.coefficient) for mm, _, _ in f.motions] != \
                     [("R", 2, 1.0), ("R", 0, 1.0), ("R", 2, 1.0)]:
                 raise NotSolvable(f"pair {f.name!r}: not the Rz Rx Rz spherical pair")
-        if st.composite_of[fs.upper] != self.rod or fs.variables[2] not in st.known_variables \
-                or any(v in st.known_variables for v in fs.variables[:2]):
-            raise NotSolvable(f"rod pair {fs.name!r}: the rod must be its upper link, with the "
-                              "spin (last angle) a driving or frozen variable")
-        if lk.pairs[self.rod_pair].loop_closing:
-            raise NotSolvable(f"rod pair {fs.name!r} closes the loop: the rod's spin is not "
-                              "a tree variable")
 
-    def _knee_sign(self) -> int:
-        """+1 when the rocker-rod pair closes the loop, else its middle angle's sign in the
-        model's assembly."""
+    def _aims(self, k: int) -> bool:
+        """Whether spherical pair ``k`` can aim the rod: in the spanning tree, the rod its
+        upper link, its spin (last angle) given and its first two angles unknown."""
+        st, f = self.st, self.st.forms[k]
+        return (st.composite_of[f.upper] == self.rod and f.variables[2] in st.known_variables
+                and not any(v in st.known_variables for v in f.variables[:2])
+                and not st.linkage.pairs[k].loop_closing)
+
+    def _aim_pair(self) -> int:
+        """The pair that aims the rod: the one to the known link, else the rocker's."""
+        for k in (self.rod_pair, self.knee):
+            if self._aims(k):
+                return k
+        fs, fk = self.st.forms[self.rod_pair], self.st.forms[self.knee]
+        raise NotSolvable(f"rod pair {fs.name!r} (or the rocker's {fk.name!r}): the rod must be "
+                          "its upper link, with the spin (last angle) a driving or frozen "
+                          "variable, the pair in the spanning tree")
+
+    def _far_sign(self) -> int:
+        """+1 when the rod's other spherical pair (the one not aiming it) closes the loop,
+        else its middle angle's sign in the model's assembly."""
         lk = self.st.linkage
-        pair = lk.pairs[self.knee]
+        pair = lk.pairs[self.far]
         phi = lk.variable_values(lk.reference)[pair.variables[1]]
         return -1 if (not pair.loop_closing and phi < 0) else 1
 
@@ -136,11 +151,13 @@ class RodRockerPlan:
         m = rigid_inverse(self.rel[to]) * self.rel[link]
         return (m * sp.Matrix([*local, 1]))[:3, 0].applyfunc(tidy)
 
-    def _knee_centre(self, comp: int, to: int) -> sp.Matrix:
-        f = self.st.forms[self.knee]
+    def _knee_centre(self, comp: int, to: int, pair: int | None = None) -> sp.Matrix:
+        """The centre of ``pair`` (default the rocker-rod pair) on its side in composite
+        ``comp``, in the frame of ``to`` (a member of ``comp``)."""
+        pair = self.knee if pair is None else pair
+        f = self.st.forms[pair]
         upper = self.st.composite_of[f.upper] == comp
-        return self._local(f.upper if upper else f.lower, self._centre(self.knee, upper),
-                           to)
+        return self._local(f.upper if upper else f.lower, self._centre(pair, upper), to)
 
     def _rocker_frame(self) -> tuple[sp.Matrix, sp.Matrix, int, sp.Matrix]:
         """``M`` (4x4: reference link -> the rocker pair's rotating frame), the sign of the
@@ -162,12 +179,15 @@ class RodRockerPlan:
         m = m.applyfunc(tidy)
         centre = self._knee_centre(self.rocker, on_pair)
         u = (after * sp.Matrix([*centre, 1]))[:3, 0].applyfunc(tidy)
-        p = self._vector(d, self._point(fs.lower, self._centre(self.rod_pair, False)),
+        known_lower = st.composite_of[fs.lower] == self.ground
+        p = self._vector(d, self._point(fs.lower if known_lower else fs.upper,
+                                        self._centre(self.rod_pair, not known_lower)),
                          f"the centre of pair {fs.name!r}")
         w = self._vector(d, m[:3, :3].T * (p - m[:3, 3]),
                          f"that centre in the axis frame of pair {fr.name!r}")
-        rod_end = self._knee_centre(self.rod, fs.upper)
-        e = (rod_end - self._centre(self.rod_pair, True)).applyfunc(tidy)
+        fa = st.forms[self.aim]
+        far_end = self._knee_centre(self.rod, fa.upper, self.far)
+        e = (far_end - self._centre(self.aim, True)).applyfunc(tidy)
         length2 = tidy(e.dot(e))
         a = d.let(w[0] * u[0] + w[1] * u[1], f"cosine coefficient of {fr.name!r}'s equation")
         b = d.let(w[1] * u[0] - w[0] * u[1], f"sine coefficient of {fr.name!r}'s equation")
@@ -186,17 +206,23 @@ class RodRockerPlan:
         rz = symbolic_motion(fr.motions[0][0], alpha)
         q_point = self._vector(d, (m * rz * sp.Matrix([*u, 1]))[:3, 0],
                                f"the centre of pair {lk.pairs[self.knee].name!r}")
-        rod_rot = self._aim(d, q_point - p, e)
         rocker_rot = (m * rz * after)[:3, :3]
-        self._knee_angles(d, {self.rod: (rod_rot, fs.upper), self.rocker: (rocker_rot,
-                                                                            on_pair)})
+        poses = {self.rocker: (rocker_rot, on_pair)}
+        if self.aim == self.rod_pair:
+            rod_rot = self._aim(d, q_point - p, e, self.rel[fa.lower][:3, :3])
+        else:  # the rod hangs from the rocker: aimed from the rocker's end at P
+            rod_rot = self._aim(d, p - q_point, e, self._rotation_of(fa.lower, poses))
+        poses[self.rod] = (rod_rot, fa.upper)
+        self._knee_angles(d, poses)
 
-    def _aim(self, d: Derivation, target: sp.Matrix, e: sp.Matrix) -> sp.Matrix:
-        """The rod pair's first two angles aiming ``e`` (rod frame) along ``target``
-        (reference frame); the rod link's rotation in the reference frame."""
-        fs = self.st.forms[self.rod_pair]
+    def _aim(self, d: Derivation, target: sp.Matrix, e: sp.Matrix, lower: sp.Matrix
+             ) -> sp.Matrix:
+        """The aiming pair's first two angles turning ``e`` (rod frame) along ``target``
+        (reference frame), ``lower`` the rotation of the pair's lower link in the reference
+        frame; the rod link's rotation in the reference frame."""
+        fs = self.st.forms[self.aim]
         name = fs.name
-        frame = (self.rel[fs.lower][:3, :3] * fs.left[:3, :3]).applyfunc(tidy)
+        frame = (lower * fs.left[:3, :3]).applyfunc(tidy)
         psi = symbol(fs.motions[2][1]) + fs.motions[2][2]
         g = (symbolic_motion(fs.motions[2][0], psi)[:3, :3] * fs.right[:3, :3] * e
              ).applyfunc(tidy)
@@ -235,8 +261,9 @@ class RodRockerPlan:
         return rot * self.rel[on][:3, :3].T * self.rel[link][:3, :3]
 
     def _knee_angles(self, d: Derivation, poses) -> None:
-        """Euler angles of the rocker-rod pair from its links' rotations (ZXZ)."""
-        f = self.st.forms[self.knee]
+        """Euler angles of the rod's other spherical pair (the rocker-rod pair, or the known
+        link's when the rocker's aims the rod) from its links' rotations (ZXZ)."""
+        f = self.st.forms[self.far]
         jm = (f.left[:3, :3].T * self._rotation_of(f.lower, poses).T
               * self._rotation_of(f.upper, poses) * f.right[:3, :3].T)
         jm = sp.Matrix(3, 3, lambda r, c: d.let(jm[r, c], f"R[{r + 1},{c + 1}] of pair "
