@@ -120,6 +120,16 @@ motions:
   part: {keyframes: [{th: -60deg}, {th: 70deg}], resolution: 52}
 """
 
+#: the reproducer with the crank's spherical pair written rod first (the rod its lower link,
+#: so the frozen last angle turns about the crank's marker, not about the rod) and a tilted
+#: rod marker: the rod's direction then keeps |x| <= sin 20deg in the crank's marker frame,
+#: so at each input angle only one of the rocker's two circle points is reachable
+ROD_FIRST = RSSR.replace("""    lower: {link: inputLink, marker: {translate: [a, 0, 0]}}
+    upper: coupler""", """    lower: {link: coupler, marker: {rotate: {axis: y, angle: 20deg}}}
+    upper: {link: inputLink, marker: {translate: [a, 0, 0]}}""").replace(
+    "turn: {keyframes: [{inA: 0deg}, {inA: 60deg}], resolution: 30}",
+    "turn: {keyframes: [{inA: 15deg}, {inA: 55deg}], resolution: 40}")
+
 #: name -> (text, motion, driver, rod's first-end link, rocker link, rocker pin (rocker
 #: frame), rocker axis point and direction (world), rod length)
 MODELS = {
@@ -191,7 +201,7 @@ def test_the_rocker_meets_the_rod_where_circle_and_sphere_intersect(model):
     links = lk.link_index
     for angle in np.radians([-50.0, 0.0, 15.0, 33.0, 61.0]):
         t = cf.link_transforms(*cf.solve({driver: np.array([angle])}, branch=0))[0]
-        p = _rod_start(lk, t)
+        p = _rod_start(lk, t, crank)
         rho = float(np.linalg.norm(pin))
         want = _circle_sphere(centre, axis, rho, p, length)
         hit = set()
@@ -206,11 +216,12 @@ def test_the_rocker_meets_the_rod_where_circle_and_sphere_intersect(model):
         assert hit == {0, 1}
 
 
-def _rod_start(lk, t) -> np.ndarray:
-    """The centre of the rod's spherical pair at the crank (world): the rod's origin, where
+def _rod_start(lk, t, crank: str) -> np.ndarray:
+    """The centre of the rod's spherical pair at ``crank`` (world): the rod's origin, where
     that pair's joint frame sits in every model."""
-    k = next(i for i, p in enumerate(lk.pairs) if p.type == "spherical")
-    return t[lk.graph.edges[k].upper][:3, 3]
+    pair = next(p for p in lk.pairs if p.type == "spherical" and crank in (p.lower, p.upper))
+    rod = pair.upper if pair.lower == crank else pair.lower
+    return t[lk.link_index[rod]][:3, 3]
 
 
 def test_the_reproducer_output_angle_against_the_rocker_circle(tmp_path):
@@ -261,3 +272,25 @@ def test_the_rod_structure_is_recorded(tmp_path):
     assert len(ref) == 1
     assert any(c["meaning"] == "the rod cannot reach the rocker's circle"
                for c in ref[0]["conditions"])
+
+
+def test_a_rod_aimed_with_its_first_angle_given(tmp_path):
+    """ROD_FIRST: the aiming pair seen from the crank is Rz(-s3) Rx(-s2) Rz(-s1) with s3
+    frozen (the given turn first): resolved, two assembly modes at the drive values (one
+    rocker point, the rod's two aims), each a real closed-form branch, equal to the numeric
+    continuation; the rocker pin on the circle-sphere intersection computed here."""
+    path, lk, cf, doc = compile_fresh(tmp_path, "rod_first", ROD_FIRST)
+    check_every_loop_solved(doc)
+    assert [u["method"] for u in doc["closed_form"]["units"]] == ["rssr"]
+    real = [k for k in range(len(cf.branches))
+            if np.isfinite(cf.solve({"inA": np.array([math.radians(20)])}, branch=k)[0]).all()]
+    assert branches_of_modes(path, lk, cf) == real and len(real) == 2
+    check_printed_branches(path, lk, doc, cf)
+    frames = driver_frames(lk, "turn")
+    assert check_motion_matches_numeric(lk, cf, frames) >= frames.shape[0]
+    for angle in np.radians([16.0, 33.0, 55.0]):
+        p = np.array([2 * math.cos(angle), 2 * math.sin(angle), 0.0])
+        want = _circle_sphere(np.array([6.0, 0, 3]), np.array([1.0, 0, 0]), 5.0, p, 8.0)
+        x, pp = cf.solve({"inA": np.array([angle])}, branch=cf.reference_branch)
+        q = cf.link_transforms(x, pp)[0][lk.link_index["outputLink"]] @ [0, 5, 0, 1.0]
+        assert min(np.linalg.norm(q[:3] - w) for w in want) < 1e-9

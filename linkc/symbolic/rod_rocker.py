@@ -102,11 +102,13 @@ class RodRockerPlan:
                 raise NotSolvable(f"pair {f.name!r}: not the Rz Rx Rz spherical pair")
 
     def _aims(self, k: int) -> bool:
-        """Whether spherical pair ``k`` can aim the rod: in the spanning tree, the rod its
-        upper link, its spin (last angle) given and its first two angles unknown."""
+        """Whether spherical pair ``k`` can aim the rod: in the spanning tree, on the rod,
+        one of its outer angles given (a driving or frozen variable), the other two
+        unknown."""
         st, f = self.st, self.st.forms[k]
-        return (st.composite_of[f.upper] == self.rod and f.variables[2] in st.known_variables
-                and not any(v in st.known_variables for v in f.variables[:2])
+        known = [v in st.known_variables for v in f.variables]
+        return (self.rod in (st.composite_of[f.upper], st.composite_of[f.lower])
+                and known in ([False, False, True], [True, False, False])
                 and not st.linkage.pairs[k].loop_closing)
 
     def _aim_pair(self) -> int:
@@ -115,9 +117,9 @@ class RodRockerPlan:
             if self._aims(k):
                 return k
         fs, fk = self.st.forms[self.rod_pair], self.st.forms[self.knee]
-        raise NotSolvable(f"rod pair {fs.name!r} (or the rocker's {fk.name!r}): the rod must be "
-                          "its upper link, with the spin (last angle) a driving or frozen "
-                          "variable, the pair in the spanning tree")
+        raise NotSolvable(f"rod pair {fs.name!r} (or the rocker's {fk.name!r}): one of its "
+                          "outer angles must be a driving or frozen variable (the rod's spin), "
+                          "the other two unknown, the pair in the spanning tree")
 
     def _far_sign(self) -> int:
         """+1 when the rod's other spherical pair (the one not aiming it) closes the loop,
@@ -186,8 +188,10 @@ class RodRockerPlan:
         w = self._vector(d, m[:3, :3].T * (p - m[:3, 3]),
                          f"that centre in the axis frame of pair {fr.name!r}")
         fa = st.forms[self.aim]
-        far_end = self._knee_centre(self.rod, fa.upper, self.far)
-        e = (far_end - self._centre(self.aim, True)).applyfunc(tidy)
+        rod_upper = st.composite_of[fa.upper] == self.rod
+        rod_link, known_link = (fa.upper, fa.lower) if rod_upper else (fa.lower, fa.upper)
+        far_end = self._knee_centre(self.rod, rod_link, self.far)
+        e = (far_end - self._centre(self.aim, rod_upper)).applyfunc(tidy)
         length2 = tidy(e.dot(e))
         a = d.let(w[0] * u[0] + w[1] * u[1], f"cosine coefficient of {fr.name!r}'s equation")
         b = d.let(w[1] * u[0] - w[0] * u[1], f"sine coefficient of {fr.name!r}'s equation")
@@ -208,24 +212,52 @@ class RodRockerPlan:
                                f"the centre of pair {lk.pairs[self.knee].name!r}")
         rocker_rot = (m * rz * after)[:3, :3]
         poses = {self.rocker: (rocker_rot, on_pair)}
-        if self.aim == self.rod_pair:
-            rod_rot = self._aim(d, q_point - p, e, self.rel[fa.lower][:3, :3])
-        else:  # the rod hangs from the rocker: aimed from the rocker's end at P
-            rod_rot = self._aim(d, p - q_point, e, self._rotation_of(fa.lower, poses))
-        poses[self.rod] = (rod_rot, fa.upper)
+        # from the known end at the rocker's, or (the rod hanging from the rocker) back at P
+        target = q_point - p if self.aim == self.rod_pair else p - q_point
+        rod_rot = self._aim(d, target, e, self._rotation_of(known_link, poses))
+        poses[self.rod] = (rod_rot, rod_link)
         self._knee_angles(d, poses)
 
-    def _aim(self, d: Derivation, target: sp.Matrix, e: sp.Matrix, lower: sp.Matrix
+    def _aim(self, d: Derivation, target: sp.Matrix, e: sp.Matrix, known: sp.Matrix
              ) -> sp.Matrix:
-        """The aiming pair's first two angles turning ``e`` (rod frame) along ``target``
-        (reference frame), ``lower`` the rotation of the pair's lower link in the reference
-        frame; the rod link's rotation in the reference frame."""
+        """The aiming pair's two unknown angles turning ``e`` (rod frame) along ``target``
+        (reference frame), ``known`` the rotation of the pair's other link in the reference
+        frame; the rod link's rotation in the reference frame. From the known link the pair
+        is ``Rz(a) Rx(b) Rz(c)`` (its angles, negated and reversed when the rod is the lower
+        link), ``c`` or ``a`` given."""
         fs = self.st.forms[self.aim]
-        name = fs.name
-        frame = (lower * fs.left[:3, :3]).applyfunc(tidy)
-        psi = symbol(fs.motions[2][1]) + fs.motions[2][2]
-        g = (symbolic_motion(fs.motions[2][0], psi)[:3, :3] * fs.right[:3, :3] * e
-             ).applyfunc(tidy)
+        if self.st.composite_of[fs.upper] == self.rod:
+            frame, tail = known * fs.left[:3, :3], fs.right[:3, :3]
+            seq = [(m, v, off, 1) for m, v, off in fs.motions]
+        else:
+            frame, tail = known * fs.right[:3, :3].T, fs.left[:3, :3].T
+            seq = [(m, v, off, -1) for m, v, off in reversed(fs.motions)]
+        frame = frame.applyfunc(tidy)
+        if seq[2][1] in self.st.known_variables:
+            angles = self._aim_first(d, target, e, frame, tail, seq)
+        else:
+            angles = self._aim_last(d, target, e, frame, tail, seq)
+        rot = frame
+        for (motion, _, _, _), value in zip(seq, angles, strict=True):
+            rot = rot * symbolic_motion(motion, value)[:3, :3]
+        return rot * tail
+
+    @staticmethod
+    def _angle(entry) -> sp.Expr:
+        """The turn of a given angle of the aiming pair (its sign and offset applied)."""
+        _, v, off, sign = entry
+        return sign * (symbol(v) + off)
+
+    @staticmethod
+    def _output(d: Derivation, entry, value: sp.Expr) -> None:
+        _, v, off, sign = entry
+        d.outputs[v] = tidy(sign * value - off)
+
+    def _aim_first(self, d: Derivation, target, e, frame, tail, seq) -> tuple:
+        """The last turn given: ``Rz(theta) Rx(phi) g = z`` with ``g = Rz(psi) tail e``."""
+        name = self.st.forms[self.aim].name
+        psi = self._angle(seq[2])
+        g = (symbolic_motion(seq[2][0], psi)[:3, :3] * tail * e).applyfunc(tidy)
         z = self._vector(d, frame.T * target, f"the rod's aim in the joint frame of {name!r}")
         r2 = tidy(g[1] ** 2 + g[2] ** 2)
         d.require("nonzero", r2, f"the rod of pair {name!r} lies along its first axis")
@@ -240,12 +272,36 @@ class RodRockerPlan:
                    f"y of the rod's vector after the middle turn of {name!r}")
         theta = d.let(sp.atan2(hx * z[1] - hy * z[0], hx * z[0] + hy * z[1]),
                       f"first angle of pair {name!r}")
-        rot = frame
-        for (motion, _, _), value in zip(fs.motions, (theta, phi, psi), strict=True):
-            rot = rot * symbolic_motion(motion, value)[:3, :3]
-        d.outputs[fs.motions[0][1]] = tidy(theta - fs.motions[0][2])
-        d.outputs[fs.motions[1][1]] = tidy(phi - fs.motions[1][2])
-        return rot * fs.right[:3, :3]
+        self._output(d, seq[0], theta)
+        self._output(d, seq[1], phi)
+        return theta, phi, psi
+
+    def _aim_last(self, d: Derivation, target, e, frame, tail, seq) -> tuple:
+        """The first turn given: ``Rx(phi) Rz(theta) g = w`` with ``g = tail e`` and
+        ``w = Rz(a)^T frame^T target``: ``phi = -atan2(w_y, w_z) +- acos(g_z / |w_yz|)``,
+        then ``theta`` turns ``g`` onto ``Rx(-phi) w`` about the last axis."""
+        name = self.st.forms[self.aim].name
+        first = self._angle(seq[0])
+        turned = (frame * symbolic_motion(seq[0][0], first)[:3, :3]).applyfunc(tidy)
+        g = (tail * e).applyfunc(tidy)
+        w = self._vector(d, turned.T * target, f"the rod's aim after the given turn of "
+                         f"{name!r}")
+        r2 = d.let(w[1] ** 2 + w[2] ** 2, f"|w_yz|^2 of the rod's aim in {name!r}")
+        d.require("nonzero", r2, f"the rod's aim lies along the middle axis of pair {name!r}")
+        d.require("real", r2 - g[2] ** 2, f"the rod of pair {name!r} cannot reach its aim")
+        s = 1 if d.choose(f"the middle angle of pair {name!r}: -atan2(w_y, w_z) + or - "
+                          "acos(g_z / |w_yz|) (the rod turned half a turn about its aim)",
+                          ("+", "-")) == 0 else -1
+        phi = d.let(-sp.atan2(w[1], w[2]) + s * sp.acos(g[2] / sp.sqrt(r2)),
+                    f"middle angle of pair {name!r}")
+        hy = d.let(w[1] * sp.cos(phi) + w[2] * sp.sin(phi),
+                   f"y of the rod's aim before the middle turn of {name!r}")
+        hx = w[0]
+        theta = d.let(sp.atan2(g[0] * hy - g[1] * hx, g[0] * hx + g[1] * hy),
+                      f"last angle of pair {name!r}")
+        self._output(d, seq[1], phi)
+        self._output(d, seq[2], theta)
+        return first, phi, theta
 
     def _tilt(self, g: sp.Matrix) -> sp.Expr:
         """``atan2(g_y, g_z)``; 0 or pi when ``g_y`` is 0 (the rod along the last axis)."""
