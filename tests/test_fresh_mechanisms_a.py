@@ -764,3 +764,38 @@ def test_four_bar_closed_by_a_cylindrical_pair(tmp_path):
     got, expected = _rocker_pins(frames)
     assert _same_branch(got, expected) < 1e-9
     assert max(abs(f["variables"]["zd"]) for f in frames) < 1e-9
+
+
+def test_planar_three_r_chain_closed_by_a_slot(tmp_path):
+    """The 3R arm's hand slides in a slot of the table (x = 6) keeping its orientation:
+    the translational closing pair leaves one freedom; an RRP dyad in closed form."""
+    text = BALL_TIP.replace(
+        """  - type: spherical             # the 3R arm's tip on a ball joint in the table
+    name: tip
+    variables: [t1, t2, t3]
+    lower: {link: table, marker: {translate: [px, py, 0]}}
+    upper: {link: hand, marker: {translate: [l3, 0, 0]}}""",
+        """  - type: translational
+    name: tip
+    variables: [t1]
+    lower: {link: table, marker: [{translate: [px, py, 0]}, {rotate: {axis: x, angle: -90deg}}]}
+    upper: {link: hand, marker: [{translate: [l3, 0, 0]}, {rotate: {axis: z, angle: 30deg}},
+                                 {rotate: {axis: x, angle: -90deg}}]}""")
+    assert "translational" in text
+    path = _model(tmp_path, "slot_tip", text)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and doc["loops"][0]["equations_non_redundant"] == 2
+    assert [u["method"] for u in doc["closed_form"]["units"]] == ["planar"]
+    frames = _frames(path, "swing")
+    for f in frames:
+        hand = np.array(f["links"]["hand"])
+        assert abs(math.atan2(hand[1, 0], hand[0, 0]) - math.radians(-30)) < 1e-9
+        tip = _link_point(f, "hand", [3.5, 0, 0])
+        assert abs(tip[0] - 6) < 1e-9
+        angle = math.pi / 2 + f["variables"]["q1"]
+        elbow = 3 * np.array([math.cos(angle), math.sin(angle), 0])
+        wrist = tip - 3.5 * np.array([math.cos(math.radians(-30)), math.sin(math.radians(-30)), 0])
+        assert abs(np.linalg.norm(wrist - elbow) - 4) < 1e-9
+        assert abs(abs(f["variables"]["t1"] - frames[0]["variables"]["t1"])
+                   - abs(tip[1] - _link_point(frames[0], "hand", [3.5, 0, 0])[1])) < 1e-9
+    _branch_equals_numeric(path, "swing", doc, frames)
