@@ -748,22 +748,46 @@ def test_bennett_linkage_is_mobile_although_overconstrained(tmp_path):
     _branch_equals_numeric(path, "turn", doc, frames)
 
 
-def test_four_bar_closed_by_a_cylindrical_pair(tmp_path):
-    """The rocker's pivot as a cylindrical pair (no planar overconstraint): the same motion
-    as with a revolute there, its slide staying 0 (solved numerically)."""
-    text = GROUND_CLOSED.replace("  - type: rotational            # closes the loop at the "
-                                 "rocker's ground pivot\n    name: rockerpivot\n"
-                                 "    variables: [qd]",
-                                 "  - type: cylindrical\n    name: rockerpivot\n"
-                                 "    variables: [qd, zd]")
-    assert "cylindrical" in text
-    path = _model(tmp_path, "cylinder_closed", text)
-    doc = _json(["compile", path])
-    assert doc["mobility"] == 1 and doc["loops"][0]["equations_non_redundant"] == 2
-    frames = _frames(path, "turn")
-    got, expected = _rocker_pins(frames)
-    assert _same_branch(got, expected) < 1e-9
-    assert max(abs(f["variables"]["zd"]) for f in frames) < 1e-9
+def _cylinder_closed(closing: bool) -> str:
+    """GROUND_CLOSED with the rocker's pivot at the height hz, and a cylindrical pair at
+    that pivot (``closing``) or at the crank pin A (in the spanning tree)."""
+    text = GROUND_CLOSED.replace("parameters: {g: 7, a: 2.5, b: 6, c: 4.5}",
+                                 "parameters: {g: 7, a: 2.5, b: 6, c: 4.5, hz: 0.9}")
+    text = text.replace("marker: {translate: [1 + g, 1, 0.3]}", "marker: {translate: "
+                        "[1 + g, 1, hz]}")
+    if closing:
+        old, new = ("  - type: rotational            # closes the loop at the rocker's ground "
+                    "pivot\n    name: rockerpivot\n    variables: [qd]",
+                    "  - type: cylindrical\n    name: rockerpivot\n    variables: [qd, zd]")
+    else:
+        old, new = ("  - type: rotational\n    name: pinA\n    variables: [qa]",
+                    "  - type: cylindrical\n    name: pinA\n    variables: [qa, za]")
+    assert old in text and "hz]" in text
+    return text.replace(old, new)
+
+
+def test_four_bar_with_a_cylindrical_pair_in_closed_form(tmp_path):
+    """A cylindrical pair (its slide along the common axis) in a planar loop: at the rocker's
+    pivot closing the loop, or at the crank pin in the tree. The motion is the revolute
+    four-bar's; the slide is the height difference the loop leaves, 0.3 - hz (the rocker's
+    origin is 0.3 above the coupler's, the pivot's marker at hz): its closed form is that
+    constant, also after --param hz=2."""
+    for closing, slide, sign in ((True, "zd", 1), (False, "za", -1)):
+        path = _model(tmp_path, f"cylinder_{slide}", _cylinder_closed(closing))
+        doc = _compiled(path)
+        assert doc["mobility"] == 1 and [u["method"] for u in doc["closed_form"]["units"]] == [
+            "planar"]
+        frames = _frames(path, "turn")
+        got, expected = _rocker_pins(frames)
+        assert _same_branch(got, expected) < 1e-9
+        assert max(abs(f["variables"][slide] - sign * (0.3 - 0.9)) for f in frames) < 1e-9
+        _branch_equals_numeric(path, "turn", doc, frames)
+        ref = str(doc["closed_form"]["reference_branch"])
+        for extra in ([], ["--branch", ref]):
+            pose = _json(["pose", path, "--param", "hz=2", "--set", "phi=123deg", "--json",
+                          *extra])
+            assert abs(pose["variables"][slide] - sign * (0.3 - 2)) < 1e-9
+            assert pose["residual"] < 1e-9
 
 
 def test_planar_three_r_chain_closed_by_a_slot(tmp_path):

@@ -72,7 +72,7 @@ def link_frames(st: Structure, links: Sequence[int], pairs: Sequence[int],
     exact: dict[int, sp.Matrix] = {}
     for k in pairs:
         f = st.forms[k]
-        if f is None or f.kinds not in ("R", "TTR"):
+        if f is None or f.kinds not in ("R", "TTR", "RT"):
             continue
         for b, vec in ((f.lower, f.left[:3, 2]), (f.upper, f.right[2, :3].T)):
             if b in numeric and b not in exact:
@@ -166,12 +166,12 @@ def planar_pair(st: Structure, frames, k: int) -> PlanarPair:
         return (tidy(e1i.dot(v), True), tidy(e2i.dot(v), True))
 
     a_lower, a_upper = plane_i(tl), (tidy(e1j.dot(xj), True), tidy(e2j.dot(xj), True))
-    if f.kinds in ("R", "TTR"):
+    if f.kinds in ("R", "TTR", "RT"):  # RT: cylindrical, its slide out of the plane
         sigma = 1 if float(st.numeric(ni.T * rl[:, 2])[0, 0]) > 0 else -1
         alpha = pangle(*plane_i(rl[:, 0]))
         v = rr * e1j
         beta = pangle(v[0], v[1])
-        return PlanarPair(k, "R" if f.kinds == "R" else "PL", a_lower, a_upper, alpha, sigma,
+        return PlanarPair(k, "PL" if f.kinds == "TTR" else "R", a_lower, a_upper, alpha, sigma,
                           beta)
     w = rl * rr * e1j
     delta = pangle(*plane_i(w))
@@ -212,6 +212,7 @@ class PlanarPlan:
             if self.planar[k].kind == "PL":
                 raise NotSolvable(f"pair {st.linkage.pairs[k].name!r} is a free planar pair "
                                   "(it constrains nothing in the plane)")
+        self.heights = _Heights(st, unit, pairs, frames, self.ref)
         self.views = {k: self._view(k) for k in unit.pairs}
         self.dyads, left = dyad_order(st, unit, list(unit.pairs))
         if left:
@@ -264,6 +265,72 @@ class PlanarPlan:
         for n, dy in enumerate(self.dyads, 1):
             solve_dyad(self, d, poses, dy, n)
         recover(self, d, poses)
+        self.heights.run(d)
+
+
+class _Heights:
+    """The slides of cylindrical pairs along the plane normal (kinds ``RT``). Every link's
+    origin has a height ``h`` along n; a pair from link i to j (``left J right``) gives
+    ``h_j - h_i = n_i . t_left + m . t_right + m_z s`` (``m = R_left^T n_i``, ``s`` its
+    slide along its z-axis; the turn keeps the height). Heights follow the spanning tree
+    from the reference link; each closing pair repeats one, a linear equation that gives
+    the slides. Raises :class:`NotSolvable` where they are not determined that way."""
+
+    def __init__(self, st: Structure, unit: Unit, pairs, frames, ref: int) -> None:
+        self.st = st
+        self.slides = [k for k in unit.pairs if st.forms[k].kinds == "RT"]
+        self.equations: list[sp.Expr] = []
+        if not self.slides:
+            return
+        from .structure import turns_and_slides_along_z
+
+        lk = st.linkage
+        if not all(turns_and_slides_along_z(st.forms[k]) for k in self.slides):
+            raise NotSolvable("a cylindrical pair is not a turn and a slide along one z-axis")
+        edges = [k for k in pairs if not lk.pairs[k].loop_closing]
+        height = {ref: sp.Integer(0)}
+        changed = True
+        while changed:
+            changed = False
+            for k in edges:
+                f = st.forms[k]
+                for a, b, sign in ((f.lower, f.upper, 1), (f.upper, f.lower, -1)):
+                    if a in height and b not in height:
+                        lo = f.lower
+                        step = self._step(k, frames[lo][2])
+                        height[b] = height[a] + sign * step
+                        changed = True
+        for k in pairs:
+            if not lk.pairs[k].loop_closing:
+                continue
+            f = st.forms[k]
+            if f.lower not in height or f.upper not in height:
+                raise NotSolvable(f"the heights of pair {f.name!r}'s links along the plane "
+                                  "normal do not follow from the unit's own pairs")
+            eq = height[f.upper] - height[f.lower] - self._step(k, frames[f.lower][2])
+            self.equations.append(eq)
+        self.unknowns = [symbol(st.forms[k].motions[1][1]) for k in self.slides
+                         if st.forms[k].motions[1][1] not in st.known_variables]
+        self.solution = sp.solve(self.equations, self.unknowns, dict=True)
+        if len(self.solution) != 1 or set(self.solution[0]) != set(self.unknowns):
+            raise NotSolvable("the slides of the cylindrical pairs along the plane normal are "
+                              "not determined by the loops")
+
+    def _step(self, k: int, n_lower: sp.Matrix) -> sp.Expr:
+        f = self.st.forms[k]
+        m = f.left[:3, :3].T * n_lower
+        step = n_lower.dot(f.left[:3, 3]) + m.dot(f.right[:3, 3])
+        if f.kinds == "RT":
+            _, v, off = f.motions[1]
+            step += m[2] * (symbol(v) + off)
+        return tidy(step)
+
+    def run(self, d: Derivation) -> None:
+        """The slides' values into ``d.outputs`` (constants of the parameters)."""
+        if not self.slides:
+            return
+        for s, value in self.solution[0].items():
+            d.outputs[str(s)] = tidy(value)
 
 
 __all__ = ["PT", "Dyad", "NotSolvable", "PlanarPlan", "View", "pangle"]

@@ -304,7 +304,7 @@ def classify(st: Structure, unit: Unit, reference: int) -> Geometry:
         if f is None:
             return Geometry("spatial", reason=f"pair {st.linkage.pairs[k].name!r} has no "
                             "single joint frame")
-        if f.kinds not in ("", "R", "T", "TTR"):
+        if f.kinds not in ("", "R", "T", "TTR") and not turns_and_slides_along_z(f):
             return Geometry("spatial", reason=f"pair {f.name!r} is {f.type}, which is "
                             "neither a rotation nor a slide of one plane")
         if not f.motions:
@@ -317,9 +317,21 @@ def classify(st: Structure, unit: Unit, reference: int) -> Geometry:
     if not axes:
         return Geometry("spatial", reason="it has no rotational pair")
     planar = _planar(axes, slides)
+    along = [st.forms[k].name for k in unit_pairs(st, unit, reference)
+             if st.forms[k] is not None and turns_and_slides_along_z(st.forms[k])]
     if planar.kind == "planar" or slides:
         return planar
+    if along:
+        return Geometry("spatial", reason=f"{planar.reason}, and pair {along[0]!r} slides "
+                        "along its axis")
     return _spherical(axes, st.linkage.length_scale, planar.reason)
+
+
+def turns_and_slides_along_z(f: PairForm) -> bool:
+    """A cylindrical pair: a turn about its marker's z-axis and a slide along it (in a
+    planar unit: a rotation of the plane, the slide leaving the plane's motion alone)."""
+    return [(m.kind, m.axis, m.coefficient) for m, _, _ in f.motions] == [("R", 2, 1.0),
+                                                                           ("T", 2, 1.0)]
 
 
 def _planar(axes, slides) -> Geometry:
