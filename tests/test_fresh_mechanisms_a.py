@@ -823,3 +823,27 @@ def test_planar_three_r_chain_closed_by_a_slot(tmp_path):
         assert abs(abs(f["variables"]["t1"] - frames[0]["variables"]["t1"])
                    - abs(tip[1] - _link_point(frames[0], "hand", [3.5, 0, 0])[1])) < 1e-9
     _branch_equals_numeric(path, "swing", doc, frames)
+
+
+def test_far_guess_warning_names_the_mode(tmp_path: Path) -> None:
+    """A four-bar whose drive: guesses for the loop angles are far from every assembly
+    (theta2 = 170deg, theta3 = 100deg) assembles and says which of the modes it is in."""
+    source = (Path(__file__).resolve().parent.parent / "models/fourbar.yaml").read_text()
+    guess = "drive:\n  theta1: 45deg\n  theta2: 0.40727\n  theta3: -2.21875\n"
+    assert guess in source
+    model = tmp_path / "far.yaml"
+    model.write_text(source.replace(guess, "drive:\n  theta1: 45deg\n  theta2: 170deg\n"
+                                           "  theta3: 100deg\n"))
+    res = run_cli(["pose", str(model), "--json"])
+    assert res.exit_code == 0, res.stderr
+    warning = " ".join(res.stderr.split())
+    assert "assembled far from its drive: guess (theta2, theta3" in warning
+    found = re.search(r"it is in mode (\d) of the 2 found", warning)
+    assert found is not None, warning
+    modes = run_cli(["modes", str(model), "--set", "theta1=45deg", "--json"])
+    assert modes.exit_code == 0, modes.stderr
+    listed = json.loads(modes.stdout)["modes"]
+    assert len(listed) == 2
+    pose = json.loads(res.stdout)["variables"]
+    k = int(found.group(1))
+    assert abs(listed[k]["variables"]["theta2"] - pose["theta2"]) < 1e-9

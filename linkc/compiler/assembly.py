@@ -436,7 +436,10 @@ def with_guess_warnings(linkage: Linkage) -> Linkage:
     search = reference_modes(linkage)
     k = mode_index(linkage, search, linkage.reference.x, linkage.reference.p)
     n = search.x.shape[0]
-    where = f"mode {k} of the {n} found" if k is not None else f"{n} modes found"
+    if k is not None:
+        where = "the only mode found" if n == 1 else f"mode {k} of the {n} found"
+    else:
+        where = f"none of the {n} mode{'' if n == 1 else 's'} found"
     text = (f"the linkage assembled far from its drive: guess ({', '.join(far)} moved more "
             f"than 10deg or 10% of the model's size); it is in {where} at these driver values "
             "(linkc modes); pin the intended one with expect: {mode: K} or a closer guess")
