@@ -847,3 +847,22 @@ def test_far_guess_warning_names_the_mode(tmp_path: Path) -> None:
     pose = json.loads(res.stdout)["variables"]
     k = int(found.group(1))
     assert abs(listed[k]["variables"]["theta2"] - pose["theta2"]) < 1e-9
+
+
+def test_guess_for_a_loop_closing_variable_is_flagged(tmp_path: Path) -> None:
+    """A drive: value for the closing pair's own variable (here the four-bar's theta4 at the
+    pair that closes the loop) is not a guess linkc can use: a located warning says so, and
+    the pose is the one without it."""
+    source = (Path(__file__).resolve().parent.parent / "models/fourbar.yaml").read_text()
+    guess = "  theta3: -2.21875\n"
+    assert guess in source
+    model = tmp_path / "extra_guess.yaml"
+    model.write_text(source.replace(guess, guess + "  theta4: 1.0\n"))
+    res = run_cli(["pose", str(model), "--json"])
+    assert res.exit_code == 0, res.stderr
+    line = source[: source.index(guess)].count("\n") + 2
+    assert f"extra_guess.yaml:{line}:3: warning: drive: 'theta4' is a variable of the " \
+           "loop-closing pair" in res.stderr
+    plain = run_cli(["pose", str(Path(__file__).resolve().parent.parent /
+                                 "models/fourbar.yaml"), "--json"])
+    assert json.loads(plain.stdout)["variables"] == json.loads(res.stdout)["variables"]

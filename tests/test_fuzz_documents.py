@@ -51,6 +51,9 @@ DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml when built wit
 
 #: outcome -> count over this session's fuzzed documents (see test_the_fuzzers_reach_...)
 OUTCOMES: collections.Counter[str] = collections.Counter()
+#: one worker runs the whole file (xdist --dist loadgroup): test_the_fuzzers_reach_the_compiler
+#: reads the outcomes of the fuzz tests above it, which it sees only in their process
+pytestmark = pytest.mark.xdist_group("fuzz_documents")
 
 #: Open compiler bugs this fuzzer found (exception class, function of linkc raising it) ->
 #: what triggers it. Each has a strict-xfail reproducer below: when a bug is fixed its

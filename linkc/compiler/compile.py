@@ -19,7 +19,7 @@ from linkc.compiler.model import Linkage
 from linkc.compiler.resolved import ResolvedModel
 from linkc.compiler.structure import KinematicStructure, build_structure
 from linkc.compiler.values import linalg_boundary
-from linkc.errors import CompileError
+from linkc.errors import CompileError, Diagnostic
 from linkc.numeric.core import single_threaded_blas
 
 
@@ -42,8 +42,19 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
         reference=closure.reference, length_scale=st.length_scale, resolved=m,
         warnings=closure.warnings,
     )
-    linkage = replace(linkage, pose_system=_pose_system(linkage, st))
+    linkage = replace(linkage, pose_system=_pose_system(linkage, st),
+                      warnings=(*linkage.warnings, *_closing_guesses(linkage, m)))
     return with_guess_warnings(linkage) if closure.drive_reached else linkage
+
+
+def _closing_guesses(linkage: Linkage, model: ResolvedModel) -> list[Diagnostic]:
+    """Warnings for ``drive:`` values of loop-closing pairs' variables: the loop gives
+    those values (from the closing pair's relative marker pose), the guess is not used."""
+    closing = {v: lp.pair for lp in linkage.loops for v in lp.closing_variables}
+    return [Diagnostic(f"drive: {v!r} is a variable of the loop-closing pair {closing[v]!r}: "
+                       "its value follows from the loop, so this guess is not used",
+                       model.location_of(f"drive.{v}"), "warning")
+            for v in model.drive if v in closing and v not in linkage.driving_variables]
 
 
 def _pose_system(linkage: Linkage, st: KinematicStructure):
