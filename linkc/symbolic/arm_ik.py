@@ -16,6 +16,8 @@ structure"):
   Stanford arm: d3 from the distance to the wrist centre, q1 SP4, q2 SP1, wrist);
 - ``three_parallel_2_intersecting``: axes 2-4 parallel, axes 5 and 6 meet (UR5/UR10: q1 SP4,
   q5 SP4, q2+q3+q4 SP1, q6 SP1, q3 SP3, q2 SP1, q4 by subtraction; 8 branches);
+- ``three_parallel_5``: five joints, axes 2-4 parallel, axis 5 not (5-axis arms, a UR5 with
+  a free q6): q1 SP4, q2+q3+q4 SP1, q5 SP1, q3 SP3, q2 SP1, q4 by subtraction;
 - ``planar_parallel``: three revolute axes parallel and at most one prismatic joint along them
   (SCARA, planar 3R arms: rotation angle SP1, the prismatic joint linearly, elbow SP3, q1 SP1,
   the last angle by subtraction).
@@ -306,30 +308,31 @@ def _match_spherical(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
     return plans
 
 
-def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _three_parallel_waist(der: Derivation, arm: Arm, target: Target
+                          ) -> tuple[sp.Matrix, Vec, tuple[sp.Expr, sp.Expr]]:
+    """Axes 2-4 parallel, ``w`` a point of axis 5 (which joints 5 and 6 leave fixed): q1 by
+    SP4 from ``h2 . R(h1, -q1) (p_w - p1) = h2 . (w - p1)``. Returns ``R_0n``, ``p_w - p1``
+    and ``(cos, sin)`` of ``-q1``."""
     j = arm.joints
-    h2 = j[1].axis
-    s3, s4 = tidy(dot(j[2].axis, h2)), tidy(dot(j[3].axis, h2))
-    w = j[4].point
+    h2, w = j[1].axis, j[4].point
     r0n = _end_rotation(der, arm, target)
     e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j[0].point), "p_05 - p_01")
     minus_h1 = tidy_vec(scale(-1, j[0].axis))
+    tail = " + p45" if len(j) == 6 else ""
     der.sp4(j[0].unknown, h2, p1, minus_h1, dot(h2, sub(w, j[0].point)),
-            f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34 + p45)")
-    c1, s1 = der.trig(j[0].unknown, -1)
-    w6 = der.let_vec(matvec(r0n, j[5].axis), "R_06 h6")
-    g = der.let_vec(rotate(j[0].axis, c1, s1, w6), "R_01^T R_06 h6")
-    der.sp4(j[4].unknown, h2, j[5].axis, j[4].axis, dot(h2, g),
-            f"{j[4].unknown.name}: h2 . R(h5, q5) h6 = h2 . R_01^T R_06 h6")
-    c5, s5 = der.trig(j[4].unknown)
-    theta = der.fresh()
-    der.sp1(theta, h2, rotate(j[4].axis, c5, s5, j[5].axis), g,
-            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) R(h5, q5) h6 = R_01^T R_06 h6")
-    r1h2 = rotate(j[0].axis, c1, -s1, h2)
-    u = der.let_vec(tmatvec(r0n, r1h2), "R_06^T R_01 h2")
-    der.sp1(j[5].unknown, tidy_vec(scale(-1, j[5].axis)), rotate(j[4].axis, c5, -s5, h2), u,
-            f"{j[5].unknown.name}: R(h6, -q6) R(h5, -q5) h2 = R_06^T R_01 h2")
+            f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34{tail})")
+    return r0n, p1, der.trig(j[0].unknown, -1)
+
+
+def _three_parallel_plane(der: Derivation, arm: Arm, p1: Vec, c1s1: tuple, theta: sp.Symbol
+                          ) -> None:
+    """Joints 2-4 (parallel axes) once ``theta = q2 + q3 + q4`` (signed along h2) is known:
+    q3 SP3, q2 SP1, q4 by subtraction."""
+    j = arm.joints
+    h2, w = j[1].axis, j[4].point
+    c1, s1 = c1s1
+    s3, s4 = tidy(dot(j[2].axis, h2)), tidy(dot(j[3].axis, h2))
     ct, st = der.trig(theta)
     p12, p23 = sub(j[1].point, j[0].point), sub(j[2].point, j[1].point)
     p34, p45 = sub(j[3].point, j[2].point), sub(w, j[3].point)
@@ -344,18 +347,64 @@ def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
                f"{j[3].unknown.name} = {theta.name} - q2 - q3")
 
 
+def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+    j = arm.joints
+    h2 = j[1].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    w6 = der.let_vec(matvec(r0n, j[5].axis), "R_06 h6")
+    g = der.let_vec(rotate(j[0].axis, c1, s1, w6), "R_01^T R_06 h6")
+    der.sp4(j[4].unknown, h2, j[5].axis, j[4].axis, dot(h2, g),
+            f"{j[4].unknown.name}: h2 . R(h5, q5) h6 = h2 . R_01^T R_06 h6")
+    c5, s5 = der.trig(j[4].unknown)
+    theta = der.fresh()
+    der.sp1(theta, h2, rotate(j[4].axis, c5, s5, j[5].axis), g,
+            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) R(h5, q5) h6 = R_01^T R_06 h6")
+    r1h2 = rotate(j[0].axis, c1, -s1, h2)
+    u = der.let_vec(tmatvec(r0n, r1h2), "R_06^T R_01 h2")
+    der.sp1(j[5].unknown, tidy_vec(scale(-1, j[5].axis)), rotate(j[4].axis, c5, -s5, h2), u,
+            f"{j[5].unknown.name}: R(h6, -q6) R(h5, -q5) h2 = R_06^T R_01 h2")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
+def _three_parallel_five(der: Derivation, arm: Arm, target: Target) -> None:
+    """Five joints, axes 2-4 parallel, axis 5 not: ``R_01^T R_05 = R(h2, theta) R(h5, q5)``
+    gives theta by SP1 on h5 and q5 by SP1 on h2 (a five-joint arm reaches a five-dimensional
+    set of targets: the other q1 root fits other targets, the verification says so)."""
+    j = arm.joints
+    h2, h5 = j[1].axis, j[4].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    w5 = der.let_vec(matvec(r0n, h5), "R_05 h5")
+    g = der.let_vec(rotate(j[0].axis, c1, s1, w5), "R_01^T R_05 h5")
+    theta = der.fresh()
+    der.sp1(theta, h2, h5, g,
+            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) h5 = R_01^T R_05 h5")
+    u = der.let_vec(tmatvec(r0n, rotate(j[0].axis, c1, -s1, h2)), "R_05^T R_01 h2")
+    der.sp1(j[4].unknown, tidy_vec(scale(-1, h5)), h2, u,
+            f"{j[4].unknown.name}: R(h5, -q5) h2 = R_05^T R_01 h2")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
 def _match_three_parallel(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
-    if len(arm.joints) != 6 or not _revolute(arm, 0, 1, 2, 3, 4, 5):
+    n = len(arm.joints)
+    if n not in (5, 6) or not _revolute(arm, *range(n)):
         return []
-    if not (holds(geoms, "parallel", 1, 2) and holds(geoms, "parallel", 2, 3)
-            and holds(geoms, "intersect", 4, 5)):
+    if not (holds(geoms, "parallel", 1, 2) and holds(geoms, "parallel", 2, 3)):
         return []
-    w, facts = meeting_point(arm, 4, 5)
+    facts = parallel_facts(arm, 1, 2) + parallel_facts(arm, 2, 3)
+    words = [f"axes {_names(arm, 1, 2, 3)} parallel"]
+    if n == 5:
+        if holds(geoms, "parallel", 1, 4) or holds(geoms, "parallel", 0, 1):
+            return []
+        return [Plan("three_parallel_5", "five joints, three parallel axes (2, 3, 4)", arm,
+                     facts, [*words, f"axis {_names(arm, 4)} not parallel to them"],
+                     _three_parallel_five)]
+    if not holds(geoms, "intersect", 4, 5):
+        return []
+    w, meet = meeting_point(arm, 4, 5)
     view = arm.with_points({4: w, 5: w})
-    facts = facts + parallel_facts(arm, 1, 2) + parallel_facts(arm, 2, 3)
-    words = [f"axes {_names(arm, 1, 2, 3)} parallel", f"axes {_names(arm, 4, 5)} meet"]
     return [Plan("three_parallel_2_intersecting", "three parallel axes (2, 3, 4), axes 5 and 6 "
-                 "meet", view, facts, words, _three_parallel)]
+                 "meet", view, meet + facts, [*words, f"axes {_names(arm, 4, 5)} meet"],
+                 _three_parallel)]
 
 
 def _planar(der: Derivation, arm: Arm, target: Target) -> None:
@@ -516,7 +565,7 @@ def solve_arm(
     reason = (f"no subproblem decomposition matches this {len(arm.joints)}-joint {kinds} arm "
               "(known: spherical wrist with axes 2, 3 parallel or 1, 2 meeting or 1, 2 "
               "parallel, RRP with a spherical wrist, three parallel axes with the last two "
-              "meeting, SCARA/planar)")
+              "meeting, five joints with axes 2-4 parallel, SCARA/planar)")
     if len(arm.joints) > 6:
         reason += "; a redundant arm needs --free for the extra joints"
     if reasons:

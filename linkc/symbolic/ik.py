@@ -15,7 +15,7 @@ unknowns unsolved.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -39,7 +39,7 @@ from .pattern_solve import (
     Step,
     pattern_solve,
 )
-from .program import Program, build_program, evaluate_program
+from .program import Program, build_program, evaluate_program, target_index
 from .templates import Template
 
 TARGET_NAMES = ("x1", "x2", "x3", "y1", "y2", "y3", "z1", "z2", "z3", "O1", "O2", "O3")
@@ -55,9 +55,21 @@ def clean_numbers(expr):
     return expr.xreplace(floats) if floats else expr
 
 
-def target_matrix() -> sp.Matrix:
-    """The symbolic target ``[[x1, y1, z1, O1], [x2, y2, z2, O2], [x3, y3, z3, O3], [0,0,0,1]]``."""
-    x1, x2, x3, y1, y2, y3, z1, z2, z3, o1, o2, o3 = (sp.Symbol(n, real=True) for n in TARGET_NAMES)
+def target_names(taken: Iterable[str] = ()) -> tuple[str, ...]:
+    """The target entries' names: :data:`TARGET_NAMES`, or, when a model's own names
+    (``taken``) include one of them (a parameter ``z2``, a slide ``x1``), the first of
+    ``Tx1..TO3``, ``T_x1..T_O3``, ``T__x1..`` that clashes with none."""
+    taken = set(taken)
+    prefix = ""
+    while any(prefix + n in taken for n in TARGET_NAMES):
+        prefix = "T" + "_" * len(prefix)
+    return tuple(prefix + n for n in TARGET_NAMES)
+
+
+def target_matrix(names: Sequence[str] = TARGET_NAMES) -> sp.Matrix:
+    """The symbolic target ``[[x1, y1, z1, O1], [x2, y2, z2, O2], [x3, y3, z3, O3], [0,0,0,1]]``
+    (entries named ``names``, in the order of :data:`TARGET_NAMES`)."""
+    x1, x2, x3, y1, y2, y3, z1, z2, z3, o1, o2, o3 = (sp.Symbol(n, real=True) for n in names)
     return sp.Matrix([[x1, y1, z1, o1], [x2, y2, z2, o2], [x3, y3, z3, o3], [0, 0, 0, 1]])
 
 
@@ -276,8 +288,7 @@ class IKSolution:
         for s in sampled:
             lo, hi = (ranges or {}).get(s.name, (-math.pi, math.pi) if s in angles else (0.1, 1.0))
             values[s.name] = rng.uniform(lo, hi, n_samples)
-        symbolic_target = bool(self.target.free_symbols & {sp.Symbol(n, real=True)
-                                                           for n in TARGET_NAMES})
+        symbolic_target = bool(target_index(self.target))
         targets = fk(values) if symbolic_target else _numeric_matrix(self.target, values,
                                                                       n_samples)
         inputs = values
@@ -522,12 +533,11 @@ class ModelIK:
     def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
         """Per branch that is not real at ``target``: the first step whose condition fails,
         the condition and its value (evaluated step by step, as the solution is built)."""
-        from .program import TARGET_INDEX
         from .program import evaluate_expression as _eval
 
         t = np.asarray(target, dtype=float)
-        base_env: dict[sp.Symbol, object] = {sp.Symbol(n, real=True): float(t[i, j])
-                                             for n, (i, j) in TARGET_INDEX.items()}
+        base_env: dict[sp.Symbol, object] = {
+            sym: float(t[i, j]) for sym, (i, j) in target_index(self.solution.target).items()}
         base_env.update({sp.Symbol(k, real=True): float(v)
                          for k, v in self.solution.parameters.items()})
         out = []
@@ -608,21 +618,43 @@ def solve_model_ik(
         if v is not None:
             values[n] = float(v)
     parameters = {k: v for k, v in values.items() if k in in_chain and k not in names}
-    solution = solve_inverse_kinematics(chain, [symbol(n) for n in names],
-                                        parameters=parameters, templates=templates,
-                                        use_base_templates=use_base_templates,
-                                        excluded=excluded, method=method, budget=budget,
-                                        free=sorted(free_values),
-                                        position_only=position_only)
-    if not solution.unsolved and samples > 0:
-        solution.verification = solution.verify(
-            n_samples=samples, seed=seed, rtol=rtol,
-            ranges=_sample_ranges(linkage, [*names, *sorted(free_values)]))
+    target = target_matrix(target_names(in_chain | set(names) | set(free_values)))
+    unknown_symbols = [symbol(n) for n in names]
+    ranges = _sample_ranges(linkage, [*names, *sorted(free_values)])
+
+    def solve(how: str) -> IKSolution:
+        found = solve_inverse_kinematics(chain, unknown_symbols, target=target,
+                                         parameters=parameters, templates=templates,
+                                         use_base_templates=use_base_templates,
+                                         excluded=excluded, method=how, budget=budget,
+                                         free=sorted(free_values), position_only=position_only)
+        if not found.unsolved and samples > 0:
+            found.verification = found.verify(n_samples=samples, seed=seed, rtol=rtol,
+                                              ranges=ranges)
+        return found
+
+    solution = solve(method)
+    if method == "auto" and _templates_failed(solution) and not position_only:
+        decomposed = solve("subproblems")
+        if not decomposed.unsolved and decomposed.verification.ok:
+            decomposed.structure = {**(decomposed.structure or {}), "templates": (
+                "rejected: their branches do not reproduce the sampled targets")}
+            solution = decomposed
     locations = {}
     for pair in linkage.pairs:
         for v in pair.variables:
             locations[v] = pair.location
     return ModelIK(linkage, base, end, solution, locations)
+
+
+def _templates_failed(solution: IKSolution) -> bool:
+    """A complete template solution whose verification fails (not merely selective): a
+    template applied to an equation that holds for every reachable target (its coefficients
+    vanish there, such as ``z1 cos q + z2 sin q = 0`` for an arm whose tool z stays
+    vertical) gives branches that are never real or never reproduce the target."""
+    ver = solution.verification
+    return ((solution.structure or {}).get("method") == "templates" and not solution.unsolved
+            and ver is not None and not ver.ok and not ver.selective)
 
 
 def _model_unknowns(linkage, chain, base: str, end: str, unknowns, free) -> list[str]:

@@ -24,6 +24,18 @@ TARGET_INDEX = {
 }
 
 
+def target_index(target: Any) -> dict[sp.Symbol, tuple[int, int]]:
+    """Target symbol -> (row, col) of the target matrix: every entry of a generic target
+    (the 12 upper entries distinct symbols, whatever their names: a model whose own names
+    clash with ``x1..O3`` gets other names for them), else the entries named as
+    :data:`TARGET_INDEX` where they stand (a constant loop-closure target has none)."""
+    m = sp.Matrix(target)
+    entries = [(m[i, j], (i, j)) for i in range(3) for j in range(4)]
+    if all(e.is_Symbol for e, _ in entries) and len({e for e, _ in entries}) == 12:
+        return dict(entries)
+    return {e: pos for e, pos in entries if e.is_Symbol and TARGET_INDEX.get(e.name) == pos}
+
+
 @dataclass(frozen=True)
 class Program:
     """Straight-line code computing every branch.
@@ -44,8 +56,8 @@ class Program:
 class SteppedSolution(Protocol):
     """A solution in steps (:class:`linkc.symbolic.pattern_solve.Step`): each step's
     ``coefficients`` [(symbol, expr)] and ``branches`` [[(unknown, expr), ...], ...];
-    ``unknowns`` in output order; ``target`` the symbolic target matrix (its entries named
-    as :data:`TARGET_INDEX`); ``angle_unknowns`` which unknowns are angles."""
+    ``unknowns`` in output order; ``target`` the symbolic target matrix (its entries read by
+    :func:`target_index`); ``angle_unknowns`` which unknowns are angles."""
 
     steps: Sequence[Any]
     unknowns: tuple[sp.Symbol, ...]
@@ -171,10 +183,10 @@ def build_program(solution: SteppedSolution) -> Program:
     for _, expr in assignments:
         free |= expr.free_symbols
     free -= defined
-    target_names = {s.name for s in solution.target.free_symbols} & set(TARGET_INDEX)
+    index = target_index(solution.target)
     ordered = sorted(free, key=lambda s: s.name)
-    targets = tuple((s, TARGET_INDEX[s.name]) for s in ordered if s.name in target_names)
-    inputs = tuple(s for s in ordered if s.name not in target_names)
+    targets = tuple((s, index[s]) for s in ordered if s in index)
+    inputs = tuple(s for s in ordered if s not in index)
     wrap = tuple(getattr(solution, "angle_unknowns", ()) or ())
     return Program(targets, inputs, tuple(assignments), tuple(outputs), solution.unknowns, wrap)
 

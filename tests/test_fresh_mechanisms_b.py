@@ -1,0 +1,311 @@
+"""Mechanisms written fresh (not bundled): serial arms with rotated markers and DH frames,
+inverse kinematics, rates, time-dependent drives, attachments and exporters, each checked
+against numbers computed here independently (numpy forward kinematics from the marker
+definitions, central finite differences)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from conftest import compiled, run_cli
+
+import linkc
+from linkc.symbolic.ik import solve_model_ik
+
+# --- independent forward kinematics ----------------------------------------------------------
+
+
+def rot(axis: str, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    m = np.eye(4)
+    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def trans(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def marker(axis: str = "z", angle: float = 0.0, at=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """``{rotate: {axis, angle}, translate: at}``: rotation, then translation."""
+    return trans(*at) @ rot(axis, angle)
+
+
+def chain(steps, q) -> np.ndarray:
+    """Product of ``M_lower J(q) inv(M_upper)`` (J: Rz for "R", Tz for "P")."""
+    t = np.eye(4)
+    for (kind, lower, upper), v in zip(steps, q, strict=True):
+        joint = rot("z", v) if kind == "R" else trans(0, 0, v)
+        t = t @ lower @ joint @ np.linalg.inv(upper)
+    return t
+
+
+def dh(a: float, d: float, alpha: float, theta: float) -> np.ndarray:
+    """Standard Denavit-Hartenberg: ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``."""
+    return rot("z", theta) @ trans(0, 0, d) @ trans(a, 0, 0) @ rot("x", alpha)
+
+
+def link_pose(linkage, name: str) -> np.ndarray:
+    """``T_ground_link`` of link ``name`` at the model's pose."""
+    return linkage.link_transforms(linkage.reference)[linkage.link_index[name]]
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def check_branches(model_ik, target: np.ndarray, fk, q0) -> np.ndarray:
+    """Every real branch reproduces ``target`` through ``fk`` to 1e-9 and one branch is
+    ``q0``; returns the branches."""
+    q, _ = model_ik.evaluate_target(target)
+    real = q[~np.isnan(q).any(axis=1)]
+    assert len(real) > 0
+    for row in real:
+        assert np.abs(fk(row) - target).max() < 1e-9
+    gap = np.abs(np.angle(np.exp(1j * (real - np.asarray(q0))))).max(axis=1)
+    assert gap.min() < 1e-9
+    return real
+
+
+DEG = math.pi / 180
+
+# --- a 6R arm with a spherical wrist, written with rotated markers ---------------------------
+
+# Its parameter z2 (and the joint names s1..s6) are names the ik target entries x1..O3 used
+# to share: the target's z2 was the parameter's, and every branch failed.
+WRIST6 = """\
+linkc: 1
+name: Wrist6
+workbench: plinth
+parameters: {h1: 0.3, a1: 0.1, z2: 0.2, l2: 0.6, e3: 0.05, b4: 0.1, l4: 0.4, w5: 0.3, f6: 0.08}
+pairs:
+  - {name: waist, type: rotational, variables: [s1],
+     lower: {link: plinth, marker: {translate: [0, 0, h1]}}, upper: column}
+  - {name: shoulder, type: rotational, variables: [s2],
+     lower: {link: column, marker: {rotate: {axis: x, angle: 90deg}, translate: [a1, 0, z2]}},
+     upper: {link: boom, marker: {rotate: {axis: y, angle: 90deg}}}}
+  - {name: elbow, type: rotational, variables: [s3],
+     lower: {link: boom, marker: {rotate: {axis: y, angle: -90deg}, translate: [0, l2, e3]}},
+     upper: fore}
+  - {name: roll, type: rotational, variables: [s4],
+     lower: {link: fore, marker: {rotate: {axis: x, angle: -90deg}, translate: [b4, l4, 0]}},
+     upper: wr1}
+  - {name: pitch, type: rotational, variables: [s5],
+     lower: {link: wr1, marker: {rotate: {axis: y, angle: 90deg}, translate: [0, 0, w5]}},
+     upper: {link: wr2, marker: {rotate: {axis: z, angle: 45deg}}}}
+  - {name: yaw, type: rotational, variables: [s6],
+     lower: {link: wr2, marker: {rotate: {axis: x, angle: 90deg}}},
+     upper: {link: flange, marker: {translate: [0, 0, -f6]}}}
+drive: {s1: 0.1, s2: 0.2, s3: 0.3, s4: 0.4, s5: 0.5, s6: 0.6}
+"""
+
+WRIST6_STEPS = [
+    ("R", marker(at=(0, 0, 0.3)), np.eye(4)),
+    ("R", marker("x", 90 * DEG, (0.1, 0, 0.2)), marker("y", 90 * DEG)),
+    ("R", marker("y", -90 * DEG, (0, 0.6, 0.05)), np.eye(4)),
+    ("R", marker("x", -90 * DEG, (0.1, 0.4, 0)), np.eye(4)),
+    ("R", marker("y", 90 * DEG, (0, 0, 0.3)), marker("z", 45 * DEG)),
+    ("R", marker("x", 90 * DEG), marker(at=(0, 0, -0.08))),
+]
+
+
+def test_wrist6_ik_with_a_parameter_named_like_a_target_entry(tmp_path):
+    path = write(tmp_path, "wrist6.yaml", WRIST6)
+    linkage = linkc.compile_file(path)
+    q0 = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+    target = chain(WRIST6_STEPS, q0)
+    # linkc's pose equals the independent forward kinematics
+    assert np.abs(link_pose(linkage, "flange") - target).max() < 1e-12
+    model_ik = solve_model_ik(linkage, "plinth", "flange", samples=200)
+    assert model_ik.solution.structure["name"] == "spherical_wrist_2_parallel"
+    assert model_ik.solution.verification.ok
+    assert len(model_ik.solution.branches) == 8
+    real = check_branches(model_ik, target, lambda q: chain(WRIST6_STEPS, q), q0)
+    assert len(real) == 8
+    # the expressions read the target as Tx1..TO3, the parameter z2 stays z2
+    program = model_ik.solution.program
+    assert {(s.name, pos) for s, pos in program.targets} >= {("TO1", (0, 3)), ("Tz2", (1, 2))}
+    assert "z2" in {s.name for s in program.inputs}
+
+
+def test_wrist6_ik_cli_target(tmp_path):
+    path = write(tmp_path, "wrist6.yaml", WRIST6)
+    q0 = [0.3, -0.5, 1.1, -0.7, 0.9, 2.0]
+    target = chain(WRIST6_STEPS, q0)
+    spec = ",".join(repr(float(x)) for x in target.ravel())
+    out = run_cli(["ik", path, "--base", "plinth", "--end", "flange", "--samples", "50",
+                   "--target", spec, "--json"])
+    assert out.exit_code == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["verification"]["ok"]
+
+
+# --- the same kind of arm written with Denavit-Hartenberg parameters -------------------------
+
+KUKA_DH = """\
+linkc: 1
+name: KukaLikeDH
+workbench: foot
+placement: {rotate: {axis: z, angle: 20deg}, translate: [1, 2, 0]}
+parameters: {ra1: 0.15, rd1: 0.45, ra2: 0.6, ra3: 0.12, rd4: 0.62, rd6: 0.1}
+pairs:
+  - {type: rotational, variables: [u1], lower: foot, upper: c1,
+     dh: {a: ra1, d: rd1, alpha: -90deg, theta: u1}}
+  - {type: rotational, variables: [u2], lower: c1, upper: c2,
+     dh: {a: ra2, d: 0, alpha: 0, theta: u2 - 90deg}}
+  - {type: rotational, variables: [u3], lower: c2, upper: c3,
+     dh: {a: ra3, d: 0, alpha: -90deg, theta: u3}}
+  - {type: rotational, variables: [u4], lower: c3, upper: c4,
+     dh: {a: 0, d: rd4, alpha: 90deg, theta: u4}}
+  - {type: rotational, variables: [u5], lower: c4, upper: c5,
+     dh: {a: 0, d: 0, alpha: -90deg, theta: u5}}
+  - {type: rotational, variables: [u6], lower: c5, upper: c6,
+     dh: {a: 0, d: rd6, alpha: 0, theta: u6}}
+drive: {u1: 0.3, u2: -0.4, u3: 0.5, u4: -0.6, u5: 0.7, u6: -0.8}
+"""
+
+
+def kuka_fk(q) -> np.ndarray:
+    rows = [(0.15, 0.45, -90, 0), (0.6, 0, 0, -90), (0.12, 0, -90, 0), (0, 0.62, 90, 0),
+            (0, 0, -90, 0), (0, 0.1, 0, 0)]
+    t = np.eye(4)
+    for (a, d, alpha, offset), v in zip(rows, q, strict=True):
+        t = t @ dh(a, d, alpha * DEG, v + offset * DEG)
+    return t
+
+
+def test_dh_arm_pose_and_ik(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "kuka.yaml", KUKA_DH))
+    q0 = [0.3, -0.4, 0.5, -0.6, 0.7, -0.8]
+    placement = trans(1, 2, 0) @ rot("z", 20 * DEG)
+    assert np.abs(link_pose(linkage, "c6") - placement @ kuka_fk(q0)).max() < 1e-12
+    model_ik = solve_model_ik(linkage, "foot", "c6", samples=200)
+    assert model_ik.solution.verification.ok
+    real = check_branches(model_ik, kuka_fk(q0), kuka_fk, q0)
+    assert len(real) == 8
+
+
+# --- a SCARA-like arm with the lift first: the templates' branches are never real ----------
+
+LIFT = """\
+linkc: 1
+name: LiftScara
+workbench: stand
+parameters: {b0: 0.2, r1: 0.35, r2: 0.25, t3: 0.05}
+pairs:
+  - {name: lift, type: translational, variables: [hz],
+     lower: {link: stand, marker: {rotate: {axis: x, angle: 180deg}, translate: [b0, 0, 0]}},
+     upper: {link: carriage, marker: {rotate: {axis: z, angle: 30deg}}}}
+  - {name: hub, type: rotational, variables: [g1],
+     lower: {link: carriage, marker: {rotate: {axis: y, angle: 180deg}, translate: [0, 0.1, 0]}},
+     upper: arm1}
+  - {name: mid, type: rotational, variables: [g2],
+     lower: {link: arm1, marker: {translate: [r1, 0, 0.02]}},
+     upper: {link: arm2, marker: {rotate: {axis: z, angle: -60deg}}}}
+  - {name: tool, type: rotational, variables: [g3],
+     lower: {link: arm2, marker: {translate: [r2, 0.04, -t3]}},
+     upper: {link: tip, marker: {rotate: {axis: z, angle: 90deg}, translate: [0.01, 0, 0]}}}
+drive: {hz: 0.3, g1: 0.4, g2: -0.7, g3: 1.1}
+"""
+
+LIFT_STEPS = [
+    ("P", marker("x", math.pi, (0.2, 0, 0)), marker("z", 30 * DEG)),
+    ("R", marker("y", math.pi, (0, 0.1, 0)), np.eye(4)),
+    ("R", marker(at=(0.35, 0, 0.02)), marker("z", -60 * DEG)),
+    ("R", marker(at=(0.25, 0.04, -0.05)), marker("z", 90 * DEG, (0.01, 0, 0))),
+]
+
+
+def test_lift_scara_auto_falls_back_to_subproblems(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "lift.yaml", LIFT))
+    q0 = [0.3, 0.4, -0.7, 1.1]
+    target = chain(LIFT_STEPS, q0)
+    assert np.abs(link_pose(linkage, "tip") - target).max() < 1e-12
+    templates = solve_model_ik(linkage, "stand", "tip", samples=100, method="templates")
+    assert not templates.solution.verification.ok  # the templates' weakness, kept visible
+    model_ik = solve_model_ik(linkage, "stand", "tip", samples=100)
+    structure = model_ik.solution.structure
+    assert structure["method"] == "subproblems" and structure["name"] == "planar_parallel"
+    assert "rejected" in structure["templates"]
+    assert model_ik.solution.verification.ok
+    real = check_branches(model_ik, target, lambda q: chain(LIFT_STEPS, q), q0)
+    assert len(real) == 2  # elbow left and right
+
+
+# --- five joints, axes 2-4 parallel -----------------------------------------------------------
+
+FIVE = """\
+linkc: 1
+name: FiveAxis
+workbench: root
+parameters: {hb: 0.25, la: 0.4, lb: 0.35, lt: 0.12, off: 0}
+pairs:
+  - {type: rotational, variables: [j1], lower: {link: root, marker: {translate: [0, 0, hb]}},
+     upper: turret}
+  - {type: rotational, variables: [j2],
+     lower: {link: turret, marker: {rotate: {axis: x, angle: 90deg}, translate: [0, off, 0]}},
+     upper: {link: humerus, marker: {rotate: {axis: z, angle: 15deg}}}}
+  - {type: rotational, variables: [j3],
+     lower: {link: humerus, marker: {rotate: {axis: z, angle: 15deg}, translate: [la, 0, 0]}},
+     upper: radius}
+  - {type: rotational, variables: [j4], lower: {link: radius, marker: {translate: [lb, 0, 0]}},
+     upper: hand}
+  - {type: rotational, variables: [j5],
+     lower: {link: hand, marker: {rotate: {axis: y, angle: 90deg}}},
+     upper: {link: grip, marker: {translate: [0, 0, -lt]}}}
+drive: {j1: 0.2, j2: 0.5, j3: -0.9, j4: 0.3, j5: 0.6}
+"""
+
+
+def five_steps(off: float):
+    return [
+        ("R", marker(at=(0, 0, 0.25)), np.eye(4)),
+        ("R", marker("x", 90 * DEG, (0, off, 0)), marker("z", 15 * DEG)),
+        ("R", marker("z", 15 * DEG, (0.4, 0, 0)), np.eye(4)),
+        ("R", marker(at=(0.35, 0, 0)), np.eye(4)),
+        ("R", marker("y", 90 * DEG), marker(at=(0, 0, -0.12))),
+    ]
+
+
+def test_five_axis_arm_in_closed_form(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "five.yaml", FIVE))
+    q0 = [0.2, 0.5, -0.9, 0.3, 0.6]
+    steps = five_steps(0.0)
+    target = chain(steps, q0)
+    assert np.abs(link_pose(linkage, "grip") - target).max() < 1e-12
+    model_ik = solve_model_ik(linkage, "root", "grip", samples=200)
+    assert model_ik.solution.structure["name"] == "three_parallel_5"
+    assert model_ik.solution.verification.ok  # no offset: both waist roots fit every target
+    real = check_branches(model_ik, target, lambda q: chain(steps, q), q0)
+    assert len(real) == 4
+
+
+def test_five_axis_arm_with_an_offset_is_selective(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "five.yaml", FIVE.replace("off: 0", "off: 0.07")))
+    q0 = [-0.4, 0.8, -1.2, 0.5, -1.0]
+    steps = five_steps(0.07)
+    model_ik = solve_model_ik(linkage, "root", "grip", samples=200)
+    ver = model_ik.solution.verification
+    assert ver.selective and ver.covered == ver.samples == 200
+    q, _ = model_ik.evaluate_target(chain(steps, q0))
+    good = [row for row in q if not np.isnan(row).any()
+            and np.abs(chain(steps, row) - chain(steps, q0)).max() < 1e-9]
+    assert len(good) == 2
+    assert min(np.abs(np.angle(np.exp(1j * (row - q0)))).max() for row in good) < 1e-9
+
+
+def test_ur5_with_a_free_q6_is_a_five_joint_arm():
+    linkage = compiled("ur5.yaml")
+    model_ik = solve_model_ik(linkage, "base", "tool0", samples=100, free={"q6": 0.4})
+    assert model_ik.solution.structure["name"] == "three_parallel_5"
+    ver = model_ik.solution.verification
+    assert ver.generating_found == ver.covered == ver.samples
+
