@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import compiled, run_cli
 
 import linkc
@@ -309,3 +310,291 @@ def test_ur5_with_a_free_q6_is_a_five_joint_arm():
     ver = model_ik.solution.verification
     assert ver.generating_found == ver.covered == ver.samples
 
+
+
+# --- a 2R arm in a vertical plane: two elbow branches ----------------------------------------
+
+TWO_R = """\
+linkc: 1
+name: TwoLink
+workbench: wall
+parameters: {p1: 0.5, p2: 0.3}
+pairs:
+  - {type: rotational, variables: [e1],
+     lower: {link: wall, marker: {rotate: {axis: x, angle: -90deg}, translate: [0.1, 0, 0.2]}},
+     upper: {link: upper, marker: {rotate: {axis: z, angle: 90deg}}}}
+  - {type: rotational, variables: [e2], lower: {link: upper, marker: {translate: [0, p1, 0]}},
+     upper: {link: lower, marker: {translate: [-p2, 0, 0]}}}
+drive: {e1: 0.4, e2: 0.9}
+"""
+
+TWO_R_STEPS = [
+    ("R", marker("x", -90 * DEG, (0.1, 0, 0.2)), marker("z", 90 * DEG)),
+    ("R", marker(at=(0, 0.5, 0)), marker(at=(-0.3, 0, 0))),
+]
+
+
+def test_two_link_arm_elbow_branches(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "two.yaml", TWO_R))
+    q0 = [0.4, 0.9]
+    target = chain(TWO_R_STEPS, q0)
+    assert np.abs(link_pose(linkage, "lower") - target).max() < 1e-12
+    # the end point alone: both elbows reach it; the forearm points along -x of its frame
+    # from the elbow and "upper" runs along y of the joint marker turned by 90deg, so the
+    # mirrored elbow is e2' = pi - e2
+    point = solve_model_ik(linkage, "wall", "lower", samples=100, position_only=True)
+    assert point.solution.verification.ok
+    q, _ = point.evaluate_target(target)
+    assert q.shape == (2, 2)
+    for row in q:
+        assert np.abs(chain(TWO_R_STEPS, row)[:3, 3] - target[:3, 3]).max() < 1e-9
+    assert sorted(np.round(q[:, 1], 12)) == sorted(np.round([0.9, math.pi - 0.9], 12))
+    # the full pose: the orientation selects the branch
+    full = solve_model_ik(linkage, "wall", "lower", samples=100)
+    assert full.solution.verification.selective
+    q, err = full.evaluate_target(target)
+    assert np.nanmin(err) < 1e-12 and np.nanmax(err) > 0.1
+
+
+# --- the wrist arm attached under a skew placement on a driven beam --------------------------
+
+HOST_ARM = """\
+linkc: 1
+name: HostArm
+workbench: deck
+pairs:
+  - {type: rotational, variables: [qa],
+     lower: {link: deck, marker: {rotate: {axis: x, angle: 30deg}, translate: [0.2, 0, 0.1]}},
+     upper: beam}
+attach:
+  - model: wrist6.yaml
+    as: r
+    base_link: beam
+    placement: {rotate: {axis: [1, 1, 0], angle: 50deg}, translate: [0.5, 0.05, 0]}
+drive: {qa: 0.7}
+"""
+
+
+def axis_angle(axis, angle: float) -> np.ndarray:
+    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    m = np.eye(4)
+    m[:3, :3] = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+    return m
+
+
+def host_base(qa: float) -> np.ndarray:
+    """``T_deck_plinth`` of the attached arm."""
+    return (marker("x", 30 * DEG, (0.2, 0, 0.1)) @ rot("z", qa) @ trans(0.5, 0.05, 0)
+            @ axis_angle([1, 1, 0], 50 * DEG))
+
+
+def test_attached_arm_ik_through_a_free_joint(tmp_path):
+    write(tmp_path, "wrist6.yaml", WRIST6)
+    linkage = linkc.compile_file(write(tmp_path, "host.yaml", HOST_ARM))
+    q0 = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+    assert np.abs(link_pose(linkage, "r.flange")
+                  - host_base(0.7) @ chain(WRIST6_STEPS, q0)).max() < 1e-12
+    # the free joint qa and the placement precede every unknown: they move to the target
+    # side (before, the arm's facts carried qa and were not recognised as identities)
+    model_ik = solve_model_ik(linkage, "deck", "r.flange", samples=100, free={"qa": 0.7},
+                              method="subproblems")
+    assert model_ik.solution.structure["name"] == "spherical_wrist_2_parallel"
+    assert model_ik.solution.verification.ok
+    q1 = [-0.5, 0.9, -0.4, 1.3, -0.8, 2.5]
+    target = host_base(0.7) @ chain(WRIST6_STEPS, q1)
+    check_branches(model_ik, target, lambda q: host_base(0.7) @ chain(WRIST6_STEPS, q), q1)
+
+
+# --- a four-bar driven by a function of time: rates against finite differences --------------
+
+TIMED = """\
+linkc: 1
+name: TimedFourBar
+workbench: frame
+parameters: {g: 0.6, c: 0.2, k: 0.55, r: 0.45, w: 2.0, acc: 0.3}
+pairs:
+  - {name: crankpin, type: rotational, variables: [qa],
+     lower: {link: frame, marker: {rotate: {axis: x, angle: 90deg}, translate: [0, 0, 0.1]}},
+     upper: {link: crank, marker: {rotate: {axis: z, angle: 20deg}}}}
+  - {name: rockerpin, type: rotational, variables: [qd],
+     lower: {link: frame, marker: {rotate: {axis: x, angle: 90deg}, translate: [g, 0, 0.1]}},
+     upper: rocker}
+  - {name: elbowA, type: rotational, variables: [qb],
+     lower: {link: crank, marker: {rotate: {axis: z, angle: 20deg}, translate: [c, 0, 0]}},
+     upper: coupler}
+  - {name: elbowB, type: rotational, variables: [qc],
+     lower: {link: rocker, marker: {translate: [0, r, 0]}},
+     upper: {link: coupler, marker: {translate: [k, 0, 0]}}}
+drive: {qa: 0.5 + w*t + acc*t^2, qd: 2.6, qb: -2.2, qc: 2.5}
+"""
+
+
+def test_time_driven_four_bar_rates_match_finite_differences(tmp_path):
+    from linkc.numeric.pose import solve_pose
+
+    path = write(tmp_path, "timed.yaml", TIMED)
+    linkage = linkc.compile_file(path)
+    out = run_cli(["kinematics", path, "--link", "coupler", "--point", "0.1,0.05,0",
+                   "--frame", "rocker", "--set", "t=0.25", "--order", "3", "--json"])
+    assert out.exit_code == 0, out.stderr
+    frame = json.loads(out.stdout)["frames"][0]
+    t0, point = 0.25, np.array([0.1, 0.05, 0.0, 1.0])
+
+    def at(t: float):
+        pose = solve_pose(linkage, {"qa": 0.5 + 2.0 * t + 0.3 * t * t})
+        links = pose.links
+        return (links[linkage.link_index["coupler"]] @ point)[:3], pose.variables, \
+            links[linkage.link_index["rocker"]][:3, :3]
+
+    h = 1e-3
+    samples = [at(t0 + k * h) for k in (-2, -1, 0, 1, 2)]
+    p = np.array([s[0] for s in samples])
+    rocker = samples[2][2]
+    velocity = (p[3] - p[1]) / (2 * h)
+    acceleration = (p[3] - 2 * p[2] + p[1]) / h**2
+    jerk = (p[4] - 2 * p[3] + 2 * p[1] - p[0]) / (2 * h**3)
+    # --frame rocker: Ground vectors written along the rocker's axes
+    assert np.allclose(rocker @ frame["linear_velocity"], velocity, atol=1e-6)
+    assert np.allclose(rocker @ frame["linear_acceleration"], acceleration, atol=1e-5)
+    assert np.allclose(rocker @ frame["linear_jerk"], jerk, atol=1e-4)
+    assert frame["rates"]["qa"] == pytest.approx(2.15, abs=1e-15)
+    assert frame["variable_derivatives"]["2"]["qa"] == pytest.approx(0.6, abs=1e-15)
+    for name in ("qb", "qc", "qd"):
+        v = [s[1][name] for s in samples]
+        assert frame["rates"][name] == pytest.approx((v[3] - v[1]) / (2 * h), abs=1e-5)
+        assert frame["variable_derivatives"]["2"][name] == pytest.approx(
+            (v[3] - 2 * v[2] + v[1]) / h**2, abs=1e-4)
+    # the coupler turns about the pins' axis, Ground -y: omega = -(qa' + qb') y
+    omega = rocker @ frame["angular_velocity"]
+    assert np.allclose(omega, [0, -(frame["rates"]["qa"] + frame["rates"]["qb"]), 0],
+                       atol=1e-12)
+
+
+# --- exporters: the attached slider-crank's links where `linkc pose` puts them --------------
+
+SUB_CRANK = """\
+linkc: 1
+name: SubCrank
+units: {length: m}
+workbench: body
+parameters: {rc: 0.1, lc: 0.3}
+pairs:
+  - {type: rotational, variables: [ph], lower: body, upper: wheel}
+  - {type: rotational, variables: [pc], lower: {link: wheel, marker: {translate: [rc, 0, 0]}},
+     upper: rod}
+  - {type: translational, variables: [sx],
+     lower: {link: body, marker: {rotate: {axis: y, angle: 90deg}}},
+     upper: {link: block, marker: {rotate: {axis: y, angle: 90deg}}}}
+  - {type: rotational, variables: [pb], lower: {link: rod, marker: {translate: [lc, 0, 0]}},
+     upper: block}
+drive: {ph: 0.6, pc: -0.8, sx: 0.38, pb: 0.2}
+geometry:
+  rod: [{cylinder: {radius: 0.01, height: lc}, transform: {rotate: {axis: y, angle: 90deg}}}]
+"""
+
+HOST_CRANK = """\
+linkc: 1
+name: HostCrank
+units: {length: m}
+workbench: deck
+parameters: {la: 0.5}
+pairs:
+  - {type: rotational, variables: [qa],
+     lower: {link: deck, marker: {rotate: {axis: x, angle: 30deg}, translate: [0.2, 0, 0.1]}},
+     upper: beam}
+attach:
+  - model: sub_crank.yaml
+    as: m1
+    base_link: beam
+    placement: {rotate: {axis: [1, 1, 0], angle: 50deg}, translate: [la, 0.05, 0]}
+    parameters: {rc: 0.12}
+geometry:
+  beam: [{box: {size: [0.5, 0.04, 0.02]}, transform: {translate: [0.25, 0, 0]}}]
+drive: {qa: 0.7}
+"""
+
+
+def crank_block(qa: float, ph: float) -> np.ndarray:
+    """``T_deck_block``: the slider at ``rc cos ph + sqrt(lc^2 - (rc sin ph)^2)``."""
+    rc, lc = 0.12, 0.3
+    sx = rc * math.cos(ph) + math.sqrt(lc**2 - (rc * math.sin(ph)) ** 2)
+    return (marker("x", 30 * DEG, (0.2, 0, 0.1)) @ rot("z", qa) @ trans(0.5, 0.05, 0)
+            @ axis_angle([1, 1, 0], 50 * DEG) @ trans(sx, 0, 0))
+
+
+@pytest.fixture
+def host_crank(tmp_path):
+    write(tmp_path, "sub_crank.yaml", SUB_CRANK)
+    path = write(tmp_path, "host.yaml", HOST_CRANK)
+    out = run_cli(["pose", path, "--set", "m1.ph=1.0", "--json"])
+    assert out.exit_code == 0, out.stderr
+    pose = json.loads(out.stdout)
+    links = {k: np.array(v) for k, v in pose["links"].items()}
+    assert np.abs(links["m1.block"] - crank_block(0.7, 1.0)).max() < 1e-12
+    return path, pose["variables"], links
+
+
+def test_attached_crank_gltf_nodes_match_the_pose(host_crank, tmp_path):
+    pygltflib = pytest.importorskip("pygltflib")
+    path, _, links = host_crank
+    glb = tmp_path / "host.glb"
+    assert run_cli(["pose", path, "--set", "m1.ph=1.0", "--gltf", glb]).exit_code == 0
+    doc = pygltflib.GLTF2().load(str(glb))
+
+    def local(node) -> np.ndarray:
+        if node.matrix:
+            return np.array(node.matrix).reshape(4, 4).T
+        m = np.eye(4)
+        if node.rotation:
+            x, y, z, w = node.rotation
+            m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        if node.scale:
+            m[:3, :3] = m[:3, :3] @ np.diag(node.scale)
+        if node.translation:
+            m[:3, 3] = node.translation
+        return m
+
+    world: dict[str, np.ndarray] = {}
+
+    def walk(i: int, parent: np.ndarray) -> None:
+        node = doc.nodes[i]
+        world[node.name] = parent @ local(node)
+        for c in node.children or []:
+            walk(c, world[node.name])
+
+    for i in doc.scenes[doc.scene or 0].nodes:
+        walk(i, np.eye(4))
+    root = world["HostCrank"]  # glTF is y-up: the root turns linkc's z-up frame
+    for name in ("beam", "m1.wheel", "m1.rod", "m1.block"):
+        got = np.linalg.inv(root) @ world[name]
+        assert np.abs(got - links[name]).max() < 1e-6  # float32 storage
+
+
+def test_attached_crank_urdf_and_mjcf_match_the_pose(host_crank, tmp_path):
+    yourdfpy = pytest.importorskip("yourdfpy")
+    mujoco = pytest.importorskip("mujoco")
+    path, variables, links = host_crank
+    urdf, mjcf = tmp_path / "host.urdf", tmp_path / "host.xml"
+    for out in (urdf, mjcf):
+        assert run_cli(["export", path, "--set", "m1.ph=1.0", "-o", out]).exit_code == 0
+    robot = yourdfpy.URDF.load(str(urdf), build_scene_graph=True, load_meshes=False)
+    robot.update_cfg({j: variables[j] for j in robot.actuated_joint_names})
+    for name in ("beam", "m1.wheel", "m1.rod", "m1.block"):
+        assert np.abs(robot.get_transform(name, robot.base_link) - links[name]).max() < 1e-12
+    # the closing frames of the cut pair coincide
+    a = robot.get_transform("closing_m1.RotationalJoint-4_1", robot.base_link)
+    b = robot.get_transform("closing_m1.RotationalJoint-4_2", robot.base_link)
+    assert np.abs(a[:3, 3] - b[:3, 3]).max() < 1e-12
+    model = mujoco.MjModel.from_xml_path(str(mjcf))
+    data = mujoco.MjData(model)
+    for j in range(model.njnt):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        data.qpos[model.jnt_qposadr[j]] = variables[name]
+    mujoco.mj_kinematics(model, data)
+    for name in ("beam", "m1.wheel", "m1.rod", "m1.block"):
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        assert np.abs(data.xmat[b].reshape(3, 3) - links[name][:3, :3]).max() < 1e-12
+        assert np.abs(data.xpos[b] - links[name][:3, 3]).max() < 1e-12

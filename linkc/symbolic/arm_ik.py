@@ -46,6 +46,7 @@ from .arm_structure import (
     meeting_point,
     on_axis,
     parallel_facts,
+    rigid_inverse,
     sample_environments,
     vanishes,
     zero_parameters,
@@ -516,6 +517,22 @@ def _accepted(plan: Plan, values: Mapping[str, float], protected: set[str]
                       f"{', '.join(names) or 'the parameters'}")
 
 
+def _without_known_prefix(chain: Sequence[sp.Matrix], unknowns: Sequence[sp.Symbol],
+                          target: sp.Matrix) -> tuple[list[sp.Matrix], sp.Matrix]:
+    """The chain from its first unknown joint on and the target seen from there:
+    ``A1..Ak`` free of unknowns (free joints, a placement) moves to the target side,
+    ``inv(A1..Ak) T``, so the arm's screws do not carry them (its facts stay small)."""
+    chain = list(chain)
+    unknown_set = set(unknowns)
+    prefix = sp.eye(4)
+    while len(chain) > 1 and not (chain[0].free_symbols & unknown_set):
+        prefix = prefix * chain.pop(0)
+    if prefix == sp.eye(4):
+        return chain, target
+    inverse = rigid_inverse(prefix.applyfunc(tidy))
+    return chain, (inverse * sp.Matrix(target)).applyfunc(tidy)
+
+
 def solve_arm(
     chain: Sequence[sp.Matrix],
     unknowns: Sequence[sp.Symbol],
@@ -531,6 +548,7 @@ def solve_arm(
     at them); ``free``: known joint variables that are inputs (sampled for the structure);
     ``reserved``: names the intermediates must avoid.
     """
+    chain, target = _without_known_prefix(chain, unknowns, target)
     try:
         arm = describe_arm(chain, unknowns, values, free)
     except NotAnArm as exc:
