@@ -598,3 +598,61 @@ def test_attached_crank_urdf_and_mjcf_match_the_pose(host_crank, tmp_path):
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         assert np.abs(data.xmat[b].reshape(3, 3) - links[name][:3, :3]).max() < 1e-12
         assert np.abs(data.xpos[b] - links[name][:3, 3]).max() < 1e-12
+
+
+def test_attached_arm_ik_seen_from_its_flange(tmp_path):
+    """The chain from the flange back to the deck: the free joint qa is now the last step
+    (after every unknown), and the arm is recognised seen from its far end."""
+    write(tmp_path, "wrist6.yaml", WRIST6)
+    linkage = linkc.compile_file(write(tmp_path, "host.yaml", HOST_ARM))
+    model_ik = solve_model_ik(linkage, "r.flange", "deck", samples=60, free={"qa": 0.7},
+                              method="subproblems")
+    assert model_ik.solution.structure["name"] == "spherical_wrist_2_parallel"
+    assert model_ik.solution.verification.ok
+    q1 = [0.6, -0.3, 0.8, 2.0, 1.1, -1.4]
+
+    def fk(q):
+        return np.linalg.inv(host_base(0.7) @ chain(WRIST6_STEPS, q))
+
+    check_branches(model_ik, fk(q1), fk, q1)
+
+
+def test_spherical_wrist_alone_by_templates(tmp_path):
+    """Three wrist joints (fore -> flange): T6 matched two proportional equations (its
+    determinant b f - a e identically 0), its solution divided by zero and verification
+    died with a traceback (``cannot evaluate ComplexInfinity``)."""
+    linkage = linkc.compile_file(write(tmp_path, "wrist6.yaml", WRIST6))
+    model_ik = solve_model_ik(linkage, "fore", "flange", samples=100, method="templates")
+    assert model_ik.solution.verification.ok
+    assert "T6" not in [s.template for s in model_ik.solution.steps]
+    steps = WRIST6_STEPS[3:]
+    q0 = [-2.1, 0.7, 1.9]
+    real = check_branches(model_ik, chain(steps, q0), lambda q: chain(steps, q), q0)
+    assert len(real) == 2  # the wrist and its flip
+    # the flip keeps the angle between axes 4 and 6, which is s5 + 45deg here (the pitch
+    # marker turned by 45deg on wr2): s5 -> -s5 - 90deg
+    assert sorted(np.round(real[:, 1], 12)) == sorted(np.round([0.7, -0.7 - math.pi / 2], 12))
+
+
+def test_timed_host_with_an_attached_common_driver(tmp_path):
+    """``drive: {qa: 0.4 sin(t), ph: w t}`` with ``ph`` common to the attached crank: the
+    block's velocity and acceleration against differences of the closed-form position."""
+    write(tmp_path, "sub_crank.yaml", SUB_CRANK)
+    host = HOST_CRANK.replace("    parameters: {rc: 0.12}\n",
+                              "    parameters: {rc: 0.12}\n    common: [ph]\n")
+    host = host.replace("drive: {qa: 0.7}", "drive: {qa: 0.4*sin(t), ph: 3*t}")
+    path = write(tmp_path, "host.yaml", host)
+    out = run_cli(["kinematics", path, "--link", "m1.block", "--set", "t=0.3", "--order", "2",
+                   "--json"])
+    assert out.exit_code == 0, out.stderr
+    frame = json.loads(out.stdout)["frames"][0]
+
+    def position(t: float) -> np.ndarray:
+        return crank_block(0.4 * math.sin(t), 3 * t)[:3, 3]
+
+    h, t0 = 1e-3, 0.3
+    velocity = (position(t0 + h) - position(t0 - h)) / (2 * h)
+    acceleration = (position(t0 + h) - 2 * position(t0) + position(t0 - h)) / h**2
+    assert np.allclose(frame["linear_velocity"], velocity, atol=1e-6)
+    assert np.allclose(frame["linear_acceleration"], acceleration, atol=1e-5)
+    assert frame["rates"]["qa"] == pytest.approx(0.4 * math.cos(0.3), abs=1e-15)

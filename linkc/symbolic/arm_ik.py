@@ -517,20 +517,24 @@ def _accepted(plan: Plan, values: Mapping[str, float], protected: set[str]
                       f"{', '.join(names) or 'the parameters'}")
 
 
-def _without_known_prefix(chain: Sequence[sp.Matrix], unknowns: Sequence[sp.Symbol],
-                          target: sp.Matrix) -> tuple[list[sp.Matrix], sp.Matrix]:
-    """The chain from its first unknown joint on and the target seen from there:
-    ``A1..Ak`` free of unknowns (free joints, a placement) moves to the target side,
-    ``inv(A1..Ak) T``, so the arm's screws do not carry them (its facts stay small)."""
+def _without_known_ends(chain: Sequence[sp.Matrix], unknowns: Sequence[sp.Symbol],
+                        target: sp.Matrix) -> tuple[list[sp.Matrix], sp.Matrix]:
+    """The chain from its first to its last unknown joint and the target seen from there:
+    steps free of unknowns before them (``P``: free joints, a placement) and after them
+    (``S``) move to the target side, ``inv(P) T inv(S)``, so the arm's screws, in either
+    view, do not carry them (its facts stay small and hold identically)."""
     chain = list(chain)
     unknown_set = set(unknowns)
-    prefix = sp.eye(4)
+    prefix, suffix = sp.eye(4), sp.eye(4)
     while len(chain) > 1 and not (chain[0].free_symbols & unknown_set):
         prefix = prefix * chain.pop(0)
-    if prefix == sp.eye(4):
+    while len(chain) > 1 and not (chain[-1].free_symbols & unknown_set):
+        suffix = chain.pop() * suffix
+    if prefix == sp.eye(4) and suffix == sp.eye(4):
         return chain, target
-    inverse = rigid_inverse(prefix.applyfunc(tidy))
-    return chain, (inverse * sp.Matrix(target)).applyfunc(tidy)
+    seen = rigid_inverse(prefix.applyfunc(tidy)) * sp.Matrix(target) \
+        * rigid_inverse(suffix.applyfunc(tidy))
+    return chain, seen.applyfunc(tidy)
 
 
 def solve_arm(
@@ -548,7 +552,7 @@ def solve_arm(
     at them); ``free``: known joint variables that are inputs (sampled for the structure);
     ``reserved``: names the intermediates must avoid.
     """
-    chain, target = _without_known_prefix(chain, unknowns, target)
+    chain, target = _without_known_ends(chain, unknowns, target)
     try:
         arm = describe_arm(chain, unknowns, values, free)
     except NotAnArm as exc:

@@ -291,6 +291,14 @@ def find_matches(
     return matches
 
 
+def _degenerate(template: Template, binding: Mapping[sp.Symbol, sp.Expr]) -> bool:
+    """A match whose nonzero condition vanishes identically (T6's determinant ``b f - a e``
+    when its two equations are proportional): its solution divides by zero for every
+    target, so it solves nothing."""
+    values = {p: binding.get(p, sp.Integer(0)) for p in template.parameters}
+    return any(sp.expand(expr.xreplace(values)) == 0 for expr in template.nonzero_conditions)
+
+
 def _match_template(template, patterns, forms, by_involved, angle_set, budget=None):
     """Yield (assignment, equation indices, binding) for each way ``template`` matches."""
 
@@ -300,6 +308,8 @@ def _match_template(template, patterns, forms, by_involved, angle_set, budget=No
                 vp, vq = binding.get(p, sp.Integer(0)), binding.get(q, sp.Integer(0))
                 if vp != vq and vp != -vq:
                     return
+            if _degenerate(template, binding):
+                return
             yield assignment, used_eqs, binding
             return
         pattern = patterns[k]
