@@ -426,7 +426,7 @@ pairs:
   - {name: elbowB, type: rotational, variables: [qc],
      lower: {link: rocker, marker: {translate: [0, r, 0]}},
      upper: {link: coupler, marker: {translate: [k, 0, 0]}}}
-drive: {qa: 0.5 + w*t + acc*t^2, qd: 2.6, qb: -2.2, qc: 2.5}
+drive: {qa: 0.5 + w*t + acc*t^2, qd: 2.89, qb: -1.51, qc: 2.38}
 """
 
 
@@ -656,3 +656,56 @@ def test_timed_host_with_an_attached_common_driver(tmp_path):
     assert np.allclose(frame["linear_velocity"], velocity, atol=1e-6)
     assert np.allclose(frame["linear_acceleration"], acceleration, atol=1e-5)
     assert frame["rates"]["qa"] == pytest.approx(0.4 * math.cos(0.3), abs=1e-15)
+
+
+def test_wrist6_rates_match_finite_differences(tmp_path):
+    path = write(tmp_path, "wrist6.yaml", WRIST6)
+    rates = [0.3, -0.7, 1.1, 0.2, -0.4, 0.9]
+    args = [a for k, r in enumerate(rates) for a in ("--rate", f"s{k + 1}={r}")]
+    out = run_cli(["kinematics", path, "--link", "flange", "--point", "0.01,0.02,0.03",
+                   "--frame", "wr1", "--order", "2", "--set", "s1=0.1", "--json", *args])
+    assert out.exit_code == 0, out.stderr
+    frame = json.loads(out.stdout)["frames"][0]
+    q0, qd = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), np.array(rates)
+    point = np.array([0.01, 0.02, 0.03, 1.0])
+
+    def flange(t: float) -> np.ndarray:
+        return chain(WRIST6_STEPS, q0 + qd * t)
+
+    h = 1e-4
+    p = [(flange(t) @ point)[:3] for t in (-h, 0.0, h)]
+    r_wr1 = chain(WRIST6_STEPS[:4], q0[:4])[:3, :3]
+    assert np.allclose(r_wr1 @ frame["linear_velocity"], (p[2] - p[0]) / (2 * h), atol=1e-7)
+    assert np.allclose(r_wr1 @ frame["linear_acceleration"], (p[2] - 2 * p[1] + p[0]) / h**2,
+                       atol=1e-6)
+    spin = (flange(h)[:3, :3] - flange(-h)[:3, :3]) / (2 * h) @ flange(0.0)[:3, :3].T
+    omega = np.array([spin[2, 1], spin[0, 2], spin[1, 0]])
+    assert np.allclose(r_wr1 @ frame["angular_velocity"], omega, atol=1e-7)
+
+
+FOUR_STEPS = {  # the timed four-bar's pairs: (lower link, lower marker, upper link, upper marker)
+    "qa": ("frame", marker("x", 90 * DEG, (0, 0, 0.1)), "crank", marker("z", 20 * DEG)),
+    "qd": ("frame", marker("x", 90 * DEG, (0.6, 0, 0.1)), "rocker", np.eye(4)),
+    "qb": ("crank", marker("z", 20 * DEG, (0.2, 0, 0)), "coupler", np.eye(4)),
+    "qc": ("rocker", marker(at=(0, 0.45, 0)), "coupler", marker(at=(0.55, 0, 0))),
+}
+
+
+def test_four_bar_closed_form_branches_close_the_loop(tmp_path):
+    """Both branches of the rotated-marker four-bar (its plane is x-z, the loop closed at the
+    coupler-rocker pin) close the loop by the independent forward kinematics."""
+    path = write(tmp_path, "four.yaml", TIMED.replace("0.5 + w*t + acc*t^2", "0.5"))
+    seen = []
+    for branch in (0, 1):
+        out = run_cli(["pose", path, "--set", "qa=1.0", "--branch", branch, "--json"])
+        assert out.exit_code == 0, out.stderr
+        v = json.loads(out.stdout)["variables"]
+        frames = {"frame": np.eye(4)}
+        for name in ("qa", "qd", "qb"):
+            lower, m_lower, upper, m_upper = FOUR_STEPS[name]
+            frames[upper] = frames[lower] @ m_lower @ rot("z", v[name]) @ np.linalg.inv(m_upper)
+        lower, m_lower, upper, m_upper = FOUR_STEPS["qc"]
+        closing = frames[lower] @ m_lower @ rot("z", v["qc"]) @ np.linalg.inv(m_upper)
+        assert np.abs(closing - frames["coupler"]).max() < 1e-12
+        seen.append(v["qd"])
+    assert abs(seen[0] - seen[1]) > 0.1  # two assemblies
