@@ -709,3 +709,47 @@ def test_four_bar_closed_form_branches_close_the_loop(tmp_path):
         assert np.abs(closing - frames["coupler"]).max() < 1e-12
         seen.append(v["qd"])
     assert abs(seen[0] - seen[1]) > 0.1  # two assemblies
+
+
+# --- a 6R arm written in place (CAD style: every frame in one common frame) ------------------
+
+CAD6_JOINTS = [((0, 0, 0.3), (0, 0, 1)), ((0.1, 0, 0.5), (0, 1, 0)), ((0.1, 0, 1.1), (0, -1, 0)),
+               ((0.3, 0, 1.2), (1, 0, 0)), ((0.6, 0, 1.2), (0, 1, 0)), ((0.7, 0, 1.2), (1, 0, 0))]
+CAD6_LINKS = ["{translate: [0, 0, 0]}", "{origin: [0, 0, 0.3], z: [0, 0, 1]}",
+              "{rotate: {axis: x, angle: 90deg}, translate: [0.1, 0, 0.5]}",
+              "{rotate: {axis: y, angle: 30deg}, translate: [0.1, 0, 1.1]}",
+              "{origin: [0.3, 0, 1.2], z: [1, 0, 0]}", "{translate: [0.6, 0, 1.2]}",
+              "{translate: [0.75, 0, 1.2]}"]
+
+
+def cad6_model() -> str:
+    pairs = []
+    for k, (origin, z) in enumerate(CAD6_JOINTS):
+        pairs.append(
+            f"  - {{type: rotational, variables: [v{k + 1}], lower: L{k}, upper: L{k + 1},\n"
+            f"     in_place: {{lower_frame: {CAD6_LINKS[k]}, upper_frame: {CAD6_LINKS[k + 1]},\n"
+            f"                joint: {{origin: {list(origin)}, z: {list(z)}}}}}}}")
+    return ("linkc: 1\nname: Cad6\nworkbench: L0\npairs:\n" + "\n".join(pairs)
+            + "\ndrive: {v1: 0.2, v2: -0.3, v3: 0.4, v4: 0.5, v5: -0.6, v6: 0.7}\n")
+
+
+def cad6_fk(q) -> np.ndarray:
+    """Product of exponentials of the world-frame joint screws, times L6's frame at zero
+    (its rotation is the identity: the in-place frame is a pure translation)."""
+    t = np.eye(4)
+    for (origin, z), v in zip(CAD6_JOINTS, q, strict=True):
+        o = np.asarray(origin, dtype=float)
+        r = axis_angle(z, v)
+        r[:3, 3] = o - r[:3, :3] @ o
+        t = t @ r
+    return t @ trans(0.75, 0, 1.2)
+
+
+def test_in_place_arm_pose_and_ik(tmp_path):
+    linkage = linkc.compile_file(write(tmp_path, "cad6.yaml", cad6_model()))
+    q0 = [0.2, -0.3, 0.4, 0.5, -0.6, 0.7]
+    assert np.abs(link_pose(linkage, "L6") - cad6_fk(q0)).max() < 1e-12
+    model_ik = solve_model_ik(linkage, "L0", "L6", samples=100)
+    assert model_ik.solution.verification.ok
+    q1 = [1.2, 0.4, -0.9, -2.0, 0.8, 0.3]
+    assert len(check_branches(model_ik, cad6_fk(q1), cad6_fk, q1)) == 8
