@@ -753,3 +753,27 @@ def test_in_place_arm_pose_and_ik(tmp_path):
     assert model_ik.solution.verification.ok
     q1 = [1.2, 0.4, -0.9, -2.0, 0.8, 0.3]
     assert len(check_branches(model_ik, cad6_fk(q1), cad6_fk, q1)) == 8
+
+
+def test_wrist_centre_position_only_by_subproblems(tmp_path):
+    """The waist, shoulder and elbow of the wrist arm place the wrist centre (a point of
+    the roll axis in ``fore``): the templates leave s2, s3 (the offsets e3, b4 and the
+    rotated markers), the subproblems (axes 2 and 3 parallel) give four branches."""
+    linkage = linkc.compile_file(write(tmp_path, "wrist6.yaml", WRIST6))
+    centre = trans(0.1, 0.7, 0)
+    model_ik = solve_model_ik(linkage, "plinth", "fore", end_marker=centre, samples=100,
+                              position_only=True)
+    assert model_ik.solution.structure["name"] == "point_2_parallel"
+    assert model_ik.solution.verification.ok
+    q0 = [0.9, -0.4, 1.3]
+
+    def point(q) -> np.ndarray:
+        return (chain(WRIST6_STEPS[:3], q) @ centre)[:3, 3]
+
+    target = np.eye(4)
+    target[:3, 3] = point(q0)
+    q, _ = model_ik.evaluate_target(target)
+    assert q.shape == (4, 3) and not np.isnan(q).any()
+    for row in q:
+        assert np.abs(point(row) - target[:3, 3]).max() < 1e-9
+    assert np.abs(np.angle(np.exp(1j * (q - q0)))).max(axis=1).min() < 1e-9

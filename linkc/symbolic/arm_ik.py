@@ -195,11 +195,10 @@ def _revolute(arm: Arm, *idx: int) -> bool:
 # --- spherical wrist: position solvers --------------------------------------------------------
 
 
-def _position_2_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_2_parallel(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 2 and 3 parallel: the point ``w`` (zero configuration) to ``e``: q1 SP4, q3 SP3,
+    q2 SP1."""
     j1, j2, j3 = arm.joints[:3]
-    w = arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j1.point), "wrist centre from axis 1")
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j1.unknown, j2.axis, p1, tidy_vec(scale(-1, j1.axis)), dot(j2.axis, sub(w, j1.point)),
@@ -211,14 +210,12 @@ def _position_2_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     c3, s3 = der.trig(j3.unknown)
     der.sp1(j2.unknown, j2.axis, add(p23, rotate(j3.axis, c3, s3, p34)), u,
             f"{j2.unknown.name}: R(h2, q2) (p23 + R(h3, q3) p34) = R_01^T p - p12")
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
-def _position_2_intersecting(der: Derivation, arm: Arm, target: Target) -> None:
-    j1, j2, j3 = arm.joints[:3]
-    s, w = j1.point, arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
+def _place_2_intersecting(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 meet (at their points): q3 SP3, then q1 SP4 and q2 SP1."""
+    j3 = arm.joints[2]
+    s = arm.joints[0].point
     d = der.let_vec(sub(e, s), "wrist centre from the shoulder")
     p23, p34 = sub(j3.point, s), sub(w, j3.point)
     der.sp3(j3.unknown, p34, p23, j3.axis, dot(d, d),
@@ -226,7 +223,6 @@ def _position_2_intersecting(der: Derivation, arm: Arm, target: Target) -> None:
     c3, s3 = der.trig(j3.unknown)
     x = der.let_vec(add(p23, rotate(j3.axis, c3, s3, p34)), "p23 + R(h3, q3) p34")
     _shoulder_sp2(der, arm, d, x)
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
 def _shoulder_sp2(der: Derivation, arm: Arm, d: Vec, x: Vec) -> None:
@@ -239,11 +235,9 @@ def _shoulder_sp2(der: Derivation, arm: Arm, d: Vec, x: Vec) -> None:
     der.sp1(j2.unknown, j2.axis, x, y, f"{j2.unknown.name}: R(h2, q2) x = R(h1, -q1) d")
 
 
-def _position_1_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_1_parallel(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 parallel: q3 SP4, q2 SP3, q1 SP1."""
     j1, j2, j3 = arm.joints[:3]
-    w = arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j1.point), "wrist centre from axis 1")
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j3.unknown, j1.axis, p34, j3.axis, dot(j1.axis, p1) - dot(j1.axis, add(p12, p23)),
@@ -255,21 +249,71 @@ def _position_1_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     c2, s2 = der.trig(j2.unknown)
     y = der.let_vec(add(p12, rotate(j2.axis, c2, s2, x)), "p12 + R(h2, q2) x")
     der.sp1(j1.unknown, j1.axis, y, p1, f"{j1.unknown.name}: R(h1, q1) y = p")
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
-def _position_rrp(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_rrp(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 meet, joint 3 prismatic: d3 from the distance, then SP2."""
     j3 = arm.joints[2]
-    s, w = arm.joints[0].point, arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
+    s = arm.joints[0].point
     d = der.let_vec(sub(e, s), "wrist centre from the shoulder")
     v = tidy_vec(sub(w, s))
     der.line_distance(j3.unknown, v, j3.axis, dot(d, d),
                       f"{j3.unknown.name}: |p_sw + d3 h3| = |wrist centre - shoulder|")
     x = der.let_vec(add(v, scale(j3.unknown, j3.axis)), "p_sw + d3 h3")
     _shoulder_sp2(der, arm, d, x)
-    _wrist(der, arm, r0n, (0, 1))
+
+
+Placer = Callable[[Derivation, Arm, Vec, Vec], None]
+
+
+def _with_wrist(place: Placer, first: Sequence[int]) -> Callable[[Derivation, Arm, Target], None]:
+    """A spherical-wrist derivation: the wrist centre placed by ``place``, then the wrist."""
+    def derive(der: Derivation, arm: Arm, target: Target) -> None:
+        w = arm.joints[3].point
+        r0n = _end_rotation(der, arm, target)
+        place(der, arm, _point_target(der, arm, target, r0n, w), w)
+        _wrist(der, arm, r0n, first)
+    return derive
+
+
+def _point_only(place: Placer) -> Callable[[Derivation, Arm, Target], None]:
+    """A position-only derivation: the end point (the tool origin) placed by ``place``."""
+    def derive(der: Derivation, arm: Arm, target: Target) -> None:
+        w = (arm.tool[0, 3], arm.tool[1, 3], arm.tool[2, 3])
+        place(der, arm, der.let_vec(target.position, "target point"), w)
+    return derive
+
+
+_position_2_parallel = _with_wrist(_place_2_parallel, (0, 1, 2))
+_position_2_intersecting = _with_wrist(_place_2_intersecting, (0, 1, 2))
+_position_1_parallel = _with_wrist(_place_1_parallel, (0, 1, 2))
+_position_rrp = _with_wrist(_place_rrp, (0, 1))
+
+
+def _match_point(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
+    """Position-only plans of a three-joint arm (the end point, IKFast's Translation3D)."""
+    if len(arm.joints) != 3:
+        return []
+    plans = []
+    if _revolute(arm, 0, 1, 2) and holds(geoms, "parallel", 1, 2):
+        plans.append(Plan("point_2_parallel", "end point, axes 2 and 3 parallel", arm,
+                          parallel_facts(arm, 1, 2), [f"axes {_names(arm, 1, 2)} parallel"],
+                          _point_only(_place_2_parallel)))
+    if holds(geoms, "intersect", 0, 1):
+        s, facts = meeting_point(arm, 0, 1)
+        view = arm.with_points({0: s, 1: s})
+        words = [f"axes {_names(arm, 0, 1)} meet"]
+        if _revolute(arm, 2):
+            plans.append(Plan("point_2_intersecting", "end point, axes 1 and 2 meet", view,
+                              facts, words, _point_only(_place_2_intersecting)))
+        else:
+            plans.append(Plan("point_rrp", "end point, axes 1 and 2 meet, joint 3 prismatic",
+                              view, facts, words, _point_only(_place_rrp)))
+    if _revolute(arm, 0, 1, 2) and holds(geoms, "parallel", 0, 1):
+        plans.append(Plan("point_1_parallel", "end point, axes 1 and 2 parallel", arm,
+                          parallel_facts(arm, 0, 1), [f"axes {_names(arm, 0, 1)} parallel"],
+                          _point_only(_place_1_parallel)))
+    return plans
 
 
 # --- matchers ---------------------------------------------------------------------------------
@@ -518,17 +562,19 @@ def _accepted(plan: Plan, values: Mapping[str, float], protected: set[str]
 
 
 def _without_known_ends(chain: Sequence[sp.Matrix], unknowns: Sequence[sp.Symbol],
-                        target: sp.Matrix) -> tuple[list[sp.Matrix], sp.Matrix]:
+                        target: sp.Matrix, position_only: bool = False
+                        ) -> tuple[list[sp.Matrix], sp.Matrix]:
     """The chain from its first to its last unknown joint and the target seen from there:
     steps free of unknowns before them (``P``: free joints, a placement) and after them
     (``S``) move to the target side, ``inv(P) T inv(S)``, so the arm's screws, in either
-    view, do not carry them (its facts stay small and hold identically)."""
+    view, do not carry them (its facts stay small and hold identically). ``position_only``:
+    the steps after the last unknown stay (they carry the end point)."""
     chain = list(chain)
     unknown_set = set(unknowns)
     prefix, suffix = sp.eye(4), sp.eye(4)
     while len(chain) > 1 and not (chain[0].free_symbols & unknown_set):
         prefix = prefix * chain.pop(0)
-    while len(chain) > 1 and not (chain[-1].free_symbols & unknown_set):
+    while not position_only and len(chain) > 1 and not (chain[-1].free_symbols & unknown_set):
         suffix = chain.pop() * suffix
     if prefix == sp.eye(4) and suffix == sp.eye(4):
         return chain, target
@@ -545,14 +591,16 @@ def solve_arm(
     *,
     free: Sequence[str] = (),
     reserved: Sequence[str] = (),
+    position_only: bool = False,
 ) -> tuple[ArmSolution | None, str]:
     """Closed-form IK of ``chain = target`` by subproblems, or None and the reason.
 
     ``values``: numbers for every non-unknown symbol of the chain (structure is recognised
     at them); ``free``: known joint variables that are inputs (sampled for the structure);
-    ``reserved``: names the intermediates must avoid.
+    ``reserved``: names the intermediates must avoid; ``position_only``: the end marker's
+    origin alone (three joints, :func:`_match_point`).
     """
-    chain, target = _without_known_ends(chain, unknowns, target)
+    chain, target = _without_known_ends(chain, unknowns, target, position_only)
     try:
         arm = describe_arm(chain, unknowns, values, free)
     except NotAnArm as exc:
@@ -562,9 +610,10 @@ def solve_arm(
     envs = sample_environments(values, free)
     protected = {u.name for u in unknowns} | set(free)
     reasons: list[str] = []
-    for view in (arm, arm.reverse()):
+    views = (arm,) if position_only else (arm, arm.reverse())
+    for view in views:
         geoms = geometries(view, envs)
-        for matcher in CATALOG:
+        for matcher in (_match_point,) if position_only else CATALOG:
             for plan in matcher(view, geoms):
                 accepted, zeros, why = _accepted(plan, values, protected)
                 if accepted is None:
@@ -584,6 +633,11 @@ def solve_arm(
                                          [s.note for s in steps if s.template != "let"])
                 return ArmSolution(steps, structure), ""
     kinds = "".join(j.kind for j in arm.joints)
+    if position_only:
+        reason = (f"no subproblem decomposition places the end point of this "
+                  f"{len(arm.joints)}-joint {kinds} arm (known, for three joints: axes 2, 3 "
+                  "parallel, axes 1, 2 meeting (RRR or RRP), axes 1, 2 parallel)")
+        return None, "; ".join([reason, *reasons])
     reason = (f"no subproblem decomposition matches this {len(arm.joints)}-joint {kinds} arm "
               "(known: spherical wrist with axes 2, 3 parallel or 1, 2 meeting or 1, 2 "
               "parallel, RRP with a spherical wrist, three parallel axes with the last two "

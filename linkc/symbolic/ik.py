@@ -445,10 +445,9 @@ def _arm_solution(chain, unknowns, target, values, free, position_only):
     """The subproblem solution (or None and why)."""
     from .arm_ik import solve_arm
 
-    if position_only:
-        return None, "the subproblem solver needs the full target (position and orientation)"
     reserved = _reserved_names(chain, target, unknowns, values)
-    return solve_arm(chain, unknowns, target, values, free=free, reserved=sorted(reserved))
+    return solve_arm(chain, unknowns, target, values, free=free, reserved=sorted(reserved),
+                     position_only=position_only)
 
 
 # --- inverse kinematics of a compiled linkage (``linkc ik``) --------------------------------
