@@ -633,7 +633,7 @@ def solve_model_ik(
         return found
 
     solution = solve(method)
-    if method == "auto" and _templates_failed(solution) and not position_only:
+    if method == "auto" and _templates_failed(solution):
         decomposed = solve("subproblems")
         if not decomposed.unsolved and decomposed.verification.ok:
             decomposed.structure = {**(decomposed.structure or {}), "templates": (
