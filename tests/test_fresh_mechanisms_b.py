@@ -777,3 +777,30 @@ def test_wrist_centre_position_only_by_subproblems(tmp_path):
     for row in q:
         assert np.abs(point(row) - target[:3, 3]).max() < 1e-9
     assert np.abs(np.angle(np.exp(1j * (q - q0)))).max(axis=1).min() < 1e-9
+
+
+def test_four_axis_pitch_arm(tmp_path):
+    """Waist and three parallel pitch axes (the five-axis arm without its roll, the gripper
+    fixed at an offset): the templates' branches fail, the subproblems are selective."""
+    text = FIVE.split("  - {type: rotational, variables: [j5]")[0] + (
+        "  - {type: fixed, upper: grip, lower: {link: hand, marker: "
+        "{rotate: {axis: y, angle: 90deg}, translate: [0.02, 0, 0.01]}}}\n"
+        "drive: {j1: 0.2, j2: 0.5, j3: -0.9, j4: 0.3}\n")
+    linkage = linkc.compile_file(write(tmp_path, "four.yaml", text))
+    steps = five_steps(0.0)[:4]
+    grip = marker("y", 90 * DEG, (0.02, 0, 0.01))
+
+    def fk(q) -> np.ndarray:
+        return chain(steps, q) @ grip
+
+    q0 = [-0.7, 1.1, -1.6, 0.4]
+    assert np.abs(link_pose(linkage, "grip") - fk([0.2, 0.5, -0.9, 0.3])).max() < 1e-12
+    model_ik = solve_model_ik(linkage, "root", "grip", samples=200)
+    assert model_ik.solution.structure["name"] == "three_parallel_4"
+    assert "rejected" in model_ik.solution.structure["templates"]
+    ver = model_ik.solution.verification
+    assert ver.selective and ver.covered == ver.samples
+    q, _ = model_ik.evaluate_target(fk(q0))
+    good = [row for row in q if np.abs(fk(row) - fk(q0)).max() < 1e-9]
+    assert len(good) == 2  # elbow up and down
+    assert min(np.abs(np.angle(np.exp(1j * (row - q0)))).max() for row in good) < 1e-9

@@ -18,6 +18,8 @@ structure"):
   q5 SP4, q2+q3+q4 SP1, q6 SP1, q3 SP3, q2 SP1, q4 by subtraction; 8 branches);
 - ``three_parallel_5``: five joints, axes 2-4 parallel, axis 5 not (5-axis arms, a UR5 with
   a free q6): q1 SP4, q2+q3+q4 SP1, q5 SP1, q3 SP3, q2 SP1, q4 by subtraction;
+- ``three_parallel_4``: four joints, axes 2-4 parallel, axis 1 not (4-axis pitch arms):
+  q1 SP4, q2+q3+q4 SP1, then as above;
 - ``planar_parallel``: three revolute axes parallel and at most one prismatic joint along them
   (SCARA, planar 3R arms: rotation angle SP1, the prismatic joint linearly, elbow SP3, q1 SP1,
   the last angle by subtraction).
@@ -353,18 +355,28 @@ def _match_spherical(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
     return plans
 
 
+def _tool_origin(arm: Arm) -> Vec:
+    return (arm.tool[0, 3], arm.tool[1, 3], arm.tool[2, 3])
+
+
+def _plane_point(arm: Arm) -> Vec:
+    """The point the joints after the parallel axes 2-4 leave fixed: on axis 5, or the end
+    point of a four-joint arm."""
+    return arm.joints[4].point if len(arm.joints) > 4 else _tool_origin(arm)
+
+
 def _three_parallel_waist(der: Derivation, arm: Arm, target: Target
                           ) -> tuple[sp.Matrix, Vec, tuple[sp.Expr, sp.Expr]]:
-    """Axes 2-4 parallel, ``w`` a point of axis 5 (which joints 5 and 6 leave fixed): q1 by
-    SP4 from ``h2 . R(h1, -q1) (p_w - p1) = h2 . (w - p1)``. Returns ``R_0n``, ``p_w - p1``
-    and ``(cos, sin)`` of ``-q1``."""
+    """Axes 2-4 parallel, ``w`` a point of axis 5 (which joints 5 and 6 leave fixed) or the
+    end point: q1 by SP4 from ``h2 . R(h1, -q1) (p_w - p1) = h2 . (w - p1)``. Returns
+    ``R_0n``, ``p_w - p1`` and ``(cos, sin)`` of ``-q1``."""
     j = arm.joints
-    h2, w = j[1].axis, j[4].point
+    h2, w = j[1].axis, _plane_point(arm)
     r0n = _end_rotation(der, arm, target)
     e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j[0].point), "p_05 - p_01")
     minus_h1 = tidy_vec(scale(-1, j[0].axis))
-    tail = " + p45" if len(j) == 6 else ""
+    tail = " + p45" if len(j) > 4 else ""
     der.sp4(j[0].unknown, h2, p1, minus_h1, dot(h2, sub(w, j[0].point)),
             f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34{tail})")
     return r0n, p1, der.trig(j[0].unknown, -1)
@@ -375,7 +387,7 @@ def _three_parallel_plane(der: Derivation, arm: Arm, p1: Vec, c1s1: tuple, theta
     """Joints 2-4 (parallel axes) once ``theta = q2 + q3 + q4`` (signed along h2) is known:
     q3 SP3, q2 SP1, q4 by subtraction."""
     j = arm.joints
-    h2, w = j[1].axis, j[4].point
+    h2, w = j[1].axis, _plane_point(arm)
     c1, s1 = c1s1
     s3, s4 = tidy(dot(j[2].axis, h2)), tidy(dot(j[3].axis, h2))
     ct, st = der.trig(theta)
@@ -429,14 +441,33 @@ def _three_parallel_five(der: Derivation, arm: Arm, target: Target) -> None:
     _three_parallel_plane(der, arm, p1, (c1, s1), theta)
 
 
+def _three_parallel_four(der: Derivation, arm: Arm, target: Target) -> None:
+    """Four joints, axes 2-4 parallel, axis 1 not: ``R_01^T R_04 = R(h2, theta)`` gives
+    theta by SP1 on a vector perpendicular to h2 (the other q1 root fits other targets)."""
+    j = arm.joints
+    h2 = j[1].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    x = _perpendicular(h2)
+    g = der.let_vec(rotate(j[0].axis, c1, s1, matvec(r0n, x)), "R_01^T R_04 x")
+    theta = der.fresh()
+    der.sp1(theta, h2, x, g, f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) x = R_01^T R_04 x")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
 def _match_three_parallel(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
     n = len(arm.joints)
-    if n not in (5, 6) or not _revolute(arm, *range(n)):
+    if n not in (4, 5, 6) or not _revolute(arm, *range(n)):
         return []
     if not (holds(geoms, "parallel", 1, 2) and holds(geoms, "parallel", 2, 3)):
         return []
     facts = parallel_facts(arm, 1, 2) + parallel_facts(arm, 2, 3)
     words = [f"axes {_names(arm, 1, 2, 3)} parallel"]
+    if n == 4:
+        if holds(geoms, "parallel", 0, 1):
+            return []
+        return [Plan("three_parallel_4", "four joints, three parallel axes (2, 3, 4)", arm,
+                     facts, [*words, f"axis {_names(arm, 0)} not parallel to them"],
+                     _three_parallel_four)]
     if n == 5:
         if holds(geoms, "parallel", 1, 4) or holds(geoms, "parallel", 0, 1):
             return []
@@ -641,7 +672,7 @@ def solve_arm(
     reason = (f"no subproblem decomposition matches this {len(arm.joints)}-joint {kinds} arm "
               "(known: spherical wrist with axes 2, 3 parallel or 1, 2 meeting or 1, 2 "
               "parallel, RRP with a spherical wrist, three parallel axes with the last two "
-              "meeting, five joints with axes 2-4 parallel, SCARA/planar)")
+              "meeting, four or five joints with axes 2-4 parallel, SCARA/planar)")
     if len(arm.joints) > 6:
         reason += "; a redundant arm needs --free for the extra joints"
     if reasons:

@@ -635,7 +635,8 @@ def solve_model_ik(
     solution = solve(method)
     if method == "auto" and _templates_failed(solution):
         decomposed = solve("subproblems")
-        if not decomposed.unsolved and decomposed.verification.ok:
+        ver = decomposed.verification
+        if not decomposed.unsolved and ver is not None and (ver.ok or ver.selective):
             decomposed.structure = {**(decomposed.structure or {}), "templates": (
                 "rejected: their branches do not reproduce the sampled targets")}
             solution = decomposed
