@@ -804,3 +804,24 @@ def test_four_axis_pitch_arm(tmp_path):
     good = [row for row in q if np.abs(fk(row) - fk(q0)).max() < 1e-9]
     assert len(good) == 2  # elbow up and down
     assert min(np.abs(np.angle(np.exp(1j * (row - q0)))).max() for row in good) < 1e-9
+
+
+def test_attached_crank_vrml_transforms_match_the_pose(host_crank, tmp_path):
+    import re
+
+    path, _, links = host_crank
+    wrl = tmp_path / "host.wrl"
+    assert run_cli(["pose", path, "--set", "m1.ph=1.0", "--vrml", wrl]).exit_code == 0
+    text = wrl.read_text()
+    found = 0
+    pattern = (r"DEF (\S+) Transform \{\s*translation (\S+) (\S+) (\S+)\s*"
+               r"rotation (\S+) (\S+) (\S+) (\S+)")
+    for m in re.finditer(pattern, text):
+        name = m.group(1).replace("m1_", "m1.")
+        values = [float(x) for x in m.groups()[1:]]
+        axis, angle = np.array(values[3:6]), values[6]
+        got = axis_angle(axis, angle) if np.linalg.norm(axis) > 0 else np.eye(4)
+        got[:3, 3] = values[:3]
+        assert np.abs(got - links[name]).max() < 1e-5  # six significant digits
+        found += 1
+    assert found == 6  # deck, beam and the four links of the instance
