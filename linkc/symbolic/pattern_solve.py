@@ -291,12 +291,24 @@ def find_matches(
     return matches
 
 
+#: symbolic nonzero conditions up to this size are expanded to test for an identical zero
+#: (larger ones are left to the verification: the test is bounded by size, not time)
+_DEGENERACY_OPS = 200
+
+
 def _degenerate(template: Template, binding: Mapping[sp.Symbol, sp.Expr]) -> bool:
     """A match whose nonzero condition vanishes identically (T6's determinant ``b f - a e``
     when its two equations are proportional): its solution divides by zero for every
     target, so it solves nothing."""
     values = {p: binding.get(p, sp.Integer(0)) for p in template.parameters}
-    return any(sp.expand(expr.xreplace(values)) == 0 for expr in template.nonzero_conditions)
+    for expr in template.nonzero_conditions:
+        value = expr.xreplace(values)
+        if value.is_number:
+            if value == 0:
+                return True
+        elif sp.count_ops(value) <= _DEGENERACY_OPS and sp.expand(value) == 0:
+            return True
+    return False
 
 
 def _match_template(template, patterns, forms, by_involved, angle_set, budget=None):
