@@ -825,3 +825,20 @@ def test_attached_crank_vrml_transforms_match_the_pose(host_crank, tmp_path):
         assert np.abs(got - links[name]).max() < 1e-5  # six significant digits
         found += 1
     assert found == 6  # deck, beam and the four links of the instance
+
+
+def test_pose_of_a_time_driven_model_at_a_time(tmp_path):
+    """``linkc pose --set t=EXPR`` poses a time-driven model at that time (it said "'t' is
+    not a driving variable"), the same pose as ``linkc kinematics --set t=EXPR``."""
+    path = write(tmp_path, "timed.yaml", TIMED)
+    out = run_cli(["pose", path, "--set", "t=0.25", "--json"])
+    assert out.exit_code == 0, out.stderr
+    variables = json.loads(out.stdout)["variables"]
+    assert variables["qa"] == pytest.approx(0.5 + 2 * 0.25 + 0.3 * 0.25**2, abs=1e-15)
+    kin = run_cli(["kinematics", path, "--link", "coupler", "--set", "t=0.25", "--json"])
+    for name, value in json.loads(kin.stdout)["frames"][0]["variables"].items():
+        assert variables[name] == pytest.approx(value, abs=1e-12)
+    clash = run_cli(["pose", path, "--set", "t=0.25", "--set", "qa=1"])
+    assert clash.exit_code == 2 and "set t instead" in clash.stderr
+    plain = run_cli(["pose", write(tmp_path, "two.yaml", TWO_R), "--set", "t=1"])
+    assert plain.exit_code == 2 and "'t' is not a driving variable" in plain.stderr

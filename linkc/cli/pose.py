@@ -94,7 +94,7 @@ def pose_command(
         check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf),
                                 ("--json", "-" if as_json else None)])
         linkage = compile_model(model, param, placement=placement, relative=relative)
-        values = parse_assignments(set_, "--set", linkage.parameter_values())
+        values = _at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values()))
         if sets is not None or output is not None:
             _check_sets_options(sets, output, vrml, gltf, as_json, branch, mode, target,
                                 from_guess)
@@ -125,6 +125,28 @@ def pose_command(
         return 0
 
     run(action, OPTIONS, force=force)
+
+
+def _at_time(linkage: Linkage, values: dict[str, float]) -> dict[str, float]:
+    """``--set t=EXPR`` on a model whose ``drive:`` uses the time t: the driving values of
+    its time functions at that time (as ``linkc kinematics --set t=EXPR``)."""
+    if "t" not in values or "t" in linkage.driving_variables \
+            or "t" in linkage.parameter_names:
+        return values
+    import numpy as np
+
+    from linkc.numeric import rates
+
+    law = rates.driver_law(linkage)
+    if not law.timed:
+        return values  # solve_pose says t is not a driving variable
+    rest = {k: v for k, v in values.items() if k != "t"}
+    timed = rates.time_values(law, np.array([values["t"]]))[0]
+    clash = sorted(set(rest) & set(timed))
+    if clash:
+        raise UsageError(f"--set {clash[0]}: {clash[0]!r} is a function of the time t in "
+                         "drive:; set t instead")
+    return {**rest, **timed}
 
 
 def _check_sets_options(sets: str | None, output: str | None, *others: object) -> None:
