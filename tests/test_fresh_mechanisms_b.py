@@ -230,12 +230,15 @@ def test_lift_scara_auto_falls_back_to_subproblems(tmp_path):
     q0 = [0.3, 0.4, -0.7, 1.1]
     target = chain(LIFT_STEPS, q0)
     assert np.abs(link_pose(linkage, "tip") - target).max() < 1e-12
+    # the manual's templates match z1 cos(g1) + z2 sin(g1) = 0, which every reachable target
+    # satisfies (the tool's z stays vertical): they used to give branches that are never
+    # real; the step is now judged at reachable targets and passed over
     templates = solve_model_ik(linkage, "stand", "tip", samples=100, method="templates")
-    assert not templates.solution.verification.ok  # the templates' weakness, kept visible
+    assert set(templates.solution.unsolved.values()) == {
+        "every matching template degenerates at the reachable targets"}
     model_ik = solve_model_ik(linkage, "stand", "tip", samples=100)
     structure = model_ik.solution.structure
     assert structure["method"] == "subproblems" and structure["name"] == "planar_parallel"
-    assert "rejected" in structure["templates"]
     assert model_ik.solution.verification.ok
     real = check_branches(model_ik, target, lambda q: chain(LIFT_STEPS, q), q0)
     assert len(real) == 2  # elbow left and right
@@ -781,7 +784,7 @@ def test_wrist_centre_position_only_by_subproblems(tmp_path):
 
 def test_four_axis_pitch_arm(tmp_path):
     """Waist and three parallel pitch axes (the five-axis arm without its roll, the gripper
-    fixed at an offset): the templates' branches fail, the subproblems are selective."""
+    fixed at an offset): the templates degenerate, the subproblems are selective."""
     text = FIVE.split("  - {type: rotational, variables: [j5]")[0] + (
         "  - {type: fixed, upper: grip, lower: {link: hand, marker: "
         "{rotate: {axis: y, angle: 90deg}, translate: [0.02, 0, 0.01]}}}\n"
@@ -797,7 +800,6 @@ def test_four_axis_pitch_arm(tmp_path):
     assert np.abs(link_pose(linkage, "grip") - fk([0.2, 0.5, -0.9, 0.3])).max() < 1e-12
     model_ik = solve_model_ik(linkage, "root", "grip", samples=200)
     assert model_ik.solution.structure["name"] == "three_parallel_4"
-    assert "rejected" in model_ik.solution.structure["templates"]
     ver = model_ik.solution.verification
     assert ver.selective and ver.covered == ver.samples
     q, _ = model_ik.evaluate_target(fk(q0))

@@ -366,13 +366,21 @@ METHODS = ("auto", "templates", "subproblems")
 
 
 def _template_solution(chain, unknowns, target, angles, position_only, templates,
-                       use_base_templates, excluded, budget) -> PatternSolution:
+                       use_base_templates, excluded, budget, values=None) -> PatternSolution:
+    """The template solver on Paul's equations; with numeric ``values`` of the other
+    symbols, steps that degenerate at every sampled reachable target are passed over
+    (:mod:`linkc.symbolic.reachable`)."""
+    from .reachable import reachable_samples, step_judge
+
     lengths = tuple(u for u in unknowns if u not in set(angles))
     sets = starting_equations(chain, target, position_only=position_only, lengths=lengths)
     polys = [p for s in sets for p in s.polynomials]
+    judge = None
+    if values is not None:
+        judge = step_judge(*reachable_samples(chain, target, unknowns, angles, values))
     return pattern_solve(polys, unknowns, templates=templates,
                          use_base_templates=use_base_templates, excluded=excluded,
-                         angles=angles, budget=budget)
+                         angles=angles, budget=budget, admissible=judge)
 
 
 def _reserved_names(chain, target, unknowns, parameters) -> set[str]:
@@ -417,7 +425,8 @@ def solve_inverse_kinematics(
     structure: dict | None = None
     if method in ("auto", "templates"):
         pattern = _template_solution(chain, unknowns, target, angles, position_only,
-                                     templates, use_base_templates, excluded, budget)
+                                     templates, use_base_templates, excluded, budget,
+                                     values)
         structure = {"method": "templates", "templates": [s.template for s in pattern.steps],
                      "work": pattern.work}
     if method == "subproblems" or (method == "auto" and pattern is not None

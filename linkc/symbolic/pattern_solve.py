@@ -13,7 +13,7 @@ symbols, as the manual does without ``SubstituteSolution``), which keeps them sm
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -399,6 +399,16 @@ def prepare_equations(
     return out, skipped
 
 
+def _first_admissible(matches: Sequence[Match], angles: Sequence[sp.Symbol], index: int,
+                      admissible: Callable[[Step], bool] | None) -> Step | None:
+    """The step of the best match that ``admissible`` accepts (the best without a test)."""
+    for match in matches:
+        step = instantiate(match, angles, index)
+        if admissible is None or admissible(step):
+            return step
+    return None
+
+
 def pattern_solve(
     equations: Sequence[sp.Expr | PolyEquation],
     unknowns: Sequence[sp.Symbol],
@@ -409,6 +419,7 @@ def pattern_solve(
     timeout: float | None = None,
     angles: Sequence[sp.Symbol] | None = None,
     budget: int = DEFAULT_BUDGET,
+    admissible: Callable[[Step], bool] | None = None,
 ) -> PatternSolution:
     """Solve ``equations`` (each ``= 0``) for ``unknowns`` with the template solver.
 
@@ -416,7 +427,9 @@ def pattern_solve(
     of the equations); unknowns that are not angles are lengths (T12). ``excluded`` names
     symbols whose matches are used only when nothing else matches (ExcludedParameters).
     ``budget``: template binding attempts allowed (deterministic work limit); ``timeout`` is
-    accepted for old callers and ignored (no wall-clock budget).
+    accepted for old callers and ignored (no wall-clock budget). ``admissible``: a test of
+    each candidate step, best match first (:mod:`linkc.symbolic.reachable`: a step that
+    degenerates at every reachable target is passed over).
     """
     del timeout  # ignored: derivations are bounded by ``budget``, never by time
     work = Budget(budget)
@@ -447,8 +460,12 @@ def pattern_solve(
                 reason = "no template matches an equation in the remaining unknowns"
             unsolved = {u: reason for u in remaining}
             break
-        best = matches[0]
-        steps.append(instantiate(best, angles, len(steps) + 1))
-        remaining = [u for u in remaining if u not in set(best.unknowns)]
+        chosen = _first_admissible(matches, angles, len(steps) + 1, admissible)
+        if chosen is None:
+            reason = "every matching template degenerates at the reachable targets"
+            unsolved = {u: reason for u in remaining}
+            break
+        steps.append(chosen)
+        remaining = [u for u in remaining if u not in set(chosen.unknowns)]
     return PatternSolution(tuple(unknowns), steps, unsolved, 0.0, skipped, work.used)
 
