@@ -844,3 +844,14 @@ def test_pose_of_a_time_driven_model_at_a_time(tmp_path):
     assert clash.exit_code == 2 and "set t instead" in clash.stderr
     plain = run_cli(["pose", write(tmp_path, "two.yaml", TWO_R), "--set", "t=1"])
     assert plain.exit_code == 2 and "'t' is not a driving variable" in plain.stderr
+
+
+def test_ik_target_on_the_waist_axis_is_a_located_error(tmp_path):
+    """The identity target puts the wrist centre on the waist axis (s1 undetermined): the
+    report of the failing condition divided by zero in Python floats (a traceback)."""
+    path = write(tmp_path, "kuka.yaml", KUKA_DH)
+    out = run_cli(["ik", path, "--base", "foot", "--end", "c6", "--samples", "20",
+                   "--target", ",".join(str(float(x)) for x in np.eye(4).ravel())])
+    assert out.exit_code == 1
+    assert "kuka.yaml:" in out.stderr and "error: the target is out of reach" in out.stderr
+    assert "!= 0 fails (value 0)" in out.stderr

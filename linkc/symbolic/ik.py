@@ -543,10 +543,13 @@ class ModelIK:
         the condition and its value (evaluated step by step, as the solution is built)."""
         from .program import evaluate_expression as _eval
 
+        # numpy floats: a division by zero on the way is inf or NaN, caught by the
+        # conditions, not a ZeroDivisionError (an identity target of a wrist arm)
+        f64 = np.float64
         t = np.asarray(target, dtype=float)
         base_env: dict[sp.Symbol, object] = {
-            sym: float(t[i, j]) for sym, (i, j) in target_index(self.solution.target).items()}
-        base_env.update({sp.Symbol(k, real=True): float(v)
+            sym: f64(t[i, j]) for sym, (i, j) in target_index(self.solution.target).items()}
+        base_env.update({sp.Symbol(k, real=True): f64(v)
                          for k, v in self.solution.parameters.items()})
         out = []
         for b, br in enumerate(self.solution.branches):
@@ -554,7 +557,7 @@ class ModelIK:
             for step, choice in zip(self.solution.steps, br.choices, strict=True):
                 with np.errstate(all="ignore"):
                     for sym, expr in step.coefficients:
-                        env[sym] = float(_eval(expr, env))
+                        env[sym] = f64(_eval(expr, env))
                     failed = None
                     for cond in step.conditions:
                         value = float(_eval(cond.expr, env))
@@ -564,7 +567,7 @@ class ModelIK:
                             break
                     for u, expr in step.branches[choice]:
                         failed = failed or _undetermined_angle(expr, env, step.template)
-                        env[u] = float(_eval(expr, env))
+                        env[u] = f64(_eval(expr, env))
                 if failed is not None or any(math.isnan(env[u]) for u in step.unknowns):
                     cond, value = failed or (step.conditions[0] if step.conditions else
                                              Condition("real", sp.nan, step.template), math.nan)
