@@ -16,6 +16,10 @@ structure"):
   Stanford arm: d3 from the distance to the wrist centre, q1 SP4, q2 SP1, wrist);
 - ``three_parallel_2_intersecting``: axes 2-4 parallel, axes 5 and 6 meet (UR5/UR10: q1 SP4,
   q5 SP4, q2+q3+q4 SP1, q6 SP1, q3 SP3, q2 SP1, q4 by subtraction; 8 branches);
+- ``three_parallel_5``: five joints, axes 2-4 parallel, axis 5 not (5-axis arms, a UR5 with
+  a free q6): q1 SP4, q2+q3+q4 SP1, q5 SP1, q3 SP3, q2 SP1, q4 by subtraction;
+- ``three_parallel_4``: four joints, axes 2-4 parallel, axis 1 not (4-axis pitch arms):
+  q1 SP4, q2+q3+q4 SP1, then as above;
 - ``planar_parallel``: three revolute axes parallel and at most one prismatic joint along them
   (SCARA, planar 3R arms: rotation angle SP1, the prismatic joint linearly, elbow SP3, q1 SP1,
   the last angle by subtraction).
@@ -44,6 +48,7 @@ from .arm_structure import (
     meeting_point,
     on_axis,
     parallel_facts,
+    rigid_inverse,
     sample_environments,
     vanishes,
     zero_parameters,
@@ -192,11 +197,10 @@ def _revolute(arm: Arm, *idx: int) -> bool:
 # --- spherical wrist: position solvers --------------------------------------------------------
 
 
-def _position_2_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_2_parallel(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 2 and 3 parallel: the point ``w`` (zero configuration) to ``e``: q1 SP4, q3 SP3,
+    q2 SP1."""
     j1, j2, j3 = arm.joints[:3]
-    w = arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j1.point), "wrist centre from axis 1")
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j1.unknown, j2.axis, p1, tidy_vec(scale(-1, j1.axis)), dot(j2.axis, sub(w, j1.point)),
@@ -208,14 +212,12 @@ def _position_2_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     c3, s3 = der.trig(j3.unknown)
     der.sp1(j2.unknown, j2.axis, add(p23, rotate(j3.axis, c3, s3, p34)), u,
             f"{j2.unknown.name}: R(h2, q2) (p23 + R(h3, q3) p34) = R_01^T p - p12")
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
-def _position_2_intersecting(der: Derivation, arm: Arm, target: Target) -> None:
-    j1, j2, j3 = arm.joints[:3]
-    s, w = j1.point, arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
+def _place_2_intersecting(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 meet (at their points): q3 SP3, then q1 SP4 and q2 SP1."""
+    j3 = arm.joints[2]
+    s = arm.joints[0].point
     d = der.let_vec(sub(e, s), "wrist centre from the shoulder")
     p23, p34 = sub(j3.point, s), sub(w, j3.point)
     der.sp3(j3.unknown, p34, p23, j3.axis, dot(d, d),
@@ -223,7 +225,6 @@ def _position_2_intersecting(der: Derivation, arm: Arm, target: Target) -> None:
     c3, s3 = der.trig(j3.unknown)
     x = der.let_vec(add(p23, rotate(j3.axis, c3, s3, p34)), "p23 + R(h3, q3) p34")
     _shoulder_sp2(der, arm, d, x)
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
 def _shoulder_sp2(der: Derivation, arm: Arm, d: Vec, x: Vec) -> None:
@@ -236,11 +237,9 @@ def _shoulder_sp2(der: Derivation, arm: Arm, d: Vec, x: Vec) -> None:
     der.sp1(j2.unknown, j2.axis, x, y, f"{j2.unknown.name}: R(h2, q2) x = R(h1, -q1) d")
 
 
-def _position_1_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_1_parallel(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 parallel: q3 SP4, q2 SP3, q1 SP1."""
     j1, j2, j3 = arm.joints[:3]
-    w = arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j1.point), "wrist centre from axis 1")
     p12, p23, p34 = sub(j2.point, j1.point), sub(j3.point, j2.point), sub(w, j3.point)
     der.sp4(j3.unknown, j1.axis, p34, j3.axis, dot(j1.axis, p1) - dot(j1.axis, add(p12, p23)),
@@ -252,21 +251,71 @@ def _position_1_parallel(der: Derivation, arm: Arm, target: Target) -> None:
     c2, s2 = der.trig(j2.unknown)
     y = der.let_vec(add(p12, rotate(j2.axis, c2, s2, x)), "p12 + R(h2, q2) x")
     der.sp1(j1.unknown, j1.axis, y, p1, f"{j1.unknown.name}: R(h1, q1) y = p")
-    _wrist(der, arm, r0n, (0, 1, 2))
 
 
-def _position_rrp(der: Derivation, arm: Arm, target: Target) -> None:
+def _place_rrp(der: Derivation, arm: Arm, e: Vec, w: Vec) -> None:
+    """Axes 1 and 2 meet, joint 3 prismatic: d3 from the distance, then SP2."""
     j3 = arm.joints[2]
-    s, w = arm.joints[0].point, arm.joints[3].point
-    r0n = _end_rotation(der, arm, target)
-    e = _point_target(der, arm, target, r0n, w)
+    s = arm.joints[0].point
     d = der.let_vec(sub(e, s), "wrist centre from the shoulder")
     v = tidy_vec(sub(w, s))
     der.line_distance(j3.unknown, v, j3.axis, dot(d, d),
                       f"{j3.unknown.name}: |p_sw + d3 h3| = |wrist centre - shoulder|")
     x = der.let_vec(add(v, scale(j3.unknown, j3.axis)), "p_sw + d3 h3")
     _shoulder_sp2(der, arm, d, x)
-    _wrist(der, arm, r0n, (0, 1))
+
+
+Placer = Callable[[Derivation, Arm, Vec, Vec], None]
+
+
+def _with_wrist(place: Placer, first: Sequence[int]) -> Callable[[Derivation, Arm, Target], None]:
+    """A spherical-wrist derivation: the wrist centre placed by ``place``, then the wrist."""
+    def derive(der: Derivation, arm: Arm, target: Target) -> None:
+        w = arm.joints[3].point
+        r0n = _end_rotation(der, arm, target)
+        place(der, arm, _point_target(der, arm, target, r0n, w), w)
+        _wrist(der, arm, r0n, first)
+    return derive
+
+
+def _point_only(place: Placer) -> Callable[[Derivation, Arm, Target], None]:
+    """A position-only derivation: the end point (the tool origin) placed by ``place``."""
+    def derive(der: Derivation, arm: Arm, target: Target) -> None:
+        w = (arm.tool[0, 3], arm.tool[1, 3], arm.tool[2, 3])
+        place(der, arm, der.let_vec(target.position, "target point"), w)
+    return derive
+
+
+_position_2_parallel = _with_wrist(_place_2_parallel, (0, 1, 2))
+_position_2_intersecting = _with_wrist(_place_2_intersecting, (0, 1, 2))
+_position_1_parallel = _with_wrist(_place_1_parallel, (0, 1, 2))
+_position_rrp = _with_wrist(_place_rrp, (0, 1))
+
+
+def _match_point(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
+    """Position-only plans of a three-joint arm (the end point, IKFast's Translation3D)."""
+    if len(arm.joints) != 3:
+        return []
+    plans = []
+    if _revolute(arm, 0, 1, 2) and holds(geoms, "parallel", 1, 2):
+        plans.append(Plan("point_2_parallel", "end point, axes 2 and 3 parallel", arm,
+                          parallel_facts(arm, 1, 2), [f"axes {_names(arm, 1, 2)} parallel"],
+                          _point_only(_place_2_parallel)))
+    if holds(geoms, "intersect", 0, 1):
+        s, facts = meeting_point(arm, 0, 1)
+        view = arm.with_points({0: s, 1: s})
+        words = [f"axes {_names(arm, 0, 1)} meet"]
+        if _revolute(arm, 2):
+            plans.append(Plan("point_2_intersecting", "end point, axes 1 and 2 meet", view,
+                              facts, words, _point_only(_place_2_intersecting)))
+        else:
+            plans.append(Plan("point_rrp", "end point, axes 1 and 2 meet, joint 3 prismatic",
+                              view, facts, words, _point_only(_place_rrp)))
+    if _revolute(arm, 0, 1, 2) and holds(geoms, "parallel", 0, 1):
+        plans.append(Plan("point_1_parallel", "end point, axes 1 and 2 parallel", arm,
+                          parallel_facts(arm, 0, 1), [f"axes {_names(arm, 0, 1)} parallel"],
+                          _point_only(_place_1_parallel)))
+    return plans
 
 
 # --- matchers ---------------------------------------------------------------------------------
@@ -306,30 +355,41 @@ def _match_spherical(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
     return plans
 
 
-def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+def _tool_origin(arm: Arm) -> Vec:
+    return (arm.tool[0, 3], arm.tool[1, 3], arm.tool[2, 3])
+
+
+def _plane_point(arm: Arm) -> Vec:
+    """The point the joints after the parallel axes 2-4 leave fixed: on axis 5, or the end
+    point of a four-joint arm."""
+    return arm.joints[4].point if len(arm.joints) > 4 else _tool_origin(arm)
+
+
+def _three_parallel_waist(der: Derivation, arm: Arm, target: Target
+                          ) -> tuple[sp.Matrix, Vec, tuple[sp.Expr, sp.Expr]]:
+    """Axes 2-4 parallel, ``w`` a point of axis 5 (which joints 5 and 6 leave fixed) or the
+    end point: q1 by SP4 from ``h2 . R(h1, -q1) (p_w - p1) = h2 . (w - p1)``. Returns
+    ``R_0n``, ``p_w - p1`` and ``(cos, sin)`` of ``-q1``."""
     j = arm.joints
-    h2 = j[1].axis
-    s3, s4 = tidy(dot(j[2].axis, h2)), tidy(dot(j[3].axis, h2))
-    w = j[4].point
+    h2, w = j[1].axis, _plane_point(arm)
     r0n = _end_rotation(der, arm, target)
     e = _point_target(der, arm, target, r0n, w)
     p1 = der.let_vec(sub(e, j[0].point), "p_05 - p_01")
     minus_h1 = tidy_vec(scale(-1, j[0].axis))
+    tail = " + p45" if len(j) > 4 else ""
     der.sp4(j[0].unknown, h2, p1, minus_h1, dot(h2, sub(w, j[0].point)),
-            f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34 + p45)")
-    c1, s1 = der.trig(j[0].unknown, -1)
-    w6 = der.let_vec(matvec(r0n, j[5].axis), "R_06 h6")
-    g = der.let_vec(rotate(j[0].axis, c1, s1, w6), "R_01^T R_06 h6")
-    der.sp4(j[4].unknown, h2, j[5].axis, j[4].axis, dot(h2, g),
-            f"{j[4].unknown.name}: h2 . R(h5, q5) h6 = h2 . R_01^T R_06 h6")
-    c5, s5 = der.trig(j[4].unknown)
-    theta = der.fresh()
-    der.sp1(theta, h2, rotate(j[4].axis, c5, s5, j[5].axis), g,
-            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) R(h5, q5) h6 = R_01^T R_06 h6")
-    r1h2 = rotate(j[0].axis, c1, -s1, h2)
-    u = der.let_vec(tmatvec(r0n, r1h2), "R_06^T R_01 h2")
-    der.sp1(j[5].unknown, tidy_vec(scale(-1, j[5].axis)), rotate(j[4].axis, c5, -s5, h2), u,
-            f"{j[5].unknown.name}: R(h6, -q6) R(h5, -q5) h2 = R_06^T R_01 h2")
+            f"{j[0].unknown.name}: h2 . R(h1, -q1) p = h2 . (p12 + p23 + p34{tail})")
+    return r0n, p1, der.trig(j[0].unknown, -1)
+
+
+def _three_parallel_plane(der: Derivation, arm: Arm, p1: Vec, c1s1: tuple, theta: sp.Symbol
+                          ) -> None:
+    """Joints 2-4 (parallel axes) once ``theta = q2 + q3 + q4`` (signed along h2) is known:
+    q3 SP3, q2 SP1, q4 by subtraction."""
+    j = arm.joints
+    h2, w = j[1].axis, _plane_point(arm)
+    c1, s1 = c1s1
+    s3, s4 = tidy(dot(j[2].axis, h2)), tidy(dot(j[3].axis, h2))
     ct, st = der.trig(theta)
     p12, p23 = sub(j[1].point, j[0].point), sub(j[2].point, j[1].point)
     p34, p45 = sub(j[3].point, j[2].point), sub(w, j[3].point)
@@ -344,18 +404,83 @@ def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
                f"{j[3].unknown.name} = {theta.name} - q2 - q3")
 
 
+def _three_parallel(der: Derivation, arm: Arm, target: Target) -> None:
+    j = arm.joints
+    h2 = j[1].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    w6 = der.let_vec(matvec(r0n, j[5].axis), "R_06 h6")
+    g = der.let_vec(rotate(j[0].axis, c1, s1, w6), "R_01^T R_06 h6")
+    der.sp4(j[4].unknown, h2, j[5].axis, j[4].axis, dot(h2, g),
+            f"{j[4].unknown.name}: h2 . R(h5, q5) h6 = h2 . R_01^T R_06 h6")
+    c5, s5 = der.trig(j[4].unknown)
+    theta = der.fresh()
+    der.sp1(theta, h2, rotate(j[4].axis, c5, s5, j[5].axis), g,
+            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) R(h5, q5) h6 = R_01^T R_06 h6")
+    r1h2 = rotate(j[0].axis, c1, -s1, h2)
+    u = der.let_vec(tmatvec(r0n, r1h2), "R_06^T R_01 h2")
+    der.sp1(j[5].unknown, tidy_vec(scale(-1, j[5].axis)), rotate(j[4].axis, c5, -s5, h2), u,
+            f"{j[5].unknown.name}: R(h6, -q6) R(h5, -q5) h2 = R_06^T R_01 h2")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
+def _three_parallel_five(der: Derivation, arm: Arm, target: Target) -> None:
+    """Five joints, axes 2-4 parallel, axis 5 not: ``R_01^T R_05 = R(h2, theta) R(h5, q5)``
+    gives theta by SP1 on h5 and q5 by SP1 on h2 (a five-joint arm reaches a five-dimensional
+    set of targets: the other q1 root fits other targets, the verification says so)."""
+    j = arm.joints
+    h2, h5 = j[1].axis, j[4].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    w5 = der.let_vec(matvec(r0n, h5), "R_05 h5")
+    g = der.let_vec(rotate(j[0].axis, c1, s1, w5), "R_01^T R_05 h5")
+    theta = der.fresh()
+    der.sp1(theta, h2, h5, g,
+            f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) h5 = R_01^T R_05 h5")
+    u = der.let_vec(tmatvec(r0n, rotate(j[0].axis, c1, -s1, h2)), "R_05^T R_01 h2")
+    der.sp1(j[4].unknown, tidy_vec(scale(-1, h5)), h2, u,
+            f"{j[4].unknown.name}: R(h5, -q5) h2 = R_05^T R_01 h2")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
+def _three_parallel_four(der: Derivation, arm: Arm, target: Target) -> None:
+    """Four joints, axes 2-4 parallel, axis 1 not: ``R_01^T R_04 = R(h2, theta)`` gives
+    theta by SP1 on a vector perpendicular to h2 (the other q1 root fits other targets)."""
+    j = arm.joints
+    h2 = j[1].axis
+    r0n, p1, (c1, s1) = _three_parallel_waist(der, arm, target)
+    x = _perpendicular(h2)
+    g = der.let_vec(rotate(j[0].axis, c1, s1, matvec(r0n, x)), "R_01^T R_04 x")
+    theta = der.fresh()
+    der.sp1(theta, h2, x, g, f"{theta.name} = q2 + q3 + q4: R(h2, {theta.name}) x = R_01^T R_04 x")
+    _three_parallel_plane(der, arm, p1, (c1, s1), theta)
+
+
 def _match_three_parallel(arm: Arm, geoms: Sequence[Geometry]) -> list[Plan]:
-    if len(arm.joints) != 6 or not _revolute(arm, 0, 1, 2, 3, 4, 5):
+    n = len(arm.joints)
+    if n not in (4, 5, 6) or not _revolute(arm, *range(n)):
         return []
-    if not (holds(geoms, "parallel", 1, 2) and holds(geoms, "parallel", 2, 3)
-            and holds(geoms, "intersect", 4, 5)):
+    if not (holds(geoms, "parallel", 1, 2) and holds(geoms, "parallel", 2, 3)):
         return []
-    w, facts = meeting_point(arm, 4, 5)
+    facts = parallel_facts(arm, 1, 2) + parallel_facts(arm, 2, 3)
+    words = [f"axes {_names(arm, 1, 2, 3)} parallel"]
+    if n == 4:
+        if holds(geoms, "parallel", 0, 1):
+            return []
+        return [Plan("three_parallel_4", "four joints, three parallel axes (2, 3, 4)", arm,
+                     facts, [*words, f"axis {_names(arm, 0)} not parallel to them"],
+                     _three_parallel_four)]
+    if n == 5:
+        if holds(geoms, "parallel", 1, 4) or holds(geoms, "parallel", 0, 1):
+            return []
+        return [Plan("three_parallel_5", "five joints, three parallel axes (2, 3, 4)", arm,
+                     facts, [*words, f"axis {_names(arm, 4)} not parallel to them"],
+                     _three_parallel_five)]
+    if not holds(geoms, "intersect", 4, 5):
+        return []
+    w, meet = meeting_point(arm, 4, 5)
     view = arm.with_points({4: w, 5: w})
-    facts = facts + parallel_facts(arm, 1, 2) + parallel_facts(arm, 2, 3)
-    words = [f"axes {_names(arm, 1, 2, 3)} parallel", f"axes {_names(arm, 4, 5)} meet"]
     return [Plan("three_parallel_2_intersecting", "three parallel axes (2, 3, 4), axes 5 and 6 "
-                 "meet", view, facts, words, _three_parallel)]
+                 "meet", view, meet + facts, [*words, f"axes {_names(arm, 4, 5)} meet"],
+                 _three_parallel)]
 
 
 def _planar(der: Derivation, arm: Arm, target: Target) -> None:
@@ -467,6 +592,28 @@ def _accepted(plan: Plan, values: Mapping[str, float], protected: set[str]
                       f"{', '.join(names) or 'the parameters'}")
 
 
+def _without_known_ends(chain: Sequence[sp.Matrix], unknowns: Sequence[sp.Symbol],
+                        target: sp.Matrix, position_only: bool = False
+                        ) -> tuple[list[sp.Matrix], sp.Matrix]:
+    """The chain from its first to its last unknown joint and the target seen from there:
+    steps free of unknowns before them (``P``: free joints, a placement) and after them
+    (``S``) move to the target side, ``inv(P) T inv(S)``, so the arm's screws, in either
+    view, do not carry them (its facts stay small and hold identically). ``position_only``:
+    the steps after the last unknown stay (they carry the end point)."""
+    chain = list(chain)
+    unknown_set = set(unknowns)
+    prefix, suffix = sp.eye(4), sp.eye(4)
+    while len(chain) > 1 and not (chain[0].free_symbols & unknown_set):
+        prefix = prefix * chain.pop(0)
+    while not position_only and len(chain) > 1 and not (chain[-1].free_symbols & unknown_set):
+        suffix = chain.pop() * suffix
+    if prefix == sp.eye(4) and suffix == sp.eye(4):
+        return chain, target
+    seen = rigid_inverse(prefix.applyfunc(tidy)) * sp.Matrix(target) \
+        * rigid_inverse(suffix.applyfunc(tidy))
+    return chain, seen.applyfunc(tidy)
+
+
 def solve_arm(
     chain: Sequence[sp.Matrix],
     unknowns: Sequence[sp.Symbol],
@@ -475,13 +622,16 @@ def solve_arm(
     *,
     free: Sequence[str] = (),
     reserved: Sequence[str] = (),
+    position_only: bool = False,
 ) -> tuple[ArmSolution | None, str]:
     """Closed-form IK of ``chain = target`` by subproblems, or None and the reason.
 
     ``values``: numbers for every non-unknown symbol of the chain (structure is recognised
     at them); ``free``: known joint variables that are inputs (sampled for the structure);
-    ``reserved``: names the intermediates must avoid.
+    ``reserved``: names the intermediates must avoid; ``position_only``: the end marker's
+    origin alone (three joints, :func:`_match_point`).
     """
+    chain, target = _without_known_ends(chain, unknowns, target, position_only)
     try:
         arm = describe_arm(chain, unknowns, values, free)
     except NotAnArm as exc:
@@ -491,9 +641,10 @@ def solve_arm(
     envs = sample_environments(values, free)
     protected = {u.name for u in unknowns} | set(free)
     reasons: list[str] = []
-    for view in (arm, arm.reverse()):
+    views = (arm,) if position_only else (arm, arm.reverse())
+    for view in views:
         geoms = geometries(view, envs)
-        for matcher in CATALOG:
+        for matcher in (_match_point,) if position_only else CATALOG:
             for plan in matcher(view, geoms):
                 accepted, zeros, why = _accepted(plan, values, protected)
                 if accepted is None:
@@ -513,10 +664,15 @@ def solve_arm(
                                          [s.note for s in steps if s.template != "let"])
                 return ArmSolution(steps, structure), ""
     kinds = "".join(j.kind for j in arm.joints)
+    if position_only:
+        reason = (f"no subproblem decomposition places the end point of this "
+                  f"{len(arm.joints)}-joint {kinds} arm (known, for three joints: axes 2, 3 "
+                  "parallel, axes 1, 2 meeting (RRR or RRP), axes 1, 2 parallel)")
+        return None, "; ".join([reason, *reasons])
     reason = (f"no subproblem decomposition matches this {len(arm.joints)}-joint {kinds} arm "
               "(known: spherical wrist with axes 2, 3 parallel or 1, 2 meeting or 1, 2 "
               "parallel, RRP with a spherical wrist, three parallel axes with the last two "
-              "meeting, SCARA/planar)")
+              "meeting, four or five joints with axes 2-4 parallel, SCARA/planar)")
     if len(arm.joints) > 6:
         reason += "; a redundant arm needs --free for the extra joints"
     if reasons:

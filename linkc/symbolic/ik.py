@@ -15,7 +15,7 @@ unknowns unsolved.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -39,7 +39,7 @@ from .pattern_solve import (
     Step,
     pattern_solve,
 )
-from .program import Program, build_program, evaluate_program
+from .program import Program, build_program, evaluate_program, target_index
 from .templates import Template
 
 TARGET_NAMES = ("x1", "x2", "x3", "y1", "y2", "y3", "z1", "z2", "z3", "O1", "O2", "O3")
@@ -55,9 +55,21 @@ def clean_numbers(expr):
     return expr.xreplace(floats) if floats else expr
 
 
-def target_matrix() -> sp.Matrix:
-    """The symbolic target ``[[x1, y1, z1, O1], [x2, y2, z2, O2], [x3, y3, z3, O3], [0,0,0,1]]``."""
-    x1, x2, x3, y1, y2, y3, z1, z2, z3, o1, o2, o3 = (sp.Symbol(n, real=True) for n in TARGET_NAMES)
+def target_names(taken: Iterable[str] = ()) -> tuple[str, ...]:
+    """The target entries' names: :data:`TARGET_NAMES`, or, when a model's own names
+    (``taken``) include one of them (a parameter ``z2``, a slide ``x1``), the first of
+    ``Tx1..TO3``, ``T_x1..T_O3``, ``T__x1..`` that clashes with none."""
+    taken = set(taken)
+    prefix = ""
+    while any(prefix + n in taken for n in TARGET_NAMES):
+        prefix = "T" + "_" * len(prefix)
+    return tuple(prefix + n for n in TARGET_NAMES)
+
+
+def target_matrix(names: Sequence[str] = TARGET_NAMES) -> sp.Matrix:
+    """The symbolic target ``[[x1, y1, z1, O1], [x2, y2, z2, O2], [x3, y3, z3, O3], [0,0,0,1]]``
+    (entries named ``names``, in the order of :data:`TARGET_NAMES`)."""
+    x1, x2, x3, y1, y2, y3, z1, z2, z3, o1, o2, o3 = (sp.Symbol(n, real=True) for n in names)
     return sp.Matrix([[x1, y1, z1, o1], [x2, y2, z2, o2], [x3, y3, z3, o3], [0, 0, 0, 1]])
 
 
@@ -276,8 +288,7 @@ class IKSolution:
         for s in sampled:
             lo, hi = (ranges or {}).get(s.name, (-math.pi, math.pi) if s in angles else (0.1, 1.0))
             values[s.name] = rng.uniform(lo, hi, n_samples)
-        symbolic_target = bool(self.target.free_symbols & {sp.Symbol(n, real=True)
-                                                           for n in TARGET_NAMES})
+        symbolic_target = bool(target_index(self.target))
         targets = fk(values) if symbolic_target else _numeric_matrix(self.target, values,
                                                                       n_samples)
         inputs = values
@@ -355,13 +366,21 @@ METHODS = ("auto", "templates", "subproblems")
 
 
 def _template_solution(chain, unknowns, target, angles, position_only, templates,
-                       use_base_templates, excluded, budget) -> PatternSolution:
+                       use_base_templates, excluded, budget, values=None) -> PatternSolution:
+    """The template solver on Paul's equations; with numeric ``values`` of the other
+    symbols, steps that degenerate at every sampled reachable target are passed over
+    (:mod:`linkc.symbolic.reachable`)."""
+    from .reachable import reachable_samples, step_judge
+
     lengths = tuple(u for u in unknowns if u not in set(angles))
     sets = starting_equations(chain, target, position_only=position_only, lengths=lengths)
     polys = [p for s in sets for p in s.polynomials]
+    judge = None
+    if values is not None:
+        judge = step_judge(*reachable_samples(chain, target, unknowns, angles, values))
     return pattern_solve(polys, unknowns, templates=templates,
                          use_base_templates=use_base_templates, excluded=excluded,
-                         angles=angles, budget=budget)
+                         angles=angles, budget=budget, admissible=judge)
 
 
 def _reserved_names(chain, target, unknowns, parameters) -> set[str]:
@@ -406,7 +425,8 @@ def solve_inverse_kinematics(
     structure: dict | None = None
     if method in ("auto", "templates"):
         pattern = _template_solution(chain, unknowns, target, angles, position_only,
-                                     templates, use_base_templates, excluded, budget)
+                                     templates, use_base_templates, excluded, budget,
+                                     values)
         structure = {"method": "templates", "templates": [s.template for s in pattern.steps],
                      "work": pattern.work}
     if method == "subproblems" or (method == "auto" and pattern is not None
@@ -434,10 +454,9 @@ def _arm_solution(chain, unknowns, target, values, free, position_only):
     """The subproblem solution (or None and why)."""
     from .arm_ik import solve_arm
 
-    if position_only:
-        return None, "the subproblem solver needs the full target (position and orientation)"
     reserved = _reserved_names(chain, target, unknowns, values)
-    return solve_arm(chain, unknowns, target, values, free=free, reserved=sorted(reserved))
+    return solve_arm(chain, unknowns, target, values, free=free, reserved=sorted(reserved),
+                     position_only=position_only)
 
 
 # --- inverse kinematics of a compiled linkage (``linkc ik``) --------------------------------
@@ -522,13 +541,15 @@ class ModelIK:
     def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
         """Per branch that is not real at ``target``: the first step whose condition fails,
         the condition and its value (evaluated step by step, as the solution is built)."""
-        from .program import TARGET_INDEX
         from .program import evaluate_expression as _eval
 
+        # numpy floats: a division by zero on the way is inf or NaN, caught by the
+        # conditions, not a ZeroDivisionError (an identity target of a wrist arm)
+        f64 = np.float64
         t = np.asarray(target, dtype=float)
-        base_env: dict[sp.Symbol, object] = {sp.Symbol(n, real=True): float(t[i, j])
-                                             for n, (i, j) in TARGET_INDEX.items()}
-        base_env.update({sp.Symbol(k, real=True): float(v)
+        base_env: dict[sp.Symbol, object] = {
+            sym: f64(t[i, j]) for sym, (i, j) in target_index(self.solution.target).items()}
+        base_env.update({sp.Symbol(k, real=True): f64(v)
                          for k, v in self.solution.parameters.items()})
         out = []
         for b, br in enumerate(self.solution.branches):
@@ -536,7 +557,7 @@ class ModelIK:
             for step, choice in zip(self.solution.steps, br.choices, strict=True):
                 with np.errstate(all="ignore"):
                     for sym, expr in step.coefficients:
-                        env[sym] = float(_eval(expr, env))
+                        env[sym] = f64(_eval(expr, env))
                     failed = None
                     for cond in step.conditions:
                         value = float(_eval(cond.expr, env))
@@ -546,7 +567,7 @@ class ModelIK:
                             break
                     for u, expr in step.branches[choice]:
                         failed = failed or _undetermined_angle(expr, env, step.template)
-                        env[u] = float(_eval(expr, env))
+                        env[u] = f64(_eval(expr, env))
                 if failed is not None or any(math.isnan(env[u]) for u in step.unknowns):
                     cond, value = failed or (step.conditions[0] if step.conditions else
                                              Condition("real", sp.nan, step.template), math.nan)
@@ -608,21 +629,44 @@ def solve_model_ik(
         if v is not None:
             values[n] = float(v)
     parameters = {k: v for k, v in values.items() if k in in_chain and k not in names}
-    solution = solve_inverse_kinematics(chain, [symbol(n) for n in names],
-                                        parameters=parameters, templates=templates,
-                                        use_base_templates=use_base_templates,
-                                        excluded=excluded, method=method, budget=budget,
-                                        free=sorted(free_values),
-                                        position_only=position_only)
-    if not solution.unsolved and samples > 0:
-        solution.verification = solution.verify(
-            n_samples=samples, seed=seed, rtol=rtol,
-            ranges=_sample_ranges(linkage, [*names, *sorted(free_values)]))
+    target = target_matrix(target_names(in_chain | set(names) | set(free_values)))
+    unknown_symbols = [symbol(n) for n in names]
+    ranges = _sample_ranges(linkage, [*names, *sorted(free_values)])
+
+    def solve(how: str) -> IKSolution:
+        found = solve_inverse_kinematics(chain, unknown_symbols, target=target,
+                                         parameters=parameters, templates=templates,
+                                         use_base_templates=use_base_templates,
+                                         excluded=excluded, method=how, budget=budget,
+                                         free=sorted(free_values), position_only=position_only)
+        if not found.unsolved and samples > 0:
+            found.verification = found.verify(n_samples=samples, seed=seed, rtol=rtol,
+                                              ranges=ranges)
+        return found
+
+    solution = solve(method)
+    if method == "auto" and _templates_failed(solution):
+        decomposed = solve("subproblems")
+        ver = decomposed.verification
+        if not decomposed.unsolved and ver is not None and (ver.ok or ver.selective):
+            decomposed.structure = {**(decomposed.structure or {}), "templates": (
+                "rejected: their branches do not reproduce the sampled targets")}
+            solution = decomposed
     locations = {}
     for pair in linkage.pairs:
         for v in pair.variables:
             locations[v] = pair.location
     return ModelIK(linkage, base, end, solution, locations)
+
+
+def _templates_failed(solution: IKSolution) -> bool:
+    """A complete template solution whose verification fails (not merely selective): a
+    template applied to an equation that holds for every reachable target (its coefficients
+    vanish there, such as ``z1 cos q + z2 sin q = 0`` for an arm whose tool z stays
+    vertical) gives branches that are never real or never reproduce the target."""
+    ver = solution.verification
+    return ((solution.structure or {}).get("method") == "templates" and not solution.unsolved
+            and ver is not None and not ver.ok and not ver.selective)
 
 
 def _model_unknowns(linkage, chain, base: str, end: str, unknowns, free) -> list[str]:
