@@ -50,6 +50,13 @@ def literal_value(text: str) -> float | None:
     return -result if sign == "-" and result != 0.0 else result  # -0 is the parser's 0
 
 
+def literal_unit(text: str) -> str | None:
+    """``"deg"``, ``"rad"`` or ``""`` (no unit) when ``text`` is a numeric literal, else
+    None (an expression)."""
+    match = _LITERAL.fullmatch(text.strip())
+    return None if match is None else match.group(3) or ""
+
+
 def value_of_text(text: str, values: Mapping[str, float], where: Location) -> float:
     """``text``, a linkc expression of ``values`` (dotted names of attached instances
     allowed), evaluated: a plain literal here, anything else by the parser (which imports

@@ -255,3 +255,22 @@ def test_markers_option_grammar() -> None:
     assert parse_markers(" all ") == "all"
     assert parse_markers("UpperArm, Forearm,,") == ["UpperArm", "Forearm"]
     assert parse_markers(None) is None
+
+
+def test_a_range_with_its_unit_on_one_end_only_is_refused() -> None:
+    """``60..300deg`` would run from 60 radians to 300 degrees: refused with the fix; a bare
+    0, units on both ends, radians on both ends and expressions stay as they are."""
+    from linkc.cli.grammar import parse_sweep_param
+
+    with pytest.raises(UsageError, match=r"--drive p: 60\.\.300deg has a unit on one end only "
+                                         r"\(60 would be radians\); write 60deg\.\.300deg"):
+        parse_drive("p=60..300deg", {})
+    with pytest.raises(UsageError, match=r"write 10deg\.\.-30deg"):
+        parse_drive("p=10deg..-30", {})
+    with pytest.raises(UsageError, match=r"--param phi: 5\.\.30deg"):
+        parse_sweep_param("phi=5..30deg:3", {})
+    assert parse_drive("p=0..300deg", {}).end == pytest.approx(math.radians(300))
+    assert parse_drive("p=60deg..300deg", {}).start == pytest.approx(math.radians(60))
+    assert parse_drive("p=1..2rad", {}).start == 1.0
+    assert parse_drive("p=1..2", {}).end == 2.0
+    assert parse_drive("p=b..30deg", {"b": 0.1}).start == 0.1  # an expression: as written

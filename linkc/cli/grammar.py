@@ -100,8 +100,29 @@ def _range(text: str, offset: int, file: str, values: Mapping[str, float]
     lo, dots, hi = text.partition("..")
     if not dots or not lo.strip() or not hi.strip():
         return None
-    return (evaluate_text(lo, values, Location(file, 1, offset + 1)),
-            evaluate_text(hi, values, Location(file, 1, offset + len(lo) + 3)))
+    start = evaluate_text(lo, values, Location(file, 1, offset + 1))
+    end = evaluate_text(hi, values, Location(file, 1, offset + len(lo) + 3))
+    _check_range_units(lo, hi, start, end, file)
+    return start, end
+
+
+def _check_range_units(lo: str, hi: str, start: float, end: float, file: str) -> None:
+    """A range whose unit is written on one end only (``60..300deg``: 60 radians to 300
+    degrees) is refused: almost surely both ends were meant in the unit written (a bare 0 is
+    the same in both units)."""
+    from linkc.literals import literal_unit
+
+    for bare, value, other in ((lo, start, hi), (hi, end, lo)):
+        if literal_unit(other) == "deg" and literal_unit(bare) == "" and value != 0.0:
+            raise UsageError(f"{file.strip('<>')}: {lo.strip()}..{hi.strip()} has a unit on one "
+                             f"end only ({bare.strip()} would be radians); write "
+                             f"{_with_unit(lo)}..{_with_unit(hi)}")
+
+
+def _with_unit(text: str) -> str:
+    from linkc.literals import literal_unit
+
+    return text.strip() if literal_unit(text) else f"{text.strip()}deg"
 
 
 def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
