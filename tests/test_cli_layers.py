@@ -13,7 +13,8 @@ import pytest
 from conftest import run_cli
 
 import linkc
-from linkc.cli.grammar import parse_drive, parse_markers, parse_quantity, transform_from_text
+from linkc.cli.grammar import parse_markers, parse_quantity, transform_from_text
+from linkc.cli.ranges import parse_drive
 from linkc.cli.run import usage_error
 from linkc.errors import ArgumentError, SolveError, UsageError
 from linkc.export import registry
@@ -260,7 +261,7 @@ def test_markers_option_grammar() -> None:
 def test_a_range_with_its_unit_on_one_end_only_is_refused() -> None:
     """``60..300deg`` would run from 60 radians to 300 degrees: refused with the fix; a bare
     0, units on both ends, radians on both ends and expressions stay as they are."""
-    from linkc.cli.grammar import parse_sweep_param
+    from linkc.cli.ranges import parse_sweep_param
 
     with pytest.raises(UsageError, match=r"--drive p: 60\.\.300deg has a unit on one end only "
                                          r"\(60 would be radians\); write 60deg\.\.300deg"):

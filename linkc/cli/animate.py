@@ -9,7 +9,6 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import (
-    parse_drive,
     parse_keyframe,
     parse_markers,
     parse_trace,
@@ -31,6 +30,7 @@ from linkc.cli.options import (
     ViewpointOpt,
     VrmlOpt,
 )
+from linkc.cli.ranges import parse_drive
 from linkc.cli.run import check_distinct_outputs, check_gltf_path, run, warn, write_exports
 from linkc.errors import UsageError
 

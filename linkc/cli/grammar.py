@@ -17,7 +17,6 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
     from linkc.compiler.model import Linkage
     from linkc.export.vrml import Viewpoint
-    from linkc.numeric.frames import Drive
     from linkc.numeric.motion import TracePoint
     from linkc.numeric.quantities import Quantity
 
@@ -92,59 +91,6 @@ def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyfra
             raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
         out[name] = evaluate_text(expr, values, Location(f"<{what} {name}>", 1, len(name) + 2))
     return out
-
-
-def _range(text: str, offset: int, file: str, values: Mapping[str, float]
-           ) -> tuple[float, float] | None:
-    """``"A..B"`` -> (A, B) (None when it is not A..B); ``offset``: column of A - 1."""
-    lo, dots, hi = text.partition("..")
-    if not dots or not lo.strip() or not hi.strip():
-        return None
-    start = evaluate_text(lo, values, Location(file, 1, offset + 1))
-    end = evaluate_text(hi, values, Location(file, 1, offset + len(lo) + 3))
-    _check_range_units(lo, hi, start, end, file)
-    return start, end
-
-
-def _check_range_units(lo: str, hi: str, start: float, end: float, file: str) -> None:
-    """A range whose unit is written on one end only (``60..300deg``: 60 radians to 300
-    degrees) is refused: almost surely both ends were meant in the unit written (a bare 0 is
-    the same in both units)."""
-    from linkc.literals import literal_unit
-
-    for bare, value, other in ((lo, start, hi), (hi, end, lo)):
-        if literal_unit(other) == "deg" and literal_unit(bare) == "" and value != 0.0:
-            raise UsageError(f"{file.strip('<>')}: {lo.strip()}..{hi.strip()} has a unit on one "
-                             f"end only ({bare.strip()} would be radians); write "
-                             f"{_with_unit(lo)}..{_with_unit(hi)}")
-
-
-def _with_unit(text: str) -> str:
-    from linkc.literals import literal_unit
-
-    return text.strip() if literal_unit(text) else f"{text.strip()}deg"
-
-
-def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
-    """``"theta1=0..360deg"`` -> Drive("theta1", 0.0, 6.2832)."""
-    from linkc.numeric.frames import Drive
-
-    name, sep, rng = text.partition("=")
-    name = name.strip()
-    lo, dots, hi = rng.partition("..")
-    if not sep or not is_variable_name(name) or not dots or not lo.strip() or not hi.strip():
-        raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
-                         f"got {text!r}")
-    start, end = _range(rng, len(name) + 1, f"<--drive {name}>", values)  # type: ignore[misc]
-    return Drive(name, start, end)
-
-
-def parse_time_range(text: str, values: Mapping[str, float]) -> tuple[float, float]:
-    """``--time "0..1"`` -> (0.0, 1.0) seconds."""
-    got = _range(text, 0, "<--time>", values)
-    if got is None:
-        raise UsageError(f"--time expects A..B (seconds, for example 0..1), got {text!r}")
-    return got
 
 
 def parse_trace(text: str, linkage: Linkage, values: Mapping[str, float]) -> TracePoint:
@@ -286,35 +232,3 @@ def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, f
         else:
             out[name] = None
     return out
-
-
-def parse_sweep_param(text: str, values: Mapping[str, float]) -> tuple[str, Any]:
-    """``sweep --param``: ``NAME=A..B:N`` (a grid axis of N values) -> (NAME, Axis),
-    ``NAME=A..B`` (an interval to sample) -> (NAME, Axis with count 0), ``NAME=EXPR`` (a
-    fixed value) -> (NAME, float)."""
-    from linkc.design.space import Axis
-
-    name, sep, rest = text.partition("=")
-    name = name.strip()
-    if not sep or not name or not rest.strip():
-        raise UsageError(f"--param expects NAME=A..B:N, NAME=A..B or NAME=EXPR, got {text!r}")
-    if ".." not in rest:
-        where = Location(f"<--param {name}>", 1, len(name) + 2)
-        return name, evaluate_text(rest, values, where)
-    body, colon, count_text = rest.rpartition(":")
-    if not colon:
-        body, count_text = rest, ""
-    count = 0
-    if count_text.strip():
-        try:
-            count = int(count_text.strip())
-        except ValueError:
-            raise UsageError(f"--param {name}: the number of values after ':' must be a "
-                             f"whole number, got {count_text.strip()!r}") from None
-        if count < 1:
-            raise UsageError(f"--param {name}: the number of values must be at least 1, "
-                             f"got {count}")
-    got = _range(body, len(name) + 1, f"<--param {name}>", values)
-    if got is None:
-        raise UsageError(f"--param expects NAME=A..B:N (for example l1=2..8:13), got {text!r}")
-    return name, Axis(name, got[0], got[1], count)

@@ -8,15 +8,10 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.grammar import (
-    parse_assignments,
-    parse_drive,
-    parse_point,
-    parse_quantity,
-    parse_time_range,
-)
+from linkc.cli.grammar import parse_assignments, parse_point, parse_quantity
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
+from linkc.cli.ranges import parse_drive, parse_time_range
 from linkc.cli.run import run, warn, write_output
 from linkc.errors import UsageError
 

@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.grammar import parse_drive, parse_keyframe, parse_sweep_param
+from linkc.cli.grammar import parse_keyframe
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg
+from linkc.cli.ranges import parse_drive, parse_sweep_param
 from linkc.cli.run import run
 from linkc.errors import UsageError
 

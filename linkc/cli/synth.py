@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.grammar import parse_names, parse_sweep_param
+from linkc.cli.grammar import parse_names
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
+from linkc.cli.ranges import parse_sweep_param
 from linkc.cli.run import run
 from linkc.cli.sweep import SchedulerOpt
 from linkc.errors import UsageError
@@ -53,7 +54,8 @@ def build_problem(model: str, param: list[str] | None, points: str, trace: str,
     import math
     import os
 
-    from linkc.cli.grammar import parse_assignments, parse_drive
+    from linkc.cli.grammar import parse_assignments
+    from linkc.cli.ranges import parse_drive
     from linkc.design.job import file_digest, remember_linkage
     from linkc.design.measures import parse_trace_point
     from linkc.design.synth import Problem
