@@ -10,7 +10,8 @@ import pytest
 from conftest import MODELS, compiled
 
 import linkc
-from linkc.cli.grammar import parse_drive, parse_keyframe
+from linkc.cli.grammar import parse_keyframe
+from linkc.cli.ranges import parse_drive
 from linkc.errors import ArgumentError, SemanticError, SolveError, UsageError
 from linkc.numeric.core import newton
 from linkc.numeric.motion import (
