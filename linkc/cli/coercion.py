@@ -76,7 +76,7 @@ def install() -> None:
         return
 
     class Plain(base):  # type: ignore[misc, valid-type]
-        """str / int / float / list[str] values, converted as typer's adapters do."""
+        """str / int / float / bool / list[str] values, converted as typer's adapters do."""
 
         def _coerce_value(self, value: Any, param: Any, ctx: Any) -> Any:
             kind = _kind(self.annotation)
