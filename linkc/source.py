@@ -142,8 +142,11 @@ def read_regular_file(
         raise SourceError(f"cannot read {shown}: {reason}", where) from None
 
 
-def load_text(text: str, name: str = "<input>") -> SourceDocument:
-    """Parse YAML or JSON ``text`` (JSON recognised by content); ``name`` is the display path."""
+def load_text(text: str, name: str = "<input>", *, fragment: str | None = None) -> SourceDocument:
+    """Parse YAML or JSON ``text`` (JSON recognised by content); ``name`` is the display path.
+
+    ``fragment`` names what a piece of a model given on its own holds (``"a transform"`` for
+    ``--placement``): its top level may then be any value, and an empty text says so."""
     if not isinstance(text, str):
         raise SourceError("model text must be a string", Location(name, 1, 1))
     try:
@@ -155,7 +158,9 @@ def load_text(text: str, name: str = "<input>") -> SourceDocument:
         raise SourceError(_too_big_message(), Location(name, 1, 1))
     if text.startswith("\ufeff"):
         text = text[1:]
-    return _load(text, name, as_json=name.lower().endswith(".json"))
+    if fragment is not None and not text.strip(" \t\r\n"):
+        raise SourceError(f"the value is empty (expected {fragment})", Location(name, 1, 1))
+    return _load(text, name, as_json=name.lower().endswith(".json"), fragment=fragment is not None)
 
 
 def _too_big_message() -> str:
@@ -168,7 +173,9 @@ def _line_column(text: str, index: int) -> tuple[int, int]:
     return line, index - (text.rfind("\n", 0, index) + 1) + 1
 
 
-def _load(text: str, name: str, *, as_json: bool) -> SourceDocument:
+def _load(text: str, name: str, *, as_json: bool, fragment: bool = False) -> SourceDocument:
+    if as_json and not text.strip(" \t\r\n"):
+        raise SourceError("the file is empty (expected a model mapping)", Location(name, 1, 1))
     looks_like_json = text.lstrip(" \t\r\n")[:1] in ("{", "[")
     if as_json or looks_like_json:
         try:
@@ -177,8 +184,8 @@ def _load(text: str, name: str, *, as_json: bool) -> SourceDocument:
             if as_json:
                 raise
         else:
-            return _load_json(text, name, json_data, duplicate)
-    builder = _Builder(text, name, json_mode=False)
+            return _load_json(text, name, json_data, duplicate, fragment)
+    builder = _Builder(text, name, json_mode=False, fragment=fragment)
     data = builder.build()
     return SourceDocument(name, data, text, builder.value_marks, builder.key_marks)
 
@@ -227,9 +234,10 @@ def _long_int_message(digits: str) -> str:
     return f"integer too long ({count} digits; at most {MAX_INT_DIGITS})"
 
 
-def _load_json(text: str, name: str, json_data: Any, duplicate: str | None) -> SourceDocument:
+def _load_json(text: str, name: str, json_data: Any, duplicate: str | None,
+               fragment: bool = False) -> SourceDocument:
     """JSON data with marks from the YAML walk; marks only at line 1 if YAML disagrees."""
-    builder = _Builder(text, name, json_mode=True)
+    builder = _Builder(text, name, json_mode=True, fragment=fragment)
     try:
         yaml_data = builder.build()
     except _Disagreement:
@@ -238,7 +246,7 @@ def _load_json(text: str, name: str, json_data: Any, duplicate: str | None) -> S
         return SourceDocument(name, json_data, text, builder.value_marks, builder.key_marks)
     if duplicate is not None:
         raise SourceError(f"duplicate key {quote(duplicate)}", _find(text, name, duplicate))
-    _check_plain(json_data, name)
+    _check_plain(json_data, name, fragment)
     return SourceDocument(name, json_data, text, {(): (1, 1)}, {})
 
 
@@ -255,10 +263,10 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
-def _check_plain(data: Any, name: str) -> None:
+def _check_plain(data: Any, name: str, fragment: bool = False) -> None:
     """Apply the depth, node-count and top-level rules to data that has no YAML marks."""
     where = Location(name, 1, 1)
-    if not isinstance(data, dict):
+    if not isinstance(data, dict) and not fragment:
         raise SourceError(_top_level_message(data), where)
     count = 0
     stack: list[tuple[Any, int]] = [(data, 1)]
@@ -327,8 +335,9 @@ class _Collection:
 class _Builder:
     """Builds plain data and marks from PyYAML's safe event stream, enforcing all limits."""
 
-    def __init__(self, text: str, name: str, *, json_mode: bool) -> None:
+    def __init__(self, text: str, name: str, *, json_mode: bool, fragment: bool = False) -> None:
         self.text = text
+        self.fragment = fragment
         self.name = name
         self.json_mode = json_mode
         self.value_marks: dict[Path, tuple[int, int]] = {}
@@ -450,7 +459,7 @@ class _Builder:
             raise SourceError(
                 "the file is empty (expected a model mapping)", Location(self.name, 1, 1)
             )
-        if not isinstance(data, dict):
+        if not isinstance(data, dict) and not self.fragment:
             raise SourceError(_top_level_message(data), Location(self.name, *self.value_marks[()]))
         return data
 

@@ -542,15 +542,17 @@ def _place_linkage(model: ResolvedModel, text: str, absolute: bool) -> ResolvedM
     from pydantic import TypeAdapter, ValidationError
 
     from linkc.schema.models import Transform
+    from linkc.schema.validate import diagnostics_from
     from linkc.source import load_text
 
-    source = load_text(text, "<--placement>")
+    source = load_text(text, "<--placement>", fragment="a transform such as "
+                                                        "'{translate: [0, 0, 10]}'")
     try:
         spec = TypeAdapter(Transform).validate_python(source.data)
     except ValidationError as error:
-        first = error.errors()[0]
-        raise SemanticError(f"--placement is not a transform: {first['msg']} (write e.g. "
-                            "'{translate: [0, 0, 10]}')", source.locate(())) from None
+        first = diagnostics_from(error, source)[0]
+        raise SemanticError(f"--placement is not a transform: {first.message} (write e.g. "
+                            "'{translate: [0, 0, 10]}')", first.location) from None
     allowed = set(model.parameters) | set(model.derived)
 
     def parse(value: Any, path: tuple[str | int, ...]) -> sympy.Expr:
@@ -567,6 +569,26 @@ def _place_linkage(model: ResolvedModel, text: str, absolute: bool) -> ResolvedM
     except (ArithmeticError, ValueError, TypeError, RecursionError) as error:
         raise SemanticError(f"cannot build the --placement transform: {error}",
                             source.locate(())) from None
+    _check_rigid_placement(model, matrix, source.locate(()))
     if not absolute:
         matrix = matrix * sympy.Matrix(model.placement)
     return replace(model, placement=sympy.ImmutableMatrix(matrix))
+
+
+def _check_rigid_placement(model: ResolvedModel, matrix: sympy.Matrix, where: Location) -> None:
+    """A ``--placement`` whose value at the model's parameters is not a rigid transform is
+    this option's error, not the model file's."""
+    import numpy as np
+
+    values = {lexpr.symbol(k): v for k, v in model.parameters.items()}
+    for name, expr in model.derived.items():
+        values[lexpr.symbol(name)] = as_expr(expr).xreplace(values)
+    try:
+        a = np.array(matrix.xreplace(values).evalf(), dtype=float)
+    except (TypeError, ValueError):  # not numeric here: the compiler checks it
+        return
+    r = a[:3, :3]
+    if not (np.allclose(r.T @ r, np.eye(3), atol=1e-9) and np.allclose(a[3], [0, 0, 0, 1])
+            and np.linalg.det(r) > 0):
+        raise SemanticError("--placement is not a rigid transform (its rotation part must be "
+                            "orthonormal with determinant +1)", where)

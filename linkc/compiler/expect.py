@@ -61,9 +61,8 @@ def _mode_and_values(linkage: Linkage, where) -> list[Diagnostic]:
         if abs(diff) > exp.tolerance:
             out.append(Diagnostic(
                 f"expected {name} = {want:.9g}, the assembled drive: pose has {got:.9g} "
-                f"(tolerance {exp.tolerance:g}): the linkage assembled in another mode than "
-                "intended (see linkc modes)", exp.locations.get(f"variables.{name}",
-                                                                where("variables"))))
+                f"(tolerance {exp.tolerance:g}): {_mismatch_cause(linkage, name)}",
+                exp.locations.get(f"variables.{name}", where("variables"))))
     if exp.mode is not None:
         search = reference_modes(linkage)
         k = mode_index(linkage, search, ref.x, ref.p)
@@ -74,6 +73,17 @@ def _mode_and_values(linkage: Linkage, where) -> list[Diagnostic]:
                 f"{search.x.shape[0]} found at its driver values (linkc modes lists them)",
                 where("mode")))
     return out
+
+
+def _mismatch_cause(linkage: Linkage, name: str) -> str:
+    """Why an expected joint value differs: a driver takes its ``drive:`` value, a loop
+    variable depends on the assembly mode."""
+    if name in linkage.frozen:
+        return "it is frozen at its drive: value (change drive: or the expectation)"
+    if name in linkage.driving_variables:
+        return "it is a driving variable and takes its drive: value (change drive: or the " \
+            "expectation)"
+    return "the linkage assembled in another mode than intended (see linkc modes)"
 
 
 def compile_and_check(model: ResolvedModel) -> list[Diagnostic]:
