@@ -640,6 +640,12 @@ def _unit_message(unit: str) -> str:
     return f"unit '{unit}' must follow a number or a parenthesised group, as in 30{unit}"
 
 
+def _suffix_message(number: str, word: str) -> str:
+    """A name written right after a number (``2mm``, ``30degrees``, ``2l``)."""
+    return (f"unknown unit '{word}' after {number}: the only units are deg and rad (lengths are "
+            f"in the model's units: {{length: ..}}); for a product write {number}*{word}")
+
+
 def _depth_message() -> str:
     return f"expression too deeply nested (more than {MAX_DEPTH} levels)"
 
@@ -737,12 +743,17 @@ class _Parser:
         if isinstance(exc, UnexpectedCharacters):
             index = exc.pos_in_stream
             char = self.text[index] if index < len(self.text) else ""
-            return self.error(f"unexpected character {char!r}", index)
+            hint = " (write angles as 30deg)" if char == "\u00b0" else ""
+            return self.error(f"unexpected character {char!r}{hint}", index)
         if isinstance(exc, UnexpectedToken):
             token = exc.token
             if token.type == "$END":
                 return self.error("unexpected end of expression", len(self.text.rstrip()))
             index = token.start_pos if token.start_pos is not None else 0
+            if token.type == "NAME" and index > 0 and self.text[index - 1] in "0123456789.":
+                number = re.search(r"[0-9.]+(?:[eE][+-]?[0-9]+)?\Z", self.text[:index])
+                return self.error(_suffix_message(number.group() if number else "2", str(token)),
+                                  index)
             return self.error(self._token_message(token), index)
         return self.error("invalid expression", 0)  # pragma: no cover - lalr raises the above
 

@@ -236,7 +236,8 @@ def test_equation_errors(text: str, message: str, column: int) -> None:
         ("x rad", "unit 'rad' must follow a number or a parenthesised group, as in 30rad", 3),
         ("pi(2)", "unexpected '('", 3),
         ("deg(2)", "'deg' is not a function", 1),
-        ("30degree", "unexpected name 'degree' (missing operator?)", 3),
+        ("30degree", "unknown unit 'degree' after 30: the only units are deg and rad (lengths "
+         "are in the model's units: {length: ..}); for a product write 30*degree", 3),
         ("", "empty expression", 1),
         ("   ", "empty expression", 4),
         ("1/0", "division by zero", 2),
