@@ -39,10 +39,23 @@ class FileResult:
 
 
 def default_compile_step() -> CompileStep | None:
-    """The compile step ``linkc check`` uses: compile, then evaluate ``expect:``."""
-    from linkc.compiler.expect import compile_and_check
+    """The compile step ``linkc check`` uses: compile, warn about joint values of the
+    assembled ``drive:`` pose outside their ``limits:``, then evaluate ``expect:``."""
+    return _compile_and_check
 
-    return compile_and_check
+
+def _compile_and_check(model: Any) -> list[Diagnostic]:
+    from linkc.compiler.compile import compile_linkage
+    from linkc.compiler.expect import expectation_failures
+    from linkc.numeric.pose import limit_violations
+
+    try:
+        linkage = compile_linkage(model)
+    except LinkcError as error:
+        return list(error.diagnostics)
+    values = linkage.variable_values(linkage.reference)
+    return (list(linkage.warnings) + limit_violations(linkage, values)
+            + expectation_failures(linkage))
 
 
 def looks_like_model(path: str) -> bool:

@@ -401,3 +401,39 @@ def test_check_reports_every_problem_of_every_file(tmp_path):
     assert github.exit_code == 1
     assert sum(line.startswith("::error file=") for line in github.stdout.splitlines()) == 4
     assert run_cli(["check", tmp_path / "ok.yaml", "--format", "github"]).exit_code == 0
+
+
+def test_check_warns_about_a_drive_outside_its_limits(tmp_path):
+    path = write(tmp_path, "lim.yaml", """linkc: 1
+name: Limited
+pairs:
+  - {type: revolute, variables: [q], lower: Workbench, upper: A, limits: {q: [0, 10deg]}}
+drive: {q: 90deg}
+""")
+    result = run_cli(["check", path, "--format", "json"])
+    assert result.exit_code == 0  # a warning, not an error
+    out = json.loads(result.stdout)
+    [diag] = out["files"][0]["diagnostics"]
+    assert (diag["line"], diag["column"], diag["severity"]) == (4, 5, "warning")
+    assert diag["message"] == ("q = 1.5708 is outside its limits [0, 0.174533] "
+                               "(pair 'RotationalJoint-1')")
+    assert out["summary"]["warnings"] == 1
+
+
+def test_overflowing_marker_is_a_located_error(tmp_path):
+    path = write(tmp_path, "big.yaml", """linkc: 1
+name: Big
+parameters: {L: 1e300}
+pairs:
+  - {type: revolute, variables: [q], lower: Workbench, upper: A}
+  - {type: revolute, variables: [r], lower: {link: A, marker: {translate: [L*L, 0, 0]}},
+     upper: B}
+""")
+    out = tmp_path / "out.json"
+    result = run_cli(["compile", path, "-o", out])
+    assert result.exit_code == 1
+    assert result.stderr == (
+        f"{path}:6:5: error: a joint marker or offset of pair 'RotationalJoint-2' has no finite "
+        "value at these parameter values: it is not finite (it overflows the floating-point "
+        "range)\n")
+    assert not out.exists()

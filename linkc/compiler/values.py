@@ -103,7 +103,7 @@ def checked_constants(
     index, reason = _first_failure(entries, params, p)
     name, where = locate(index)
     raise CompileError(f"a joint marker or offset of pair {quote(name)} has no finite value "
-                       f"at these parameter values ({reason})", where)
+                       f"at these parameter values: {reason}", where)
 
 
 def linalg_boundary(kind: type[LinkcError]) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
