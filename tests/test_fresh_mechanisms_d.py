@@ -437,3 +437,42 @@ pairs:
         "value at these parameter values: it is not finite (it overflows the floating-point "
         "range)\n")
     assert not out.exists()
+
+
+def test_misspelt_link_gets_a_did_you_mean(tmp_path):
+    path = write(tmp_path, "typo.yaml", """linkc: 1
+name: Typo
+pairs:
+  - {type: revolute, variables: [q], lower: Workbench, upper: Link1}
+  - {type: revolute, variables: [r], lower: Lnik1, upper: Link2}
+""")
+    result = run_cli(["check", path])
+    assert result.exit_code == 1
+    assert (f"{path}:5:5: error: link(s) 'Lnik1', 'Link2' not connected to the ground link "
+            "'Ground'; did you mean 'Link1' for 'Lnik1'?\n") in result.stderr
+
+
+@pytest.mark.parametrize("theta", ["2*q1", "sin(q1)", "-q1"])
+def test_dh_theta_must_be_the_variable_plus_an_offset(tmp_path, theta):
+    path = write(tmp_path, "dh.yaml", f"""linkc: 1
+name: DhOffset
+pairs:
+  - {{type: revolute, variables: [q1], lower: Workbench, upper: A,
+     dh: {{a: 1, d: 0, alpha: 0, theta: "{theta}"}}}}
+""")
+    result = run_cli(["check", path])
+    assert result.exit_code == 1
+    assert (f"{path}:5:41: error: dh theta of a rotational pair must be its joint variable plus "
+            f"a constant offset (q1 + offset), not {theta}\n") in result.stderr
+
+
+def test_dh_theta_with_an_offset(tmp_path):
+    path = write(tmp_path, "dh.yaml", """linkc: 1
+name: DhOffset
+pairs:
+  - {type: revolute, variables: [q1], lower: Workbench, upper: A,
+     dh: {a: 1, d: 0.5, alpha: 30deg, theta: q1 + 10deg}}
+drive: {q1: 20deg}
+""")
+    links = pose_links(path)
+    np.testing.assert_allclose(links["A"], dh(1, 0.5, R(30), R(30)), atol=1e-12)

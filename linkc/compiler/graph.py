@@ -120,8 +120,20 @@ def build_graph(
                      or links[e.upper] in floating)
         raise CompileError(
             f"link(s) {', '.join(repr(n) for n in floating)} not connected to the ground "
-            f"link {links[0]!r}",
+            f"link {links[0]!r}{_typo_hint(floating, [links[i] for i in sorted(seen)])}",
             locations[first],
         )
     return KinematicGraph(tuple(links), tuple(edges), tuple(steps), tuple(closing),
                           tuple(parent_step))
+
+
+def _typo_hint(floating: list[str], connected: list[str]) -> str:
+    """``"; did you mean 'Link1' for 'Lnik1'?"`` when a floating link's name is close to a
+    connected one (a misspelt link makes a new, unconnected link), else ``""``."""
+    from linkc.errors import did_you_mean
+
+    for name in floating:
+        hint = did_you_mean(name, connected)
+        if hint:
+            return f"{hint[:-1]} for {name!r}?"
+    return ""

@@ -455,6 +455,10 @@ class _Resolver:
             if key == moving and var is not None and var not in lexpr.free_names(values[key]):
                 self.error(f"dh {key} of a {kind} pair must contain its joint variable {var!r}",
                            (*path, key))
+            elif key == moving and var is not None and lexpr.symbol(var) in sympy.expand(
+                    values[key] - lexpr.symbol(var)).free_symbols:
+                self.error(f"dh {key} of a {kind} pair must be its joint variable plus a "
+                           f"constant offset ({var} + offset), not {given}", (*path, key))
         return DHParameters(values["a"], values["d"], values["alpha"], values["theta"])
 
     def _own_variable(self, var: str, variables: tuple[str, ...], path: DocPath) -> bool:
