@@ -22,6 +22,8 @@ CompileStep = Callable[[Any], list[Diagnostic]]
 MODEL_SUFFIXES = (".yaml", ".yml", ".json")
 FORMATS = ("text", "json", "github")
 _LINKC_KEY = re.compile(r'^(?:linkc|"linkc"|\'linkc\')[ \t]*:|"linkc"\s*:', re.MULTILINE)
+#: a top-level ``pairs:`` key: a model that forgot its ``linkc: 1`` line (reported, not skipped)
+_PAIRS_KEY = re.compile(r'^(?:pairs|"pairs"|\'pairs\')[ \t]*:|^\{?\s*"pairs"\s*:', re.MULTILINE)
 _SKIP_DIRS = {".git", ".venv", "venv", "node_modules", "__pycache__", ".hypothesis"}
 
 
@@ -59,15 +61,17 @@ def _compile_and_check(model: Any) -> list[Diagnostic]:
 
 
 def looks_like_model(path: str) -> bool:
-    """True when the *regular* file at ``path`` has a top-level ``linkc:`` key (cheap text
-    test). FIFOs, devices and directories are never opened, so this cannot block."""
+    """True when the *regular* file at ``path`` has a top-level ``linkc:`` key, or a
+    top-level ``pairs:`` key (a model without its version line; cheap text tests). FIFOs,
+    devices and directories are never opened, so this cannot block."""
     from linkc.source import read_regular_file
 
     try:
         raw = read_regular_file(path, 4 * 1024 * 1024)
     except LinkcError:
         return False
-    return bool(_LINKC_KEY.search(raw.decode("utf-8", errors="replace")))
+    text = raw.decode("utf-8", errors="replace")
+    return bool(_LINKC_KEY.search(text) or _PAIRS_KEY.search(text))
 
 
 def _is_regular(path: str) -> bool:

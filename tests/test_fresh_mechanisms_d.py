@@ -476,3 +476,14 @@ drive: {q1: 20deg}
 """)
     links = pose_links(path)
     np.testing.assert_allclose(links["A"], dh(1, 0.5, R(30), R(30)), atol=1e-12)
+
+
+def test_folder_check_reports_a_model_without_its_version_line(tmp_path):
+    write(tmp_path, "ok.yaml", BASE)
+    forgot = write(tmp_path, "forgot.yaml", BASE.replace("linkc: 1\n", ""))
+    write(tmp_path, "ci.yaml", "on: push\njobs: {}\n")  # not a model: skipped
+    result = run_cli(["check", tmp_path])
+    assert result.exit_code == 1
+    assert result.stderr == (f"{forgot}:1:1: error: not a linkc model: no top-level "
+                             "'linkc: 1' key\n")
+    assert result.stdout.strip() == "2 files checked, 1 with errors"
