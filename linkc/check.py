@@ -57,7 +57,30 @@ def _compile_and_check(model: Any) -> list[Diagnostic]:
         return list(error.diagnostics)
     values = linkage.variable_values(linkage.reference)
     return (list(linkage.warnings) + limit_violations(linkage, values)
-            + expectation_failures(linkage))
+            + _geometry_problems(linkage) + expectation_failures(linkage))
+
+
+def _geometry_problems(linkage: Any) -> list[Diagnostic]:
+    """What ``pose --gltf``, ``view`` and ``export`` would refuse in the ``geometry:`` items
+    (sizes, colours, transforms at the model's parameters); mesh files are only checked to
+    exist (by the resolver), not parsed."""
+    from linkc.compiler.attach import attached_geometry
+    from linkc.geometry import build_shape
+
+    geometry = linkage.geometry_values()
+    if geometry is None:
+        geometry = attached_geometry(linkage.resolved)
+    values = linkage.expression_values(None)
+    out: list[Diagnostic] = []
+    for items in geometry.values():
+        for item in items:
+            if item.kind == "mesh":
+                continue
+            try:
+                build_shape(item, values)
+            except LinkcError as error:
+                out += error.diagnostics
+    return out
 
 
 def looks_like_model(path: str) -> bool:

@@ -487,3 +487,19 @@ def test_folder_check_reports_a_model_without_its_version_line(tmp_path):
     assert result.stderr == (f"{forgot}:1:1: error: not a linkc model: no top-level "
                              "'linkc: 1' key\n")
     assert result.stdout.strip() == "2 files checked, 1 with errors"
+
+
+def test_check_refuses_geometry_that_the_exporters_refuse(tmp_path):
+    path = write(tmp_path, "g.yaml", BASE + """geometry:
+  L1: [{sphere: {radius: -1}}, {box: {size: [l - 3, 1, 1]}}]
+  L2: [{cylinder: {radius: l, height: 1}, scale: 0}]
+""")
+    result = run_cli(["check", path])
+    assert result.exit_code == 1
+    assert result.stderr == (
+        f"{path}:10:8: error: sphere radius must be positive, got -1\n"
+        f"{path}:10:32: error: box size must be positive, got [-1.0, 1.0, 1.0]\n"
+        f"{path}:11:8: error: scale factors must not be zero\n")
+    gltf = tmp_path / "g.glb"
+    assert run_cli(["pose", path, "--gltf", gltf]).exit_code == 1
+    assert not gltf.exists()
