@@ -22,6 +22,8 @@ CompileStep = Callable[[Any], list[Diagnostic]]
 MODEL_SUFFIXES = (".yaml", ".yml", ".json")
 FORMATS = ("text", "json", "github")
 _LINKC_KEY = re.compile(r'^(?:linkc|"linkc"|\'linkc\')[ \t]*:|"linkc"\s*:', re.MULTILINE)
+#: a top-level ``pairs:`` key: a model that forgot its ``linkc: 1`` line (reported, not skipped)
+_PAIRS_KEY = re.compile(r'^(?:pairs|"pairs"|\'pairs\')[ \t]*:|^\{?\s*"pairs"\s*:', re.MULTILINE)
 _SKIP_DIRS = {".git", ".venv", "venv", "node_modules", "__pycache__", ".hypothesis"}
 
 
@@ -39,22 +41,60 @@ class FileResult:
 
 
 def default_compile_step() -> CompileStep | None:
-    """The compile step ``linkc check`` uses: compile, then evaluate ``expect:``."""
-    from linkc.compiler.expect import compile_and_check
+    """The compile step ``linkc check`` uses: compile, warn about joint values of the
+    assembled ``drive:`` pose outside their ``limits:``, then evaluate ``expect:``."""
+    return _compile_and_check
 
-    return compile_and_check
+
+def _compile_and_check(model: Any) -> list[Diagnostic]:
+    from linkc.compiler.compile import compile_linkage
+    from linkc.compiler.expect import expectation_failures
+    from linkc.numeric.pose import limit_violations
+
+    try:
+        linkage = compile_linkage(model)
+    except LinkcError as error:
+        return list(error.diagnostics)
+    values = linkage.variable_values(linkage.reference)
+    return (list(linkage.warnings) + limit_violations(linkage, values)
+            + _geometry_problems(linkage) + expectation_failures(linkage))
+
+
+def _geometry_problems(linkage: Any) -> list[Diagnostic]:
+    """What ``pose --gltf``, ``view`` and ``export`` would refuse in the ``geometry:`` items
+    (sizes, colours, transforms at the model's parameters); mesh files are only checked to
+    exist (by the resolver), not parsed."""
+    from linkc.compiler.attach import attached_geometry
+    from linkc.geometry import build_shape
+
+    geometry = linkage.geometry_values()
+    if geometry is None:
+        geometry = attached_geometry(linkage.resolved)
+    values = linkage.expression_values(None)
+    out: list[Diagnostic] = []
+    for items in geometry.values():
+        for item in items:
+            if item.kind == "mesh":
+                continue
+            try:
+                build_shape(item, values)
+            except LinkcError as error:
+                out += error.diagnostics
+    return out
 
 
 def looks_like_model(path: str) -> bool:
-    """True when the *regular* file at ``path`` has a top-level ``linkc:`` key (cheap text
-    test). FIFOs, devices and directories are never opened, so this cannot block."""
+    """True when the *regular* file at ``path`` has a top-level ``linkc:`` key, or a
+    top-level ``pairs:`` key (a model without its version line; cheap text tests). FIFOs,
+    devices and directories are never opened, so this cannot block."""
     from linkc.source import read_regular_file
 
     try:
         raw = read_regular_file(path, 4 * 1024 * 1024)
     except LinkcError:
         return False
-    return bool(_LINKC_KEY.search(raw.decode("utf-8", errors="replace")))
+    text = raw.decode("utf-8", errors="replace")
+    return bool(_LINKC_KEY.search(text) or _PAIRS_KEY.search(text))
 
 
 def _is_regular(path: str) -> bool:
