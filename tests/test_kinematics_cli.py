@@ -107,7 +107,7 @@ def test_usage_errors(tmp_path: Path) -> None:
     res = invoke(CRANK, "--link", "Slider", "--plot", str(tmp_path / "x.jpg"))
     assert res.exit_code == 2 and ".png or .svg" in res.stderr
     res = invoke(CRANK, "--link", "Slider", "--quantity", "angular_acceleration")
-    assert res.exit_code == 2 and "unknown quantity" in res.stderr
+    assert res.exit_code == 2 and "needs --order 2" in res.stderr
     res = invoke(str(timed_cardan(tmp_path)), "--link", "link3", "--drive", "q1=0..1")
     assert res.exit_code == 2 and "--time" in res.stderr
 

@@ -79,10 +79,7 @@ def quantity_columns(linkage: Linkage, result: rates.Kinematics,
             out.append(_variable_column(linkage, result, q))
             continue
         if q.name not in names:
-            close = difflib.get_close_matches(q.name, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ArgumentError(f"`quantities` {q.spelling!r}: unknown quantity (with `order` "
-                                f"{result.order}: {', '.join(names)}){hint}")
+            _refuse_unknown(result, q, names)
         if q.component not in COMPONENTS:
             raise ArgumentError(f"`quantities` {q.spelling!r}: component must be x, y, z or "
                                 "magnitude")
@@ -90,6 +87,21 @@ def quantity_columns(linkage: Linkage, result: rates.Kinematics,
             f" {q.component}" if q.component != "magnitude" else " |.|")
         out.append(Column(q, label, rates.quantity_unit(q.name, linkage.length_unit)))
     return out
+
+
+def _refuse_unknown(result: rates.Kinematics, q: Quantity, names: Sequence[str]) -> None:
+    """The ArgumentError for a vector quantity ``q`` not in ``names``: a higher order's
+    quantity names the order it needs, a joint variable its rate's spelling."""
+    for k in range(result.order + 1, 8):
+        if q.name in rates.vector_quantities(k):
+            raise ArgumentError(f"`quantities` {q.spelling!r} needs `order` {k}")
+    if q.name in result.variables:
+        raise ArgumentError(f"`quantities` {q.spelling!r} is a joint variable: its time "
+                            f"derivatives are written {q.name}', {q.name}'', ...")
+    close = difflib.get_close_matches(q.name, names, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ArgumentError(f"`quantities` {q.spelling!r}: unknown quantity (with `order` "
+                        f"{result.order}: {', '.join(names)}){hint}")
 
 
 def _variable_column(linkage: Linkage, result: rates.Kinematics, q: Quantity) -> Column:
