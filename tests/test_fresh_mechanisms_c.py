@@ -346,3 +346,31 @@ def test_rocker_modes_are_the_two_circle_intersections(tmp_path):
                       for p in (pin_c, mirror))
     got = sorted(math.remainder(m["variables"]["qd"], 2 * math.pi) for m in modes)
     assert got == pytest.approx(expected, abs=1e-9)
+
+
+def test_pose_sets_at_times_use_each_rows_parameters(tmp_path):
+    """A time-driven model posed by --sets: the time (--set t= or a t column) gives each
+    row's driving values from the time function with that row's parameters (w)."""
+    path = rocker(tmp_path, "q0 + w*t + 0.5*t^2")
+    sets = write(tmp_path, "sets.csv", "w\n3\n4\n")
+    out = tmp_path / "p.csv"
+    res = run_cli(["pose", path, "--sets", sets, "--set", "t=1/2", "-o", out])
+    assert res.exit_code == 0, res.stderr
+    timed = write(tmp_path, "timed.csv", "t,w\n0.5,3\n0.5,4\n")
+    out2 = tmp_path / "p2.csv"
+    assert run_cli(["pose", path, "--sets", timed, "-o", out2]).exit_code == 0
+    assert out2.read_text() == out.read_text()
+    for row in csv.DictReader(out.open()):
+        w = float(row["w"])
+        qa = 40 * DEG + w * 0.5 + 0.125
+        assert float(row["qa"]) == pytest.approx(qa, abs=1e-12)
+        _, pin_c, _, pivot_d = rocker_points(qa)
+        qd = math.atan2(*(pin_c - pivot_d)[::-1]) - PHI0
+        assert float(row["qd"]) == pytest.approx(qd, abs=1e-9)
+        single = run_cli(["pose", path, "--param", f"w={w}", "--set", "t=0.5", "--json"])
+        assert json.loads(single.stdout)["variables"]["qa"] == pytest.approx(qa, abs=1e-12)
+    both = write(tmp_path, "both.csv", "qa\n40deg\n")
+    res = run_cli(["pose", path, "--sets", both, "--set", "t=0", "-o", tmp_path / "x.csv"])
+    assert res.exit_code == 1 and "both.csv:2:1: error: 'qa' is a function of the time t" \
+        in res.stderr
+    assert not (tmp_path / "x.csv").exists()

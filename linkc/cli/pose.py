@@ -94,14 +94,15 @@ def pose_command(
         check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf),
                                 ("--json", "-" if as_json else None)])
         linkage = compile_model(model, param, placement=placement, relative=relative)
-        values = _at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values()))
+        assigned = parse_assignments(set_, "--set", linkage.parameter_values())
         if sets is not None or output is not None:
             _check_sets_options(sets, output, vrml, gltf, as_json, branch, mode, target,
                                 from_guess)
             from linkc.cli.pose_sets import pose_sets_command
 
-            pose_sets_command(linkage, sets, values, output, strict)
+            pose_sets_command(linkage, sets, assigned, output, strict)  # t: per row
             return 0
+        values = _at_time(linkage, assigned)
         pose, extra = _solve(linkage, values, branch=branch, mode=mode, target=target,
                              target_base=target_base, from_guess=from_guess, strict=strict,
                              allow_numeric=allow_numeric)

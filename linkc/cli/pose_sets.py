@@ -30,7 +30,8 @@ def read_sets(path: str, linkage: Linkage, fixed: dict[str, float]) -> list[Pose
     from linkc.numeric.pose_sets import PoseSet
 
     table = read_table(path, "sets")
-    settable = set(linkage.driving_variables)
+    timed = dict(getattr(linkage.resolved, "time_drive", {}))
+    settable = set(linkage.driving_variables) | ({"t"} if timed else set())
     parameters = set(linkage.parameter_names)
     for name in table.header:
         if name not in settable | parameters:
@@ -46,8 +47,30 @@ def read_sets(path: str, linkage: Linkage, fixed: dict[str, float]) -> list[Pose
         cells = {name: table.value(row, i, known) for i, name in enumerate(table.header)}
         values = {**fixed, **{n: v for n, v in cells.items() if n in settable}}
         params = {n: v for n, v in cells.items() if n in parameters}
+        if "t" in values and timed:
+            values = _at_time(linkage, timed, values, params, table.location(row))
         sets.append(PoseSet(values, params, table.location(row)))
     return sets
+
+
+def _at_time(linkage: Linkage, timed: dict, values: dict[str, float],
+             params: dict[str, float], where) -> dict[str, float]:
+    """The driving values at the row's time ``values["t"]`` (a model whose ``drive:`` uses t):
+    its time functions evaluated with the row's parameters (and derived values of them)."""
+    import numpy as np
+
+    from linkc.expr import evaluate
+
+    known = {**linkage.parameter_values(), **params}
+    p = np.array([known[n] for n in linkage.parameter_names], dtype=float)
+    known.update(linkage.derived_values(p))
+    known["t"] = values["t"]
+    rest = {k: v for k, v in values.items() if k != "t"}
+    clash = sorted(set(rest) & set(timed))
+    if clash:
+        raise SourceError(f"{quote(clash[0])} is a function of the time t in drive: (set t or "
+                          f"{quote(clash[0])}, not both)", where)
+    return {**rest, **{name: evaluate(e, known, where) for name, e in timed.items()}}
 
 
 def pose_sets_command(linkage: Linkage, path: str, fixed: dict[str, float],
