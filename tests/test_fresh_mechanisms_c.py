@@ -374,3 +374,19 @@ def test_pose_sets_at_times_use_each_rows_parameters(tmp_path):
     assert res.exit_code == 1 and "both.csv:2:1: error: 'qa' is a function of the time t" \
         in res.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_modes_of_a_time_driven_model_at_a_time(tmp_path):
+    """modes --set t=EXPR, as pose: the modes at the time function's driving values."""
+    path = rocker(tmp_path, "q0 + w*t + 0.5*t^2")
+    res = run_cli(["modes", path, "--set", "t=0.5", "--json"])
+    assert res.exit_code == 0, res.stderr
+    modes = json.loads(res.stdout)["modes"]
+    qa = 40 * DEG + 1.5 + 0.125
+    assert all(m["variables"]["qa"] == pytest.approx(qa, abs=1e-12) for m in modes)
+    _, pin_c, _, pivot_d = rocker_points(qa)
+    qd = math.remainder(math.atan2(*(pin_c - pivot_d)[::-1]) - PHI0, 2 * math.pi)
+    assert min(abs(math.remainder(m["variables"]["qd"] - qd, 2 * math.pi))
+               for m in modes) < 1e-9
+    res = run_cli(["modes", path, "--set", "t=0.5", "--set", "qa=1"])
+    assert res.exit_code == 2 and "set t instead" in res.stderr

@@ -95,7 +95,9 @@ def modes_command(
         from linkc.numeric.modes import find_modes
 
         linkage = compile_model(model, param)
-        values = parse_assignments(set_, "--set", linkage.parameter_values())
+        from linkc.cli.pose import at_time
+
+        values = at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values()))
         found = find_modes(linkage, values, starts=starts, limits=not ignore_limits)
         if as_json:
             sys.stdout.write(dumps(modes_document(found)))

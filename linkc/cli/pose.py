@@ -102,7 +102,7 @@ def pose_command(
 
             pose_sets_command(linkage, sets, assigned, output, strict)  # t: per row
             return 0
-        values = _at_time(linkage, assigned)
+        values = at_time(linkage, assigned)
         pose, extra = _solve(linkage, values, branch=branch, mode=mode, target=target,
                              target_base=target_base, from_guess=from_guess, strict=strict,
                              allow_numeric=allow_numeric)
@@ -128,7 +128,7 @@ def pose_command(
     run(action, OPTIONS, force=force)
 
 
-def _at_time(linkage: Linkage, values: dict[str, float]) -> dict[str, float]:
+def at_time(linkage: Linkage, values: dict[str, float]) -> dict[str, float]:
     """``--set t=EXPR`` on a model whose ``drive:`` uses the time t: the driving values of
     its time functions at that time (as ``linkc kinematics --set t=EXPR``)."""
     if "t" not in values or "t" in linkage.driving_variables \
