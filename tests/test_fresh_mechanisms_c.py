@@ -390,3 +390,48 @@ def test_modes_of_a_time_driven_model_at_a_time(tmp_path):
                for m in modes) < 1e-9
     res = run_cli(["modes", path, "--set", "t=0.5", "--set", "qa=1"])
     assert res.exit_code == 2 and "set t instead" in res.stderr
+
+
+GLOBE = """\
+linkc: 1
+name: Globe
+workbench: plate
+parameters: {g: 75deg, k: 25deg, m: 65deg, n: 55deg}
+pairs:
+  - {type: revolute, name: Ja, variables: [u], lower: plate, upper: arm}
+  - type: revolute
+    name: Jd
+    variables: [v]
+    lower: {link: plate, marker: {rotate: {axis: y, angle: g}}}
+    upper: lever
+  - type: revolute
+    name: Jc
+    variables: [w]
+    lower: {link: lever, marker: {rotate: {axis: y, angle: -n}}}
+    upper: link
+  - type: revolute
+    name: Jb
+    variables: [s]
+    lower: {link: arm, marker: {rotate: {axis: y, angle: k}}}
+    upper: {link: link, marker: {rotate: {axis: y, angle: m}}}
+drive: {u: 30deg, v: 67deg, w: 62deg}
+"""
+
+
+def test_grashof_class_of_stacked_and_spherical_four_bars(tmp_path):
+    """Lengths are seen along the joint axes: a crank pin and a rocker pivot raised by 2
+    (links in layers) keep the planar class (3.9 + 7 < 5 + 6: crank-rocker; measured in 3-D
+    the crank is 4.38 and the frame 6.32, a triple-rocker). A spherical four-bar (axes
+    meeting at a point) has no Grashof class."""
+    import linkc
+    from linkc.design.fourbar import four_bar_class
+
+    text = ROCKER.replace("DRIVE", "10deg").replace("a: 2,", "a: 3.9,").replace(
+        "marker: {translate: [a, 0, 0]}", "marker: {translate: [a, 0, 2]}").replace(
+        "marker: {translate: [d, 0, 0]}", "marker: {translate: [d, 0, 2]}")
+    stacked = linkc.compile_file(write(tmp_path, "stacked.yaml", text))
+    kind = four_bar_class(stacked, stacked.reference)
+    assert kind.startswith("crank-rocker (Grashof; ") and "crank 3.9," in kind, kind
+    assert "frame 6," in kind
+    globe = linkc.compile_file(write(tmp_path, "globe.yaml", GLOBE))
+    assert four_bar_class(globe, globe.reference) == ""

@@ -9,18 +9,32 @@ from linkc.design.params import parameter_function
 
 
 def link_lengths(linkage: Linkage, state: State) -> dict[str, float]:
-    """Distance between the two joints of each link of a four-bar at ``state``."""
+    """Distance between the two joints of each link of a four-bar at ``state``, seen along
+    the joint axes (links stacked at other heights along them keep their planar lengths).
+    Empty unless the four joint axes are parallel (a planar four-bar: a spherical or
+    spatial loop of revolute pairs has no Grashof class)."""
     pairs = list(linkage.resolved.pairs)
     t = linkage.link_transforms(state)
-    exprs = [m[i, 3] for p in pairs for m in (p.lower_marker, p.upper_marker) for i in range(3)]
-    origins = parameter_function(linkage, exprs)(state.p[None])[0].reshape(len(pairs), 2, 3)
+    exprs = [m[i, j] for p in pairs for m in (p.lower_marker, p.upper_marker)
+             for j in (3, 2) for i in range(3)]
+    values = parameter_function(linkage, exprs)(state.p[None])[0].reshape(len(pairs), 2, 2, 3)
     joints: dict[str, list[np.ndarray]] = {}
-    for p, (lo, up) in zip(pairs, origins, strict=True):
-        for link, o in ((p.lower, lo), (p.upper, up)):
+    axes = []
+    for p, ends in zip(pairs, values, strict=True):
+        for link, (o, _axis) in ((p.lower, ends[0]), (p.upper, ends[1])):
             tl = t[linkage.link_index[link]]
             joints.setdefault(link, []).append(tl[:3, :3] @ o + tl[:3, 3])
-    return {link: float(np.linalg.norm(js[0] - js[1])) for link, js in joints.items()
-            if len(js) == 2}
+        tl = t[linkage.link_index[p.lower]]
+        axes.append(tl[:3, :3] @ ends[0][1])
+    axis = axes[0] / np.linalg.norm(axes[0])
+    if any(np.linalg.norm(np.cross(axis, a)) > 1e-9 * np.linalg.norm(a) for a in axes):
+        return {}
+    out = {}
+    for link, js in joints.items():
+        if len(js) == 2:
+            d = js[0] - js[1]
+            out[link] = float(np.linalg.norm(d - np.dot(d, axis) * axis))
+    return out
 
 
 def four_bar_class(linkage: Linkage, state: State) -> str:
