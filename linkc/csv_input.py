@@ -36,11 +36,14 @@ class Table:
     header: tuple[str, ...]
     header_line: int
     rows: tuple[Row, ...]
+    header_text: str = ""
 
     def location(self, row: Row | None, column: int | None = None) -> Location:
         """Where cell ``column`` of ``row`` (or the header) is in the file."""
         if row is None:
-            return Location(self.path, self.header_line, 1)
+            head = Row(self.header_line, self.header_text, self.header)
+            return Location(self.path, self.header_line,
+                            1 if column is None else _column_of(head, column))
         if column is None:
             return Location(self.path, row.line, 1)
         return Location(self.path, row.line, _column_of(row, column))
@@ -108,9 +111,10 @@ def read_table(path: str, what: str) -> Table:
             raise SourceError(f"column {i + 1} of the header has no name",
                               Location(path, lines[0][0], 1))
         if name in header[:i]:
+            head = Row(lines[0][0], lines[0][1], header)
             raise SourceError(f"column {quote(name)} appears twice in the header",
-                              Location(path, lines[0][0], 1))
-    table = Table(path, header, lines[0][0], tuple(parsed))
+                              Location(path, lines[0][0], _column_of(head, i)))
+    table = Table(path, header, lines[0][0], tuple(parsed), lines[0][1])
     for row in table.rows:
         if len(row.cells) != len(header):
             raise SourceError(f"{len(row.cells)} values for {len(header)} columns",

@@ -435,3 +435,15 @@ def test_grashof_class_of_stacked_and_spherical_four_bars(tmp_path):
     assert "frame 6," in kind
     globe = linkc.compile_file(write(tmp_path, "globe.yaml", GLOBE))
     assert four_bar_class(globe, globe.reference) == ""
+
+
+@pytest.mark.parametrize(("header", "where", "message"), [
+    ("a, qd", "1:4", "column 'qd' is neither a driving variable nor a simple parameter"),
+    ("qa,a,qa", "1:6", "column 'qa' appears twice in the header"),
+])
+def test_pose_sets_header_errors_point_at_the_column(tmp_path, header, where, message):
+    sets = write(tmp_path, "h.csv", f"# header below\n{header}\n1,2,3\n".replace("\n1,2,3",
+                 "\n" + ",".join(["1"] * len(header.split(",")))))
+    res = run_cli(["pose", rocker(tmp_path), "--sets", sets])
+    assert res.exit_code == 1
+    assert f"h.csv:{int(where[0]) + 1}{where[1:]}: error: {message}" in res.stderr, res.stderr

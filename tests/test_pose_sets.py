@@ -123,7 +123,7 @@ def test_set_applies_to_every_row(model, tmp_path) -> None:
 
 
 @pytest.mark.parametrize(("header", "rows", "message"), [
-    ("phi,crank,lenght", [("1", "3", "9")], ":2:1: error: column 'lenght' is neither a "
+    ("phi,crank,lenght", [("1", "3", "9")], ":2:11: error: column 'lenght' is neither a "
      "driving variable nor a simple parameter of PinFourBar"),
     ("phi,crank", [("1", "3"), ("1.1", "3*")], ":4:7: error: unexpected end of expression"),
     ("phi,crank", [("1", "3"), ("1.1",)], ":4:1: error: 1 values for 2 columns"),

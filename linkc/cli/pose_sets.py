@@ -33,12 +33,12 @@ def read_sets(path: str, linkage: Linkage, fixed: dict[str, float]) -> list[Pose
     timed = dict(getattr(linkage.resolved, "time_drive", {}))
     settable = set(linkage.driving_variables) | ({"t"} if timed else set())
     parameters = set(linkage.parameter_names)
-    for name in table.header:
+    for column, name in enumerate(table.header):
         if name not in settable | parameters:
             close = difflib.get_close_matches(name, sorted(settable | parameters), n=1)
             hint = f"; did you mean {quote(close[0])}?" if close else ""
             raise SourceError(f"column {quote(name)} is neither a driving variable nor a simple "
-                              f"parameter of {linkage.name}{hint}", table.location(None))
+                              f"parameter of {linkage.name}{hint}", table.location(None, column))
     if not table.rows:
         raise SourceError("the sets file has a header but no rows", table.location(None))
     known = linkage.parameter_values()
