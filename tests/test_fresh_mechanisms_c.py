@@ -447,3 +447,21 @@ def test_pose_sets_header_errors_point_at_the_column(tmp_path, header, where, me
     res = run_cli(["pose", rocker(tmp_path), "--sets", sets])
     assert res.exit_code == 1
     assert f"h.csv:{int(where[0]) + 1}{where[1:]}: error: {message}" in res.stderr, res.stderr
+
+
+@pytest.mark.parametrize("params", [["a=1..3:3", "d=a+4"], ["c=4", "d=c+1", "a=1..3:3"],
+                                    ["d=2*a", "a=1..3"]])
+def test_sweep_fixed_param_naming_another_given_param_is_refused(tmp_path, params):
+    """A fixed --param is evaluated once at the model's values: d=a+4 with a swept was d = 6
+    in every design, silently; it is refused naming the parameter and the fix."""
+    args = ["sweep", rocker(tmp_path), "--measure", "first(d)", "-o", "-"]
+    for p in params:
+        args += ["--param", p]
+    if "a=1..3" in params:
+        args += ["--samples", "3"]
+    res = run_cli(args)
+    assert res.exit_code == 2, res.stdout
+    assert "is given by --param too" in res.stderr and "derived:" in res.stderr
+    rows = sweep_rows([rocker(tmp_path), "--param", "a=1..3:3", "--param", "d=c+1",
+                       "--measure", "first(d)"])
+    assert [float(r["first(d)"]) for r in rows] == [6.0, 6.0, 6.0]  # c is the model's 5

@@ -98,3 +98,25 @@ def parse_sweep_param(text: str, values: Mapping[str, float]) -> tuple[str, Any]
     if got is None:
         raise UsageError(f"--param expects NAME=A..B:N (for example l1=2..8:13), got {text!r}")
     return name, Axis(name, got[0], got[1], count)
+
+
+def check_fixed_params(items: list[str], values: Mapping[str, float]) -> None:
+    """``sweep --param NAME=EXPR`` is evaluated once, at the model's values: refuse an EXPR
+    naming a parameter that another ``--param`` sweeps or fixes (``d=a+4`` with ``a``
+    swept would silently keep d at the model's a + 4 in every design)."""
+    from linkc.expr import free_names, parse_expression
+
+    given = {t.partition("=")[0].strip() for t in items}
+    for text in items:
+        name, _, rest = text.partition("=")
+        name = name.strip()
+        if ".." in rest:
+            continue
+        where = Location(f"<--param {name}>", 1, len(name) + 2)
+        used = sorted(free_names(parse_expression(rest, where)) & (given - {name}))
+        if used:
+            raise UsageError(
+                f"--param {text.strip()}: {used[0]!r} is given by --param too, but a fixed "
+                f"--param is evaluated once, at the model's {used[0]} = "
+                f"{values[used[0]]:g}; make {name} a derived: parameter of the model to "
+                "follow each design")

@@ -12,7 +12,7 @@ from linkc.cli.app import app
 from linkc.cli.grammar import parse_keyframe
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg
-from linkc.cli.ranges import parse_drive, parse_sweep_param
+from linkc.cli.ranges import check_fixed_params, parse_drive, parse_sweep_param
 from linkc.cli.run import run
 from linkc.errors import UsageError
 
@@ -87,6 +87,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
         else:
             fixed[name] = value
     parameter_vector(base, {**fixed, **{a.name: a.start for a in axes}})  # names checked
+    check_fixed_params(list(param), values)
     if not measure:
         raise UsageError("give at least one --measure (assembles, mobility, "
                          "full_rotation:VAR, range:VAR, ...)")
