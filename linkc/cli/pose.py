@@ -94,14 +94,15 @@ def pose_command(
         check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf),
                                 ("--json", "-" if as_json else None)])
         linkage = compile_model(model, param, placement=placement, relative=relative)
-        values = _at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values()))
+        assigned = parse_assignments(set_, "--set", linkage.parameter_values())
         if sets is not None or output is not None:
             _check_sets_options(sets, output, vrml, gltf, as_json, branch, mode, target,
                                 from_guess)
             from linkc.cli.pose_sets import pose_sets_command
 
-            pose_sets_command(linkage, sets, values, output, strict)
+            pose_sets_command(linkage, sets, assigned, output, strict)  # t: per row
             return 0
+        values = at_time(linkage, assigned)
         pose, extra = _solve(linkage, values, branch=branch, mode=mode, target=target,
                              target_base=target_base, from_guess=from_guess, strict=strict,
                              allow_numeric=allow_numeric)
@@ -127,7 +128,7 @@ def pose_command(
     run(action, OPTIONS, force=force)
 
 
-def _at_time(linkage: Linkage, values: dict[str, float]) -> dict[str, float]:
+def at_time(linkage: Linkage, values: dict[str, float]) -> dict[str, float]:
     """``--set t=EXPR`` on a model whose ``drive:`` uses the time t: the driving values of
     its time functions at that time (as ``linkc kinematics --set t=EXPR``)."""
     if "t" not in values or "t" in linkage.driving_variables \
