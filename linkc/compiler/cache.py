@@ -41,7 +41,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 MAGIC = b"linkc-compile-cache 1\n"
 #: the header of a derived value's entry (``<key>.drv``)
-DERIVED_MAGIC = b"linkc-derived-cache 1\n"
+DERIVED_MAGIC = b"linkc-derived-cache 2\n"
 #: largest entry read back (bigger files are ignored)
 MAX_ENTRY_BYTES = 256 * 1024 * 1024
 #: entries kept in the folder (the least recently used beyond are deleted on a store)
@@ -142,9 +142,10 @@ def derived_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     manifest = _MANIFESTS.get(key)
     if manifest is not None:
         import pickle
+        import zlib
 
-        try:
-            blob = pickle.dumps(value, protocol=5)
+        try:  # compressed: a viewer page is ~0.7 MB of text, ~0.2 MB compressed
+            blob = zlib.compress(pickle.dumps(value, protocol=5), 1)
         except Exception as exc:  # noqa: BLE001 - a value that cannot be pickled
             _debug(f"not stored ({type(exc).__name__}: {exc})")
         else:
@@ -161,7 +162,9 @@ def _decode_derived(raw: bytes, key: str) -> tuple[Any] | None:
         raise ValueError("another key")
     if any(_digest(path) != was for path, was in manifest):
         return None
-    return (pickle.loads(blob),)
+    import zlib
+
+    return (pickle.loads(zlib.decompress(blob)),)
 
 
 def _payload(raw: bytes, magic: bytes) -> bytes:
