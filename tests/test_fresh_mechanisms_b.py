@@ -12,25 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import compiled, run_cli
+from frames import rot, trans
 
 import linkc
 from linkc.symbolic.ik import solve_model_ik
 
 # --- independent forward kinematics ----------------------------------------------------------
-
-
-def rot(axis: str, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    m = np.eye(4)
-    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
-    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
-    return m
-
-
-def trans(x: float, y: float, z: float) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = (x, y, z)
-    return m
 
 
 def marker(axis: str = "z", angle: float = 0.0, at=(0.0, 0.0, 0.0)) -> np.ndarray:

@@ -12,22 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import run_cli
+from frames import rot, trans
 
 # --- independent transforms ------------------------------------------------------------------
-
-
-def rot(axis: str, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    m = np.eye(4)
-    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
-    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
-    return m
-
-
-def trans(x: float, y: float, z: float) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = (x, y, z)
-    return m
 
 
 def rot_about(axis, angle: float) -> np.ndarray:

@@ -79,7 +79,7 @@ def install() -> None:
         """str / int / float / bool / list[str] values, converted as typer's adapters do."""
 
         def _coerce_value(self, value: Any, param: Any, ctx: Any) -> Any:
-            kind = _kind(self.annotation)
+            kind = self.kind
             try:
                 if kind == "list" and isinstance(value, list | tuple) and all(
                         isinstance(v, str) for v in value):
@@ -102,7 +102,8 @@ def install() -> None:
 
     def build(descriptor: Any) -> Any:
         info = descriptor.parameter_info
-        simple = (descriptor.file_annotation is None and _kind(descriptor.annotation)
+        kind = _kind(descriptor.annotation)
+        simple = (descriptor.file_annotation is None and kind
                   and getattr(info, "parser", None) is None
                   and getattr(info, "click_type", None) is None
                   and not getattr(info, "clamp", False)
@@ -111,6 +112,7 @@ def install() -> None:
             return original(descriptor)
         out = Plain(annotation=descriptor.annotation, parameter_info=info)
         object.__setattr__(out, "descriptor", descriptor)  # a frozen dataclass
+        object.__setattr__(out, "kind", kind)
         return out
 
     build.linkc = True  # type: ignore[attr-defined]

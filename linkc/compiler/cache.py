@@ -79,22 +79,13 @@ def compile_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     """``build()`` (the compile of the model file ``model`` with ``options``), from the
     cache when a valid entry exists, else built and stored. Errors of ``build`` propagate
     (nothing is stored)."""
-    path = os.fspath(model)
-    if not (enabled and enabled_by_environment()) or path in ("", "-"):
+    keyed = _keyed(model, options, enabled)
+    if keyed is None:
         return build()
-    try:
-        key = _key(path, options)
-    except OSError:  # no working folder, an unreadable checkout: compile as without cache
-        return build()
-    folder = _usable_dir(create=False)
-    entry = folder / f"{key}.lkc" if folder is not None else None
-    if entry is not None:
-        found = _lookup(entry, key)
-        if found is not None:
-            _count("hit", f"hit {entry}")
-            with _suppress():
-                os.utime(entry, follow_symlinks=False)  # recently used (see _prune)
-            return found
+    path, key = keyed
+    found = _lookup(f"{key}.lkc", key, _decode)
+    if found is not None:
+        return found
     _count("miss", f"miss {path}")
     from linkc.files import recording
 
@@ -113,30 +104,14 @@ def derived_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     :func:`compile_cached`; the value is stored (pickled) only when that linkage's manifest
     is known (it was stored or loaded), so an edit of the model, an attached file or a mesh
     invalidates it as it does the linkage. Errors of ``build`` propagate (nothing stored)."""
-    path = os.fspath(model)
-    if not (enabled and enabled_by_environment()) or path in ("", "-"):
+    keyed = _keyed(model, options, enabled)
+    if keyed is None:
         return build()
-    try:
-        key = _key(path, options)
-    except OSError:
-        return build()
+    path, key = keyed
     derived = hashlib.sha256(f"{key}\0{what!r}".encode("utf-8", "surrogateescape")).hexdigest()
-    folder = _usable_dir(create=False)
-    entry = folder / f"{derived}.drv" if folder is not None else None
-    if entry is not None:
-        raw = _read_entry(entry)
-        if raw is not None:
-            try:
-                found = _decode_derived(raw, derived)
-            except Exception as exc:  # noqa: BLE001 - a bad entry is ignored
-                _count("ignored", f"ignored {entry} ({type(exc).__name__}: {exc})")
-            else:
-                if found is not None:
-                    _count("hit", f"hit {entry}")
-                    with _suppress():
-                        os.utime(entry, follow_symlinks=False)
-                    return found[0]
-                _count("ignored", f"ignored {entry} (stale)")
+    found = _lookup(f"{derived}.drv", derived, _decode_derived)
+    if found is not None:
+        return found[0]
     _count("miss", f"miss {path} {what!r}")
     value = build()
     manifest = _MANIFESTS.get(key)
@@ -153,29 +128,47 @@ def derived_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     return value
 
 
+def _keyed(model: str | os.PathLike[str], options: Mapping[str, Any], enabled: bool
+           ) -> tuple[str, str] | None:
+    """``(path, key)`` of the linkage of ``model`` with ``options``; None when the cache is
+    off, the model is not a file, or no key can be taken (no working folder, an unreadable
+    checkout: then the caller works as without cache)."""
+    path = os.fspath(model)
+    if not (enabled and enabled_by_environment()) or path in ("", "-"):
+        return None
+    try:
+        return path, _key(path, options)
+    except OSError:
+        return None
+
+
 def _decode_derived(raw: bytes, key: str) -> tuple[Any] | None:
     """``(value,)`` of a derived entry, None when a file of its manifest changed."""
     import pickle
-
-    stored_key, manifest, blob = pickle.loads(_payload(raw, DERIVED_MAGIC))
-    if stored_key != key:
-        raise ValueError("another key")
-    if any(_digest(path) != was for path, was in manifest):
-        return None
     import zlib
 
-    return (pickle.loads(zlib.decompress(blob)),)
+    checked = _checked(raw, DERIVED_MAGIC, key)
+    return None if checked is None else (pickle.loads(zlib.decompress(checked[1])),)
 
 
-def _payload(raw: bytes, magic: bytes) -> bytes:
-    """The checked payload of an entry's bytes (header ``magic``, SHA-256, payload)."""
+def _checked(raw: bytes, magic: bytes, key: str) -> tuple[tuple, bytes] | None:
+    """``(manifest, blob)`` of an entry's bytes (header ``magic``, SHA-256, the pickled
+    ``(key, manifest, blob)``); None when a file of its manifest changed; ValueError when
+    the entry is not one of ``key``'s (truncated, corrupt, another format or key)."""
+    import pickle
+
     head = len(magic)
     if raw[:head] != magic:
         raise ValueError("not a cache entry")
     digest, payload = raw[head: head + 32], raw[head + 32:]
     if hashlib.sha256(payload).digest() != digest:
         raise ValueError("checksum mismatch (truncated or corrupt)")
-    return payload
+    stored_key, manifest, blob = pickle.loads(payload)
+    if stored_key != key:
+        raise ValueError("another key")
+    if any(_digest(path) != was for path, was in manifest):
+        return None
+    return tuple(manifest), blob
 
 
 # ----------------------------------------------------------------- key and manifest
@@ -304,36 +297,43 @@ def _read_entry(entry: Path) -> bytes | None:
         os.close(fd)
 
 
-def _lookup(entry: Path, key: str) -> Linkage | None:
+def _lookup(name: str, key: str, decode: Callable[[bytes, str], Any]) -> Any:
+    """``decode(bytes, key)`` of the entry ``name`` of the cache folder, counted as a hit
+    (and marked recently used); None when there is none, or it is stale or bad (ignored)."""
+    folder = _usable_dir(create=False)
+    if folder is None:
+        return None
+    entry = folder / name
     raw = _read_entry(entry)
     if raw is None:
         return None
     try:
-        found = _decode(raw, key)
+        found = decode(raw, key)
     except Exception as exc:  # noqa: BLE001 - a bad entry is ignored, whatever it holds
         _count("ignored", f"ignored {entry} ({type(exc).__name__}: {exc})")
         return None
     if found is None:
         _count("ignored", f"ignored {entry} (stale)")
+        return None
+    _count("hit", f"hit {entry}")
+    with _suppress():
+        os.utime(entry, follow_symlinks=False)  # recently used (see _prune)
     return found
 
 
 def _decode(raw: bytes, key: str) -> Linkage | None:
     """The linkage of an entry: header, checksum, key, manifest (every file unchanged)."""
-    import pickle
-
-    stored_key, manifest, blob = pickle.loads(_payload(raw, MAGIC))
-    if stored_key != key:
-        raise ValueError("another key")
-    if any(_digest(path) != was for path, was in manifest):
+    checked = _checked(raw, MAGIC, key)
+    if checked is None:
         return None
     from linkc.compiler.model import Linkage
     from linkc.compiler.serial import loads
 
+    manifest, blob = checked
     linkage = loads(blob)
     if not isinstance(linkage, Linkage):
         raise ValueError("not a linkage")
-    _MANIFESTS[key] = tuple(manifest)
+    _MANIFESTS[key] = manifest
     return linkage
 
 

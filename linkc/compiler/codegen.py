@@ -108,17 +108,28 @@ class _Emitter:
 
     def live_lines(self, outputs: Sequence[Value]) -> list[str]:
         """The assignments the ``outputs`` depend on (dead ones dropped), in order."""
-        need = {v for v in outputs if isinstance(v, str)}
-        kept: list[str] = []
-        for line in reversed(self.lines):
-            name, expr = line.strip().split(" = ", 1)
-            if name in need:
-                kept.append(line)
-                need.update(_TEMP.findall(expr))
-        return kept[::-1]
+        return live_lines(self.lines, {v for v in outputs if isinstance(v, str)})
 
 
 _TEMP = re.compile(r"\bt\d+\b")
+
+
+def temporaries(text: str) -> set[str]:
+    """The temporaries ``tN`` that generated code ``text`` reads."""
+    return set(_TEMP.findall(text))
+
+
+def live_lines(lines: Sequence[str], need: set[str]) -> list[str]:
+    """The assignments ``    tN = expr`` of ``lines`` that the temporaries ``need`` depend
+    on (dead ones dropped), in order."""
+    need = set(need)
+    kept: list[str] = []
+    for line in reversed(lines):
+        name, expr = line.strip().split(" = ", 1)
+        if name in need:
+            kept.append(line)
+            need.update(_TEMP.findall(expr))
+    return kept[::-1]
 
 
 def _const(structure: np.ndarray, m: int) -> Frame:

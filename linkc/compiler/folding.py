@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 import re
 
+from linkc.compiler.codegen import live_lines, temporaries
+
 _LINE = re.compile(r"^    (t\d+) = (.+)$")
 _CALL = re.compile(r"^(cos|sin)\((.+)\)$")
 _ATOM = r"(\(-[^)]+\)|\d[\d.]*(?:e[+-]?\d+)?|[a-z]\w*(?:\[\d+\])?)"
@@ -158,11 +160,6 @@ def _sum(parts: list[tuple[float, str | None, float]]) -> str | Factor:
 
 def _assemble(body: list[tuple[str, str]], outputs: list[str]) -> str:
     """The kernel's source from the folded lines, those the outputs do not need dropped."""
-    need = set(re.findall(r"\bt\d+\b", " ".join(outputs)))
-    kept = []
-    for name, expr in reversed(body):
-        if name in need:
-            kept.append(f"    {name} = {expr}")
-            need.update(re.findall(r"\bt\d+\b", expr))
-    lines = kept[::-1] or ["    pass"]
+    lines = live_lines([f"    {name} = {expr}" for name, expr in body],
+                       temporaries(" ".join(outputs))) or ["    pass"]
     return "def kernel(x, c, s):\n" + "\n".join(lines) + f"\n    return [{', '.join(outputs)}]\n"

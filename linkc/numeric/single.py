@@ -67,13 +67,25 @@ class SquareLayout:
         where = {(int(r), int(c)): self.m + e for e, (r, c) in enumerate(ps.pattern)}
         self.ju = [[where.get((r, c), -1) for c in self.u] for r in range(self.m)]
         self.jd = [[where.get((r, c), -1) for c in self.d] for r in range(self.m)]
-        system = ps.system
+        self.scalar_kernel, self.batch_kernel = _folded(ps.system, self.c, self.s)
+
+
+#: the folded kernels of a generated system, per constants (the float and the column layouts
+#: of one linkage share them)
+_FOLDED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _folded(system: Generated, c: list[float], s: list[float]) -> tuple:
+    """``(scalar, batch)`` functions of ``system`` with ``c`` and ``s`` folded in (its own
+    functions when its source cannot be folded)."""
+    known = _FOLDED.setdefault(system, {})
+    key = (tuple(c), tuple(s))
+    if key not in known:
         try:
-            folded = fold_constants(system._scalar.source, self.c, self.s)
+            known[key] = kernel_functions(fold_constants(system._scalar.source, c, s))
         except FoldError:
-            self.scalar_kernel, self.batch_kernel = system._scalar, system._batch
-        else:
-            self.scalar_kernel, self.batch_kernel = kernel_functions(folded)
+            known[key] = system._scalar, system._batch
+    return known[key]
 
 
 class Singular(Exception):
