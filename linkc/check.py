@@ -48,13 +48,20 @@ def default_compile_step() -> CompileStep | None:
 
 def _compile_and_check(model: Any) -> list[Diagnostic]:
     from linkc.compiler.compile import compile_linkage
-    from linkc.compiler.expect import expectation_failures
-    from linkc.numeric.pose import limit_violations
 
     try:
         linkage = compile_linkage(model)
     except LinkcError as error:
         return list(error.diagnostics)
+    return _linkage_diagnostics(linkage)
+
+
+def _linkage_diagnostics(linkage: Any) -> list[Diagnostic]:
+    """The compile's warnings, ``drive:`` poses outside ``limits:``, geometry the writers
+    would refuse and failed ``expect:`` assertions of a compiled linkage."""
+    from linkc.compiler.expect import expectation_failures
+    from linkc.numeric.pose import limit_violations
+
     values = linkage.variable_values(linkage.reference)
     return (list(linkage.warnings) + limit_violations(linkage, values)
             + _geometry_problems(linkage) + expectation_failures(linkage))
@@ -132,19 +139,19 @@ def find_model_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
 
 
 def check_file(
-    path: str | os.PathLike[str], compile_step: CompileStep | None = None
+    path: str | os.PathLike[str], compile_step: CompileStep | None = None, *,
+    cache: bool = False,
 ) -> list[Diagnostic]:
-    """Diagnostics of the model file at ``path`` (empty when it is valid)."""
-    from linkc.compiler.load import resolve_source
-    from linkc.source import load_source
-
+    """Diagnostics of the model file at ``path`` (empty when it is valid). ``cache`` with
+    the default compile step: the compiled linkage and the diagnostics through the compile
+    cache (:mod:`linkc.compiler.cache`; the linkage is the one ``linkc pose`` of the file
+    compiles, so a check warms the cache for the other commands and a second check of an
+    unchanged file, its attachments and meshes reads its diagnostics back)."""
     name = os.fspath(path)
+    if cache and compile_step is _compile_and_check:
+        return _cached_check(name)
     try:
-        source = load_source(name)
-        if isinstance(source.data, dict) and "linkc" not in source.data:
-            return [Diagnostic("not a linkc model: no top-level 'linkc: 1' key",
-                               source.locate(()))]
-        model = resolve_source(source)
+        model = _resolved(name)
         if compile_step is not None:
             return list(compile_step(model))
     except LinkcError as error:
@@ -154,11 +161,51 @@ def check_file(
     return []
 
 
+def _resolved(name: str) -> Any:
+    """The resolved model of the file ``name`` (a :class:`SemanticError` when it has no
+    top-level ``linkc:`` key)."""
+    from linkc.compiler.load import resolve_source
+    from linkc.errors import SemanticError
+    from linkc.source import load_source
+
+    source = load_source(name)
+    if isinstance(source.data, dict) and "linkc" not in source.data:
+        raise SemanticError("not a linkc model: no top-level 'linkc: 1' key",
+                            source.locate(()))
+    return resolve_source(source)
+
+
+def _cached_check(name: str) -> list[Diagnostic]:
+    """:func:`check_file` with the default compile step through the compile cache (a file
+    that fails to load or compile is not stored: it is checked again next time)."""
+    from linkc.compiler.cache import command_options, compile_cached, derived_cached
+
+    def diagnostics() -> list[Diagnostic]:
+        try:
+            linkage = compile_cached(name, command_options(), lambda: _compile(name))
+        except LinkcError as error:
+            return list(error.diagnostics)
+        except RecursionError:
+            return [Diagnostic("model nested too deeply", Location(name))]
+        return _linkage_diagnostics(linkage)
+
+    return list(derived_cached(name, command_options(), ("check",), diagnostics))
+
+
+def _compile(name: str) -> Any:
+    from linkc.compiler.compile import compile_linkage
+
+    return compile_linkage(_resolved(name))
+
+
 def check_paths(
-    paths: Sequence[str | os.PathLike[str]], compile_step: CompileStep | None = None
+    paths: Sequence[str | os.PathLike[str]], compile_step: CompileStep | None = None, *,
+    cache: bool = False,
 ) -> list[FileResult]:
-    """Check every model file found under ``paths`` (see :func:`find_model_files`)."""
-    return [FileResult(p, check_file(p, compile_step)) for p in find_model_files(paths)]
+    """Check every model file found under ``paths`` (see :func:`find_model_files`;
+    ``cache``: see :func:`check_file`)."""
+    return [FileResult(p, check_file(p, compile_step, cache=cache))
+            for p in find_model_files(paths)]
 
 
 def summary(results: Sequence[FileResult]) -> dict[str, int]:

@@ -514,3 +514,63 @@ def test_robot_export_is_cached_by_format_name_and_pose(cache_on: Path, models_d
     assert not export.hit and any(n.startswith("walker_") for n in other)
     posed = export("d", "leg.urdf", "--set", "theta=40deg")
     assert not export.hit and posed != first
+
+
+def check_json(*paths: Path | str, first: tuple[str, ...] = ()) -> tuple[dict, str, int]:
+    result = run_cli([*first, "check", *map(str, paths), "--format", "json"])
+    return json.loads(result.stdout), result.stderr, result.exit_code
+
+
+def test_check_reads_its_diagnostics_back_and_edits_invalidate(cache_on: Path,
+                                                               tmp_path: Path) -> None:
+    """A second check of unchanged files reads the diagnostics back (a failed expect: and a
+    limit warning included); editing the model or the file it attaches checks it again."""
+    part = tmp_path / "quad.yaml"
+    part.write_text(FOURBAR.replace("    variables: [crank]\n",
+                                    "    variables: [crank]\n    limits: {crank: [0, 30deg]}\n")
+                    + "expect:\n  mobility: 2\n")
+    top = tmp_path / "rig.yaml"
+    top.write_text("linkc: 1\nname: Rig\nworkbench: table\npairs: []\nattach:\n"
+                   "  - model: quad.yaml\n    as: q1\n    base_link: table\n")
+    first, err1, code1 = check_json(part, top)
+    assert code1 == 1 and err1.count("linkc cache: miss") == 4  # two linkages, two checks
+    second, err2, code2 = check_json(part, top)
+    assert (second, code2) == (first, code1)
+    assert err2.count("linkc cache: hit") == 2 and "miss" not in err2
+    messages = [d["message"] for f in first["files"] for d in f["diagnostics"]]
+    assert any("mobility" in m for m in messages) and any("limits" in m for m in messages)
+    part.write_text(part.read_text().replace("  mobility: 2\n", "  mobility: 1\n"))
+    third, err3, code3 = check_json(part, top)
+    assert "hit" not in err3 and code3 == 0  # both depend on the edited file
+    assert not any("mobility" in d["message"] for f in third["files"]
+                   for d in f["diagnostics"])
+
+
+def test_check_warms_the_cache_of_the_other_commands(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    _, _, code = check_json(model)
+    assert code == 0
+    doc, err = pose_json(model)
+    assert "linkc cache: hit" in err and "miss" not in err
+    assert doc == json.loads(run_cli(["--no-cache", "pose", str(model), "--json"]).stdout)
+
+
+def test_check_of_a_broken_file_stores_nothing(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR.replace("  a: 12\n", "  a: 40\n"))  # cannot close
+    for _ in range(2):
+        out, err, code = check_json(model)
+        assert code == 1 and "stored" not in err and "hit" not in err
+        assert "cannot" in out["files"][0]["diagnostics"][0]["message"]
+    assert not cache_on.exists() or not list(cache_on.iterdir())
+
+
+def test_check_without_cache(cache_on: Path, tmp_path: Path) -> None:
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR)
+    for first in (("--no-cache",), ()):
+        out, err, code = check_json(model, first=first)
+        assert code == 0 and out["summary"]["errors"] == 0
+        assert ("stored" in err) == (not first)
+        assert "hit" not in err

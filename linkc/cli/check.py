@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.run import run
+from linkc.cli.run import run, settings
 
 
 @app.command("check")
@@ -30,7 +30,8 @@ def check_command(
         from linkc import check
 
         chosen = check.choose_format(output_format)
-        results = check.check_paths(paths, check.default_compile_step())
+        results = check.check_paths(paths, check.default_compile_step(),
+                                    cache=not settings.get("no_cache", False))
         if chosen == "json":
             sys.stdout.write(check.format_json(results))
         elif chosen == "github":

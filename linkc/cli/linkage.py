@@ -34,8 +34,9 @@ def compile_model(model: str, params: list[str] | None, *, name: str | None = No
 def _compile_options(params: list[str] | None, name: str | None, placement: str | None,
                      relative: bool) -> dict:
     """What the compile cache keys a command's linkage by, besides the model file."""
-    return {"params": list(params or []), "name": name, "placement": placement,
-            "relative": relative}
+    from linkc.compiler.cache import command_options
+
+    return command_options(params or (), name, placement, relative)
 
 
 def derived(model: str, params: list[str] | None, what: tuple, build, *,

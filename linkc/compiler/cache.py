@@ -128,6 +128,15 @@ def derived_cached(model: str | os.PathLike[str], options: Mapping[str, Any],
     return value
 
 
+def command_options(params: Sequence[str] = (), name: str | None = None,
+                    placement: str | None = None, relative: bool = False) -> dict[str, Any]:
+    """The options a command's linkage is keyed by besides the model file: its ``--param``
+    overrides (as given), renaming and placement (``linkc check`` of a file keys its linkage
+    with none of them: the linkage ``linkc pose FILE`` compiles)."""
+    return {"params": list(params), "name": name, "placement": placement,
+            "relative": relative}
+
+
 def _keyed(model: str | os.PathLike[str], options: Mapping[str, Any], enabled: bool
            ) -> tuple[str, str] | None:
     """``(path, key)`` of the linkage of ``model`` with ``options``; None when the cache is
