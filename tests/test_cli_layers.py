@@ -245,7 +245,7 @@ def test_ik_target_values_and_out_of_reach_diagnosis(arm) -> None:
     qs, qe = got.q[exact[0]]
     assert (qs, qe) == pytest.approx((-math.atan2(3, 4), math.pi / 2), abs=1e-12)
     assert _elbow_and_tip(qs, qe)[1] == pytest.approx([5.0, 0.0, 0.0], abs=1e-12)
-    doc = got.document(model)
+    doc = got.document(tuple(u.name for u in model.solution.unknowns))
     assert doc["branches"][exact[0]]["values"] == pytest.approx({"qs": qs, "qe": qe})
     with pytest.raises(SolveError, match="the target is out of reach: no branch is real; "
                                          r"qs, qe \(T7\): .* fails \(value "):

@@ -308,6 +308,8 @@ def test_two_processes_writing_the_same_entry(cache_on: Path, tmp_path: Path) ->
     ("jansen_leg", ["pose", "--vrml", "{tmp}/p.wrl", "--gltf", "{tmp}/p.glb"]),  # drawn links
     ("puma560", ["pose", "--vrml", "{tmp}/p.wrl"]),  # Denavit-Hartenberg pairs
     ("jansen_leg", ["compile", "--closed-form"]),  # the document read back
+    ("puma560", ["ik", "--base", "link0", "--end", "link6", "--samples", "100", "--target",
+                 "400,175,825,0,90deg,0"]),  # the derivation's summary and generated code
 ])
 def test_warm_commands_import_no_sympy(cache_on: Path, tmp_path: Path, model_name: str,
                                        command: list[str]) -> None:
@@ -405,15 +407,16 @@ def test_ik_derivation_is_cached_and_invalidated(cache_on: Path, tmp_path: Path)
     model.write_text(ARM)
     first = ik_run(model)
     assert "miss" in first.stderr and ".drv" in first.stderr
-    assert len(derived_entries(cache_on)) == 1
+    assert len(derived_entries(cache_on)) == 2  # the solution and what ik shows of it
     second = ik_run(model)
-    assert f"hit {derived_entries(cache_on)[0]}" in second.stderr
+    hits = [line for line in second.stderr.splitlines() if "hit" in line and ".drv" in line]
+    assert len(hits) == 1  # the summary alone: the solution (sympy) is not read
     assert second.stdout == first.stdout
     json1, json2 = (json.loads(ik_run(model, "--json").stdout) for _ in range(2))
-    assert json1 == json2 and len(derived_entries(cache_on)) == 1  # --json: same derivation
+    assert json1 == json2 and len(derived_entries(cache_on)) == 2  # --json: same derivation
     # ... keyed by the derivation's options and invalidated by an edit of the model
     ik_run(model, "--seed", "3")
-    assert len(derived_entries(cache_on)) == 2
+    assert len(derived_entries(cache_on)) == 4
     model.write_text(ARM.replace("reach: 0.9", "reach: 0.8"))
     edited = ik_run(model)
     assert "hit" not in "".join(line for line in edited.stderr.splitlines() if ".drv" in line)

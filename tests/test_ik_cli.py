@@ -16,7 +16,7 @@ from linkc.cli.grammar import transform_from_text
 from linkc.errors import UsageError
 from linkc.expr import evaluate, parse_expression
 from linkc.symbolic.closed_form import wrap_angles
-from linkc.symbolic.ik import rpy_matrix
+from linkc.symbolic.ik_summary import rpy_matrix
 
 PUMA = str(MODELS / "puma560.yaml")
 MILL = str(MODELS / "five_axis_mill.yaml")

@@ -212,7 +212,7 @@ def test_rrr_written_elsewhere_loops_closed_at_the_elbows():
 
 def test_rrr_written_elsewhere_driven_by_its_plate_placement():
     from linkc.numeric.target import Target, solve_target
-    from linkc.symbolic.ik import rpy_matrix
+    from linkc.symbolic.ik_summary import rpy_matrix
 
     lk = _compiled_text(RRR_OTHER)
     want = rpy_matrix(0.4, -0.3, 0.0, 0.0, 0.0, math.radians(8))

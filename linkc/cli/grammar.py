@@ -136,8 +136,7 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
     model's names (``"0,0,d4+100,0,90deg,0"``), located in ``<what>``."""
     import numpy as np
 
-    from linkc.expr import evaluate, parse_expression
-    from linkc.symbolic.ik import rpy_matrix
+    from linkc.symbolic.ik_summary import rpy_matrix
 
     items = split_top_level(text)
     if len(items) not in (3, 6, 16):
@@ -146,10 +145,7 @@ def transform_from_text(text: str, values: Mapping[str, float], what: str) -> np
     numbers = []
     for item, col in items:
         where = Location(f"<{what}>", 1, col + 1 + len(item) - len(item.lstrip()))
-        try:  # a malformed option value is a usage error, exit 2
-            numbers.append(evaluate(parse_expression(item, where), values, where))
-        except LinkcError as error:
-            raise UsageError(diagnostics=error.diagnostics) from None
+        numbers.append(evaluate_text(item.strip(), values, where))
     if len(numbers) == 16:
         m = np.array(numbers, dtype=float).reshape(4, 4)
         if not np.allclose(m[3], [0, 0, 0, 1]):
@@ -211,8 +207,6 @@ def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, f
     """``--free a,b=EXPR``: name -> value (None: the model's value); EXPR is a linkc
     expression of the model's names (``30deg``). Raises :class:`UsageError`, for a bad
     value located in ``<--free>``."""
-    from linkc.expr import evaluate, parse_expression
-
     out: dict[str, float | None] = {}
     for item, col in split_top_level(text or ""):
         if not item.strip():
@@ -225,10 +219,7 @@ def free_from_text(text: str | None, values: Mapping[str, float]) -> dict[str, f
             raise UsageError(f"--free names {name!r} twice")
         if expr.strip():
             where = Location("<--free>", 1, col + len(item) - len(expr) + 1)
-            try:
-                out[name] = evaluate(parse_expression(expr.strip(), where), values, where)
-            except LinkcError as error:
-                raise UsageError(diagnostics=error.diagnostics) from None
+            out[name] = evaluate_text(expr.strip(), values, where)
         else:
             out[name] = None
     return out

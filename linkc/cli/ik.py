@@ -17,13 +17,13 @@ from linkc.errors import UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.symbolic.ik import ModelIK
-    from linkc.symbolic.ik_report import TargetValues
+    from linkc.symbolic.ik_summary import IKSummary, TargetValues
 
 #: the option of each library parameter an error may name
 OPTIONS = {"base": "--base", "end": "--end", "unknowns": "--unknowns", "free": "--free"}
 
 
-def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
+def print_ik(summary: IKSummary, target: TargetValues | None) -> None:
     """Rich tables: steps (template, unknowns, conditions), branches, target values."""
     import math
 
@@ -31,58 +31,33 @@ def print_ik(model_ik: ModelIK, target: TargetValues | None) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from linkc.symbolic.ik import readable_condition, structure_text
-
-    sol = model_ik.solution
     console = Console()
-    steps = Table(title=f"{model_ik.linkage.name}: inverse kinematics of {model_ik.end} "
-                  f"relative to {model_ik.base} ({structure_text(sol)})")
+    steps = Table(title=summary.steps_title)
     for col in ("step", "template", "unknowns", "branches", "conditions"):
         steps.add_column(col, justify="right" if col in ("step", "branches") else "left")
-    shown = [st for st in sol.steps if st.template != "let"]  # not the named intermediates
-    for k, st in enumerate(shown, 1):
-        conds = "\n".join(readable_condition(sol, c) for c in st.expanded_conditions())
-        what = st.template + (f"\n{st.note.partition(': ')[2]}" if st.note else "")
-        steps.add_row(str(k), what, ", ".join(u.name for u in st.unknowns),
-                      str(len(st.branches)), conds)
+    for row in summary.steps_rows:
+        steps.add_row(*row)
     console.print(steps)
-    ver = sol.verification
-    if ver is not None:
-        table = Table(title=f"branches (verified on {ver.samples} random reachable targets, "
-                      f"tolerance {ver.tolerance:g}; generating values found for "
-                      f"{ver.generating_found})")
+    if summary.branches_title is not None:
+        table = Table(title=summary.branches_title)
         for col in ("branch", "choices", "real", "max error", "verified"):
             table.add_column(col, justify="left" if col == "choices" else "right")
-        forks = [k for k, st in enumerate(sol.steps) if len(st.branches) > 1]
-        for b, br in enumerate(sol.branches):
-            table.add_row(str(b), " ".join(str(br.choices[k]) for k in forks), str(ver.real[b]),
-                          f"{ver.max_error[b]:.1e}",
-                          _verdict(model_ik, b))
+        for row in summary.branch_rows:
+            table.add_row(*row)
         console.print(table)
     if target is not None:
         q, errors = target.q, target.errors
         table = Table(title="joint values for the target (angles in degrees)")
-        for col in ("branch", *(u.name for u in sol.unknowns), "FK error"):
+        for col in ("branch", *summary.unknowns, "FK error"):
             table.add_column(col, justify="right")
         for b in range(q.shape[0]):
             if np.isnan(q[b]).any():
                 table.add_row(str(b), *(["-"] * q.shape[1]), "not real")
                 continue
             vals = [f"{math.degrees(v):.4f}" if a else f"{v:.6g}"
-                    for v, a in zip(q[b], sol.angle_unknowns, strict=True)]
+                    for v, a in zip(q[b], summary.angle_unknowns, strict=True)]
             table.add_row(str(b), *vals, f"{errors[b]:.1e}")
         console.print(table)
-
-
-def _verdict(model_ik: ModelIK, b: int) -> str:
-    """The branch table's "verified" cell: yes, selective (it reproduces the sampled
-    targets it fits, the others fit another branch) or FAILED."""
-    ver = model_ik.solution.verification
-    if model_ik.verified[b]:
-        return "yes"
-    if ver is not None and ver.selective and ver.real[b] > ver.failures[b]:
-        return f"[yellow]selective ({ver.real[b] - ver.failures[b]})[/yellow]"
-    return "[red]FAILED[/red]"
 
 
 @app.command("ik")
@@ -133,21 +108,7 @@ def ik_command(
     Templates (PatternSolve) first; serial arms by subproblem decomposition."""
 
     def action() -> int:
-        from linkc.export.json_out import dumps
-        from linkc.export.registry import ExportRequest, exporter_for
-        from linkc.symbolic import ik_report
-        from linkc.symbolic.ik import METHODS, ModelIK, ik_document, solve_model_ik
-
-        if method not in METHODS:
-            raise UsageError(f"--method must be one of {', '.join(METHODS)}, not {method!r}")
-        if budget < 0:
-            raise UsageError("--budget must be 0 or more")
-        if emit is not None and emit != "python":
-            raise UsageError(f"--emit supports 'python', not {emit!r}")
-        if emit is not None and not output:
-            raise UsageError("--emit python needs -o FILE.py")
-        if output and emit is None:
-            raise UsageError("-o is the output of --emit python")
+        _check_options(method, budget, emit, output)
         linkage = compile_model(model, param)
         values = linkage.expression_values()
         markers = {what: transform_from_text(text, values, what) for what, text in (
@@ -155,6 +116,8 @@ def ik_command(
         free_values = free_from_text(free, values)
 
         def derive() -> tuple:
+            from linkc.symbolic.ik import solve_model_ik
+
             user = None
             if templates:
                 from linkc.source import load_source
@@ -175,29 +138,72 @@ def ik_command(
         asked = ("ik", base, end, base_marker, end_marker, unknowns, exclude,
                  templates and file_digest(templates), no_base_templates, free, method, budget,
                  samples, seed, position_only)
-        solution, locations = derived(model, param, asked, derive)
-        result = ModelIK(linkage, base, end, solution, locations)
-        doc = ik_document(result)
-        unsolved = ik_report.unsolved_error(result)
-        if unsolved is not None:
-            if as_json:
-                sys.stdout.write(dumps(doc))
-            raise unsolved
-        for message in ik_report.verification_warnings(result):
-            print(f"warning: {message}", file=sys.stderr)
-        at_target = None
-        if target is not None:
-            at_target = ik_report.target_values(
-                result, transform_from_text(target, values, "--target"))
-            doc["target"] = at_target.document(result)
-        if emit == "python":
-            exporter_for(output, "python").write(ExportRequest(linkage, ik=result.solution),
-                                                 output)
-            print(f"wrote {output}", file=sys.stderr)
-        if as_json:
-            sys.stdout.write(dumps(doc))
-        elif emit is None or target is not None:
-            print_ik(result, at_target)
-        return 0
+
+        def model_ik() -> ModelIK:
+            from linkc.symbolic.ik import ModelIK
+
+            return ModelIK(linkage, base, end, *derived(model, param, asked, derive))
+
+        def summary_of() -> IKSummary:
+            from linkc.symbolic.ik_report import summarize
+
+            return summarize(model_ik())
+
+        summary = derived(model, param, ("ik summary", *asked[1:]), summary_of)
+        matrix = None if target is None else transform_from_text(target, values, "--target")
+        return _report(summary, model_ik, matrix, output if emit else None, as_json)
 
     run(action, OPTIONS, force=force)
+
+
+def _check_options(method: str, budget: int, emit: str | None, output: str | None) -> None:
+    """Usage errors of ``ik``'s options that need no model."""
+    from linkc.symbolic.ik_summary import METHODS
+
+    if method not in METHODS:
+        raise UsageError(f"--method must be one of {', '.join(METHODS)}, not {method!r}")
+    if budget < 0:
+        raise UsageError("--budget must be 0 or more")
+    if emit is not None and emit != "python":
+        raise UsageError(f"--emit supports 'python', not {emit!r}")
+    if emit is not None and not output:
+        raise UsageError("--emit python needs -o FILE.py")
+    if output and emit is None:
+        raise UsageError("-o is the output of --emit python")
+
+
+def _report(summary: IKSummary, model_ik, matrix, emitted: str | None, as_json: bool) -> int:
+    """Print what ``ik`` found (its JSON document, or tables), the joint values at the
+    target ``matrix`` (4, 4) if given, and write the Python module to ``emitted`` if given;
+    ``model_ik()`` gives the solution itself (read only for what the summary cannot say:
+    why a target is out of reach, the generated module)."""
+    from linkc.export.json_out import dumps
+
+    doc = dict(summary.document)
+    unsolved = summary.unsolved_error()
+    if unsolved is not None:
+        if as_json:
+            sys.stdout.write(dumps(doc))
+        raise unsolved
+    for message in summary.warnings:
+        print(f"warning: {message}", file=sys.stderr)
+    at_target = None
+    if matrix is not None:
+        at_target = summary.target_values(matrix)
+        if at_target is None:  # out of reach: the solution says why
+            from linkc.symbolic import ik_report
+
+            at_target = ik_report.target_values(model_ik(), matrix)
+        doc["target"] = at_target.document(summary.unknowns)
+    if emitted:
+        from linkc.export.registry import ExportRequest, exporter_for
+
+        model = model_ik()
+        exporter_for(emitted, "python").write(ExportRequest(model.linkage, ik=model.solution),
+                                              emitted)
+        print(f"wrote {emitted}", file=sys.stderr)
+    if as_json:
+        sys.stdout.write(dumps(doc))
+    elif not emitted or matrix is not None:
+        print_ik(summary, at_target)
+    return 0

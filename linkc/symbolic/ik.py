@@ -25,6 +25,7 @@ import sympy as sp
 from linkc.errors import SolveError
 from linkc.expr import as_expr
 
+from .ik_summary import METHODS, relative_error
 from .normal_form import (
     PolyEquation,
     detect_angles,
@@ -39,7 +40,14 @@ from .pattern_solve import (
     Step,
     pattern_solve,
 )
-from .program import Program, build_program, evaluate_program, target_index
+from .program import (
+    Program,
+    build_program,
+    compile_program,
+    evaluate_program,
+    straight_line,
+    target_index,
+)
 from .templates import Template
 
 TARGET_NAMES = ("x1", "x2", "x3", "y1", "y2", "y3", "z1", "z2", "z3", "O1", "O2", "O3")
@@ -237,7 +245,26 @@ class IKSolution:
         if self.unsolved:
             raise SolveError("the solution is incomplete: unsolved "
                              + ", ".join(u.name for u in self.unsolved))
-        return evaluate_program(self.program, T, self._inputs(parameters))
+        compiled = self.compiled_program
+        if compiled is None:
+            return evaluate_program(self.program, T, self._inputs(parameters))
+        return compiled.evaluate(T, self._inputs(parameters))
+
+    @cached_property
+    def compiled_program(self):
+        """:attr:`program` as generated code (the same numbers; no sympy needed to run it),
+        None when it cannot be written."""
+        return compile_program(self.program)
+
+    @cached_property
+    def compiled_forward(self):
+        """:meth:`forward` as generated code (the same numbers), None when it cannot be
+        written."""
+        from linkc.numeric.straight_line import CompiledForward
+
+        free, repl, reduced = self._fk_program
+        code = straight_line(free, repl, reduced)
+        return None if code is None else CompiledForward(code, tuple(s.name for s in free))
 
     @cached_property
     def _fk_program(self) -> tuple[tuple[sp.Symbol, ...], list, list[sp.Expr]]:
@@ -254,6 +281,8 @@ class IKSolution:
         """Forward kinematics ``A1..An`` (N, 4, 4) for joint/parameter values by name."""
         from .program import evaluate_expression as _eval
 
+        if self.compiled_forward is not None:
+            return self.compiled_forward(values)
         free, repl, reduced = self._fk_program
         env = {s: np.asarray(values[s.name], dtype=float) for s in free}
         n = max([v.shape[0] for v in env.values() if v.ndim] or [1])
@@ -306,7 +335,7 @@ class IKSolution:
                 trial[u.name] = q[ok, b, k]
             got = fk(trial)
             ref = targets[ok]
-            err = _relative_error(got, ref, self.position_only)
+            err = relative_error(got, ref, self.position_only)
             errs[b] = float(err.max())
             fails[b] = int((err > rtol).sum())
             covered[np.flatnonzero(ok)[err <= rtol]] = True
@@ -353,16 +382,6 @@ def _numeric_matrix(m: sp.Matrix, values: Mapping[str, object], n: int) -> np.nd
     return out
 
 
-def _relative_error(got: np.ndarray, ref: np.ndarray, position_only: bool) -> np.ndarray:
-    scale = np.maximum(1.0, np.linalg.norm(ref[:, :3, 3], axis=1))
-    pos = np.abs(got[:, :3, 3] - ref[:, :3, 3]).max(axis=1) / scale
-    if position_only:
-        return pos
-    rot = np.abs(got[:, :3, :3] - ref[:, :3, :3]).reshape(len(got), -1).max(axis=1)
-    return np.maximum(pos, rot)
-
-
-METHODS = ("auto", "templates", "subproblems")
 
 
 def _template_solution(chain, unknowns, target, angles, position_only, templates,
@@ -535,7 +554,7 @@ class ModelIK:
                 values[u.name] = q[ok, k]
             got = self.solution.forward(values)
             ref = np.repeat(np.asarray(target, dtype=float)[None], int(ok.sum()), axis=0)
-            errors[ok] = _relative_error(got, ref, self.solution.position_only)
+            errors[ok] = relative_error(got, ref, self.solution.position_only)
         return q, errors
 
     def failing_conditions(self, target: np.ndarray) -> list[tuple[int, Step, Condition, float]]:
@@ -726,19 +745,6 @@ def structure_text(sol: IKSolution) -> str:
     return "templates"
 
 
-
-
-
-def rpy_matrix(x: float, y: float, z: float, rx: float, ry: float, rz: float) -> np.ndarray:
-    """``Rz(rz) Ry(ry) Rx(rx)`` with origin (x, y, z): fixed-axis roll-pitch-yaw (radians)."""
-    cx, sx, cy, sy, cz, sz = (math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry),
-                              math.cos(rz), math.sin(rz))
-    m = np.eye(4)
-    m[:3, :3] = [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-                 [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-                 [-sy, cy * sx, cy * cx]]
-    m[:3, 3] = [x, y, z]
-    return m
 
 
 

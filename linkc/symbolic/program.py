@@ -275,15 +275,9 @@ def evaluate_program(
         for b, row in enumerate(program.outputs):
             for k, sym in enumerate(row):
                 out[start:stop, b, k] = np.nan if sym is sp.nan else block[sym]
-    for k, is_angle in enumerate(program.wrap):
-        if is_angle:
-            out[:, :, k] -= _TWO_PI * np.ceil((out[:, :, k] - np.pi) / _TWO_PI)
-    bad = np.isnan(out).any(axis=2)
-    out[bad] = np.nan
-    return out
+    from linkc.numeric.straight_line import finish_branches
 
-
-_TWO_PI = 2.0 * np.pi
+    return finish_branches(out, program.wrap)
 
 
 def needed_definitions(defs: Mapping[Any, Any], roots: Any) -> set[Any]:
@@ -298,3 +292,97 @@ def needed_definitions(defs: Mapping[Any, Any], roots: Any) -> set[Any]:
         needed.add(s)
         stack.extend(x for x in defs[s].free_symbols if x in defs and x not in needed)
     return needed
+
+
+class _LineWriter:
+    """Writes :func:`evaluate_expression` as straight-line source: one statement per
+    compound node (a node met again, the same object, is read back), constants as
+    ``_c[k]``."""
+
+    def __init__(self, names: Mapping[sp.Symbol, str]) -> None:
+        self.names = dict(names)
+        self.lines: list[str] = []
+        self.constants: list[float] = []
+        self.memo: dict[int, tuple[sp.Expr, str]] = {}  # id -> (node kept alive, name)
+
+    def constant(self, value: float) -> str:
+        self.constants.append(value)
+        return f"_c[{len(self.constants) - 1}]"
+
+    def value(self, expr: sp.Expr) -> str:
+        """The identifier (or constant) holding ``expr``'s value, as evaluate_expression
+        computes it."""
+        if expr.is_Symbol:
+            return self.names[expr]
+        if expr.is_Number or expr is sp.pi or expr.is_NumberSymbol:
+            return self.constant(float(expr))
+        known = self.memo.get(id(expr))
+        if known is not None:
+            return known[1]
+        text = self._text(expr)
+        name = f"_t{len(self.memo)}"
+        self.lines.append(f"    {name} = {text}")
+        self.memo[id(expr)] = (expr, name)
+        return name
+
+    def _text(self, expr: sp.Expr) -> str:
+        if expr.is_Add or expr.is_Mul:  # left to right, as the loops of evaluate_expression
+            return (" + " if expr.is_Add else " * ").join(self.value(a) for a in expr.args)
+        if expr.is_Pow:
+            base, exp = expr.args
+            x = self.value(base)
+            if exp == sp.Rational(1, 2):
+                return f"_np.sqrt({x})"
+            if exp == sp.Rational(-1, 2):
+                return f"{self.constant(1.0)} / _np.sqrt({x})"
+            if exp == -1:
+                return f"{self.constant(1.0)} / {x}"
+            if exp.is_Integer and 0 < exp <= 4:
+                return " * ".join([x] * int(exp))
+            return f"_np.power({x}, {self.value(exp)})"
+        if isinstance(expr, sp.atan2):
+            y, x = (self.value(a) for a in expr.args)
+            return f"_np.arctan2({y}, {x})"
+        func = _UNARY.get(type(expr))
+        if func is not None:
+            return f"_np.{func.__name__}({self.value(expr.args[0])})"
+        raise TypeError(f"cannot evaluate {expr.func.__name__} numerically")
+
+
+def straight_line(args: Sequence[sp.Symbol], assignments: Sequence[tuple[sp.Symbol, sp.Expr]],
+                  outputs: Sequence[sp.Expr]):
+    """Generated code ``run(*args) -> tuple(outputs)`` evaluating ``assignments`` in order
+    (:class:`linkc.numeric.straight_line.StraightLine`; the same numbers as
+    :func:`evaluate_expression` over them); None when an expression cannot be written (the
+    caller then interprets)."""
+    from linkc.numeric.straight_line import StraightLine
+
+    writer = _LineWriter({s: f"_a{k}" for k, s in enumerate(args)})
+    try:
+        for sym, expr in assignments:
+            writer.names[sym] = writer.value(expr)
+        results = [writer.value(e) for e in outputs]
+    except (KeyError, TypeError, RecursionError):
+        return None
+    source = "\n".join([f"def run({', '.join(f'_a{k}' for k in range(len(args)))}):",
+                        *writer.lines, f"    return ({', '.join(results)},)", ""])
+    try:
+        compile(source, "<linkc straight-line program>", "exec")
+    except (SyntaxError, RecursionError, MemoryError, ValueError):
+        return None
+    return StraightLine(source, writer.constants)
+
+
+def compile_program(program: Program):
+    """``program`` as generated code (:class:`linkc.numeric.straight_line.CompiledProgram`,
+    the same numbers as :func:`evaluate_program`); None when it cannot be written."""
+    from linkc.numeric.straight_line import CompiledProgram
+
+    args = [s for s, _ in program.targets] + list(program.inputs)
+    outputs = [sym for row in program.outputs for sym in row]
+    code = straight_line(args, program.assignments, outputs)
+    if code is None:
+        return None
+    return CompiledProgram(code, tuple(ij for _, ij in program.targets),
+                           tuple(s.name for s in program.inputs), len(program.outputs),
+                           len(program.unknowns), tuple(program.wrap))
