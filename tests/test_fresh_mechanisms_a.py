@@ -866,3 +866,48 @@ def test_guess_for_a_loop_closing_variable_is_flagged(tmp_path: Path) -> None:
     plain = run_cli(["pose", str(Path(__file__).resolve().parent.parent /
                                  "models/fourbar.yaml"), "--json"])
     assert json.loads(plain.stdout)["variables"] == json.loads(res.stdout)["variables"]
+
+
+TILTED_CRANK = """\
+linkc: 1
+name: TiltedCrank
+workbench: base
+parameters: {a: 12, b: 4, c: 11, d: 9}
+pairs:
+  - type: rotational
+    variables: [crank]
+    lower: {link: base, marker: {rotate: {axis: z, angle: 20deg}}}
+    upper: arm
+  - type: rotational
+    variables: [u]
+    lower: {link: arm, marker: {translate: [b, 0, 0]}}
+    upper: bar
+  - type: rotational
+    variables: [v]
+    lower: {link: bar, marker: {translate: [c, 0, 0]}}
+    upper: lever
+  - type: rotational
+    variables: [w]
+    lower: {link: base, marker: {translate: [a, 0, 0]}}
+    upper: {link: lever, marker: {translate: [d, 0, 0]}}
+drive: {crank: 60deg, u: 0.3, v: -2.0}
+motions:
+  turn: {keyframes: [{crank: 0deg}, {crank: 360deg}], resolution: 36}
+"""
+
+
+def test_a_constant_marker_angle_is_printed_as_itself(tmp_path):
+    """A 20deg marker turn reads ``crank + pi/9`` in the closed form (it was
+    ``crank + atan(sin(pi/9)/cos(pi/9))``); the closed-form branch still equals the numeric
+    motion, and the crank pin sits at 20deg + crank on a circle of radius b."""
+    path = _model(tmp_path, "tilted", TILTED_CRANK)
+    doc = _compiled(path)
+    text = json.dumps(doc)  # the loops' solved forms and the closed form
+    assert "crank + pi/9" in text
+    assert "atan(" not in text
+    numeric = _frames(path, "turn")
+    _branch_equals_numeric(path, "turn", doc, numeric)
+    for frame in numeric:
+        pin = _link_point(frame, "bar", [0, 0, 0])
+        angle = math.radians(20) + frame["variables"]["crank"]
+        assert np.allclose(pin[:2], [4 * math.cos(angle), 4 * math.sin(angle)], atol=1e-9)

@@ -90,16 +90,16 @@ def pangle(c: sp.Expr, s: sp.Expr) -> sp.Expr:
     """An exact angle with cosine ``c`` and sine ``s`` (``atan2(s, c)`` when no plainer
     form is recognised: ``(cos e, sin e) -> e``, quarter turns and reflections of it)."""
     c, s = tidy(c, True), tidy(s, True)
-    if c.is_number and s.is_number:
-        return tidy(sp.atan2(s, c))
     args = sorted({f.args[0] for f in (c + s).atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
-    for e in args:
+    for e in args:  # also numbers: (cos(pi/9), sin(pi/9)) is pi/9, not atan(tan(pi/9))
         for sign in (1, -1):
             for quarter in range(4):
                 phi = sign * e + quarter * sp.pi / 2
                 if (sp.expand(sp.expand_trig(c - sp.cos(phi))) == 0
                         and sp.expand(sp.expand_trig(s - sp.sin(phi))) == 0):
                     return tidy(phi)
+    if c.is_number and s.is_number:
+        return tidy(sp.atan2(s, c))
     return sp.atan2(s, c)
 
 
