@@ -102,6 +102,7 @@ def export_rows() -> list[tuple[str, float, str, float, float | None]]:
             "`linkc view fourbar -o F`": ["view", "models/fourbar.yaml", "-o", f"{out}/v.html"],
             "`linkc export jansen_leg -o F.urdf`": [
                 "export", "models/jansen_leg.yaml", "-o", f"{out}/leg.urdf"],
+            "`linkc check models/` (25 files)": ["check", "models/"],
         }
         for args in cmds.values():
             best(LINKC + args, 1, env)  # fills the cache
@@ -124,7 +125,8 @@ PROSE = (
     "0.12 s against 0.07 s for `import typer`); linkc converts its option types itself, as "
     "those adapters do (`linkc/cli/coercion.py`), so a warm command imports no pydantic "
     "either. Derived values are cached too (README \"Compile cache\": `compile`, `ik`, "
-    "`view`, `export`). `PYTHONDONTWRITEBYTECODE` is set on this machine, "
+    "`view`, `export`, `check`; a warm `ik` reads the derivation's summary with its branches "
+    "as generated numpy code, no sympy). `PYTHONDONTWRITEBYTECODE` is set on this machine, "
     "so `make install` byte-compiles `linkc/` (else every start compiles its modules from "
     "source again). Without the cache every `pose` pays the imports (sympy, pydantic, numpy) "
     "and the compile."
