@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from linkc.errors import Diagnostic, Location, SchemaError, SemanticError, SourceError
+from linkc.expr import RESERVED_NAMES
 from linkc.interop.xml_tree import Element
 
 #: mesh file types linkc reads (linkc.geometry loads them)
@@ -20,6 +21,9 @@ MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb")
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _LINK = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")
 _MAX_NAME = 100
+#: pair names a model may not use: the compiler's Ground -> workbench placement pair
+#: (``linkc.compiler.resolve.PLACEMENT_PAIR``; interop does not import the compiler)
+RESERVED_PAIR_NAMES = frozenset({"Base-0"})
 
 
 @dataclass
@@ -70,9 +74,11 @@ def clean(value: float) -> float | int:
 
 
 # ----------------------------------------------------------------------------- names
-def sanitized(raw: str, pattern: re.Pattern[str], taken: set[str]) -> str:
+def sanitized(raw: str, pattern: re.Pattern[str], taken: set[str],
+              reserved: frozenset[str] = frozenset()) -> str:
     """``raw`` made a valid name of ``pattern`` (other characters become ``_``, no ``__``
-    in an identifier, a leading ``_`` before a digit), unique among ``taken`` (which it joins)."""
+    in an identifier, a leading ``_`` before a digit), unique among ``taken`` (which it joins)
+    and none of ``reserved``."""
     name = re.sub(r"[^A-Za-z0-9_.\-]" if pattern is _LINK else r"[^A-Za-z0-9_]", "_", raw)
     if pattern is _IDENTIFIER:  # variables and parameters may not contain "__"
         name = re.sub(r"_{2,}", "_", name)
@@ -80,7 +86,7 @@ def sanitized(raw: str, pattern: re.Pattern[str], taken: set[str]) -> str:
     if not pattern.fullmatch(name):
         name = f"_{name}"[:_MAX_NAME]
     base, k = name, 1
-    while name in taken:
+    while name in taken or name in reserved:
         k += 1
         name = f"{base}_{k}"
     taken.add(name)
@@ -91,8 +97,15 @@ def link_name(raw: str, taken: set[str]) -> str:
     return sanitized(raw, _LINK, taken)
 
 
+def pair_name(raw: str, taken: set[str]) -> str:
+    """A pair name (a link name that is not the placement pair's)."""
+    return sanitized(raw, _LINK, taken, RESERVED_PAIR_NAMES)
+
+
 def variable_name(raw: str, taken: set[str]) -> str:
-    return sanitized(raw, _IDENTIFIER, taken)
+    """A variable name: an identifier that is not a function or constant of the expression
+    language (``pi``, ``sin``, ``deg``...)."""
+    return sanitized(raw, _IDENTIFIER, taken, RESERVED_NAMES)
 
 
 # ----------------------------------------------------------------------------- transforms

@@ -33,6 +33,7 @@ from linkc.interop.document import (
     mesh_reference,
     number,
     numbers,
+    pair_name,
     resolve_mesh,
     variable_name,
 )
@@ -173,8 +174,8 @@ class _Reader:
             self._joint(j, name, lower, upper, lower_frame)
             lower, lower_frame = upper, np.eye(4)
         if not joints:
-            self.pairs.append({"type": "fixed", "name": link_name(f"{name}_fixed",
-                                                                  self.pair_names),
+            self.pairs.append({"type": "fixed",
+                               "name": pair_name(f"{name}_fixed", self.pair_names),
                                "lower": _end(parent, t0), "upper": name})
         self._geoms(el, name, childclass)
         self._sites(el, name, childclass)
@@ -210,7 +211,7 @@ class _Reader:
             shift[2, 3] = -ref
         pair: dict[str, Any] = {
             "type": {"hinge": "rotational", "slide": "translational", "ball": "spherical"}[kind],
-            "name": link_name(var, self.pair_names)}
+            "name": pair_name(var, self.pair_names)}
         if kind == "ball":
             names = [variable_name(f"{var}_{k}", self.variables) for k in (1, 2, 3)]
             pair["variables"] = names
@@ -336,7 +337,7 @@ class _Reader:
                                  "connect and weld)", eq.location)
                 continue
             (b1, f1), (b2, f2) = self._point(eq, 1), self._point(eq, 2)
-            pair: dict[str, Any] = {"name": link_name(name, self.pair_names)}
+            pair: dict[str, Any] = {"name": pair_name(name, self.pair_names)}
             axis = next((e for e in eqs if e.tag == "connect"
                          and e.get("name") == f"{name}_axis"), None)
             if eq.tag == "weld":

@@ -29,6 +29,7 @@ from linkc.interop.document import (
     mesh_reference,
     number,
     numbers,
+    pair_name,
     resolve_mesh,
     translate_rotate,
     variable_name,
@@ -183,13 +184,13 @@ class _Reader:
             pair: dict[str, Any] = {"type": kind}
             upper_marker = None
             if kind == "fixed":
-                pair["name"] = link_name(raw, pair_names)
+                pair["name"] = pair_name(raw, pair_names)
             else:  # pair and variable named alike (exports name joints after variables)
                 var = variable_name(raw, variables)
                 if var != raw:
                     self.result.warn(f"joint {raw!r}: its variable is named {var!r} (a linkc "
                                      "name)", j.location)
-                pair["name"] = link_name(var, pair_names)
+                pair["name"] = pair_name(var, pair_names)
                 pair["variables"] = [var]
                 axis_el = j.find("axis")
                 axis = numbers(axis_el, "xyz", 3, [1, 0, 0]) if axis_el is not None else [

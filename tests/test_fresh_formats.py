@@ -1,0 +1,453 @@
+"""linkc meeting the tools around it, on mechanisms written here (not in models/): a placed
+arm of revolute and prismatic pairs whose joint markers are rotated and offset from the link
+frames, a Stephenson six-bar and a spatial RSSR closed by tilted revolute pairs, names that
+robot formats allow and linkc does not, a time-driven six-bar animated to glTF. Checked by
+the real clients (MuJoCo, Pinocchio, yourdfpy, check_urdf, Gazebo's SDFormat checker,
+pygltflib) against linkc's own poses, and by round trips export -> import -> pose."""
+
+from __future__ import annotations
+
+import subprocess
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_cli
+from robot_clients import (
+    pinocchio,
+    requires_check_urdf,
+    requires_mujoco,
+    requires_pinocchio,
+    requires_sdf_checker,
+    requires_yourdfpy,
+    sdf_checker,
+)
+from robot_helpers import driver_poses, scale_of, scaled, variable_of
+
+ARM = """\
+linkc: 1
+name: SkewArm
+units: {length: cm}
+workbench: plinth
+placement: {rotate: {axis: [1, 2, 0.5], angle: 25deg}, translate: [3, -4, 7]}
+parameters: {a2: 25, a3: 18}
+pairs:
+  - type: revolute
+    name: yaw
+    variables: [q1]
+    lower: {link: plinth, marker: {rotate: {axis: x, angle: 12deg}, translate: [2, 1, 5]}}
+    upper: {link: column, marker: [{rotate: {axis: [1, 1, 0], angle: 30deg}},
+                                   {translate: [0.5, -1, 0]}]}
+  - type: prismatic
+    name: lift
+    variables: [s2]
+    lower: {link: column, marker: {origin: [3, 0, 2], z: [0.2, 0.3, 1]}}
+    upper: {link: carriage, marker: {rotate: {axis: y, angle: -40deg}, translate: [1, 2, -3]}}
+    limits: {s2: [-10, 30]}
+  - type: revolute
+    name: shoulder
+    variables: [q3]
+    lower: {link: carriage, marker: {origin: [4, 1, 0], z: [0, 1, 0.1]}}
+    upper: {link: boom, marker: {rotate: {axis: z, angle: 70deg}, translate: [-2, 0, 1]}}
+    pose: {q3: 15deg}
+  - type: prismatic
+    name: extend
+    variables: [s4]
+    lower: {link: boom, marker: {origin: [a2, 0, 0], z: [1, 0, 0.3]}}
+    upper: {link: ram, marker: {origin: [0, 0, 0], z: [0, 1, 0]}}
+    limits: {s4: [0, 20]}
+  - type: revolute
+    name: wrist
+    variables: [q5]
+    lower: {link: ram, marker: {rotate: {axis: x, angle: 90deg}, translate: [0, a3, 0]}}
+    upper: {link: tool, marker: {rotate: {axis: [0, 1, 1], angle: -50deg}}}
+drive: {q1: 10deg, s2: 5, q3: -20deg, s4: 4, q5: 33deg}
+geometry:
+  boom: [{box: {size: [a2, 3, 2]}, transform: {translate: [12, 0, 0]}}]
+  tool: [{cylinder: {radius: 1, height: 6}, transform: {rotate: {axis: x, angle: 20deg}}},
+         {sphere: {radius: 1.5}}]
+"""
+
+#: a Stephenson six-bar in mm, placed, every upper marker rotated off its link frame
+SIXBAR = """\
+linkc: 1
+name: TiltedStephenson
+units: {length: mm}
+ground: Earth
+workbench: frame
+placement: {rotate: {axis: [0, 1, 0], angle: 20deg}, translate: [10, 0, 5]}
+parameters: {a: 30, b: 80, c: 70, d: 90, e: 60, f: 55}
+pairs:
+  - type: revolute
+    name: O2
+    variables: [qa]
+    lower: {link: frame, marker: {rotate: {axis: z, angle: 15deg}, translate: [1, 2, 0]}}
+    upper: {link: crank, marker: {rotate: {axis: z, angle: -30deg}}}
+  - type: revolute
+    name: A
+    variables: [qb]
+    lower: {link: crank, marker: {translate: [a, 0, 0]}}
+    upper: {link: coupler, marker: {rotate: {axis: z, angle: 40deg}, translate: [0, 3, 0]}}
+  - type: revolute
+    name: B
+    variables: [qc]
+    lower: {link: coupler, marker: {translate: [b, 0, 0]}}
+    upper: {link: rocker, marker: {rotate: {axis: z, angle: 180deg}, translate: [c, 0, 0]}}
+  - type: revolute
+    name: O4
+    variables: [qd]
+    lower: {link: frame, marker: {translate: [d, 10, 0]}}
+    upper: {link: rocker, marker: {rotate: {axis: z, angle: 90deg}}}
+  - type: revolute
+    name: C
+    variables: [qe]
+    lower: {link: coupler, marker: {translate: [b/2, 25, 0]}}
+    upper: {link: link5, marker: {rotate: {axis: z, angle: -70deg}, translate: [2, 0, 0]}}
+  - type: revolute
+    name: D
+    variables: [qf]
+    lower: {link: link5, marker: {translate: [e, 0, 0]}}
+    upper: link6
+  - type: revolute
+    name: O6
+    variables: [qg]
+    lower: {link: frame, marker: {translate: [40, 90, 0]}}
+    upper: {link: link6, marker: {rotate: {axis: z, angle: 45deg}, translate: [f, 0, 0]}}
+drive: {qa: 60deg}
+"""
+
+#: a spatial RSSR whose output pair (closing the loop) has a tilted, offset axis on both
+#: sides: MJCF needs the second connect on its axis
+RSSR = """\
+linkc: 1
+name: SkewRSSR
+workbench: base
+parameters: {r: 2, l: 9, s: 5, d: 7, h: 3}
+pairs:
+  - type: revolute
+    name: input
+    variables: [phi]
+    lower: {link: base, marker: {rotate: {axis: [1, 0, 1], angle: 10deg}}}
+    upper: {link: crank, marker: {rotate: {axis: z, angle: 25deg}, translate: [0, 0, -1]}}
+  - type: spherical
+    name: S1
+    variables: [a1, a2, a3]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: {link: rod, marker: {rotate: {axis: y, angle: 30deg}}}
+  - type: spherical
+    name: S2
+    variables: [b1, b2, b3]
+    lower: {link: rod, marker: {rotate: {axis: y, angle: 30deg}, translate: [0, 0, l]}}
+    upper: {link: follower, marker: {rotate: {axis: x, angle: 50deg}, translate: [s, 0, 0]}}
+  - type: revolute
+    name: output
+    variables: [psi]
+    lower: {link: base, marker: {origin: [d, 0, h], z: [1, 0.3, 0.2]}}
+    upper: {link: follower, marker: {rotate: {axis: [0, 1, 1], angle: 35deg},
+                                     translate: [0, 0.5, 0]}}
+drive: {phi: 40deg, a1: 2.25, a2: 0.49, a3: 0.1, b1: -3.08, b2: -1.4, b3: -1.56}
+freeze: [a3]
+"""
+
+MODELS = {"arm": ARM, "sixbar": SIXBAR, "rssr": RSSR}
+
+
+def _model(tmp_path: Path, name: str) -> Path:
+    path = tmp_path / f"{name}.yaml"
+    if not path.exists():
+        path.write_text(MODELS[name])
+    return path
+
+
+def _compile(path: Path):
+    import linkc
+
+    return linkc.compile_file(path)
+
+
+def _export(model: Path, out: Path) -> Path:
+    result = run_cli(["export", model, "-o", out])
+    assert result.exit_code == 0, result.stderr
+    return out
+
+
+def _import(source: Path, out: Path):
+    result = run_cli(["import", source, "-o", out])
+    assert result.exit_code == 0, result.stderr
+    return result
+
+
+def _relative(pose, lk, link: str, root: str | None, scale: float) -> np.ndarray:
+    """T_root_link of linkc's ``pose`` in output lengths (root None: the Ground frame)."""
+    t = scaled(pose.links[lk.link_index[link]], scale)
+    if root is None:
+        return t
+    return np.linalg.inv(scaled(pose.links[lk.link_index[root]], scale)) @ t
+
+
+# ----------------------------------------------------------------------------- validators
+@requires_check_urdf
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_check_urdf_accepts_the_fresh_models(tmp_path, name):
+    out = _export(_model(tmp_path, name), tmp_path / f"{name}.urdf")
+    proc = subprocess.run(["check_urdf", str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0 and "Successfully Parsed XML" in proc.stdout, proc.stderr
+
+
+@requires_sdf_checker
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_sdformat_checker_says_valid_for_the_fresh_models(tmp_path, name):
+    out = _export(_model(tmp_path, name), tmp_path / f"{name}.sdf")
+    proc = subprocess.run([*sdf_checker(), str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0 and "Valid." in proc.stdout, proc.stdout + proc.stderr
+
+
+# ----------------------------------------------------------------------------- MuJoCo
+def _mujoco(path: Path):
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(path))
+    return model, mujoco.MjData(model)
+
+
+def _set_qpos(model, data, values: dict[str, float], scale: float) -> None:
+    import mujoco
+
+    for j in range(model.njnt):
+        factor = scale if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE else 1.0
+        data.qpos[model.jnt_qposadr[j]] = factor * values[variable_of(model.joint(j).name)]
+    mujoco.mj_forward(model, data)
+
+
+@requires_mujoco
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_mujoco_bodies_and_equalities_at_linkc_poses(tmp_path, name):
+    """At five driver values MuJoCo's bodies are linkc's links (1e-9, metres for the arm
+    in cm and the six-bar in mm) and its loop equalities hold."""
+    import mujoco
+
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    model, data = _mujoco(_export(model_path, tmp_path / f"{name}.xml"))
+    scale = scale_of(lk)
+    assert scale == {"arm": 1e-2, "sixbar": 1e-3, "rssr": 1.0}[name]
+    assert model.neq == {"arm": 0, "sixbar": 2, "rssr": 2}[name]
+    for pose in driver_poses(lk):
+        _set_qpos(model, data, pose.variables, scale)
+        rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        assert rows.sum() == 3 * model.neq
+        if model.neq:
+            assert np.abs(data.efc_pos[: data.nefc][rows]).max() < 1e-9
+        for link in lk.links:
+            if link == lk.ground:
+                continue
+            body = model.body(link).id
+            expected = _relative(pose, lk, link, None, scale)
+            assert np.abs(data.xpos[body] - expected[:3, 3]).max() < 1e-9, link
+            assert np.abs(data.xmat[body].reshape(3, 3) - expected[:3, :3]).max() < 1e-9
+
+
+@requires_mujoco
+@pytest.mark.parametrize("name", ["sixbar", "rssr"])
+def test_mujoco_simulation_holds_the_loops_closed(tmp_path, name):
+    """3 s of simulation, the input's position actuator following a sine of 0.5 rad: the
+    equalities stay within 1e-4 length scales and every body within 5e-4 length scales
+    of linkc's pose at the simulated input angle (the branch is kept)."""
+    import mujoco
+
+    from linkc.numeric.pose import solve_pose
+
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    model, data = _mujoco(_export(model_path, tmp_path / f"{name}.xml"))
+    scale = scale_of(lk)
+    ref = lk.variable_values(lk.reference)
+    _set_qpos(model, data, ref, scale)
+    (driver,) = lk.driving_variables
+    assert model.nu == 1 and model.actuator(0).name == driver
+    length = lk.length_scale * scale
+    steps = int(round(3.0 / model.opt.timestep))
+    worst_gap = worst_body = 0.0
+    for step in range(1, steps + 1):
+        data.ctrl[0] = ref[driver] + 0.5 * np.sin(2 * np.pi * step / steps)
+        mujoco.mj_step(model, data)
+        if step % 100:
+            continue
+        rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        worst_gap = max(worst_gap, np.abs(data.efc_pos[: data.nefc][rows]).max())
+        pose = solve_pose(lk, {driver: data.qpos[model.jnt_qposadr[model.joint(driver).id]]})
+        for link in lk.links:
+            if link != lk.ground:
+                expected = _relative(pose, lk, link, None, scale)
+                worst_body = max(worst_body, np.abs(data.xpos[model.body(link).id]
+                                                    - expected[:3, 3]).max())
+    assert worst_gap < 1e-4 * length
+    assert worst_body < 5e-4 * length
+
+
+# ----------------------------------------------------------------------------- Pinocchio
+def _urdf_configs(root: ET.Element, poses, scale: float) -> list[dict[str, float]]:
+    joints = {j.get("name"): j.get("type") for j in root.iter("joint")
+              if j.get("type") != "fixed"}
+    return [{n: p.variables[variable_of(n)] * (scale if t == "prismatic" else 1.0)
+             for n, t in joints.items()} for p in poses]
+
+
+@requires_pinocchio
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_pinocchio_urdf_kinematics_equal_linkc_poses(tmp_path, name):
+    """Pinocchio's forward kinematics of the exported URDF (root: the URDF's root link)
+    put every link and both closing frames of each loop where linkc does, to 1e-9."""
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    out = _export(model_path, tmp_path / f"{name}.urdf")
+    root = ET.parse(out).getroot()
+    scale = scale_of(lk)
+    poses = driver_poses(lk)
+    children = {j.find("child").get("link") for j in root.iter("joint")}
+    (base,) = [el.get("name") for el in root.iter("link") if el.get("name") not in children]
+    assert base == (lk.workbench if name == "rssr" else lk.ground)  # no placement: no Ground
+    links = [n for n in lk.links if n not in (lk.ground, base)]
+    cuts = [lk.pairs[lp.pair_index] for lp in lk.loops]
+    closing = [f"closing_{p.name}_{k}" for p in cuts for k in (1, 2)]
+    answer = pinocchio({"file": str(out), "format": "urdf", "frames": links + closing,
+                        "configs": _urdf_configs(root, poses, scale)})
+    for pose, frames in zip(poses, answer["placements"], strict=True):
+        for link in links:
+            got = np.array(frames[link])
+            assert np.abs(got - _relative(pose, lk, link, base, scale)).max() < 1e-9, link
+        for pair in cuts:  # rotational cuts: the markers' origins and z-axes coincide
+            one = np.array(frames[f"closing_{pair.name}_1"])
+            two = np.array(frames[f"closing_{pair.name}_2"])
+            assert np.abs(one[:3, 3] - two[:3, 3]).max() < 1e-9
+            assert np.abs(one[:3, 2] - two[:3, 2]).max() < 1e-9
+
+
+@requires_pinocchio
+@pytest.mark.parametrize("name", ["sixbar", "rssr"])
+def test_pinocchio_reads_the_mjcf_loop_constraints(tmp_path, name):
+    """Pinocchio's MJCF reader: one point constraint per connect, closed at linkc's poses
+    where both sides move."""
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    out = _export(model_path, tmp_path / f"{name}.xml")
+    root = ET.parse(out).getroot()
+    scale = scale_of(lk)
+    joints = {j.get("name"): j.get("type") for j in root.iter("joint") if j.get("type")}
+    configs = [{n: p.variables[variable_of(n)] * (scale if t == "slide" else 1.0)
+                for n, t in joints.items()} for p in driver_poses(lk, 3)]
+    answer = pinocchio({"file": str(out), "format": "mjcf", "configs": configs})
+    assert answer["points"] == len(root.find("equality"))
+    gaps = [g for g in answer["residuals"] if g is not None]
+    for gap in gaps:
+        assert gap < 1e-9
+
+
+@requires_yourdfpy
+def test_yourdfpy_places_the_arm_like_linkc(tmp_path):
+    import yourdfpy
+
+    model_path = _model(tmp_path, "arm")
+    lk = _compile(model_path)
+    out = _export(model_path, tmp_path / "arm.urdf")
+    robot = yourdfpy.URDF.load(str(out), load_meshes=False, build_collision_scene_graph=False)
+    kinds = {j.name: j.type for j in robot.robot.joints}
+    scale = scale_of(lk)
+    for pose in driver_poses(lk):
+        robot.update_cfg(np.array([pose.variables[variable_of(n)]
+                                   * (scale if kinds[n] == "prismatic" else 1.0)
+                                   for n in robot.actuated_joint_names]))
+        for link in lk.links[1:]:
+            got = robot.get_transform(link, robot.base_link)
+            assert np.abs(got - _relative(pose, lk, link, None, scale)).max() < 1e-9, link
+
+
+# ----------------------------------------------------------------------------- round trips
+def _same_poses(lk, back, scale: float, root: str) -> float:
+    """Largest difference of T_root_link between linkc's poses of ``lk`` and those of the
+    imported model ``back`` at the same driver values (imported lengths in metres)."""
+    from linkc.numeric.pose import solve_pose
+
+    worst = 0.0
+    for pose in driver_poses(lk):
+        values = {v: pose.variables[variable_of(v)]
+                  * (scale if back.coordinate_kinds[back.index[v]] != "R" else 1.0)
+                  for v in back.driving_variables}
+        again = solve_pose(back, values)
+        for link in lk.links:
+            if link in back.link_index and link != root:
+                ours = _relative(pose, lk, link, root, 1.0)
+                ours[:3, 3] *= scale
+                t = again.links[back.link_index[link]]
+                theirs = np.linalg.inv(again.links[back.link_index[root]]) @ t
+                worst = max(worst, np.abs(theirs - ours).max())
+    return worst
+
+
+@pytest.mark.parametrize("suffix", [".urdf", ".xml"])
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_export_import_gives_linkc_poses_back(tmp_path, name, suffix):
+    """Export, import the file back, pose both at the same driver values: every link sits
+    in the same place relative to the workbench (1e-9 m). A URDF keeps a placed model's
+    Ground as its root link and its placement as the fixed joint Base-0 (imported as the
+    pair Base-0_2: Base-0 is the compiler's placement pair); a URDF of a loop is a tree,
+    so its cut pair's variables become drivers."""
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    out = _export(model_path, tmp_path / f"{name}{suffix}")
+    back_path = tmp_path / f"{name}_back.yaml"
+    _import(out, back_path)
+    assert run_cli(["check", back_path]).exit_code == 0
+    back = _compile(back_path)
+    assert _same_poses(lk, back, scale_of(lk), lk.workbench) < 1e-9
+    if suffix == ".xml":
+        assert len(back.loops) == len(lk.loops)
+
+
+def test_imported_names_avoid_the_expression_language_and_the_placement_pair(tmp_path):
+    """URDF and MJCF joints named pi and sin (functions and constants of linkc's
+    expressions) get variables pi_2 and sin_2, with a warning; a fixed joint named
+    Base-0 becomes the pair Base-0_2; the model compiles."""
+    import yaml
+
+    urdf = tmp_path / "odd.urdf"
+    urdf.write_text(textwrap.dedent("""\
+        <robot name="odd bot">
+          <link name="base link"/><link name="arm"/><link name="hand"/><link name="tip"/>
+          <joint name="pi" type="revolute"><parent link="base link"/><child link="arm"/>
+            <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="sin" type="continuous"><parent link="arm"/><child link="hand"/>
+            <origin xyz="0.1 0 0" rpy="0.3 0.2 0.1"/></joint>
+          <joint name="Base-0" type="fixed"><parent link="hand"/><child link="tip"/>
+            <origin xyz="0 0 0.2"/></joint>
+        </robot>"""))
+    mjcf = tmp_path / "odd.xml"
+    mjcf.write_text(textwrap.dedent("""\
+        <mujoco model="odd">
+          <worldbody><body name="arm" pos="0 0 0.1"><joint name="pi" axis="0 1 0"/>
+            <body name="hand" pos="0.2 0 0"><joint name="deg" type="slide"/></body>
+          </body></worldbody>
+        </mujoco>"""))
+    for source, names, fixed in ((urdf, ["pi_2", "sin_2"], "Base-0_2"),
+                                 (mjcf, ["pi_2", "deg_2"], None)):
+        out = tmp_path / f"{source.stem}_{source.suffix[1:]}.yaml"
+        result = _import(source, out)
+        assert "its variable is named 'pi_2'" in result.stderr
+        doc = yaml.safe_load(out.read_text())
+        variables = [v for p in doc["pairs"] for v in p.get("variables", [])]
+        assert variables == names
+        if fixed:
+            assert [p["name"] for p in doc["pairs"] if p["type"] == "fixed"] == [fixed]
+        lk = _compile(out)
+        assert lk.driving_variables == tuple(names)
+
+
+def test_the_importers_reserve_the_compilers_placement_pair():
+    from linkc.compiler.resolve import PLACEMENT_PAIR
+    from linkc.interop.document import RESERVED_PAIR_NAMES
+
+    assert RESERVED_PAIR_NAMES == {PLACEMENT_PAIR}
