@@ -451,3 +451,78 @@ def test_the_importers_reserve_the_compilers_placement_pair():
     from linkc.interop.document import RESERVED_PAIR_NAMES
 
     assert RESERVED_PAIR_NAMES == {PLACEMENT_PAIR}
+
+
+# ----------------------------------------------------------------------------- VRML names
+#: links named like the animation's own DEF names: the clock, a link's interpolator
+CLASH = """\
+linkc: 1
+name: Clash
+workbench: Clock
+pairs:
+  - {type: revolute, name: p1, variables: [q1], lower: Clock, upper: a}
+  - {type: revolute, name: p2, variables: [q2], lower: {link: a, marker: {translate: [3, 0, 0]}},
+     upper: a_Position}
+  - {type: revolute, name: p3, variables: [q3],
+     lower: {link: a_Position, marker: {translate: [3, 0, 0]}}, upper: Trace_a}
+drive: {q1: 10deg, q2: 20deg, q3: 30deg}
+motions:
+  m: {keyframes: [{q1: 0}, {q1: 1, q2: 1, q3: 1}], resolution: 3}
+"""
+
+
+def _routes(toks: list[str]) -> dict[str, str]:
+    """ROUTE destination node.field -> source node."""
+    out = {}
+    for k, tok in enumerate(toks):
+        if tok == "ROUTE":
+            out[toks[k + 3]] = toks[k + 1].split(".")[0]
+    return out
+
+
+def test_vrml_def_names_of_links_never_clash_with_the_animation(tmp_path):
+    """Links named Clock and a_Position (the names of the TimeSensor and of link a's
+    position interpolator) get DEF names of their own; every moving link's Transform is
+    routed from interpolators whose key values are its poses (before: link a_Position's
+    routes went to the interpolator of the same name, and it never moved)."""
+    from test_vrml import field_numbers, node_body, tokens
+
+    from linkc.numeric.motion import motion_from_document, solve_motion
+
+    model = tmp_path / "clash.yaml"
+    model.write_text(CLASH)
+    out = tmp_path / "clash.wrl"
+    assert run_cli(["animate", model, "--motion", "m", "--vrml", out,
+                    "--trace", "a:1,0,0"]).exit_code == 0
+    toks = tokens(out.read_text())
+    defs = [toks[k + 1] for k, t in enumerate(toks) if t == "DEF"]
+    assert len(defs) == len(set(defs)), sorted(d for d in defs if defs.count(d) > 1)
+    lk = _compile(model)
+    motion = solve_motion(lk, motion_from_document(lk, "m"))
+    routes = _routes(toks)
+    text = out.read_text()
+    assert "DEF Clock TimeSensor" in text
+    for link in ("Clock", "a", "a_Position", "Trace_a"):
+        (def_name,) = [d for d in defs if f"# link {link}\nDEF {d} Transform" in text]
+        if link == "Clock":  # the workbench does not move
+            assert f"{def_name}.set_translation" not in routes
+            continue
+        source = routes[f"{def_name}.set_translation"]
+        assert toks[node_body(toks, source) - 2] == "PositionInterpolator"
+        values = field_numbers(toks, node_body(toks, source), "keyValue").reshape(-1, 3)
+        expected = motion.link_transforms[:, lk.link_index[link], :3, 3]
+        assert values.shape == expected.shape
+        assert np.abs(values - expected).max() < 1e-4 * lk.length_scale, link
+
+
+@pytest.mark.skipif(__import__("shutil").which("tovrmlx3d") is None,
+                    reason="tovrmlx3d (Debian package view3dscene) not found: run "
+                           "tools/install-validators.sh")
+def test_tovrmlx3d_accepts_the_clashing_names(tmp_path):
+    from validators import vrml_problems
+
+    model = tmp_path / "clash.yaml"
+    model.write_text(CLASH)
+    out = tmp_path / "clash.wrl"
+    assert run_cli(["animate", model, "--motion", "m", "--vrml", out]).exit_code == 0
+    assert vrml_problems(out) == []

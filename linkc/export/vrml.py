@@ -93,18 +93,25 @@ def vrml_string(text: str) -> str:
 _ID_BAD = re.compile(r"[^A-Za-z0-9_]")
 
 
-def def_names(names: Sequence[str], prefix: str = "") -> list[str]:
-    """Valid, unique VRML DEF identifiers for ``names`` (same order)."""
-    used: set[str] = set()
+#: the DEF names of the animation: the clock, and the interpolators of a link ``<id>``
+CLOCK = "Clock"
+INTERPOLATOR_SUFFIXES = ("_Position", "_Orientation")
+
+
+def def_names(names: Sequence[str], prefix: str = "", used: set[str] | None = None,
+              suffixes: Sequence[str] = ()) -> list[str]:
+    """Valid VRML DEF identifiers for ``names`` (same order), unique among themselves and
+    ``used`` (which they join, each with its ``suffixes`` forms: the names derived from it)."""
+    used = set() if used is None else used
     result = []
     for name in names:
         base = prefix + _ID_BAD.sub("_", name)
         if not base or base[0].isdigit():
             base = "N_" + base
         candidate, n = base, 2
-        while candidate in used:
+        while any(candidate + s in used for s in ("", *suffixes)):
             candidate, n = f"{base}_{n}", n + 1
-        used.add(candidate)
+        used.update(candidate + s for s in ("", *suffixes))
         result.append(candidate)
     return result
 
@@ -313,7 +320,7 @@ def _interpolators(scene: Scene, poses, ids: list[str], moving: list[int]) -> li
     from linkc.geometry.rotations import axis_angles, continuous_signs, quaternions_from_matrices
 
     fractions = np.clip(np.asarray(scene.times, float) / scene.cycle_time, 0.0, 1.0)
-    out = [f"DEF Clock TimeSensor {{ cycleInterval {fmt(scene.cycle_time)} "
+    out = [f"DEF {CLOCK} TimeSensor {{ cycleInterval {fmt(scene.cycle_time)} "
            f"loop {'TRUE' if scene.loop else 'FALSE'} }}"]
     routes = []
     for i in moving:
@@ -332,8 +339,8 @@ def _interpolators(scene: Scene, poses, ids: list[str], moving: list[int]) -> li
             f"  keyValue [\n    {_rows(axis_angles(values), 4, '    ')}\n  ]\n}}"
         )
         routes += [
-            f"ROUTE Clock.fraction_changed TO {name}_Position.set_fraction",
-            f"ROUTE Clock.fraction_changed TO {name}_Orientation.set_fraction",
+            f"ROUTE {CLOCK}.fraction_changed TO {name}_Position.set_fraction",
+            f"ROUTE {CLOCK}.fraction_changed TO {name}_Orientation.set_fraction",
             f"ROUTE {name}_Position.value_changed TO {name}.set_translation",
             f"ROUTE {name}_Orientation.value_changed TO {name}.set_rotation",
         ]
@@ -376,7 +383,9 @@ def vrml_text(scene: Scene, *, viewpoint: Viewpoint | Sequence[Viewpoint] | None
     for vp in user + default_viewpoints(scene):
         out.append(_viewpoint_node(vp))
 
-    ids = def_names([link.name for link in scene.links])
+    used = {CLOCK}  # one namespace: links, their interpolators, traces and the clock
+    ids = def_names([link.name for link in scene.links], used=used,
+                    suffixes=INTERPOLATOR_SUFFIXES)
     moving = set(scene.moving_links())
     for i, link in enumerate(scene.links):
         shapes = list(link.shapes)
@@ -391,7 +400,7 @@ def vrml_text(scene: Scene, *, viewpoint: Viewpoint | Sequence[Viewpoint] | None
             f"  children [\n{children}\n  ]\n}}"
         )
 
-    trace_ids = def_names([t.name for t in scene.traces], "Trace_")
+    trace_ids = def_names([t.name for t in scene.traces], "Trace_", used)
     for tid, trace in zip(trace_ids, scene.traces, strict=True):
         out.append(f"# trace {trace.name}\nDEF {tid} Group {{ children [\n"
                    f"{w._lines(np.asarray(trace.points, float), trace.color, 1.0, '  ')}\n] }}")
