@@ -526,3 +526,100 @@ def test_tovrmlx3d_accepts_the_clashing_names(tmp_path):
     out = tmp_path / "clash.wrl"
     assert run_cli(["animate", model, "--motion", "m", "--vrml", out]).exit_code == 0
     assert vrml_problems(out) == []
+
+
+# ----------------------------------------------------------------------------- glTF, time
+#: the six-bar driven by the time t, with geometry (a box, a cylinder) to draw
+TIMED = (SIXBAR.replace("drive: {qa: 60deg}", "drive: {qa: 60deg + omega*t}")
+         .replace("parameters: {a: 30,", "parameters: {omega: 1.5, a: 30,")
+         + "geometry:\n"
+           "  crank: [{box: {size: [30, 4, 2]}, transform: {translate: [15, 0, 0]}}]\n"
+           "  link5: [{cylinder: {radius: 2, height: 5}}]\n")
+
+
+def _node_matrix(node) -> np.ndarray:
+    from test_gltf import quat_matrix
+
+    out = np.eye(4)
+    if node.rotation is not None:
+        out[:3, :3] = quat_matrix(np.array(node.rotation))
+    if node.translation is not None:
+        out[:3, 3] = node.translation
+    return out
+
+
+def test_animate_time_range_gltf_samplers_are_linkc_poses_at_each_time(tmp_path):
+    """``animate --time 0..2 --frames 9`` of a model driven by qa = 60deg + 1.5 t: the
+    glTF's samplers run over t = 0..2 s (one key per frame, the animation's time is the
+    model's) and at every key the node (under the root's z-up -> y-up turn, so in the
+    Ground frame) is linkc's pose at qa(t), in metres (the model is in mm), to float32
+    precision."""
+    import pygltflib
+    from test_gltf import accessor_data
+
+    from linkc.numeric.pose import solve_pose
+
+    model = tmp_path / "timed.yaml"
+    model.write_text(TIMED)
+    out = tmp_path / "timed.glb"
+    result = run_cli(["animate", model, "--time", "0..2", "--frames", "9", "--gltf", out])
+    assert result.exit_code == 0, result.stderr
+    lk = _compile(model)
+    times = np.linspace(0.0, 2.0, 9)
+    poses = [solve_pose(lk, {"qa": np.radians(60) + 1.5 * t}) for t in times]
+    gltf = pygltflib.GLTF2().load(str(out))
+    root = gltf.nodes[gltf.scenes[gltf.scene].nodes[0]]
+    turn = _node_matrix(root)
+    assert np.abs(turn[:3, :3] - [[1, 0, 0], [0, 0, 1], [0, -1, 0]]).max() < 1e-12
+    (anim,) = gltf.animations
+    channels = {(gltf.nodes[c.target.node].name, c.target.path): anim.samplers[c.sampler]
+                for c in anim.channels}
+    moving = [n for n in lk.links if n not in (lk.ground, lk.workbench)]
+    assert {n for n, _ in channels} == set(moving)
+    for link in moving:
+        t_s = channels[(link, "translation")]
+        r_s = channels[(link, "rotation")]
+        assert t_s.interpolation == r_s.interpolation == "LINEAR"
+        keys = accessor_data(gltf, t_s.input)[:, 0]
+        assert np.abs(keys - times).max() < 1e-6
+        assert np.array_equal(accessor_data(gltf, r_s.input)[:, 0], keys)
+        translations = accessor_data(gltf, t_s.output)
+        quaternions = accessor_data(gltf, r_s.output)
+        for k, pose in enumerate(poses):
+            node = np.eye(4)
+            node[:3, 3] = translations[k]
+            node[:3, :3] = _node_matrix(pygltflib.Node(rotation=list(quaternions[k])))[:3, :3]
+            expected = _relative(pose, lk, link, None, 1e-3)  # Ground frame, metres
+            assert np.abs(node - expected).max() < 1e-6, (link, k)
+
+
+def test_animate_time_range_vrml_keys_and_refusals(tmp_path):
+    """The VRML of the same motion: its clock lasts 2 s, the interpolators' keys are the
+    frames' fractions t / 2 and their values linkc's link origins at qa(t) (mm); --time on
+    a model not driven by t, backwards, with --resolution or with --drive is a usage error
+    (exit 2)."""
+    from test_vrml import field_numbers, node_body, tokens
+
+    from linkc.numeric.pose import solve_pose
+
+    model = tmp_path / "timed.yaml"
+    model.write_text(TIMED)
+    out = tmp_path / "timed.wrl"
+    assert run_cli(["animate", model, "--time", "0..2", "--frames", "5", "--vrml",
+                    out]).exit_code == 0
+    toks = tokens(out.read_text())
+    assert "cycleInterval 2 " in out.read_text()
+    lk = _compile(model)
+    body = node_body(toks, "link6_Position")
+    assert np.abs(field_numbers(toks, body, "key") - np.linspace(0, 1, 5)).max() < 1e-12
+    values = field_numbers(toks, body, "keyValue").reshape(-1, 3)
+    for k, t in enumerate(np.linspace(0, 2, 5)):
+        pose = solve_pose(lk, {"qa": np.radians(60) + 1.5 * t})
+        assert np.abs(values[k] - pose.links[lk.link_index["link6"]][:3, 3]).max() < 1e-4
+    plain = _model(tmp_path, "sixbar")
+    for args, words in (([plain, "--time", "0..1"], "drive: values use the time t"),
+                        ([model, "--time", "1..0"], "must run forwards"),
+                        ([model, "--time", "0..1", "--resolution", "3"], "give --frames"),
+                        ([model, "--time", "0..1", "--drive", "qa=0..1"], "cannot be combined")):
+        result = run_cli(["animate", *args])
+        assert result.exit_code == 2 and words in result.stderr, result.stderr

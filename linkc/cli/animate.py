@@ -42,6 +42,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
            "path": "--plot", "traces": "--trace",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
+           "time": "--time",
            "markers": "--markers", "branch": "--branch", "mode": "--mode",
            "target_keyframes": "--target-keyframe", "target": "--target-keyframe",
            "marker_size": "--marker-size"}
@@ -49,23 +50,32 @@ OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--
 
 def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
                 keyframe: list[str] | None, frames: int | None, resolution: int | None,
-                cycle_time: float | None) -> MotionSpec:
+                cycle_time: float | None, time: str | None = None) -> MotionSpec:
     """The motion chosen on the command line (exactly one of --motion, --drive,
-    --keyframe); usage errors otherwise."""
+    --keyframe, --time); usage errors otherwise."""
     from linkc.numeric import frames as fr
     from linkc.numeric.motion import motion_names
 
     chosen = [n for n, v in (("--motion", motion), ("--drive", drive),
-                             ("--keyframe", keyframe)) if v]
+                             ("--keyframe", keyframe), ("--time", time)) if v]
     if not chosen:
         names = motion_names(linkage)
         known = f" (the model's motions: {', '.join(names)})" if names else ""
-        raise UsageError(f"choose a motion: --motion NAME, --drive VAR=A..B or --keyframe "
-                         f"\"VAR=EXPR,...\" (repeated){known}")
+        timed = " or --time A..B" if getattr(linkage.resolved, "time_drive", None) else ""
+        raise UsageError(f"choose a motion: --motion NAME, --drive VAR=A..B, --keyframe "
+                         f"\"VAR=EXPR,...\" (repeated){timed}{known}")
     if len(chosen) > 1:
         raise UsageError(f"{' and '.join(chosen)} cannot be combined; choose one")
     fr.check_timing(frames=frames, resolution=resolution, cycle_time=cycle_time)
     values = linkage.expression_values() if not motion else {}
+    if time:
+        from linkc.cli.ranges import parse_time_range
+
+        if resolution is not None:
+            raise UsageError("--time solves one keyframe per frame: give --frames, not "
+                             "--resolution")
+        return fr.time_motion(linkage, parse_time_range(time, values), frames=frames,
+                              cycle_time=cycle_time)
     return fr.motion_spec(linkage, motion=motion,
                           drives=[parse_drive(d, values) for d in drive or []],
                           keyframes=[parse_keyframe(k, values) for k in keyframe or []],
@@ -141,6 +151,11 @@ def animate_command(
         typer.Option("--keyframe", help="A keyframe \"VAR=EXPR,...\" (repeat, at least 2; "
                      "omitted variables keep their previous values)."),
     ] = None,
+    time_span: Annotated[
+        str | None,
+        typer.Option("--time", help="A model driven by the time t (drive: {q1: omega*t}): "
+                     "from t = A to B seconds, A..B (played in B - A s)."),
+    ] = None,
     frames: Annotated[
         int | None, typer.Option("--frames", help="Total number of frames.")
     ] = None,
@@ -209,15 +224,15 @@ def animate_command(
         if target_keyframe:
             from linkc.cli.driving import target_motion
 
-            if motion or drive or keyframe or branch is not None:
+            if motion or drive or keyframe or time_span or branch is not None:
                 raise UsageError("--target-keyframe cannot be combined with --motion, --drive, "
-                                 "--keyframe or --branch")
+                                 "--keyframe, --time or --branch")
             solved = target_motion(linkage, target_keyframe, target_base, frames=frames,
                                    resolution=resolution, cycle_time=cycle_time, mode=mode,
                                    allow_partial=allow_partial)
         else:
             linkage, solved = _solve_motion(linkage, motion=motion, drive=drive,
-                                            keyframe=keyframe, frames=frames,
+                                            keyframe=keyframe, time=time_span, frames=frames,
                                             resolution=resolution, cycle_time=cycle_time,
                                             branch=branch, mode=mode,
                                             allow_partial=allow_partial,
@@ -242,15 +257,16 @@ def animate_command(
 
 def _solve_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
                   keyframe: list[str] | None, frames: int | None, resolution: int | None,
+                  time: str | None = None,
                   cycle_time: float | None, branch: int | None, mode: int | None,
                   allow_partial: bool, allow_numeric: bool = False,
                   outputs: tuple[str | None, ...] = ()) -> tuple[Linkage, Motion]:
-    """The motion of --motion/--drive/--keyframe, from assembly mode ``mode`` at its first
+    """The motion of --motion/--drive/--keyframe/--time, from assembly mode ``mode`` at its first
     frame (then the linkage starting there is returned too), or in closed form."""
     if mode is not None and branch is not None:
         raise UsageError("--mode and --branch cannot be combined; choose one")
     spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=frames,
-                       resolution=resolution, cycle_time=cycle_time)
+                       resolution=resolution, cycle_time=cycle_time, time=time)
     from linkc.budgets import check_output
 
     for path in outputs:  # the output budget, before anything is solved

@@ -79,6 +79,32 @@ def motion_spec(
                                     cycle_time=cycle_time)
 
 
+def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | None = None,
+                cycle_time: float | None = None) -> MotionSpec:
+    """The motion of a linkage driven by the time t (``drive: {q1: omega*t}``) from
+    ``time`` = (A, B) seconds: one keyframe per frame (``frames``, default
+    :data:`DEFAULT_FRAMES`) at evenly spaced times, the driving values of the time
+    functions there (drivers without one keep the model's), played in B - A seconds unless
+    ``cycle_time`` (so an animation's time is t - A)."""
+    from linkc.numeric import motion as mo
+    from linkc.numeric.rates import driver_law, time_values
+
+    law = driver_law(linkage)
+    if not law.timed:
+        raise ArgumentError("`time` needs a model whose drive: values use the time t (e.g. "
+                            "drive: {q1: omega*t})")
+    start, end = (float(v) for v in time)
+    if not end > start:
+        raise ArgumentError(f"`time` must run forwards (A < B), got {start:g}..{end:g}")
+    check_timing(frames=frames, cycle_time=cycle_time)
+    count = DEFAULT_FRAMES if frames is None else frames
+    mo.resolutions(1, count - 1, usage=True)  # the frame budget, before the time functions
+    keyframes = time_values(law, np.linspace(start, end, count))
+    return mo.motion_from_keyframes(linkage, keyframes, resolution=1,
+                                    cycle_time=end - start if cycle_time is None else cycle_time,
+                                    name=f"t={start:g}..{end:g}")
+
+
 @dataclass(frozen=True, eq=False)
 class AnalysisFrames:
     """Solved ``states`` (N), their ``times`` (N,) in seconds or None (not time-driven),
