@@ -623,3 +623,246 @@ def test_animate_time_range_vrml_keys_and_refusals(tmp_path):
                         ([model, "--time", "0..1", "--drive", "qa=0..1"], "cannot be combined")):
         result = run_cli(["animate", *args])
         assert result.exit_code == 2 and words in result.stderr, result.stderr
+
+
+# ----------------------------------------------------------------------------- SDFormat
+def _rpy_matrix(xyz_rpy: list[float]) -> np.ndarray:
+    """SDFormat's ``<pose>x y z roll pitch yaw</pose>``: Trans(xyz) Rz(yaw) Ry(pitch)
+    Rx(roll)."""
+    x, y, z, roll, pitch, yaw = xyz_rpy
+    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))
+    out = np.eye(4)
+    out[:3, :3] = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array(
+        [[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]) @ np.array([[1, 0, 0], [0, cr, -sr],
+                                                            [0, sr, cr]])
+    out[:3, 3] = (x, y, z)
+    return out
+
+
+def _pose_of(element) -> np.ndarray:
+    text = element.findtext("pose")
+    assert element.find("pose") is None or not element.find("pose").attrib, "relative_to"
+    return _rpy_matrix([float(v) for v in text.split()]) if text else np.eye(4)
+
+
+def _joint_motion(kind: str, axis: np.ndarray, q: float) -> np.ndarray:
+    """The motion of a joint's child in the joint frame at position ``q``."""
+    out = np.eye(4)
+    if kind == "prismatic":
+        out[:3, 3] = q * axis
+    elif kind == "revolute":
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        out[:3, :3] = np.eye(3) + np.sin(q) * k + (1 - np.cos(q)) * k @ k  # Rodrigues
+    return out
+
+
+def _sdf_forward(root: ET.Element, position: dict[str, float]):
+    """Independent forward kinematics of an SDFormat 1.9 model (links' poses in the model
+    frame at joint positions 0; a joint's pose in its child's frame, its axis in the joint
+    frame): every link placed through a spanning tree of the joints from ``world``, and
+    the gaps between a link's placement and the one each other joint gives it."""
+    model = root.find("model")
+    zero = {link.get("name"): _pose_of(link) for link in model.findall("link")}
+    zero["world"] = np.eye(4)
+    joints = model.findall("joint")
+
+    def through(joint, placed):
+        parent, child = joint.findtext("parent"), joint.findtext("child")
+        frame = _pose_of(joint)
+        axis = np.array([float(v) for v in (joint.findtext("axis/xyz") or "0 0 1").split()])
+        moved = frame @ _joint_motion(joint.get("type"), axis,
+                                      position.get(joint.get("name"), 0.0)) @ np.linalg.inv(
+            frame)
+        return placed[parent] @ np.linalg.inv(zero[parent]) @ zero[child] @ moved
+
+    placed, used = {"world": np.eye(4)}, set()
+    while len(used) < len(joints):
+        step = [j for j in joints if j.findtext("parent") in placed
+                and j.findtext("child") not in placed and id(j) not in used]
+        if not step:
+            break
+        placed[step[0].findtext("child")] = through(step[0], placed)
+        used.add(id(step[0]))
+    gaps = [float(np.abs(through(j, placed) - placed[j.findtext("child")]).max())
+            for j in joints if id(j) not in used]
+    return placed, gaps
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_sdformat_kinematics_put_links_where_linkc_does(tmp_path, name):
+    """Read by the SDFormat 1.9 rules (recomputed here): joint positions count from the
+    exported pose, so at linkc's poses (positions = variable - exported value) every link
+    sits where linkc puts it (1e-9 m) and each loop's closing joint agrees with the tree."""
+    model_path = _model(tmp_path, name)
+    lk = _compile(model_path)
+    root = ET.parse(_export(model_path, tmp_path / f"{name}.sdf")).getroot()
+    scale = scale_of(lk)
+    at_export = lk.variable_values(lk.reference)
+    kinds = {j.get("name"): j.get("type") for j in root.iter("joint")}
+    for pose in driver_poses(lk):
+        position = {n: (pose.variables[variable_of(n)] - at_export[variable_of(n)])
+                    * (scale if kind == "prismatic" else 1.0)
+                    for n, kind in kinds.items() if kind != "fixed"}
+        placed, gaps = _sdf_forward(root, position)
+        assert len(gaps) == len(lk.loops)  # one revolute joint closes each loop
+        assert all(gap < 1e-9 for gap in gaps), gaps
+        for link in lk.links:
+            if link == lk.ground and link not in placed:  # no placement: no Ground link
+                continue
+            expected = _relative(pose, lk, link, None, scale)
+            assert np.abs(placed[link] - expected).max() < 1e-9, link
+
+
+# ----------------------------------------------------------------------------- browser
+@pytest.fixture(scope="module")
+def browser():
+    from browser import chromium, missing
+
+    if (why := missing()) is not None:
+        pytest.skip(why)
+    with chromium() as b:
+        yield b
+
+
+def _linkc_pose(model: Path, values: dict[str, float], params: dict[str, float] | None = None
+                ) -> dict[str, np.ndarray]:
+    import json
+
+    args = [a for k, v in values.items() for a in ("--set", f"{k}={v!r}")]
+    args += [a for k, v in (params or {}).items() for a in ("--param", f"{k}={v!r}")]
+    result = run_cli(["pose", model, "--json", *args])
+    assert result.exit_code == 0, result.stderr
+    return {k: np.array(v) for k, v in json.loads(result.stdout)["links"].items()}
+
+
+def _page_difference(page, expected: dict[str, np.ndarray]) -> float:
+    got = page.evaluate("window.linkc.pose()")["links"]
+    assert set(got) == set(expected)
+    return max(float(np.abs(np.array(got[k]) - v).max()) for k, v in expected.items())
+
+
+PAGE_VALUES = {"arm": {"q1": 0.3, "s2": 7.5, "q3": -0.2, "s4": 3.0, "q5": 1.0},
+               "sixbar": {"qa": 1.3}, "rssr": {"phi": 0.9}}
+
+
+@pytest.mark.parametrize("numeric", [False, True], ids=["closed-form", "numeric"])
+@pytest.mark.parametrize("name", sorted(PAGE_VALUES))
+def test_view_page_poses_the_fresh_models_as_linkc_pose(browser, tmp_path, name, numeric):
+    """``linkc view`` pages (written into a folder and file named with a space and an
+    accent) pose the fresh models as ``linkc pose`` does (1e-9 length scales), by the
+    emitted closed form where there is one, else by Newton's method, making no request."""
+    from browser import open_page
+
+    model = _model(tmp_path, name)
+    folder = tmp_path / "pages é"
+    folder.mkdir()
+    out = folder / f"{name} view.html"
+    result = run_cli(["view", model, "-o", out, *(["--numeric"] if numeric else [])])
+    assert result.exit_code == 0, result.stderr
+    page, log = open_page(browser, out.as_uri())
+    solver = page.evaluate("window.linkc.data.solver")
+    assert solver == ("tree" if name == "arm" else "numeric" if numeric else "closed-form")
+    assert page.evaluate(f"window.linkc.set({PAGE_VALUES[name]!r})".replace("'", '"')) == {
+        "ok": True}
+    lk = _compile(model)
+    assert _page_difference(page, _linkc_pose(model, PAGE_VALUES[name])) < \
+        1e-9 * lk.length_scale
+    assert log.requests == [out.as_uri()] and log.errors == []
+    page.close()
+
+
+def test_served_six_bar_reassembles_with_a_new_crank(browser, tmp_path):
+    """``linkc serve`` of the six-bar: a parameter slider's value (crank a = 26 mm) and
+    then a driver value give linkc's pose with those (--param a=26 --set qa=1.2)."""
+    from browser import open_page
+    from test_serve import Served
+
+    model = _model(tmp_path, "sixbar")
+    served = Served(model)
+    try:
+        page, log = open_page(browser, served.url)
+        assert page.evaluate("window.linkc.data.solver") == "server"
+        assert page.evaluate("window.linkc.setParameters({a: 26})") == {"ok": True}
+        assert page.evaluate("window.linkc.set({qa: 1.2})") == {"ok": True}
+        expected = _linkc_pose(model, {"qa": 1.2}, {"a": 26})
+        assert _page_difference(page, expected) < 1e-9
+        assert log.errors == []
+        page.close()
+    finally:
+        served.close()
+
+
+# ----------------------------------------------------------------------------- attach
+TWIN = """\
+linkc: 1
+name: TwinSixbars
+units: {length: mm}
+workbench: deck
+parameters: {gap: 150}
+pairs:
+  - type: revolute
+    name: turntable
+    variables: [yaw]
+    lower: deck
+    upper: {link: table, marker: {rotate: {axis: x, angle: 10deg}, translate: [5, 0, 0]}}
+attach:
+  - {model: sixbar.yaml, as: left, base_link: table, placement: {translate: [0, 0, 20]}}
+  - model: sixbar.yaml
+    as: right
+    base_link: table
+    placement: {rotate: {axis: z, angle: 90deg}, translate: [gap, 0, 0]}
+    parameters: {a: 25}
+drive: {yaw: 15deg}
+"""
+
+
+@requires_mujoco
+@requires_pinocchio
+def test_attached_six_bars_in_mujoco_pinocchio_and_back(tmp_path):
+    """Two six-bars attached to a turntable (qualified names left.crank, left.qa): MuJoCo
+    closes the four loops and puts the bodies where linkc does, Pinocchio's URDF
+    kinematics agree to 1e-9, and the MJCF imports back (variables left_qa ..., a linkc
+    name has no dot) with the same poses and loops."""
+    import mujoco
+
+    _model(tmp_path, "sixbar")
+    model_path = tmp_path / "twin.yaml"
+    model_path.write_text(TWIN)
+    lk = _compile(model_path)
+    assert lk.driving_variables == ("yaw", "left.qa", "right.qa") and len(lk.loops) == 4
+    scale = scale_of(lk)
+    model, data = _mujoco(_export(model_path, tmp_path / "twin.xml"))
+    assert model.neq == 4
+    for pose in driver_poses(lk, 3):
+        _set_qpos(model, data, pose.variables, scale)
+        rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        assert np.abs(data.efc_pos[: data.nefc][rows]).max() < 1e-9
+        for link in lk.links[1:]:
+            expected = _relative(pose, lk, link, None, scale)
+            assert np.abs(data.xpos[model.body(link).id] - expected[:3, 3]).max() < 1e-9
+    urdf = _export(model_path, tmp_path / "twin.urdf")
+    root = ET.parse(urdf).getroot()
+    poses = driver_poses(lk, 3)
+    links = [n for n in lk.links if n not in (lk.ground, lk.workbench)]
+    answer = pinocchio({"file": str(urdf), "format": "urdf", "frames": links,
+                        "configs": _urdf_configs(root, poses, scale)})
+    for pose, frames in zip(poses, answer["placements"], strict=True):
+        for link in links:
+            expected = _relative(pose, lk, link, lk.workbench, scale)
+            assert np.abs(np.array(frames[link]) - expected).max() < 1e-9, link
+    back_path = tmp_path / "twin_back.yaml"
+    _import(tmp_path / "twin.xml", back_path)
+    back = _compile(back_path)
+    assert back.driving_variables == ("yaw", "left_qa", "right_qa")
+    assert len(back.loops) == 4
+    renamed = {v.replace(".", "_"): v for v in lk.variables}
+    from linkc.numeric.pose import solve_pose
+
+    for pose in driver_poses(lk, 3):
+        again = solve_pose(back, {v: pose.variables[renamed[v]] for v in back.driving_variables})
+        for link in lk.links[1:]:
+            ours = _relative(pose, lk, link, lk.workbench, scale)
+            t = again.links[back.link_index[link]]
+            theirs = np.linalg.inv(again.links[back.link_index[lk.workbench]]) @ t
+            assert np.abs(theirs - ours).max() < 1e-9, link
