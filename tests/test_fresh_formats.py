@@ -866,3 +866,36 @@ def test_attached_six_bars_in_mujoco_pinocchio_and_back(tmp_path):
             t = again.links[back.link_index[link]]
             theirs = np.linalg.inv(again.links[back.link_index[lk.workbench]]) @ t
             assert np.abs(theirs - ours).max() < 1e-9, link
+
+
+def test_urdf_placeholder_limits_are_read_back_as_no_limits(tmp_path):
+    """URDF needs limits on a prismatic joint: linkc's export writes +-1e6 where a pair has
+    none, and its import reads those back as none (before: limits [-1e6, 1e6] appeared in
+    the imported model); real limits are kept, in metres."""
+    import yaml
+
+    from linkc.export.urdf import UNBOUNDED as WRITTEN
+    from linkc.interop.urdf import UNBOUNDED as READ
+
+    assert READ == WRITTEN
+    model = tmp_path / "slide.yaml"
+    model.write_text(textwrap.dedent("""\
+        linkc: 1
+        name: Slides
+        units: {length: cm}
+        workbench: rail
+        pairs:
+          - {type: prismatic, name: free, variables: [u], lower: rail, upper: cart}
+          - {type: prismatic, name: held, variables: [w], lower: cart, upper: top,
+             limits: {w: [-2, 3]}}
+        drive: {u: 1, w: 0.5}
+        """))
+    out = _export(model, tmp_path / "slide.urdf")
+    limits = {j.get("name"): j.find("limit").get("lower") for j in ET.parse(out).iter("joint")
+              if j.find("limit") is not None}
+    assert float(limits["u"]) == -WRITTEN and float(limits["w"]) == pytest.approx(-0.02)
+    back = tmp_path / "back.yaml"
+    _import(out, back)
+    pairs = {p["name"]: p for p in yaml.safe_load(back.read_text())["pairs"]}
+    assert "limits" not in pairs["u"]
+    assert pairs["w"]["limits"] == {"w": [pytest.approx(-0.02), pytest.approx(0.03)]}

@@ -43,6 +43,11 @@ REFUSED = {"floating": "a floating joint (6 freedoms) has no linkc pair",
                      "linkc pair"}
 
 
+#: the limits linkc's URDF export writes where a joint has none (``linkc.export.urdf.
+#: UNBOUNDED``; interop does not import the exporters): read back as no limits
+UNBOUNDED = 1e6
+
+
 def import_urdf(path: str | os.PathLike[str], output_folder: str | os.PathLike[str] = ".",
                 stem: str = "model") -> Imported:
     """The format v1 document of the URDF file at ``path``; mesh paths are written
@@ -223,6 +228,8 @@ class _Reader:
         if lo > hi:
             raise SemanticError(f"joint {j.get('name')!r}: lower limit {lo:g} above the upper "
                                 f"limit {hi:g}", limit.location)
+        if (lo, hi) == (-UNBOUNDED, UNBOUNDED):  # the placeholder of linkc's export
+            return
         pair["limits"] = {var: [clean(lo), clean(hi)]}
         if not lo <= 0.0 <= hi:
             drive[var] = clean((lo + hi) / 2)
