@@ -899,3 +899,26 @@ def test_urdf_placeholder_limits_are_read_back_as_no_limits(tmp_path):
     pairs = {p["name"]: p for p in yaml.safe_load(back.read_text())["pairs"]}
     assert "limits" not in pairs["u"]
     assert pairs["w"]["limits"] == {"w": [pytest.approx(-0.02), pytest.approx(0.03)]}
+
+
+def test_export_at_a_time_of_a_time_driven_model(tmp_path):
+    """``export --set t=0.5`` of the six-bar driven by qa = 60deg + 1.5 t writes the pose
+    at qa(0.5) (as ``pose --set t=0.5``): the SDFormat links sit there at joint positions
+    0; setting qa as well is a usage error (before: 't' is not a driving variable)."""
+    from linkc.numeric.pose import solve_pose
+
+    model = tmp_path / "timed.yaml"
+    model.write_text(TIMED)
+    out = tmp_path / "timed.sdf"
+    result = run_cli(["export", model, "-o", out, "--set", "t=0.5"])
+    assert result.exit_code == 0, result.stderr
+    lk = _compile(model)
+    pose = solve_pose(lk, {"qa": np.radians(60) + 1.5 * 0.5})
+    placed, gaps = _sdf_forward(ET.parse(out).getroot(), {})
+    assert len(gaps) == 2 and max(gaps) < 1e-9
+    for link in lk.links:
+        assert np.abs(placed[link] - _relative(pose, lk, link, None, 1e-3)).max() < 1e-9
+    clash = run_cli(["export", model, "-o", tmp_path / "x.sdf", "--set", "t=0.5",
+                     "--set", "qa=1"])
+    assert clash.exit_code == 2 and "set t instead" in clash.stderr
+    assert not (tmp_path / "x.sdf").exists()

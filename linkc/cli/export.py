@@ -63,7 +63,10 @@ def export_command(
 
         def build() -> tuple:
             pose = None
-            values = parse_assignments(set_, "--set", linkage.parameter_values())
+            from linkc.cli.pose import at_time
+
+            values = at_time(linkage, parse_assignments(set_, "--set",
+                                                        linkage.parameter_values()))
             if mode is not None:
                 from linkc.numeric.modes import mode_pose
                 from linkc.numeric.pose import finish_pose
