@@ -922,3 +922,28 @@ def test_export_at_a_time_of_a_time_driven_model(tmp_path):
                      "--set", "qa=1"])
     assert clash.exit_code == 2 and "set t instead" in clash.stderr
     assert not (tmp_path / "x.sdf").exists()
+
+
+def test_view_plays_a_time_driven_model_by_its_time_law(browser, tmp_path):
+    """``view --time 0..2`` of the six-bar driven by qa = 60deg + 1.5 t: the page plays
+    t = 0..2 in 2 s, its play table's driver is qa(t) at each frame time, and a pose set
+    on the page is linkc's."""
+    from browser import open_page
+
+    model = tmp_path / "timed.yaml"
+    model.write_text(TIMED)
+    out = tmp_path / "timed.html"
+    result = run_cli(["view", model, "-o", out, "--time", "0..2"])
+    assert result.exit_code == 0, result.stderr
+    page, log = open_page(browser, out.as_uri())
+    motion = page.evaluate("window.linkc.data.motion")
+    assert motion["cycleTime"] == 2.0
+    times = np.array(motion["times"])
+    assert times[0] == 0.0 and times[-1] == pytest.approx(2.0) and times.size >= 361
+    drivers = np.array(motion["drivers"])[:, 0]
+    assert np.abs(drivers - (np.radians(60) + 1.5 * times)).max() < 1e-12
+    assert page.evaluate("window.linkc.set({qa: 2.5})") == {"ok": True}
+    lk = _compile(model)
+    assert _page_difference(page, _linkc_pose(model, {"qa": 2.5})) < 1e-9 * lk.length_scale
+    assert log.errors == []
+    page.close()

@@ -10,11 +10,11 @@ import typer
 from linkc.cli.app import app
 from linkc.cli.options import ModelArg, ParamOpt
 from linkc.cli.run import run
-from linkc.cli.view import CycleOpt, DriveOpt, KeyframeOpt, MotionOpt
+from linkc.cli.view import CycleOpt, DriveOpt, KeyframeOpt, MotionOpt, TimeOpt
 from linkc.errors import UsageError
 
 OPTIONS = {"motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
-           "cycle_time": "--cycle-time"}
+           "time": "--time", "cycle_time": "--cycle-time"}
 
 
 @app.command("serve")
@@ -28,6 +28,7 @@ def serve_command(
     motion: MotionOpt = None,
     drive: DriveOpt = None,
     keyframe: KeyframeOpt = None,
+    time_span: TimeOpt = None,
     cycle_time: CycleOpt = None,
     param: ParamOpt = None,
 ) -> None:
@@ -50,7 +51,7 @@ def serve_command(
         session = Session(
             model, lambda path: compile_model(path, param),
             lambda lk: page_motion(lk, motion=motion, drive=drive, keyframe=keyframe,
-                                   cycle_time=cycle_time))
+                                   cycle_time=cycle_time, time=time_span))
         try:
             server = PageServer((host, port), session, remote=allow_remote,
                                 log=lambda text: print(text, file=sys.stderr, flush=True))

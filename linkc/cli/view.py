@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 #: the option of each library parameter an error may name
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
            "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
-           "markers": "--markers"}
+           "time": "--time", "markers": "--markers"}
 #: frames of the motion solved for the page at least (its traces and table)
 PAGE_FRAMES = 361
 
@@ -33,25 +33,29 @@ DriveOpt = Annotated[list[str] | None, typer.Option("--drive", help="Play VAR fr
 KeyframeOpt = Annotated[list[str] | None, typer.Option("--keyframe", help="Play keyframes "
                                                        "\"VAR=EXPR,...\" (repeat, at least 2).")]
 CycleOpt = Annotated[float | None, typer.Option("--cycle-time", help="Seconds of one play.")]
+TimeOpt = Annotated[str | None, typer.Option("--time", help="A model driven by the time t: "
+                                             "play t from A to B seconds, A..B.")]
 
 
 def page_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
-                keyframe: list[str] | None, cycle_time: float | None) -> MotionSpec | None:
+                keyframe: list[str] | None, cycle_time: float | None,
+                time: str | None = None) -> MotionSpec | None:
     """The motion the page plays: the one chosen, else the model's first (None without
     one), with at least :data:`PAGE_FRAMES` frames."""
     from linkc.cli.animate import motion_spec
     from linkc.numeric.motion import motion_names
 
-    if not (motion or drive or keyframe):
+    if not (motion or drive or keyframe or time):
         names = motion_names(linkage)
         if not names:
             return None
         motion = names[0]
     spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=None,
-                       resolution=None, cycle_time=cycle_time)
+                       resolution=None, cycle_time=cycle_time, time=time)
     if spec.frame_count < PAGE_FRAMES:
         spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe,
-                           frames=PAGE_FRAMES, resolution=None, cycle_time=cycle_time)
+                           frames=PAGE_FRAMES, resolution=None, cycle_time=cycle_time,
+                           time=time)
     return spec
 
 
@@ -98,6 +102,7 @@ def view_command(
     motion: MotionOpt = None,
     drive: DriveOpt = None,
     keyframe: KeyframeOpt = None,
+    time_span: TimeOpt = None,
     cycle_time: CycleOpt = None,
     param: ParamOpt = None,
     trace: TraceOpt = None,
@@ -120,12 +125,13 @@ def view_command(
 
         def build() -> tuple[str, list[str]]:
             spec = page_motion(linkage, motion=motion, drive=drive, keyframe=keyframe,
-                               cycle_time=cycle_time)
+                               cycle_time=cycle_time, time=time_span)
             known = linkage.expression_values()
             traces = [parse_trace(t, linkage, known) for t in trace or []]
             return page_text(linkage, spec, traces, parse_markers(markers), numeric)
 
-        asked = ("view", motion, drive, keyframe, cycle_time, trace, markers, numeric)
+        asked = ("view", motion, drive, keyframe, cycle_time, trace, markers, numeric,
+                 time_span)
         page, notes = derived(model, param, asked, build)
         for note in notes:
             print(note, file=sys.stderr)
