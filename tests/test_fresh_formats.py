@@ -947,3 +947,80 @@ def test_view_plays_a_time_driven_model_by_its_time_law(browser, tmp_path):
     assert _page_difference(page, _linkc_pose(model, {"qa": 2.5})) < 1e-9 * lk.length_scale
     assert log.errors == []
     page.close()
+
+
+# ----------------------------------------------------------------------------- names
+#: names robot formats reserve or share: a link named world (not the workbench), a fixed
+#: pair named like its upper link, a variable named like a link, a link __hand__, a link
+#: named like the joint suffix would make
+CROWDED = """\
+linkc: 1
+name: Crowded
+workbench: base
+pairs:
+  - {type: revolute, name: q, variables: [q], lower: base, upper: world}
+  - {type: revolute, name: hand, variables: [r], upper: __hand__,
+     lower: {link: world, marker: {translate: [2, 0, 0]}}}
+  - {type: prismatic, name: k, variables: [base], upper: tool_joint,
+     lower: {link: __hand__, marker: {origin: [1, 0, 0], z: [1, 1, 0]}}}
+  - {type: fixed, name: tool, lower: {link: tool_joint, marker: {translate: [0, 0, 1]}},
+     upper: tool}
+drive: {q: 0.3, r: 0.2, base: 0.5}
+"""
+#: their SDFormat names: links keep theirs but world and __hand__ (reserved); a joint
+#: named like a link gets _joint (tool_joint is a link: tool_joint_2)
+SDF_LINKS = {"world": "world_link", "__hand__": "__hand___link"}
+
+
+def test_sdformat_names_are_one_namespace_without_reserved_names(tmp_path):
+    """SDFormat 1.9 wants a model's links and joints named apart and reserves world and
+    __names__: the joints base and tool (named like links) become base_joint and
+    tool_joint_2, the links world and __hand__ world_link and __hand___link, and the
+    kinematics (recomputed) still put every link where linkc does (before: Gazebo's
+    checker refused the file: 'Joint with non-unique name [tool]')."""
+    model = tmp_path / "crowded.yaml"
+    model.write_text(CROWDED)
+    lk = _compile(model)
+    root = ET.parse(_export(model, tmp_path / "crowded.sdf")).getroot()
+    links = [e.get("name") for e in root.iter("link")]
+    joints = [e.get("name") for e in root.iter("joint")]
+    assert links == ["base", "world_link", "__hand___link", "tool_joint", "tool"]
+    assert joints == ["base__world", "q", "r", "base_joint", "tool_joint_2"]
+    at_export = lk.variable_values(lk.reference)
+    variable = {"q": "q", "r": "r", "base_joint": "base"}
+    for pose in driver_poses(lk):
+        position = {n: pose.variables[v] - at_export[v] for n, v in variable.items()}
+        placed, gaps = _sdf_forward(root, position)
+        assert gaps == []
+        for link in lk.links[1:]:
+            expected = _relative(pose, lk, link, None, 1.0)
+            assert np.abs(placed[SDF_LINKS.get(link, link)] - expected).max() < 1e-9, link
+
+
+@requires_sdf_checker
+def test_sdformat_checker_accepts_the_crowded_names(tmp_path):
+    model = tmp_path / "crowded.yaml"
+    model.write_text(CROWDED)
+    out = _export(model, tmp_path / "crowded.sdf")
+    proc = subprocess.run([*sdf_checker(), str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0 and "Valid." in proc.stdout, proc.stdout + proc.stderr
+
+
+@requires_mujoco
+def test_mjcf_renames_a_link_named_world(tmp_path):
+    """A link named world that is not the workbench is the MJCF body world_link (MuJoCo
+    names its world body so; before: 'repeated name world in body'), at linkc's poses."""
+    model = tmp_path / "crowded.yaml"
+    model.write_text(CROWDED)
+    lk = _compile(model)
+    mj, data = _mujoco(_export(model, tmp_path / "crowded.xml"))
+    assert [mj.body(i).name for i in range(mj.nbody)] == [
+        "world", "base", "world_link", "__hand__", "tool_joint", "tool"]
+    for pose in driver_poses(lk):
+        _set_qpos(mj, data, pose.variables, 1.0)
+        for link in lk.links[1:]:
+            body = mj.body("world_link" if link == "world" else link).id
+            expected = _relative(pose, lk, link, None, 1.0)
+            assert np.abs(data.xpos[body] - expected[:3, 3]).max() < 1e-9, link
+            assert np.abs(data.xmat[body].reshape(3, 3) - expected[:3, :3]).max() < 1e-9

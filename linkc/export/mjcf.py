@@ -97,7 +97,7 @@ def _write_body(parent_el: ET.Element, tree: RobotTree, index: int,
         element = parent_el
     else:
         rel = body.relative(tree.bodies[body.parent])
-        element = sub(parent_el, "body", name=body.name, **_frame_attrs(rel))
+        element = sub(parent_el, "body", name=body_name(tree, body.name), **_frame_attrs(rel))
         own = inertia.get(body.name) or negligible(inertia)
         sub(element, "inertial", pos=vec(own.com), mass=num(own.mass),
             diaginertia=vec(own.diagonal))
@@ -109,6 +109,20 @@ def _write_body(parent_el: ET.Element, tree: RobotTree, index: int,
         sub(element, "site", name=name, **_frame_attrs(frame))
     for child in tree.children(index):
         _write_body(element, tree, child, visuals, inertia, sites)
+
+
+def body_name(tree: RobotTree, name: str) -> str:
+    """The MJCF name of body ``name``: its own, but for a link named ``world`` that is not
+    the world body (MuJoCo's name of the world body): ``world_link`` (``_2``, ... while a
+    body has that name)."""
+    if name != WORLD:
+        return name
+    taken = {b.name for b in tree.bodies}
+    candidate, k = f"{WORLD}_link", 1
+    while candidate in taken:
+        k += 1
+        candidate = f"{WORLD}_link_{k}"
+    return candidate
 
 
 def _joint(element: ET.Element, body: Body) -> None:

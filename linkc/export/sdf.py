@@ -30,6 +30,32 @@ from linkc.export.robot_visuals import (
 from linkc.export.robot_xml import rpy, sub, text_element, vec, xml_text
 
 VERSION = "1.9"
+#: the frame SDFormat reserves for the world (no link may be named so)
+WORLD = "world"
+
+
+def frame_names(links: list[str], joints: list[str]) -> tuple[dict[str, str], dict[str, str]]:
+    """SDFormat names of ``links`` and ``joints`` (one namespace: a model's links, joints
+    and frames must all differ, and ``world`` and names ``__like_this__`` are reserved):
+    links keep theirs unless reserved (then ``<name>_link``), a joint whose name is taken
+    becomes ``<name>_joint`` (``_2``, ``_3``... while that is taken too)."""
+    taken: set[str] = set()
+
+    def pick(name: str, suffix: str) -> str:
+        reserved = name == WORLD or (name.startswith("__") and name.endswith("__"))
+        if not reserved and name not in taken:
+            taken.add(name)
+            return name
+        base = candidate = f"{name}{suffix}"
+        k = 1
+        while candidate in taken:
+            k += 1
+            candidate = f"{base}_{k}"
+        taken.add(candidate)
+        return candidate
+
+    link_names = {n: pick(n, "_link") for n in links}
+    return link_names, {n: pick(n, "_joint") for n in joints}
 
 
 def render(request: ExportRequest, path: Path) -> RenderedFiles:
@@ -42,19 +68,23 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
     sdf = ET.Element("sdf", version=VERSION)
     model = sub(sdf, "model", name=linkage.name)
     chains = [b for c in tree.closures for b in c.chain[:-1]]
-    for body in list(tree.bodies) + chains:
-        _link(model, body, visuals.get(body.name, []),
-              inertia.get(body.name) or (None if body.parent == -1 else light))
+    bodies = list(tree.bodies) + chains
     root = tree.bodies[0].name
-    fixed = sub(model, "joint", name=f"{root}__world", type="fixed")
-    text_element(fixed, "parent", "world")
-    text_element(fixed, "child", root)
+    moved = list(tree.bodies[1:]) + [b for c in tree.closures for b in c.chain]
+    links, joints = frame_names([b.name for b in bodies], [f"{root}__world"] + [
+        b.joint.name if b.joint is not None else b.pair for b in moved])
+    for body in bodies:
+        _link(model, links[body.name], body, visuals.get(body.name, []),
+              inertia.get(body.name) or (None if body.parent == -1 else light))
+    fixed = sub(model, "joint", name=joints[f"{root}__world"], type="fixed")
+    text_element(fixed, "parent", WORLD)
+    text_element(fixed, "child", links[root])
     for body in tree.bodies[1:]:
-        _joint(model, tree.bodies[body.parent].name, body)
+        _joint(model, links[tree.bodies[body.parent].name], links[body.name], joints, body)
     for c in tree.closures:
         parent = c.lower
         for body in c.chain:
-            _joint(model, parent, body)
+            _joint(model, links[parent], links[body.name], joints, body)
             parent = body.name
     unit = tree.unit or linkage.length_unit + " (the model's numbers)"
     comment = (f"{linkage.name}: written by linkc at an assembled pose (joint positions 0 "
@@ -69,9 +99,9 @@ def _pose(parent: ET.Element, t: np.ndarray, **attrs: str) -> None:
         text_element(parent, "pose", vec(values), **attrs)
 
 
-def _link(model: ET.Element, body: Body, visuals: list[Visual],
+def _link(model: ET.Element, name: str, body: Body, visuals: list[Visual],
           inertia: Inertial | None) -> None:
-    link = sub(model, "link", name=body.name)
+    link = sub(model, "link", name=name)
     _pose(link, body.frame)
     if inertia is not None:
         el = sub(link, "inertial")
@@ -107,13 +137,16 @@ def _link(model: ET.Element, body: Body, visuals: list[Visual],
             text_element(material, "diffuse", vec(v.rgba))
 
 
-def _joint(model: ET.Element, parent: str, body: Body) -> None:
+def _joint(model: ET.Element, parent: str, child: str, names: dict[str, str],
+           body: Body) -> None:
+    """The joint moving ``body`` (SDFormat link ``child``) on link ``parent``; ``names``:
+    the SDFormat names of the joints (:func:`frame_names`)."""
     j: Joint | None = body.joint
-    name = j.name if j is not None else body.pair
+    name = names[j.name if j is not None else body.pair]
     kind = "fixed" if j is None else ("prismatic" if j.kind == "T" else "revolute")
     joint = sub(model, "joint", name=name, type=kind)
     text_element(joint, "parent", parent)
-    text_element(joint, "child", body.name)
+    text_element(joint, "child", child)
     if j is None:
         return
     frame = np.eye(4)
