@@ -1024,3 +1024,20 @@ def test_mjcf_renames_a_link_named_world(tmp_path):
             expected = _relative(pose, lk, link, None, 1.0)
             assert np.abs(data.xpos[body] - expected[:3, 3]).max() < 1e-9, link
             assert np.abs(data.xmat[body].reshape(3, 3) - expected[:3, :3]).max() < 1e-9
+
+
+def test_urdf_names_clashing_with_the_added_frames_are_a_model_error(tmp_path):
+    """A link named like a closing frame (closing_O6_1 of the six-bar's cut O6) would be a
+    second URDF link of that name (check_urdf refused the file): a located error, and
+    nothing is written."""
+    text = MODELS["sixbar"].replace("upper: link6\n", "upper: closing_O6_1\n").replace(
+        "{link: link6,", "{link: closing_O6_1,")
+    model = tmp_path / "clash.yaml"
+    model.write_text(text)
+    lk = _compile(model)
+    assert "closing_O6_1" in lk.links and lk.pairs[lk.loops[-1].pair_index].name == "O6"
+    result = run_cli(["export", model, "-o", tmp_path / "clash.urdf"])
+    assert result.exit_code == 1
+    assert "URDF link name 'closing_O6_1' is used twice" in result.stderr
+    assert result.stderr.startswith(f"{model}:2:")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["clash.yaml"]

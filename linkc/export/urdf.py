@@ -17,13 +17,18 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from linkc.errors import LinkcError
 from linkc.export.registry import ExportRequest, RenderedFiles
 from linkc.export.robot_tree import Body, RobotTree, build_tree, rigid_inverse, screw
 from linkc.export.robot_visuals import Inertial, Visual, inertials, link_visuals, mesh_files
 from linkc.export.robot_xml import num, rpy, sub, vec, xml_text
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
 
 #: stands for "no limit" where URDF requires one (prismatic range, effort, velocity)
 UNBOUNDED = 1e6
@@ -51,12 +56,27 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
             name = f"closing_{c.pair}_{k}"
             links.append(ET.Element("link", name=name))
             joints.append(_fixed(name, owner, name, marker))
+    _check_unique(linkage, links, "link")
+    _check_unique(linkage, joints, "joint")
     robot.extend(links + joints)
     unit = tree.unit or linkage.length_unit + " (the model's numbers)"
     comment = (f"{linkage.name}: written by linkc; lengths in {unit}; loops cut, closing "
                "frames closing_<pair>_1/_2 coincide at every assembled pose; masses are "
                "placeholders (density 1 in the bounding box of each link)")
     return RenderedFiles(xml_text(robot, comment), tuple(mesh_files(visuals)))
+
+
+def _check_unique(linkage: Linkage, elements: list[ET.Element], kind: str) -> None:
+    """A URDF names its links (and its joints) apart: a model link or pair named like a
+    frame this export adds (``closing_<pair>_1``/``_2``, ``<pair>__<variable>`` with its
+    ``__offset`` joint) is a model error, not a file URDF tools refuse."""
+    names = [e.get("name") for e in elements]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise LinkcError(f"URDF {kind} name {clash[0]!r} is used twice: a link or pair is "
+                         "named like a frame the URDF export adds (closing_<pair>_1/_2 of a "
+                         "loop, <pair>__<variable> of a joint off its link's origin); rename "
+                         "it", linkage.location_of("name"))
 
 
 def _origin(parent: ET.Element, t: np.ndarray) -> None:
