@@ -1041,3 +1041,35 @@ def test_urdf_names_clashing_with_the_added_frames_are_a_model_error(tmp_path):
     assert "URDF link name 'closing_O6_1' is used twice" in result.stderr
     assert result.stderr.startswith(f"{model}:2:")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["clash.yaml"]
+
+
+AXIS_CLASH = """\
+linkc: 1
+name: AxisClash
+workbench: base
+attach:
+  - {model: rssr.yaml, as: x, base_link: base}
+pairs:
+  - {type: revolute, name: hub, variables: [e1], upper: wheel,
+     lower: {link: base, marker: {translate: [0, 20, 0]}}}
+  - type: revolute
+    name: x.output_axis
+    variables: [e2]
+    lower: {link: base, marker: {translate: [0, 20, 0]}}
+    upper: {link: wheel, marker: {rotate: {axis: z, angle: 10deg}}}
+drive: {e1: 0.1}
+"""
+
+
+def test_mjcf_names_clashing_with_derived_names_are_a_model_error(tmp_path):
+    """The attached RSSR's cut x.output needs a second connect, x.output_axis; a pair of
+    that name closing another loop gave MuJoCo two equalities of one name (it refused the
+    file): a located error, and nothing is written."""
+    _model(tmp_path, "rssr")
+    model = tmp_path / "clash.yaml"
+    model.write_text(AXIS_CLASH)
+    assert len(_compile(model).loops) == 2
+    result = run_cli(["export", model, "-o", tmp_path / "clash.xml"])
+    assert result.exit_code == 1, result.stderr
+    assert "MJCF equality name 'x.output_axis' is used twice" in result.stderr
+    assert not (tmp_path / "clash.xml").exists()

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from linkc.errors import LinkcError
 from linkc.export.registry import ExportRequest, RenderedFiles
 from linkc.export.robot_tree import Body, Closure, RobotTree, build_tree
 from linkc.export.robot_visuals import (
@@ -72,10 +73,29 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
     if len(equality):
         root.append(equality)
     _actuators(root, tree, inertia)
+    _check_unique(linkage, root)
     unit = tree.unit or linkage.length_unit + " (the model's numbers)"
     comment = (f"{linkage.name}: written by linkc at an assembled pose; lengths in {unit}; "
                "masses are placeholders (density 1 in the bounding box of each link)")
     return RenderedFiles(xml_text(root, comment), tuple(mesh_files(visuals)))
+
+
+def _check_unique(linkage: Linkage, root: ET.Element) -> None:
+    """MuJoCo names each kind of element apart: a pair named like a name this export
+    derives (``<pair>_axis``, ``<variable>_couple``) is a model error, not a file MuJoCo
+    refuses."""
+    seen: set[tuple[str, str]] = set()
+    for element in root.iter():
+        name = element.get("name")
+        if name is None or element is root:
+            continue
+        kind = "equality" if element.tag in ("connect", "weld", "joint") and \
+            element.get("site1", element.get("joint1")) is not None else element.tag
+        if (kind, name) in seen:
+            raise LinkcError(f"MJCF {kind} name {name!r} is used twice: a pair is named like "
+                             "a name the MJCF export derives (<pair>_axis, "
+                             "<variable>_couple); rename it", linkage.location_of("name"))
+        seen.add((kind, name))
 
 
 # ----------------------------------------------------------------------------- bodies
