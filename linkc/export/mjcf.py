@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from linkc.errors import LinkcError
 from linkc.export.registry import ExportRequest, RenderedFiles
 from linkc.export.robot_tree import Body, Closure, RobotTree, build_tree
 from linkc.export.robot_visuals import (
@@ -72,10 +73,29 @@ def render(request: ExportRequest, path: Path) -> RenderedFiles:
     if len(equality):
         root.append(equality)
     _actuators(root, tree, inertia)
+    _check_unique(linkage, root)
     unit = tree.unit or linkage.length_unit + " (the model's numbers)"
     comment = (f"{linkage.name}: written by linkc at an assembled pose; lengths in {unit}; "
                "masses are placeholders (density 1 in the bounding box of each link)")
     return RenderedFiles(xml_text(root, comment), tuple(mesh_files(visuals)))
+
+
+def _check_unique(linkage: Linkage, root: ET.Element) -> None:
+    """MuJoCo names each kind of element apart: a pair named like a name this export
+    derives (``<pair>_axis``, ``<variable>_couple``) is a model error, not a file MuJoCo
+    refuses."""
+    seen: set[tuple[str, str]] = set()
+    for element in root.iter():
+        name = element.get("name")
+        if name is None or element is root:
+            continue
+        kind = "equality" if element.tag in ("connect", "weld", "joint") and \
+            element.get("site1", element.get("joint1")) is not None else element.tag
+        if (kind, name) in seen:
+            raise LinkcError(f"MJCF {kind} name {name!r} is used twice: a pair is named like "
+                             "a name the MJCF export derives (<pair>_axis, "
+                             "<variable>_couple); rename it", linkage.location_of("name"))
+        seen.add((kind, name))
 
 
 # ----------------------------------------------------------------------------- bodies
@@ -97,7 +117,7 @@ def _write_body(parent_el: ET.Element, tree: RobotTree, index: int,
         element = parent_el
     else:
         rel = body.relative(tree.bodies[body.parent])
-        element = sub(parent_el, "body", name=body.name, **_frame_attrs(rel))
+        element = sub(parent_el, "body", name=body_name(tree, body.name), **_frame_attrs(rel))
         own = inertia.get(body.name) or negligible(inertia)
         sub(element, "inertial", pos=vec(own.com), mass=num(own.mass),
             diaginertia=vec(own.diagonal))
@@ -109,6 +129,20 @@ def _write_body(parent_el: ET.Element, tree: RobotTree, index: int,
         sub(element, "site", name=name, **_frame_attrs(frame))
     for child in tree.children(index):
         _write_body(element, tree, child, visuals, inertia, sites)
+
+
+def body_name(tree: RobotTree, name: str) -> str:
+    """The MJCF name of body ``name``: its own, but for a link named ``world`` that is not
+    the world body (MuJoCo's name of the world body): ``world_link`` (``_2``, ... while a
+    body has that name)."""
+    if name != WORLD:
+        return name
+    taken = {b.name for b in tree.bodies}
+    candidate, k = f"{WORLD}_link", 1
+    while candidate in taken:
+        k += 1
+        candidate = f"{WORLD}_link_{k}"
+    return candidate
 
 
 def _joint(element: ET.Element, body: Body) -> None:

@@ -29,6 +29,7 @@ from linkc.interop.document import (
     mesh_reference,
     number,
     numbers,
+    pair_name,
     resolve_mesh,
     translate_rotate,
     variable_name,
@@ -40,6 +41,11 @@ JOINT_TYPES = {"revolute": "rotational", "continuous": "rotational",
 REFUSED = {"floating": "a floating joint (6 freedoms) has no linkc pair",
            "planar": "a URDF planar joint (motion in the plane normal to its axis) has no "
                      "linkc pair"}
+
+
+#: the limits linkc's URDF export writes where a joint has none (``linkc.export.urdf.
+#: UNBOUNDED``; interop does not import the exporters): read back as no limits
+UNBOUNDED = 1e6
 
 
 def import_urdf(path: str | os.PathLike[str], output_folder: str | os.PathLike[str] = ".",
@@ -183,13 +189,13 @@ class _Reader:
             pair: dict[str, Any] = {"type": kind}
             upper_marker = None
             if kind == "fixed":
-                pair["name"] = link_name(raw, pair_names)
+                pair["name"] = pair_name(raw, pair_names)
             else:  # pair and variable named alike (exports name joints after variables)
                 var = variable_name(raw, variables)
                 if var != raw:
                     self.result.warn(f"joint {raw!r}: its variable is named {var!r} (a linkc "
                                      "name)", j.location)
-                pair["name"] = link_name(var, pair_names)
+                pair["name"] = pair_name(var, pair_names)
                 pair["variables"] = [var]
                 axis_el = j.find("axis")
                 axis = numbers(axis_el, "xyz", 3, [1, 0, 0]) if axis_el is not None else [
@@ -222,6 +228,8 @@ class _Reader:
         if lo > hi:
             raise SemanticError(f"joint {j.get('name')!r}: lower limit {lo:g} above the upper "
                                 f"limit {hi:g}", limit.location)
+        if (lo, hi) == (-UNBOUNDED, UNBOUNDED):  # the placeholder of linkc's export
+            return
         pair["limits"] = {var: [clean(lo), clean(hi)]}
         if not lo <= 0.0 <= hi:
             drive[var] = clean((lo + hi) / 2)
