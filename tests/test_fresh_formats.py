@@ -7,6 +7,8 @@ pygltflib) against linkc's own poses, and by round trips export -> import -> pos
 
 from __future__ import annotations
 
+import json
+import math
 import subprocess
 import textwrap
 import xml.etree.ElementTree as ET
@@ -1073,3 +1075,44 @@ def test_mjcf_names_clashing_with_derived_names_are_a_model_error(tmp_path):
     assert result.exit_code == 1, result.stderr
     assert "MJCF equality name 'x.output_axis' is used twice" in result.stderr
     assert not (tmp_path / "clash.xml").exists()
+
+
+def test_half_turns_between_frames_are_flagged_for_the_viewers(tmp_path: Path) -> None:
+    """A crank stepping 180deg from frame to frame plays backwards (or either way) in VRML
+    and glTF viewers (they turn the shorter way between keys): animate says so, naming the
+    joint, the frames and the fix; enough frames, or a JSON-only export, say nothing."""
+    from conftest import run_cli
+
+    model = tmp_path / "quick.yaml"
+    model.write_text(
+        "linkc: 1\nname: Quick\nworkbench: ground_plate\nparameters: {a: 12, b: 4, c: 11, d: 9}\n"
+        "pairs:\n"
+        "  - {type: rotational, name: hub, variables: [spin], lower: ground_plate, upper: disc}\n"
+        "  - type: rotational\n    variables: [u]\n"
+        "    lower: {link: disc, marker: {translate: [b, 0, 0]}}\n    upper: bar\n"
+        "  - type: rotational\n    variables: [v]\n"
+        "    lower: {link: bar, marker: {translate: [c, 0, 0]}}\n    upper: lever\n"
+        "  - type: rotational\n    variables: [w]\n"
+        "    lower: {link: ground_plate, marker: {translate: [a, 0, 0]}}\n"
+        "    upper: {link: lever, marker: {translate: [d, 0, 0]}}\n"
+        "drive: {spin: 60deg, u: 0.3, v: -2.0}\n")
+    out = tmp_path / "q.glb"
+    coarse = run_cli(["animate", str(model), "--drive", "spin=0deg..360deg", "--frames", "3",
+                      "--gltf", str(out), "--vrml", str(tmp_path / "q.wrl")])
+    assert coarse.exit_code == 0, coarse.stderr
+    lines = [ln for ln in coarse.stderr.splitlines() if "shorter way" in ln]
+    spin = [ln for ln in lines if ": spin turns" in ln]
+    assert len(spin) == 1 and "spin turns 180deg between frames 1 and 2 (and 1 more steps)" \
+        in spin[0] and "--frames" in spin[0]
+    assert spin[0].startswith(f"{model}: warning:")
+    # the coupler's angle on the crank (u) turns by more than half a turn too: checked here
+    motion = json.loads(run_cli(["animate", str(model), "--drive", "spin=0deg..360deg",
+                                 "--frames", "3", "--json", "-"]).stdout)["frames"]
+    u = np.array([f["variables"]["u"] for f in motion])
+    assert (np.abs(np.diff(u)) >= math.pi).any() == any(": u turns" in ln for ln in lines)
+    fine = run_cli(["animate", str(model), "--drive", "spin=0deg..360deg", "--frames", "5",
+                    "--gltf", str(out), "--force"])
+    assert fine.exit_code == 0 and "shorter way" not in fine.stderr
+    json_only = run_cli(["animate", str(model), "--drive", "spin=0deg..360deg", "--frames",
+                         "3", "--json", str(tmp_path / "q.json")])
+    assert json_only.exit_code == 0 and "shorter way" not in json_only.stderr

@@ -240,6 +240,10 @@ def animate_command(
                                             outputs=(vrml, gltf, json_path, csv_path))
         seconds = time.perf_counter() - started
         warn(solved.warnings)
+        if vrml or gltf:
+            from linkc.export.build_scene import interpolation_warnings
+
+            warn(interpolation_warnings(solved))
         request = ExportRequest(linkage, motion=solved, markers=parse_markers(markers),
                                 marker_size=marker_size, traces=traces, viewpoints=views)
         pictures = [(plot, _plot_traces(linkage, solved, traces, plot))] if plot else []

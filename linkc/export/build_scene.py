@@ -16,7 +16,14 @@ import numpy as np
 from linkc.budgets import SceneBudget
 from linkc.compiler.kinematics import rigid_inverse
 from linkc.compiler.model import Linkage, State
-from linkc.errors import ArgumentError, LinkcError, Location, SemanticError, SolveError
+from linkc.errors import (
+    ArgumentError,
+    Diagnostic,
+    LinkcError,
+    Location,
+    SemanticError,
+    SolveError,
+)
 from linkc.export.scene import LinkVisual, Scene, Shape, Trace
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -279,3 +286,31 @@ def pose_scene(
     """The scene of one solved pose (a static world)."""
     return build_scene(linkage, pose.links[None], np.zeros(1), markers=markers,
                        marker_size=marker_size, traces=traces, state=pose.state)
+
+
+def interpolation_warnings(motion: Motion) -> list[Diagnostic]:
+    """One warning per joint angle that changes by half a turn or more between two
+    consecutive frames of ``motion``: VRML's OrientationInterpolator and glTF's rotation
+    samplers turn a link the shorter way between keyframes, so such a step plays backwards
+    (or, at exactly half a turn, either way); more frames fix it."""
+    import math
+
+    lk, x = motion.linkage, motion.x
+    out: list[Diagnostic] = []
+    if x.shape[0] < 2:
+        return out
+    for c, kind in enumerate(lk.coordinate_kinds):
+        if kind != "R":
+            continue
+        step = np.abs(np.diff(x[:, c]))
+        big = np.flatnonzero(step >= math.pi - 1e-9)
+        if big.size == 0:
+            continue
+        f = int(big[0])
+        more = f" (and {big.size - 1} more steps)" if big.size > 1 else ""
+        out.append(Diagnostic(
+            f"{lk.coordinates[c]} turns {math.degrees(float(step[f])):.4g}deg between frames "
+            f"{f + 1} and {f + 2}{more}: VRML and glTF viewers turn a link the shorter way "
+            "between keyframes, so it plays backwards there; use more frames (--frames or "
+            "--resolution)", Location(lk.path), "warning"))
+    return out
