@@ -61,17 +61,55 @@ def parse_markers(text: str | None) -> str | list[str] | None:
 def parse_assignments(
     items: list[str] | None, what: str, values: Mapping[str, float] | None = None
 ) -> dict[str, float]:
-    """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...}; expressions may use ``values``
-    and the names assigned before them."""
-    out: dict[str, float] = {}
+    """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...} (in the order given).
+
+    The assignments are one set, not a sequence: an expression may use ``values`` and the
+    other assignments whatever their order (``b=a+1 a=4`` gives b = 5); a name naming
+    itself reads its old value in ``values`` (``a=a*2``). A name given twice, or
+    assignments that refer to each other in a cycle, are usage errors."""
+    texts: dict[str, tuple[str, Location]] = {}
     for item in items or []:
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep or not name or not text.strip():
             raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
         where = Location(f"<{what} {name}>", 1, len(name) + 2)
-        out[name] = evaluate_text(text, {**(values or {}), **out}, where)
-    return out
+        if name in texts:
+            raise UsageError(f"{what} {name} is given twice ({texts[name][0].strip()!r} and "
+                             f"{text.strip()!r}): give it once", where)
+        texts[name] = (text, where)
+    out: dict[str, float] = {}
+    for name in texts:
+        _assign(name, texts, dict(values or {}), out, what, ())
+    return {name: out[name] for name in texts}
+
+
+def _assign(name: str, texts: Mapping[str, tuple[str, Location]], values: dict[str, float],
+            out: dict[str, float], what: str, chain: tuple[str, ...]) -> None:
+    """``out[name]``: the assignment's expression evaluated after the assignments it names
+    (depth-first along ``chain``, which detects cycles)."""
+    from linkc.literals import literal_value
+
+    if name in out:
+        return
+    text, where = texts[name]
+    if name in chain:
+        cycle = " -> ".join((*chain[chain.index(name):], name))
+        raise UsageError(f"{what} assignments refer to each other in a cycle ({cycle}): "
+                         "give one of them a value", where)
+    if literal_value(text) is None:
+        from linkc.expr import free_names, parse_expression_naming
+
+        names = set(values) | set(texts)
+        try:
+            used = free_names(parse_expression_naming(text, where, names))
+        except LinkcError as error:  # a bad option value is a usage error (exit 2)
+            raise UsageError(diagnostics=error.diagnostics) from None
+        for other in sorted(used):
+            if other != name and other in texts:
+                _assign(other, texts, values, out, what, (*chain, name))
+    scope = {**values, **{k: v for k, v in out.items() if k != name}}
+    out[name] = evaluate_text(text, scope, where)
 
 
 def is_variable_name(name: str) -> bool:
