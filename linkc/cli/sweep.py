@@ -65,7 +65,7 @@ def sweep_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | Non
 
 
 def build_job(model: str, param: list[str], measure: list[str], *, samples: int | None,
-              seed: int, motion: str | None, drive: list[str] | None,
+              seed: int | None, motion: str | None, drive: list[str] | None,
               keyframe: list[str] | None, frames: int | None, resolution: int | None,
               batch: int | None, method: str = "auto") -> tuple[Job, Linkage]:
     """The job of the command line and the model compiled with its fixed overrides."""
@@ -76,6 +76,9 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
     from linkc.design.space import Axis, DesignSpace
     from linkc.numeric.pose import parameter_vector
 
+    if seed is not None and samples is None:
+        raise UsageError("--seed seeds the Latin-hypercube samples of --samples; a grid has "
+                         "nothing random: add --samples N or drop --seed")
     base = compile_model(model, None)
     values = base.expression_values()
     axes: list[Axis] = []
@@ -95,7 +98,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
         raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     if batch is not None and batch < 1:
         raise UsageError(f"--batch must be at least 1, got {batch}")
-    space = DesignSpace(tuple(axes), samples or 0, seed)
+    space = DesignSpace(tuple(axes), samples or 0, seed or 0)
     linkage = base
     if fixed:
         from linkc.numeric.reparam import with_parameters
@@ -150,7 +153,10 @@ def sweep_command(
         int | None, typer.Option("--samples", help="Latin-hypercube samples of the "
                                  "NAME=A..B intervals instead of a grid.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of --samples.")] = 0,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Seed of --samples (default 0; only with "
+                                 "--samples).")
+    ] = None,
     motion: Annotated[
         str | None, typer.Option("--motion", help="The motion measures are taken over "
                                  "(default: the model's first).")
