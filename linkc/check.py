@@ -48,13 +48,13 @@ def default_compile_step() -> CompileStep | None:
 
 def _compile_and_check(model: Any) -> list[Diagnostic]:
     from linkc.compiler.compile import compile_linkage
-    from linkc.compiler.expect import expectation_failures
+    from linkc.compiler.expect import expect_problems, expectation_failures
     from linkc.numeric.pose import limit_violations
 
     try:
         linkage = compile_linkage(model)
     except LinkcError as error:
-        return list(error.diagnostics)
+        return list(error.diagnostics) + expect_problems(model)
     values = linkage.variable_values(linkage.reference)
     return (list(linkage.warnings) + limit_violations(linkage, values)
             + _geometry_problems(linkage) + expectation_failures(linkage))
@@ -144,7 +144,7 @@ def check_file(
         if isinstance(source.data, dict) and "linkc" not in source.data:
             return [Diagnostic("not a linkc model: no top-level 'linkc: 1' key",
                                source.locate(()))]
-        model = resolve_source(source)
+        model = resolve_source(source, keep_expect_problems=compile_step is not None)
         if compile_step is not None:
             return list(compile_step(model))
     except LinkcError as error:

@@ -1022,3 +1022,15 @@ def _int_log10(n: int) -> float:
     if n.bit_length() < 1000:
         return math.log10(n)
     return (n.bit_length() - 1) * math.log10(2)
+
+
+def syntax_tree(text: str) -> Any | None:
+    """The lark parse tree of ``text`` (rules named as in the grammar: ``add``, ``mul``,
+    ``number_unit``, ``call``, ...), or None when it does not parse (parse it with
+    :func:`parse_expression` for the located error)."""
+    if not isinstance(text, str) or len(text) > MAX_LENGTH or not text.strip():
+        return None
+    try:
+        return _lark().parse(text)
+    except UnexpectedInput:
+        return None

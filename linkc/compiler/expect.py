@@ -7,12 +7,19 @@ from linkc.compiler.resolved import ResolvedModel
 from linkc.errors import Diagnostic, LinkcError
 
 
+def expect_problems(model: ResolvedModel) -> list[Diagnostic]:
+    """Problems of the ``expect:`` block itself (unknown or repeated names), kept by a
+    ``keep_expect_problems`` load."""
+    return list(model.expect.problems) if model.expect is not None else []
+
+
 def expectation_failures(linkage: Linkage) -> list[Diagnostic]:
-    """One diagnostic per failed assertion, located at its key in ``expect:``."""
+    """The block's own problems, then one diagnostic per failed assertion (each located at
+    its key in ``expect:``); an assertion with a problem is not compared, the others are."""
     exp = linkage.resolved.expect
     if exp is None:
         return []
-    out: list[Diagnostic] = []
+    out: list[Diagnostic] = list(exp.problems)
 
     def where(key: str):
         return exp.locations.get(key, exp.location)
@@ -27,14 +34,30 @@ def expectation_failures(linkage: Linkage) -> list[Diagnostic]:
         out.append(Diagnostic(
             f"expected {exp.loops} loop(s), the compiled linkage has {len(linkage.loops)}",
             where("loops")))
-    if exp.driving_variables is not None and tuple(exp.driving_variables) != tuple(
-        linkage.driving_variables
-    ):
-        out.append(Diagnostic(
-            f"expected driving variables [{', '.join(exp.driving_variables)}], the compiled "
-            f"linkage has [{', '.join(linkage.driving_variables)}]", where("driving_variables")))
+    out += _driving_variables(linkage, where)
     out += _mode_and_values(linkage, where)
     return out
+
+
+def _driving_variables(linkage: Linkage, where) -> list[Diagnostic]:
+    """``expect: {driving_variables: [...]}``, compared as a set (the compiler orders the
+    driving variables by pair definition; the assertion is about which ones drive); not
+    compared when the list names an unknown or repeated variable (that is reported)."""
+    exp = linkage.resolved.expect
+    wanted = exp.driving_variables
+    if wanted is None or len(set(wanted)) != len(wanted) or not set(wanted) <= set(
+            v for pair in linkage.pairs for v in pair.variables):
+        return []
+    have = linkage.driving_variables
+    missing = [v for v in wanted if v not in have]
+    extra = [v for v in have if v not in wanted]
+    if not missing and not extra:
+        return []
+    parts = ([f"not driving: {', '.join(missing)}"] if missing else []) + (
+        [f"also driving: {', '.join(extra)}"] if extra else [])
+    return [Diagnostic(
+        f"expected driving variables [{', '.join(wanted)}], the compiled linkage has "
+        f"[{', '.join(have)}] ({'; '.join(parts)})", where("driving_variables"))]
 
 
 def _mode_and_values(linkage: Linkage, where) -> list[Diagnostic]:
@@ -93,5 +116,5 @@ def compile_and_check(model: ResolvedModel) -> list[Diagnostic]:
     try:
         linkage = compile_linkage(model)
     except LinkcError as error:
-        return list(error.diagnostics)
+        return list(error.diagnostics) + expect_problems(model)
     return list(linkage.warnings) + expectation_failures(linkage)

@@ -23,7 +23,13 @@ def base_dir_of(source: Any) -> Path:
 
 
 class ModelLoader:
-    """Loads model files and the files they attach (one loader per top-level load)."""
+    """Loads model files and the files they attach (one loader per top-level load);
+    ``keep_expect_problems``: the top-level file's ``expect:`` problems are kept on its
+    expectations (``linkc check`` reports them with the other mismatches) instead of
+    raised."""
+
+    def __init__(self, *, keep_expect_problems: bool = False) -> None:
+        self.keep_expect_problems = keep_expect_problems
 
     def load_source(self, source: Any, *, base_dir: str | os.PathLike[str] | None = None,
                     stack: tuple[str, ...] = ()) -> ResolvedModel:
@@ -33,7 +39,8 @@ class ModelLoader:
 
         document = validate_document(source)
         folder = Path(base_dir) if base_dir is not None else base_dir_of(source)
-        model = resolve(document, source, base_dir=folder)
+        model = resolve(document, source, base_dir=folder,
+                        keep_expect_problems=self.keep_expect_problems and not stack)
         if not document.attach:
             return model
         return inline_attachments(model, document, source, folder, stack, self.load_attached)
@@ -56,7 +63,9 @@ def load_model(path: str | os.PathLike[str]) -> ResolvedModel:
     return ModelLoader().load(path)
 
 
-def resolve_source(source: Any, *, base_dir: str | os.PathLike[str] | None = None
-                   ) -> ResolvedModel:
-    """Validate and resolve an already loaded source (attachments inlined)."""
-    return ModelLoader().load_source(source, base_dir=base_dir)
+def resolve_source(source: Any, *, base_dir: str | os.PathLike[str] | None = None,
+                   keep_expect_problems: bool = False) -> ResolvedModel:
+    """Validate and resolve an already loaded source (attachments inlined); see
+    :class:`ModelLoader` for ``keep_expect_problems``."""
+    return ModelLoader(keep_expect_problems=keep_expect_problems).load_source(
+        source, base_dir=base_dir)

@@ -87,6 +87,9 @@ class _Resolver:
         #: derived symbol -> nodes of its expression with earlier derived ones substituted
         self.derived_sizes: dict[sympy.Symbol, int] = {}
         self.pair_vars: list[tuple[str, ...]] = []
+        #: parameters and derived names whose values are angles by their writing (30deg)
+        self.angle_names: set[str] = set()
+        self._angles_reported: set[str] = set()
 
     # -- locating and reporting --------------------------------------------------------------
     def loc(self, path: DocPath) -> Location:
@@ -166,6 +169,31 @@ class _Resolver:
             return f"parameter {name!r} cannot be used in {what}"
         return f"undefined name {name!r} in {what}" + did_you_mean(name, allowed)
 
+    def check_length(self, value: Any, path: DocPath, what: str) -> None:
+        """A located error when ``value``, written in a length slot (``what``), is an angle
+        by its writing (``2deg``, an angle parameter; :mod:`linkc.compiler.units`); an
+        angle parameter is reported once, at its definition."""
+        from linkc.compiler.units import angle_at
+
+        index = angle_at(value, self.angle_names)
+        if index is None:
+            return
+        word = re.match(r"[A-Za-z_][A-Za-z0-9_]*", value[index:])
+        if word and word.group() in self.angle_names:
+            name = word.group()
+            if name in self._angles_reported:
+                return
+            self._angles_reported.add(name)
+            section = "parameters" if name in self.doc.parameters else "derived"
+            use = self.loc(path)
+            self.error(f"{name!r} is an angle ({getattr(self.doc, section)[name]}) but is used "
+                       f"as a length ({what}, line {use.line}): lengths are plain numbers in "
+                       "the model's length unit, without deg or rad", (section, name))
+            return
+        self.diagnostics.append(Diagnostic(
+            f"{what} is a length, but {value.strip()!r} is an angle: lengths are plain numbers "
+            "in the model's length unit, without deg or rad", self.loc(path).shifted(index)))
+
     def constants(self) -> set[str]:
         """Names usable in markers, limits, poses, geometry: parameters and derived."""
         return set(self.parameters) | set(self.derived)
@@ -174,6 +202,8 @@ class _Resolver:
         """The 4x4 matrix of ``spec`` (identity when None); entries may use ``allowed``."""
 
         def parse(value: Any, where: DocPath) -> sympy.Expr:
+            if len(where) >= 2 and where[-2] in ("translate", "origin"):
+                self.check_length(value, where, f"a {where[-2]} coordinate")
             return self.expression(value, where, allowed, what)
 
         if spec is None:
@@ -301,6 +331,7 @@ class _Resolver:
                 value, ("parameters", name), set(), "simple parameters (constants only; "
                 "use derived: for expressions of parameters)"
             )
+            self._note_angle(name, value)
         derived: dict[str, sympy.Expr] = {}
         earlier = set(self.parameters)
         for name, value in self.doc.derived.items():
@@ -310,7 +341,26 @@ class _Resolver:
             self.derived_sizes[lexpr.symbol(name)] = budgets.tree_size(derived[name],
                                                                        self.derived_sizes)
             earlier.add(name)
+            self._note_angle(name, value)
         return params, derived
+
+    def is_length_variable(self, var: str) -> bool:
+        """True when ``var`` is a translational freedom of its pair (a length)."""
+        p = self.joint_vars.get(var, -1)
+        if p < 0 or var not in self.pair_vars[p]:
+            return False
+        try:
+            kinds = joint_types.get(self.doc.pairs[p].type).freedoms
+        except LinkcError:
+            return False
+        k = self.pair_vars[p].index(var)
+        return k < len(kinds) and kinds[k] == "T"
+
+    def _note_angle(self, name: str, value: Any) -> None:
+        from linkc.compiler.units import angle_at
+
+        if angle_at(value, self.angle_names) is not None:
+            self.angle_names.add(name)
 
     def resolve_implicit(self) -> tuple[ImplicitBlock, ...]:
         allowed = self.constants() | set(self.implicit_vars) | set(self.joint_vars)
@@ -451,6 +501,8 @@ class _Resolver:
             allowed = constants | ({var} if key == moving and var else set())
             what = f"dh {key}" + (" (parameters, derived names and the joint variable)"
                                   if key == moving else " (parameters and derived names)")
+            if key in ("a", "d"):
+                self.check_length(given, (*path, key), f"dh {key}")
             values[key] = self.expression(given, (*path, key), allowed, what)
             if key == moving and var is not None and var not in lexpr.free_names(values[key]):
                 self.error(f"dh {key} of a {kind} pair must contain its joint variable {var!r}",
@@ -482,6 +534,9 @@ class _Resolver:
             path = (*base, "limits", var)
             if not self._own_variable(var, variables, path):
                 continue
+            if self.is_length_variable(var):
+                for k, given in enumerate((low, high)):
+                    self.check_length(given, (*path, k), f"a limit of {var!r} (a translation)")
             lo = self.expression(low, (*path, 0), constants, "joint limits")
             hi = self.expression(high, (*path, 1), constants, "joint limits")
             if lo.is_number and hi.is_number and lo.is_real and hi.is_real and bool(lo > hi):
@@ -502,6 +557,8 @@ class _Resolver:
             if var not in self.joint_vars:
                 self.error(self._not_a_variable(var, "drive:"), path, key=True)
                 continue
+            if self.is_length_variable(var):
+                self.check_length(value, path, f"drive: {var!r} (a translation)")
             parsed = self.expression(value, path, allowed, what)
             if time_ok and TIME in lexpr.free_names(parsed):
                 self.time_drive[var] = parsed
@@ -639,6 +696,8 @@ class _Resolver:
             return [self._parsed_leaves(v, (*path, i), constants, what)
                     for i, v in enumerate(value)]
         if isinstance(value, str):
+            if _LENGTH_KEYS & set(path[3:]):
+                self.check_length(value, path, f"geometry {'.'.join(map(str, path[3:]))}")
             return self.expression(value, path, constants, what)
         return value
 
@@ -771,17 +830,23 @@ class _Resolver:
                     "tolerance"):
             if key in data:
                 locations[key] = self.remember(("expect", key))
+        problems: list[Diagnostic] = []
         if expect.driving_variables is not None:
             for i, var in enumerate(expect.driving_variables):
+                where_i = self.loc(("expect", "driving_variables", i))
                 if var not in self.joint_vars:
-                    self.error(self._not_a_variable(var, "expected driving variable"),
-                               ("expect", "driving_variables", i))
+                    problems.append(Diagnostic(
+                        self._not_a_variable(var, "expected driving variable"), where_i))
+                elif var in expect.driving_variables[:i]:
+                    problems.append(Diagnostic(
+                        f"expected driving variable {var!r} is named twice", where_i))
         values = {}
         for var, value in expect.variables.items():
             path: DocPath = ("expect", "variables", var)
             locations[f"variables.{var}"] = self.remember(path, key=True)
             if var not in self.joint_vars:
-                self.error(self._not_a_variable(var, "expected variable"), path, key=True)
+                problems.append(Diagnostic(self._not_a_variable(var, "expected variable"),
+                                           self.key_loc(path)))
                 continue
             values[var] = self.expression(value, path, set(self.parameters),
                                           "expected values (only simple parameters)")
@@ -795,7 +860,13 @@ class _Resolver:
             mode=expect.mode,
             variables=values,
             tolerance=1e-4 if expect.tolerance is None else float(expect.tolerance),
+            problems=tuple(problems),
         )
+
+
+#: geometry keys whose values are lengths (sizes and coordinates)
+_LENGTH_KEYS = frozenset({"length", "r1", "r2", "width", "radius", "height", "size", "points",
+                          "thickness"})
 
 
 def _base_dir(source: Any) -> Path:
@@ -805,13 +876,15 @@ def _base_dir(source: Any) -> Path:
     return Path.cwd()
 
 
-def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None
-            ) -> ResolvedModel:
+def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None,
+            keep_expect_problems: bool = False) -> ResolvedModel:
     """Resolve a validated ``doc`` loaded from ``source`` (a ``linkc.source.SourceDocument``),
     its own content only: ``attach:`` entries are checked here and inlined by
     :mod:`linkc.compiler.load`. ``base_dir`` is the folder that mesh paths and attached
     models are relative to (default: the model file's folder). Raises
-    :class:`SemanticError` with every problem found.
+    :class:`SemanticError` with every problem found; with ``keep_expect_problems`` (``linkc
+    check``) problems of the ``expect:`` block alone are kept on ``expect.problems`` instead,
+    to be reported with the expectations that can still be compared.
     """
     r = _Resolver(doc, source, Path(base_dir) if base_dir is not None else _base_dir(source))
     r.remember(("name",))
@@ -836,8 +909,9 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
     r.check_attach()
     expect = r.resolve_expect()
     drive_by = r.resolve_drive_by()
-    if r.diagnostics:
-        unique = list(dict.fromkeys(r.diagnostics))
+    expect_problems = list(expect.problems) if expect is not None else []
+    if r.diagnostics or (expect_problems and not keep_expect_problems):
+        unique = list(dict.fromkeys(r.diagnostics + expect_problems))
         unique.sort(key=lambda d: (d.location.line, d.location.column))
         raise SemanticError(diagnostics=unique)
     model = ResolvedModel(

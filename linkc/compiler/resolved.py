@@ -23,7 +23,7 @@ from typing import Any
 import sympy
 
 from linkc.compiler.immutable import frozen
-from linkc.errors import Location
+from linkc.errors import Diagnostic, Location
 
 __all__ = ["frozen"]  # re-exported for the resolver
 
@@ -92,6 +92,9 @@ class Expectations:
     variables: dict[str, sympy.Expr] = field(default_factory=dict)
     #: tolerance of ``variables`` (radians / model lengths)
     tolerance: float = 1e-4
+    #: problems of the block itself (a name that is not a joint variable, a name given
+    #: twice): errors of the model, reported by ``linkc check`` with every other mismatch
+    problems: tuple[Diagnostic, ...] = ()
 
 
 @dataclass(frozen=True)
