@@ -69,6 +69,7 @@ def compile_document(linkage: Linkage, *, equations: bool = True) -> dict[str, A
         "mobility": linkage.mobility,
         "driving_variables": {n: _f(values[n]) for n in linkage.driving_variables},
         "loop_variables": [v for lp in linkage.loops for v in lp.loop_variables],
+        "closing_variables": [v for lp in linkage.loops for v in lp.closing_variables],
         "frozen": {n: _f(values[n]) for n in linkage.frozen},
         "parameters": {n: _f(v) for n, v in zip(linkage.parameter_names, ref.p, strict=True)},
         "derived": {n: to_text(e) for n, e in linkage.derived.items()},
