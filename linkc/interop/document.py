@@ -70,6 +70,16 @@ def clean(value: float) -> float | int:
 
 
 # ----------------------------------------------------------------------------- names
+#: pair names a model may not use (the compiler's placement pair, ``PLACEMENT_PAIR``): an
+#: imported joint of that name (a linkc export of a placed model writes one) is renamed
+RESERVED_PAIR_NAMES = frozenset({"Base-0"})
+
+
+def pair_names_taken() -> set[str]:
+    """The starting set of taken pair names of an importer."""
+    return set(RESERVED_PAIR_NAMES)
+
+
 def sanitized(raw: str, pattern: re.Pattern[str], taken: set[str]) -> str:
     """``raw`` made a valid name of ``pattern`` (other characters become ``_``, no ``__``
     in an identifier, a leading ``_`` before a digit), unique among ``taken`` (which it joins)."""

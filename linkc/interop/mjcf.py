@@ -33,6 +33,7 @@ from linkc.interop.document import (
     mesh_reference,
     number,
     numbers,
+    pair_names_taken,
     resolve_mesh,
     variable_name,
 )
@@ -71,7 +72,7 @@ class _Reader:
         self.sites: dict[str, tuple[str, np.ndarray]] = {}
         self.links: set[str] = {WORLD}
         self.variables: set[str] = set()
-        self.pair_names: set[str] = set()
+        self.pair_names = pair_names_taken()
         self.defaults: dict[str, dict[str, dict[str, str]]] = {}
         self.parent_class: dict[str, str | None] = {}
 

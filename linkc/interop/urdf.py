@@ -29,6 +29,7 @@ from linkc.interop.document import (
     mesh_reference,
     number,
     numbers,
+    pair_names_taken,
     resolve_mesh,
     translate_rotate,
     variable_name,
@@ -172,7 +173,7 @@ class _Reader:
     def _pairs(self, joints: list[Element]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
         pairs, drive = [], {}
         variables: set[str] = set()
-        pair_names: set[str] = set()
+        pair_names = pair_names_taken()
         for j in joints:
             raw = j.get("name")
             kind = JOINT_TYPES[j.get("type")]
