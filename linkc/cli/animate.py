@@ -41,7 +41,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 #: the option of each library parameter an error may name
 OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--cycle-time",
            "path": "--plot", "traces": "--trace",
-           "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe",
+           "motion": "--motion", "drives": "--drive", "keyframes": "--keyframe", "time": "--time",
            "markers": "--markers", "branch": "--branch", "mode": "--mode",
            "target_keyframes": "--target-keyframe", "target": "--target-keyframe",
            "marker_size": "--marker-size"}
@@ -49,23 +49,28 @@ OPTIONS = {"frames": "--frames", "resolution": "--resolution", "cycle_time": "--
 
 def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
                 keyframe: list[str] | None, frames: int | None, resolution: int | None,
-                cycle_time: float | None) -> MotionSpec:
+                cycle_time: float | None, time: str | None = None) -> MotionSpec:
     """The motion chosen on the command line (exactly one of --motion, --drive,
-    --keyframe); usage errors otherwise."""
+    --keyframe, --time); usage errors otherwise."""
     from linkc.numeric import frames as fr
     from linkc.numeric.motion import motion_names
 
     chosen = [n for n, v in (("--motion", motion), ("--drive", drive),
-                             ("--keyframe", keyframe)) if v]
+                             ("--keyframe", keyframe), ("--time", time)) if v]
     if not chosen:
         names = motion_names(linkage)
         known = f" (the model's motions: {', '.join(names)})" if names else ""
-        raise UsageError(f"choose a motion: --motion NAME, --drive VAR=A..B or --keyframe "
-                         f"\"VAR=EXPR,...\" (repeated){known}")
+        timed = ", --time A..B" if getattr(linkage.resolved, "time_drive", None) else ""
+        raise UsageError(f"choose a motion: --motion NAME, --drive VAR=A..B{timed} or "
+                         f"--keyframe \"VAR=EXPR,...\" (repeated){known}")
     if len(chosen) > 1:
         raise UsageError(f"{' and '.join(chosen)} cannot be combined; choose one")
     fr.check_timing(frames=frames, resolution=resolution, cycle_time=cycle_time)
     values = linkage.expression_values() if not motion else {}
+    if time:
+        from linkc.cli.time_motion import time_spec
+
+        return time_spec(linkage, time, values, frames, resolution, cycle_time)
     return fr.motion_spec(linkage, motion=motion,
                           drives=[parse_drive(d, values) for d in drive or []],
                           keyframes=[parse_keyframe(k, values) for k in keyframe or []],
@@ -141,6 +146,10 @@ def animate_command(
         typer.Option("--keyframe", help="A keyframe \"VAR=EXPR,...\" (repeat, at least 2; "
                      "omitted variables keep their previous values)."),
     ] = None,
+    time_range: Annotated[
+        str | None, typer.Option("--time", help="Time range A..B in seconds (models whose "
+                                 "drive: uses t; --frames times, default 51).")
+    ] = None,
     frames: Annotated[
         int | None, typer.Option("--frames", help="Total number of frames.")
     ] = None,
@@ -209,15 +218,15 @@ def animate_command(
         if target_keyframe:
             from linkc.cli.driving import target_motion
 
-            if motion or drive or keyframe or branch is not None:
+            if motion or drive or keyframe or time_range or branch is not None:
                 raise UsageError("--target-keyframe cannot be combined with --motion, --drive, "
-                                 "--keyframe or --branch")
+                                 "--keyframe, --time or --branch")
             solved = target_motion(linkage, target_keyframe, target_base, frames=frames,
                                    resolution=resolution, cycle_time=cycle_time, mode=mode,
                                    allow_partial=allow_partial)
         else:
             linkage, solved = _solve_motion(linkage, motion=motion, drive=drive,
-                                            keyframe=keyframe, frames=frames,
+                                            keyframe=keyframe, time=time_range, frames=frames,
                                             resolution=resolution, cycle_time=cycle_time,
                                             branch=branch, mode=mode,
                                             allow_partial=allow_partial,
@@ -241,7 +250,8 @@ def animate_command(
 
 
 def _solve_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | None,
-                  keyframe: list[str] | None, frames: int | None, resolution: int | None,
+                  keyframe: list[str] | None, time: str | None = None,
+                  frames: int | None, resolution: int | None,
                   cycle_time: float | None, branch: int | None, mode: int | None,
                   allow_partial: bool, allow_numeric: bool = False,
                   outputs: tuple[str | None, ...] = ()) -> tuple[Linkage, Motion]:
@@ -250,7 +260,7 @@ def _solve_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | No
     if mode is not None and branch is not None:
         raise UsageError("--mode and --branch cannot be combined; choose one")
     spec = motion_spec(linkage, motion=motion, drive=drive, keyframe=keyframe, frames=frames,
-                       resolution=resolution, cycle_time=cycle_time)
+                       resolution=resolution, cycle_time=cycle_time, time=time)
     from linkc.budgets import check_output
 
     for path in outputs:  # the output budget, before anything is solved

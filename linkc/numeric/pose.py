@@ -65,6 +65,10 @@ def check_values(linkage: Linkage, values: Mapping[str, float]) -> None:
             why = f"{name!r} is frozen (freeze:) at its drive: value"
         elif linkage.implicit is not None and name in linkage.implicit.variables:
             why = f"{name!r} is an implicit derived parameter, solved with the loops"
+        elif name == "t" and getattr(linkage.resolved, "time_drive", None):
+            why = ("'t' is the time of this model's drive: functions, not a joint variable: "
+                   "move the model over a time range A..B (animate --time, kinematics "
+                   "--time) or pose it at one time (--set t=EXPR)")
         else:
             close = difflib.get_close_matches(name, linkage.driving_variables, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""

@@ -458,24 +458,38 @@ def solve_frames(linkage: Linkage, values: Sequence[Mapping[str, float]]) -> lis
 
 
 def solve_time_frames(linkage: Linkage, law: DriverLaw, time: np.ndarray) -> list[State]:
-    """Poses of a time-driven linkage at the times ``time`` (N,), in order. Drivers linear
-    in t on an even time grid are one straight motion; otherwise one keyframe per time."""
+    """Poses of a time-driven linkage at the times ``time`` (N,), in order (see
+    :func:`time_motion`)."""
+    if time.size < 2:
+        return solve_frames(linkage, time_values(law, time))
+    from linkc.numeric.motion import solve_motion
+
+    return solve_motion(linkage, time_motion(linkage, law, time)).frames
+
+
+def time_motion(linkage: Linkage, law: DriverLaw, time: np.ndarray,
+                cycle_time: float | None = None):
+    """The motion (a ``MotionSpec``) through the driving values of the time functions at
+    the times ``time`` (N >= 2, increasing): drivers linear in t on an even time grid are
+    one straight motion of N frames, otherwise one keyframe per time. ``cycle_time``:
+    the animation length (default: the time span, seconds)."""
     import sympy
 
     from linkc.expr import symbol
+    from linkc.numeric.motion import motion_from_keyframes
 
     values = time_values(law, time)
     ts = symbol("t")
     linear = all(sympy.Poly(f, ts).degree() <= 1 if f.is_polynomial(ts) else False
                  for f in law.time_functions.values())
     even = time.size > 2 and np.allclose(np.diff(time), time[1] - time[0], rtol=1e-12, atol=0)
+    span = float(time[-1] - time[0])
+    ct = cycle_time if cycle_time is not None else (span if span > 0 else None)
     if linear and even:
-        from linkc.numeric.motion import motion_from_keyframes, solve_motion
-
-        spec = motion_from_keyframes(linkage, [values[0], values[-1]], frames=time.size,
-                                     name="time")
-        return solve_motion(linkage, spec).frames
-    return solve_frames(linkage, values)
+        return motion_from_keyframes(linkage, [values[0], values[-1]], frames=time.size,
+                                     name="time", cycle_time=ct)
+    return motion_from_keyframes(linkage, list(values), resolution=1, name="time",
+                                 cycle_time=ct)
 
 
 # ----------------------------------------------------------------------------- analysis
