@@ -11,7 +11,7 @@ import sympy
 from conftest import MODELS, compiled
 
 from linkc.api import compile_file
-from linkc.errors import ArgumentError, SemanticError, SolveError
+from linkc.errors import ArgumentError, CompileError, SemanticError, SolveError
 from linkc.numeric import rates as R
 from linkc.numeric.pose import solve_pose
 from linkc.symbolic.derivatives import closed_form_rates
@@ -156,6 +156,9 @@ def test_time_driven_drive_and_its_errors(tmp_path: Path) -> None:
     assert (d.location.line, d.location.column) == (42, 9)
     loop = _variant(tmp_path, "drive: {theta1: 30deg}", "drive: {theta1: 30deg, theta2: t}",
                     "loop.yaml")
-    with pytest.raises(SolveError, match="not a driving variable") as info2:
-        R.driver_law(compile_file(loop))
+    # the loop variables are the user's (loop_variables:), so theta2 cannot drive: an error
+    # of the compile (linkc check reports it), no longer only of the kinematics
+    with pytest.raises(CompileError, match="a loop variable") as info2:
+        compile_file(loop)
     assert (info2.value.location.line, info2.value.location.column) == (41, 24)
+    assert "actuated: [theta2]" in str(info2.value)

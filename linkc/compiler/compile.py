@@ -42,9 +42,24 @@ def compile_linkage(model: ResolvedModel) -> Linkage:
         reference=closure.reference, length_scale=st.length_scale, resolved=m,
         warnings=closure.warnings,
     )
+    _check_time_drive(linkage, m)
     linkage = replace(linkage, pose_system=_pose_system(linkage, st),
                       warnings=(*linkage.warnings, *_closing_guesses(linkage, m)))
     return with_guess_warnings(linkage) if closure.drive_reached else linkage
+
+
+def _check_time_drive(linkage: Linkage, model: ResolvedModel) -> None:
+    """A ``drive:`` value written as a function of the time t must be a driving variable's
+    (else the time cannot move it): a located error naming the way out."""
+    for name in getattr(model, "time_drive", {}):
+        if name not in linkage.driving_variables:
+            roles = "a loop variable" if any(name in lp.loop_variables
+                                             for lp in linkage.loops) else "not driving"
+            raise CompileError(
+                f"{name!r} is given as a function of the time t in drive:, but it is {roles} "
+                f"(driving variables: {', '.join(linkage.driving_variables) or 'none'}); make "
+                f"it a driving variable with actuated: [{name}] (or loop_variables: on the "
+                "closing pair)", model.location_of(f"drive.{name}"))
 
 
 def _closing_guesses(linkage: Linkage, model: ResolvedModel) -> list[Diagnostic]:

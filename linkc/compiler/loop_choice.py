@@ -136,8 +136,7 @@ class LoopChooser:
         for li, pr in enumerate(self.loop_pairs):
             rows = loop_rows[li]
             cands = self.candidates(pr, jacs, rows, driving, frozen)
-            picked = pick_loop_columns(states, rows, cands, len(rows),
-                                       ordered=bool(pr.loop_variables))
+            picked = self.pick(states, rows, cands, pr)
             if len(picked) < len(rows):
                 self.too_few(pr, states, rows, driving, cands, picked)
             for state in states:
@@ -148,6 +147,20 @@ class LoopChooser:
             if not driving and rows and not pr.locking:
                 raise self.locked(pr, len(rows))
         return picks
+
+    def pick(self, states: list[Incremental], rows: list[int], cands: list[int],
+             pr: ResolvedPair) -> list[int]:
+        """The loop's variables among ``cands``; without the user's ``loop_variables``, the
+        variables that ``drive:`` gives as functions of the time t stay driving variables
+        when the loop closes without them."""
+        ordered = bool(pr.loop_variables)
+        timed = set(getattr(self.st.model, "time_drive", {})) if not ordered else set()
+        kept = [c for c in cands if self.st.coordinates[c] not in timed]
+        if timed and len(kept) < len(cands):
+            picked = pick_loop_columns(states, rows, kept, len(rows), ordered=False)
+            if len(picked) == len(rows):
+                return picked
+        return pick_loop_columns(states, rows, cands, len(rows), ordered=ordered)
 
     def candidates(self, pr: ResolvedPair, jacs, chosen_rows: list[int], driving: list[str],
                    frozen: list[str]) -> list[int]:
