@@ -529,3 +529,305 @@ def test_animate_time_usage_errors(models):
     assert both.exit_code == 2 and "cannot be combined" in both.stderr
     huge = run_cli(["animate", models["timed"], "--time", "0..1", "--frames", "1000000000"])
     assert huge.exit_code == 2 and "budget" in huge.stderr  # refused before any work
+
+
+# ----------------------------------------------- the manual's worked examples, re-formulated
+#: the Quick Tour four-bar (l0 15, l1 5, l2 10, l3 15) with other names, the coupler's
+#: markers turned 90deg, the rocker's frame at D, and the loop closed at the crank pin B
+FOURBAR = """\
+linkc: 1
+name: FreshFourBar
+ground: Earth
+workbench: Base
+parameters: {g: 15, c: 5, k: 10, r: 15}
+pairs:
+  - type: revolute
+    name: A
+    variables: [a1]
+    lower: Base
+    upper: Crank
+  - type: revolute
+    name: D
+    variables: [d4]
+    lower: {link: Base, marker: {origin: [g, 0, 0], z: [0, 0, 1]}}
+    upper: Rocker
+  - type: revolute
+    name: C
+    variables: [c3]
+    lower: {link: Coupler, marker: {rotate: {axis: z, angle: 90deg}, translate: [0, k, 0]}}
+    upper: {link: Rocker, marker: {translate: [-r, 0, 0]}}
+  - type: revolute
+    name: B
+    variables: [b2]
+    lower: {link: Crank, marker: {translate: [c, 0, 0]}}
+    upper: {link: Coupler, marker: {rotate: {axis: z, angle: 90deg}}}
+drive: {a1: 45deg, c3: -2.2, d4: -1.0}
+expect: {mobility: 1, loops: 1, driving_variables: [a1], mode: 0}
+"""
+
+#: the same chain cut at D: the RRR arm of the manual's PatternSolve example
+CUT = """\
+linkc: 1
+name: CutFourBar
+parameters: {g: 15, c: 5, k: 10, r: 15}
+pairs:
+  - type: revolute
+    variables: [a1]
+    lower: Workbench
+    upper: Crank
+  - type: revolute
+    variables: [b2]
+    lower: {link: Crank, marker: {translate: [c, 0, 0]}}
+    upper: {link: Coupler, marker: {rotate: {axis: z, angle: 90deg}}}
+  - type: revolute
+    variables: [c3]
+    lower: {link: Coupler, marker: {rotate: {axis: z, angle: 90deg}, translate: [0, k, 0]}}
+    upper: Rocker
+drive: {a1: 45deg}
+"""
+
+
+def _fourbar_angles(a1: float, g=15.0, c=5.0, k=10.0, r=15.0) -> list[tuple[float, float]]:
+    """(b2, c3) of both assemblies, by intersecting circles (numpy, not linkc)."""
+    b = np.array([c * math.cos(a1), c * math.sin(a1)])
+    d = np.array([g, 0.0])
+    dist = np.linalg.norm(d - b)
+    along = (k * k - r * r + dist * dist) / (2 * dist)
+    h = math.sqrt(k * k - along * along)
+    u = (d - b) / dist
+    out = []
+    for sign in (1, -1):
+        p = b + along * u + sign * h * np.array([-u[1], u[0]])
+        coupler = math.atan2(*(p - b)[::-1])
+        rocker = math.atan2(*(d - p)[::-1])
+        out.append((math.remainder(coupler - a1, 2 * math.pi),
+                    math.remainder(rocker - coupler, 2 * math.pi)))
+    return out
+
+
+def _same_angle(a: float, b: float) -> bool:
+    return abs(math.remainder(a - b, 2 * math.pi)) < 1e-9
+
+
+def test_manual_fourbar_closed_at_another_pair(tmp_path):
+    path = _write(tmp_path, "fourbar", FOURBAR)
+    assert _check(path) == (0, [])
+    v = _json(run_cli(["pose", path, "--json"]))["variables"]
+    # the manual's $DerivedParametersB: {theta2 -> 0.40727, theta3 -> -2.21875}
+    assert v["b2"] == pytest.approx(0.40727, abs=5e-6)
+    assert v["c3"] == pytest.approx(-2.21875, abs=5e-6)
+    assert _same_angle(v["d4"], v["a1"] + v["b2"] + v["c3"])  # the rocker's frame sits at D
+    modes = _json(run_cli(["modes", path, "--json"]))["modes"]
+    got = sorted((m["variables"]["b2"], math.remainder(m["variables"]["c3"], 2 * math.pi))
+                 for m in modes)
+    want = sorted(_fourbar_angles(45 * DEG))
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    for a1 in (100, 200, 330):
+        one = _json(run_cli(["pose", path, "--set", f"a1={a1}deg", "--json"]))["variables"]
+        assert any(_same_angle(one["b2"], b) and _same_angle(one["c3"], c)
+                   for b, c in _fourbar_angles(a1 * DEG))
+
+
+def test_manual_fourbar_closed_form_branches(tmp_path):
+    path = _write(tmp_path, "fourbar", FOURBAR)
+    doc = _json(run_cli(["compile", path, "--closed-form"]))
+    cf = doc["loops"][0]["closed_form"]
+    assert cf["solved"] is True and set(cf["unknowns"]) == {"c3", "d4"}
+    for a1, params in ((45, {}), (160, {"g": 14, "c": 4})):
+        want = _fourbar_angles(a1 * DEG, **{k: float(v) for k, v in params.items()})
+        args = [x for k, v in params.items() for x in ("--param", f"{k}={v}")]
+        seen = []
+        for branch in (0, 1):
+            v = _json(run_cli(["pose", path, "--branch", str(branch), "--set", f"a1={a1}deg",
+                               "--json", *args]))["variables"]
+            seen.append((v["b2"], v["c3"]))
+        for b, c in want:
+            assert any(_same_angle(b, sb) and _same_angle(c, sc) for sb, sc in seen)
+
+
+def test_manual_pattern_solve_of_the_cut_fourbar(tmp_path):
+    """The manual's GenerateInvKinEquations + PatternSolve: the four-bar cut at D is an RRR
+    arm; the TCP {l3, 0, 0} of link3 must reach the base point {l0, 0, 0} with theta1 known.
+    The manual finds template T7 and two solutions, cos(theta3) = (l0^2 + l1^2 - l2^2 - l3^2 -
+    2 l0 l1 cos(theta1)) / (2 l2 l3)."""
+    path = _write(tmp_path, "cut", CUT)
+    for a1, (g, c, k, r) in ((45, (15, 5, 10, 15)), (100, (14, 4, 10, 15))):
+        doc = _json(run_cli(["ik", path, "--end", "Rocker", "--base", "Workbench",
+                             "--end-marker", f"{r},0,0", "--position-only", "--free",
+                             f"a1={a1}deg", "--target", f"{g},0,0", "--json",
+                             "--param", f"g={g}", "--param", f"c={c}", "--param", f"k={k}"]))
+        assert doc["method"] == "templates" and doc["structure"]["templates"] == ["T7"]
+        branches = doc["target"]["branches"]
+        assert len(branches) == 2
+        cos3 = (g * g + c * c - k * k - r * r - 2 * g * c * math.cos(a1 * DEG)) / (2 * k * r)
+        assert sorted(math.cos(b["values"]["c3"]) for b in branches) == pytest.approx(
+            [cos3, cos3], abs=1e-12)
+        want = _fourbar_angles(a1 * DEG, g, c, k, r)
+        for b in branches:
+            assert any(_same_angle(b["values"]["b2"], wb) and _same_angle(b["values"]["c3"], wc)
+                       for wb, wc in want)
+
+
+#: the manual's time-dependent crank slider (section 2.6, crank 11, rod 12) closed at the
+#: crank pin instead of the slider, the guide written as a turned marker, driven by t
+CRANK_SLIDER_T = """\
+linkc: 1
+name: FreshCrankSlider
+parameters: {l1: 11, l2: 12, l0: 15, w: 3}
+pairs:
+  - type: prismatic
+    name: Guide
+    variables: [s]
+    lower: {link: Workbench, marker: {rotate: {axis: y, angle: 90deg}, translate: [l0, 0, 0]}}
+    upper: {link: Slider, marker: {rotate: {axis: y, angle: 90deg}}}
+  - type: revolute
+    name: Wrist
+    variables: [th3]
+    lower: {link: Rod, marker: {translate: [l2, 0, 0]}}
+    upper: Slider
+  - type: revolute
+    name: Main
+    variables: [th1]
+    lower: Workbench
+    upper: Crank
+  - type: revolute
+    name: CrankPin
+    variables: [th2]
+    lower: {link: Crank, marker: {translate: [l1, 0, 0]}}
+    upper: Rod
+drive: {th1: 0.2 + w*t, th3: 0.1}
+expect: {mobility: 1, loops: 1}
+"""
+
+
+def _manual_rates(v: dict, rate: float) -> tuple[float, float]:
+    """The manual's $TimeDependentVariables: D[theta2] = -(12 + 11 Cos[theta2 + theta3]
+    Sec[theta3]) / 12 theta1', D[theta3] = 11 Cos[theta2 + theta3] Sec[theta3] / 12 theta1'."""
+    q = 11 * math.cos(v["th2"] + v["th3"]) / math.cos(v["th3"])
+    return -(12 + q) / 12 * rate, q / 12 * rate
+
+
+def test_manual_time_dependent_crank_slider(tmp_path):
+    path = _write(tmp_path, "cs", CRANK_SLIDER_T)
+    # th1 carries the time function: it stays the driver although pairs defined before it
+    # could drive (the compiler used to take th3 and the model could not move in time)
+    assert _check(path) == (0, [])
+    assert list(_json(run_cli(["compile", path]))["driving_variables"]) == ["th1"]
+    doc = _json(run_cli(["kinematics", path, "--link", "Rod", "--time", "0..0.5", "--frames",
+                         "5", "--json"]))
+    for k, frame in enumerate(doc["frames"]):
+        v, r = frame["variables"], frame["rates"]
+        assert frame["time"] == pytest.approx(k / 8)
+        assert v["th1"] == pytest.approx(0.2 + 3 * k / 8, abs=1e-12) and r["th1"] == 3.0
+        d2, d3 = _manual_rates(v, 3.0)
+        assert r["th2"] == pytest.approx(d2, abs=1e-9)
+        assert r["th3"] == pytest.approx(d3, abs=1e-9)
+        slider = 11 * math.cos(v["th1"]) + 12 * math.cos(v["th1"] + v["th2"])
+        assert 15 + v["s"] == pytest.approx(slider, abs=1e-9)
+    # ToTimeDependentLinkage's default driving velocity is 1 (no t in drive:)
+    plain = _write(tmp_path, "plain", CRANK_SLIDER_T.replace(
+        "drive: {th1: 0.2 + w*t,", "actuated: [th1]\ndrive: {th1: 30deg,"))
+    doc = _json(run_cli(["kinematics", plain, "--link", "Rod", "--set", "th1=30deg",
+                         "--json"]))
+    (frame,) = doc["frames"]
+    d2, d3 = _manual_rates(frame["variables"], 1.0)
+    assert frame["rates"]["th1"] == 1.0 and frame["time"] is None
+    assert frame["rates"]["th2"] == pytest.approx(d2, abs=1e-9)
+    assert frame["rates"]["th3"] == pytest.approx(d3, abs=1e-9)
+
+
+def test_time_function_on_a_loop_variable_is_a_compile_error(tmp_path):
+    text = CRANK_SLIDER_T.replace("    upper: Rod\n", "    upper: Rod\n    loop_variables: "
+                                  "[s, th1]\n")
+    path = _write(tmp_path, "lv", text)
+    code, errors = _check(path)
+    line = text.splitlines().index("drive: {th1: 0.2 + w*t, th3: 0.1}") + 1
+    assert code == 1 and errors[0].startswith(f"{path}:{line}:9: error: ")
+    assert "'th1' is given as a function of the time t" in errors[0]
+    assert "actuated: [th1]" in errors[0]
+
+
+CYLINDER = """\
+linkc: 1
+name: Cylinder
+parameters: {r: 45, rod: 100, off: 0deg, tilt: 30deg, gap: 80}
+placement: {rotate: {axis: x, angle: tilt}}
+pairs:
+  - type: revolute
+    name: Journal
+    variables: [q]
+    lower: Workbench
+    upper: Crank
+    pose: {q: off}
+  - type: prismatic
+    name: Bore
+    variables: [z]
+    lower: {link: Workbench, marker: {origin: [0, 0, 0], z: [0, 1, 0]}}
+    upper: {link: Head, marker: {origin: [0, 0, 0], z: [0, 1, 0]}}
+  - type: revolute
+    name: Gudgeon
+    variables: [g]
+    lower: Head
+    upper: {link: Rod, marker: {translate: [0, rod, 0]}}
+  - type: revolute
+    name: Big
+    variables: [b]
+    lower: {link: Crank, marker: {translate: [0, r, 0]}}
+    upper: Rod
+drive: {q: 0deg, z: 145, g: 0}
+expect: {mobility: 1, loops: 1, driving_variables: [q]}
+"""
+
+TRIPLE = """\
+linkc: 1
+name: Triple
+parameters: {r: 45, rod: 100, gap: 80, lean: 30deg}
+attach:
+  - model: cyl.yaml
+    as: c1
+    common: [r, rod, q, gap]
+    parameters: {tilt: lean, off: 0deg}
+  - model: cyl.yaml
+    as: c2
+    placement: {translate: [gap, 0, 0]}
+    common: [r, rod, q, gap]
+    parameters: {tilt: -lean, off: 120deg}
+  - model: cyl.yaml
+    as: c3
+    placement: {translate: [2*gap, 0, 0]}
+    common: [r, rod, q, gap]
+    parameters: {tilt: lean, off: 240deg}
+drive: {q: 10deg}
+expect: {mobility: 1, loops: 3, driving_variables: [q]}
+"""
+
+
+def _head(q: float, off: float, tilt: float, x: float, r=45.0, rod=100.0) -> np.ndarray:
+    """The piston head of one cylinder (numpy): the crank pin at Rz(q + off) (0, r), the
+    head on the bore's y-axis at rod from it, the bore turned by tilt about x, moved by x."""
+    phi = q + off
+    z = r * math.cos(phi) + math.sqrt(rod * rod - (r * math.sin(phi)) ** 2)
+    return (trans(x, 0, 0) @ rot("x", tilt) @ np.array([0, z, 0, 1.0]))[:3]
+
+
+def test_manual_attach_linkage_three_cylinders(tmp_path):
+    (tmp_path / "cyl.yaml").write_text(CYLINDER)
+    path = _write(tmp_path, "triple", TRIPLE)
+    assert _check(path) == (0, [])
+    doc = _json(run_cli(["compile", path]))
+    # non-common names are qualified by the instance (AttachLinkage's p1, p1$1, ...)
+    assert doc["parameters"] == {"gap": 80.0, "lean": pytest.approx(30 * DEG),
+                                 "c1.off": 0.0, "c2.off": pytest.approx(120 * DEG),
+                                 "c3.off": pytest.approx(240 * DEG), "r": 45.0, "rod": 100.0}
+    assert list(doc["driving_variables"]) == ["q"]
+    assert doc["closing_variables"] == ["c1.b", "c2.b", "c3.b"]
+    cases = [((), (30, 0, 120, 240)), (("lean=45deg", "c2.off=0"), (45, 0, 0, 240))]
+    for params, (lean, *offs) in cases:
+        args = [x for p in params for x in ("--param", p)]
+        for q in (10, 95, 250):
+            pose = _json(run_cli(["pose", path, "--set", f"q={q}deg", "--json", *args]))
+            for i, off in enumerate(offs):
+                tilt = lean if i != 1 else -lean
+                want = _head(q * DEG, off * DEG, tilt * DEG, 80.0 * i)
+                got = np.array(pose["links"][f"c{i + 1}.Head"])[:3, 3]
+                np.testing.assert_allclose(got, want, atol=1e-9, err_msg=f"c{i + 1} q={q}")
