@@ -831,3 +831,25 @@ def test_manual_attach_linkage_three_cylinders(tmp_path):
                 want = _head(q * DEG, off * DEG, tilt * DEG, 80.0 * i)
                 got = np.array(pose["links"][f"c{i + 1}.Head"])[:3, 3]
                 np.testing.assert_allclose(got, want, atol=1e-9, err_msg=f"c{i + 1} q={q}")
+
+
+@pytest.mark.parametrize("args", [
+    ["pose", "--set", "x=13deg"],
+    ["modes", "--set", "x=2*6deg"],
+    ["animate", "--drive", "x=12..13deg"],
+    ["animate", "--keyframe", "x=12", "--keyframe", "x=(13)rad"],
+    ["kinematics", "--link", "Rod", "--set", "x=13deg"],
+    ["export", "--set", "x=13deg"],
+])
+def test_angle_for_a_translational_variable_on_the_command_line(models, tmp_path, args):
+    command, *rest = args
+    extra = ["-o", tmp_path / "out.urdf"] if command == "export" else []
+    result = run_cli([command, models["slider"], *rest, *extra])
+    assert result.exit_code == 2, result.stderr
+    assert "'x' is a translation (a length)" in result.stderr
+    assert not (tmp_path / "out.urdf").exists()
+    # the same numbers without the unit are fine, and angles stay angles
+    v = _json(run_cli(["pose", models["slider"], "--set", "x=12.5", "--json"]))["variables"]
+    assert v["x"] == 12.5
+    q = _json(run_cli(["pose", models["arm"], "--set", "q1=13deg", "--json"]))["variables"]
+    assert q["q1"] == pytest.approx(13 * DEG)

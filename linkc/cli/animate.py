@@ -14,6 +14,7 @@ from linkc.cli.grammar import (
     parse_trace,
     parse_viewpoint,
 )
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     AllowNumericOpt,
@@ -67,13 +68,15 @@ def motion_spec(linkage: Linkage, *, motion: str | None, drive: list[str] | None
         raise UsageError(f"{' and '.join(chosen)} cannot be combined; choose one")
     fr.check_timing(frames=frames, resolution=resolution, cycle_time=cycle_time)
     values = linkage.expression_values() if not motion else {}
+    lengths = length_variables(linkage)
     if time:
         from linkc.cli.time_motion import time_spec
 
         return time_spec(linkage, time, values, frames, resolution, cycle_time)
     return fr.motion_spec(linkage, motion=motion,
-                          drives=[parse_drive(d, values) for d in drive or []],
-                          keyframes=[parse_keyframe(k, values) for k in keyframe or []],
+                          drives=[parse_drive(d, values, lengths) for d in drive or []],
+                          keyframes=[parse_keyframe(k, values, lengths=lengths)
+                                     for k in keyframe or []],
                           frames=frames, resolution=resolution, cycle_time=cycle_time)
 
 

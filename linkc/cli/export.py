@@ -10,6 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_assignments
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import compile_model, derived
 from linkc.cli.options import ForceOpt, ModelArg, ModeOpt, ParamOpt
 from linkc.cli.run import run
@@ -63,7 +64,8 @@ def export_command(
 
         def build() -> tuple:
             pose = None
-            values = parse_assignments(set_, "--set", linkage.parameter_values())
+            values = parse_assignments(set_, "--set", linkage.parameter_values(),
+                                       length_variables(linkage))
             if mode is not None:
                 from linkc.numeric.modes import mode_pose
                 from linkc.numeric.pose import finish_pose

@@ -7,9 +7,10 @@ Heavy modules (sympy through ``linkc.expr``, numpy) are imported inside the pars
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from typing import TYPE_CHECKING, Any
 
+from linkc.cli.lengths import check_length_text
 from linkc.errors import LinkcError, Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -59,14 +60,16 @@ def parse_markers(text: str | None) -> str | list[str] | None:
 
 
 def parse_assignments(
-    items: list[str] | None, what: str, values: Mapping[str, float] | None = None
+    items: list[str] | None, what: str, values: Mapping[str, float] | None = None,
+    lengths: Collection[str] = (),
 ) -> dict[str, float]:
     """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...} (in the order given).
 
     The assignments are one set, not a sequence: an expression may use ``values`` and the
     other assignments whatever their order (``b=a+1 a=4`` gives b = 5); a name naming
     itself reads its old value in ``values`` (``a=a*2``). A name given twice, or
-    assignments that refer to each other in a cycle, are usage errors."""
+    assignments that refer to each other in a cycle, are usage errors, as is an angle
+    assigned to a name in ``lengths`` (see :func:`check_length_text`)."""
     texts: dict[str, tuple[str, Location]] = {}
     for item in items or []:
         name, sep, text = item.partition("=")
@@ -74,6 +77,7 @@ def parse_assignments(
         if not sep or not name or not text.strip():
             raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
         where = Location(f"<{what} {name}>", 1, len(name) + 2)
+        check_length_text(name, text, lengths, what, where)
         if name in texts:
             raise UsageError(f"{what} {name} is given twice ({texts[name][0].strip()!r} and "
                              f"{text.strip()!r}): give it once", where)
@@ -117,17 +121,19 @@ def is_variable_name(name: str) -> bool:
     return all(part.isidentifier() for part in name.split("."))
 
 
-def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
-                   ) -> dict[str, float]:
+def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe",
+                   lengths: Collection[str] = ()) -> dict[str, float]:
     """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
-    belong to the expression."""
+    belong to the expression; an angle for a name in ``lengths`` is a usage error."""
     out: dict[str, float] = {}
     for part, _ in split_top_level(text):
         name, sep, expr = part.partition("=")
         name = name.strip()
         if not sep or not is_variable_name(name) or not expr.strip():
             raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
-        out[name] = evaluate_text(expr, values, Location(f"<{what} {name}>", 1, len(name) + 2))
+        where = Location(f"<{what} {name}>", 1, len(name) + 2)
+        check_length_text(name, expr, lengths, what, where)
+        out[name] = evaluate_text(expr, values, where)
     return out
 
 

@@ -9,6 +9,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_assignments, parse_point, parse_quantity
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.ranges import parse_drive, parse_time_range
@@ -174,9 +175,11 @@ def _frames(linkage: Linkage, law: DriverLaw, set_: list[str] | None, drive: str
     if time and not law.timed:
         raise UsageError("--time needs a model whose drive: values use the time t "
                          "(e.g. drive: {q1: omega*t})")
+    lengths = length_variables(linkage)
+    one = parse_assignments(set_, "--set", values, lengths) if not time else None
     return analysis_frames(
-        linkage, law, values=parse_assignments(set_, "--set", values) if not time else None,
-        drive=parse_drive(drive, values) if drive else None, motion=motion,
+        linkage, law, values=one,
+        drive=parse_drive(drive, values, lengths) if drive else None, motion=motion,
         time=parse_time_range(time, values) if time else None, frames=frames)
 
 

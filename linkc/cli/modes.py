@@ -9,6 +9,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_assignments
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ModelArg, ParamOpt
 from linkc.cli.run import run
@@ -97,7 +98,8 @@ def modes_command(
         linkage = compile_model(model, param)
         from linkc.cli.pose import at_time
 
-        values = at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values()))
+        values = at_time(linkage, parse_assignments(set_, "--set", linkage.parameter_values(),
+                                                     length_variables(linkage)))
         found = find_modes(linkage, values, starts=starts, limits=not ignore_limits)
         if as_json:
             sys.stdout.write(dumps(modes_document(found)))

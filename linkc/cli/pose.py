@@ -7,7 +7,13 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from linkc.cli.app import app
-from linkc.cli.grammar import parse_assignments, parse_markers, parse_trace, parse_viewpoint
+from linkc.cli.grammar import (
+    parse_assignments,
+    parse_markers,
+    parse_trace,
+    parse_viewpoint,
+)
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import closed_form, compile_model
 from linkc.cli.options import (
     AllowNumericOpt,
@@ -94,7 +100,8 @@ def pose_command(
         check_distinct_outputs([("--vrml", vrml), ("--gltf", gltf),
                                 ("--json", "-" if as_json else None)])
         linkage = compile_model(model, param, placement=placement, relative=relative)
-        assigned = parse_assignments(set_, "--set", linkage.parameter_values())
+        assigned = parse_assignments(set_, "--set", linkage.parameter_values(),
+                                     length_variables(linkage))
         if sets is not None or output is not None:
             _check_sets_options(sets, output, vrml, gltf, as_json, branch, mode, target,
                                 from_guess)

@@ -5,10 +5,11 @@ refused (``60..300deg`` would run from 60 radians to 300 degrees).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from typing import TYPE_CHECKING, Any
 
 from linkc.cli.grammar import evaluate_text, is_variable_name
+from linkc.cli.lengths import check_length_text
 from linkc.errors import Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -46,8 +47,10 @@ def _with_unit(text: str) -> str:
     return text.strip() if literal_unit(text) else f"{text.strip()}deg"
 
 
-def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
-    """``"theta1=0..360deg"`` -> Drive("theta1", 0.0, 6.2832)."""
+def parse_drive(text: str, values: Mapping[str, float],
+                lengths: Collection[str] = ()) -> Drive:
+    """``"theta1=0..360deg"`` -> Drive("theta1", 0.0, 6.2832); an end written as an angle
+    for a variable in ``lengths`` (a translation) is a usage error."""
     from linkc.numeric.frames import Drive
 
     name, sep, rng = text.partition("=")
@@ -56,6 +59,10 @@ def parse_drive(text: str, values: Mapping[str, float]) -> Drive:
     if not sep or not is_variable_name(name) or not dots or not lo.strip() or not hi.strip():
         raise UsageError(f"--drive expects VAR=A..B (for example theta1=0..360deg), "
                          f"got {text!r}")
+    for k, end_text in enumerate((lo, hi)):
+        column = len(name) + 2 + (len(lo) + 2 if k else 0)
+        check_length_text(name, end_text, lengths, "--drive",
+                          Location(f"<--drive {name}>", 1, column))
     start, end = parse_range(rng, len(name) + 1, f"<--drive {name}>", values)  # type: ignore[misc]
     return Drive(name, start, end)
 

@@ -10,6 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_keyframe
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg
 from linkc.cli.ranges import check_fixed_params, parse_drive, parse_sweep_param
@@ -58,9 +59,11 @@ def sweep_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | Non
                              "has no motions:)")
         motion = names[0]
     values = linkage.expression_values()
+    lengths = length_variables(linkage)
     return fr.motion_spec(linkage, motion=motion,
-                          drives=[parse_drive(d, values) for d in drive or []],
-                          keyframes=[parse_keyframe(k, values) for k in keyframe or []],
+                          drives=[parse_drive(d, values, lengths) for d in drive or []],
+                          keyframes=[parse_keyframe(k, values, lengths=lengths)
+                                     for k in keyframe or []],
                           frames=frames, resolution=resolution)
 
 

@@ -10,6 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_names
+from linkc.cli.lengths import length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.ranges import parse_sweep_param
@@ -78,7 +79,7 @@ def build_problem(model: str, param: list[str] | None, points: str, trace: str,
     driver = linkage.driving_variables[0]
     values = linkage.expression_values()
     if drive:
-        d = parse_drive(drive, values)
+        d = parse_drive(drive, values, length_variables(linkage))
         driver = d.variable
         spec = fr.motion_spec(linkage, drives=[d], frames=frames or 121)
     elif motion:

@@ -1,0 +1,39 @@
+"""Lengths on the command line: a translational joint variable's value written as an angle
+(``--set x=13deg``) is a usage error, as ``l1: 2deg`` used as a length is in a model file."""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from typing import TYPE_CHECKING
+
+from linkc.errors import Location, UsageError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from linkc.compiler.model import Linkage
+
+
+def length_variables(linkage: Linkage) -> frozenset[str]:
+    """The joint variables of ``linkage`` that are lengths (translational freedoms)."""
+    return frozenset(c for c, kind in zip(linkage.coordinates, linkage.coordinate_kinds,
+                                          strict=True) if kind == "T")
+
+
+def check_length_text(name: str, text: str, lengths: Collection[str], what: str,
+                      where: Location) -> None:
+    """A usage error when ``name`` is a length (in ``lengths``) and ``text`` is an angle by
+    its writing (``13deg``): lengths are plain numbers in the model's length unit."""
+    if name not in lengths:
+        return
+    from linkc.literals import literal_unit
+
+    unit = literal_unit(text)
+    if unit is None:
+        from linkc.compiler.units import angle_at
+
+        angle = angle_at(text, ())
+    else:
+        angle = 0 if unit else None
+    if angle is not None:
+        raise UsageError(f"{what} {name}: {name!r} is a translation (a length), but "
+                         f"{text.strip()!r} is an angle: lengths are plain numbers in the model's "
+                         "length unit, without deg or rad", where)
