@@ -853,3 +853,30 @@ def test_angle_for_a_translational_variable_on_the_command_line(models, tmp_path
     assert v["x"] == 12.5
     q = _json(run_cli(["pose", models["arm"], "--set", "q1=13deg", "--json"]))["variables"]
     assert q["q1"] == pytest.approx(13 * DEG)
+
+
+def test_angle_for_a_length_parameter_on_the_command_line(models, tmp_path):
+    for args in (["pose", models["slider"], "--param", "a=4deg"],
+                 ["compile", models["slider"], "--param", "off=0.5rad"],
+                 ["sweep", models["slider"], "--param", "a=3deg..5deg:3", "--measure",
+                  "assembles", "-o", tmp_path / "s.csv"],
+                 ["sweep", models["slider"], "--param", "a=3..5:3", "--param", "b=11deg",
+                  "--measure", "assembles", "-o", tmp_path / "s.csv"]):
+        result = run_cli(args)
+        assert result.exit_code == 2, (args, result.stderr)
+        assert "is used as a length in the model" in result.stderr
+    assert not (tmp_path / "s.csv").exists()
+    # through a derived parameter, and through an attached instance's common parameter
+    derived = _write(tmp_path, "derived", SLIDER.replace(
+        "  off: 1.5\n", "  off: 1.5\nderived: {half: a/2}\n").replace(
+        "translate: [a, 0, 0]", "translate: [2*half, 0, 0]"))
+    assert run_cli(["pose", derived, "--param", "a=4deg"]).exit_code == 2
+    (tmp_path / "cyl.yaml").write_text(CYLINDER)
+    triple = _write(tmp_path, "triple", TRIPLE)
+    bad = run_cli(["pose", triple, "--param", "rod=100deg"])
+    assert bad.exit_code == 2 and "'rod' is used as a length" in bad.stderr
+    # angles stay angles, lengths plain numbers
+    ok = _json(run_cli(["pose", triple, "--param", "lean=40deg", "--param", "c2.off=10deg",
+                        "--param", "rod=110", "--json"]))
+    want = _head(10 * DEG, 10 * DEG, -40 * DEG, 80.0, rod=110.0)
+    np.testing.assert_allclose(np.array(ok["links"]["c2.Head"])[:3, 3], want, atol=1e-9)

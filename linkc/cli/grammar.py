@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Collection, Mapping
 from typing import TYPE_CHECKING, Any
 
-from linkc.cli.lengths import check_length_text
+from linkc.cli.lengths import VARIABLE, check_length_text
 from linkc.errors import LinkcError, Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -61,7 +61,7 @@ def parse_markers(text: str | None) -> str | list[str] | None:
 
 def parse_assignments(
     items: list[str] | None, what: str, values: Mapping[str, float] | None = None,
-    lengths: Collection[str] = (),
+    lengths: Collection[str] = (), role: str = VARIABLE,
 ) -> dict[str, float]:
     """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...} (in the order given).
 
@@ -77,7 +77,7 @@ def parse_assignments(
         if not sep or not name or not text.strip():
             raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
         where = Location(f"<{what} {name}>", 1, len(name) + 2)
-        check_length_text(name, text, lengths, what, where)
+        check_length_text(name, text, lengths, what, where, role)
         if name in texts:
             raise UsageError(f"{what} {name} is given twice ({texts[name][0].strip()!r} and "
                              f"{text.strip()!r}): give it once", where)

@@ -18,8 +18,18 @@ def length_variables(linkage: Linkage) -> frozenset[str]:
                                           strict=True) if kind == "T")
 
 
+#: how the messages name a length variable and a length parameter
+VARIABLE = "is a translation (a length)"
+PARAMETER = "is used as a length in the model"
+
+
+def length_parameters(linkage: Linkage) -> frozenset[str]:
+    """The simple parameters of ``linkage`` that its model uses as lengths."""
+    return frozenset(getattr(linkage.resolved, "length_parameters", ()))
+
+
 def check_length_text(name: str, text: str, lengths: Collection[str], what: str,
-                      where: Location) -> None:
+                      where: Location, role: str = VARIABLE) -> None:
     """A usage error when ``name`` is a length (in ``lengths``) and ``text`` is an angle by
     its writing (``13deg``): lengths are plain numbers in the model's length unit."""
     if name not in lengths:
@@ -34,6 +44,6 @@ def check_length_text(name: str, text: str, lengths: Collection[str], what: str,
     else:
         angle = 0 if unit else None
     if angle is not None:
-        raise UsageError(f"{what} {name}: {name!r} is a translation (a length), but "
+        raise UsageError(f"{what} {name}: {name!r} {role}, but "
                          f"{text.strip()!r} is an angle: lengths are plain numbers in the model's "
                          "length unit, without deg or rad", where)

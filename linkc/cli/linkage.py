@@ -7,6 +7,7 @@ import sys
 from typing import TYPE_CHECKING
 
 from linkc.cli.grammar import parse_assignments
+from linkc.cli.lengths import PARAMETER, length_parameters
 from linkc.cli.run import warn
 from linkc.errors import LinkcError
 
@@ -67,7 +68,8 @@ def _compile(model: str, params: list[str] | None, name: str | None, placement: 
         resolved = place_linkage(resolved, placement, absolute=not relative)
     linkage = compile_linkage(resolved)
     try:
-        overrides = parse_assignments(params, "--param", linkage.parameter_values())
+        overrides = parse_assignments(params, "--param", linkage.parameter_values(),
+                                      length_parameters(linkage), PARAMETER)
         return with_parameters(linkage, overrides) if overrides else linkage
     except LinkcError:
         warn(linkage.warnings)  # the compile's warnings come before the error, as always

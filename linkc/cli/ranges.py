@@ -9,7 +9,7 @@ from collections.abc import Collection, Mapping
 from typing import TYPE_CHECKING, Any
 
 from linkc.cli.grammar import evaluate_text, is_variable_name
-from linkc.cli.lengths import check_length_text
+from linkc.cli.lengths import PARAMETER, check_length_text
 from linkc.errors import Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -75,18 +75,21 @@ def parse_time_range(text: str, values: Mapping[str, float]) -> tuple[float, flo
     return got
 
 
-def parse_sweep_param(text: str, values: Mapping[str, float]) -> tuple[str, Any]:
+def parse_sweep_param(text: str, values: Mapping[str, float],
+                      lengths: Collection[str] = ()) -> tuple[str, Any]:
     """``sweep --param``: ``NAME=A..B:N`` (a grid axis of N values) -> (NAME, Axis),
     ``NAME=A..B`` (an interval to sample) -> (NAME, Axis with count 0), ``NAME=EXPR`` (a
-    fixed value) -> (NAME, float)."""
+    fixed value) -> (NAME, float); an angle for a parameter in ``lengths`` is refused."""
     from linkc.design.space import Axis
 
     name, sep, rest = text.partition("=")
     name = name.strip()
     if not sep or not name or not rest.strip():
         raise UsageError(f"--param expects NAME=A..B:N, NAME=A..B or NAME=EXPR, got {text!r}")
+    where = Location(f"<--param {name}>", 1, len(name) + 2)
+    for end in (rest.rpartition(":")[0] if ":" in rest else rest).split(".."):  # A..B:N
+        check_length_text(name, end, lengths, "--param", where, role=PARAMETER)
     if ".." not in rest:
-        where = Location(f"<--param {name}>", 1, len(name) + 2)
         return name, evaluate_text(rest, values, where)
     body, colon, count_text = rest.rpartition(":")
     if not colon:

@@ -10,7 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_keyframe
-from linkc.cli.lengths import length_variables
+from linkc.cli.lengths import length_parameters, length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg
 from linkc.cli.ranges import check_fixed_params, parse_drive, parse_sweep_param
@@ -87,7 +87,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
     axes: list[Axis] = []
     fixed: dict[str, float] = {}
     for item in param:
-        name, value = parse_sweep_param(item, values)
+        name, value = parse_sweep_param(item, values, length_parameters(base))
         if isinstance(value, Axis):
             axes.append(value)
         else:

@@ -10,7 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_names
-from linkc.cli.lengths import length_variables
+from linkc.cli.lengths import PARAMETER, length_parameters, length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg, ParamOpt
 from linkc.cli.ranges import parse_sweep_param
@@ -33,7 +33,8 @@ def _bounds(linkage: Linkage, vary: list[str], items: list[str]) -> list[tuple[f
     values = linkage.parameter_values()
     given: dict[str, tuple[float, float]] = {}
     for item in items:
-        name, axis = parse_sweep_param(item, linkage.expression_values())
+        name, axis = parse_sweep_param(item, linkage.expression_values(),
+                                       length_parameters(linkage))
         if not isinstance(axis, Axis) or axis.count:
             raise UsageError(f"--bounds expects NAME=A..B, got {item!r}")
         if name not in vary:
@@ -93,7 +94,8 @@ def build_problem(model: str, param: list[str] | None, points: str, trace: str,
         raise UsageError("--samples and --starts must be at least 1")
     path = os.path.abspath(model)
     digest = file_digest(path)
-    fixed = tuple(parse_assignments(param, "--param", linkage.parameter_values()).items())
+    fixed = tuple(parse_assignments(param, "--param", linkage.parameter_values(),
+                                    length_parameters(linkage), PARAMETER).items())
     remember_linkage(path, digest, fixed, linkage)
     problem = Problem(path, digest, tuple(names), tuple(_bounds(linkage, names, bounds)),
                       trace, tuple(map(tuple, targets.tolist())), driver, spec,

@@ -179,6 +179,7 @@ class _Merger:
         self.freeze: list[str] = list(host.freeze)
         self.rates: dict[str, sympy.Expr] = {}
         self.time_drive: dict[str, sympy.Expr] = {}
+        self.length_parameters: set[str] = set(getattr(host, "length_parameters", ()))
         self.locations: dict[str, Location] = {}
         self.instances: list[Instance] = []
         self.prefixes: dict[str, int] = {}
@@ -337,6 +338,8 @@ class _Merger:
             self.rates.setdefault(names[var], ren(value))
         for var, value in getattr(model, "time_drive", {}).items():
             self.time_drive.setdefault(names[var], ren(value))
+        self.length_parameters.update(names[p] for p in getattr(model, "length_parameters", ())
+                                      if p in names)
         for key, where in model.locations.items():
             section, _, rest = key.partition(".")
             if section in ("parameters", "derived", "variables", "drive", "rates") and \
@@ -474,6 +477,8 @@ class _Merger:
             extra["rates"] = rates
         if hasattr(self.host, "time_drive"):
             extra["time_drive"] = time_drive
+        if hasattr(self.host, "length_parameters"):
+            extra["length_parameters"] = frozenset(self.length_parameters & set(params))
         return replace(
             self.host, parameters=params, derived=dict(self.derived),
             implicit=tuple(self.implicit), pairs=tuple(self.pairs), drive=drive,

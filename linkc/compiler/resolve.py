@@ -90,6 +90,8 @@ class _Resolver:
         #: parameters and derived names whose values are angles by their writing (30deg)
         self.angle_names: set[str] = set()
         self._angles_reported: set[str] = set()
+        #: parameters and derived names written in length slots (see check_length)
+        self.length_names: set[str] = set()
 
     # -- locating and reporting --------------------------------------------------------------
     def loc(self, path: DocPath) -> Location:
@@ -175,6 +177,9 @@ class _Resolver:
         angle parameter is reported once, at its definition."""
         from linkc.compiler.units import angle_at
 
+        if not isinstance(value, str):
+            return
+        self._note_lengths(value)
         index = angle_at(value, self.angle_names)
         if index is None:
             return
@@ -193,6 +198,23 @@ class _Resolver:
         self.diagnostics.append(Diagnostic(
             f"{what} is a length, but {value.strip()!r} is an angle: lengths are plain numbers "
             "in the model's length unit, without deg or rad", self.loc(path).shifted(index)))
+
+    def _note_lengths(self, value: str) -> None:
+        """Record the parameters and derived names that ``value`` (a length slot) uses as
+        lengths: an angle in their place would make it an angle."""
+        from linkc.compiler.units import angle_at
+
+        names = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", value))
+        for name in sorted((names & self.constants()) - self.length_names):
+            if angle_at(value, {name}) is not None:
+                self.length_names.add(name)
+
+    def length_parameters(self) -> frozenset[str]:
+        """The simple parameters used as lengths, directly or through derived ones."""
+        for name in reversed(list(self.doc.derived)):  # later ones use earlier ones
+            if name in self.length_names:
+                self._note_lengths(str(self.doc.derived[name]))
+        return frozenset(self.length_names & set(self.parameters))
 
     def constants(self) -> set[str]:
         """Names usable in markers, limits, poses, geometry: parameters and derived."""
@@ -933,6 +955,7 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
         locations=r.locations,
         rates=rates,
         time_drive=dict(r.time_drive),
+        length_parameters=r.length_parameters(),
         actuated=actuated,
         drive_by=drive_by,
     )

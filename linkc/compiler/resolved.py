@@ -192,6 +192,9 @@ class ResolvedModel:
     #: time-driven variables (``drive: {q1: omega*t}``): variable -> expression of the time
     #: symbol ``t`` and simple parameters; ``drive`` then holds its value at t = 0
     time_drive: dict[str, sympy.Expr] = field(default_factory=dict)
+    #: simple parameters used as lengths (in translations, sizes, dh a/d): an angle given
+    #: to one (``--param l1=2deg``) is refused
+    length_parameters: frozenset[str] = frozenset()
 
     #: attached instances (``attach:``, nested ones included), in attach order
     instances: tuple[Instance, ...] = ()
