@@ -880,3 +880,48 @@ def test_angle_for_a_length_parameter_on_the_command_line(models, tmp_path):
                         "--param", "rod=110", "--json"]))
     want = _head(10 * DEG, 10 * DEG, -40 * DEG, 80.0, rod=110.0)
     np.testing.assert_allclose(np.array(ok["links"]["c2.Head"])[:3, 3], want, atol=1e-9)
+
+
+def test_misspelt_expect_key_does_not_hide_other_mismatches(tmp_path):
+    path = _write(tmp_path, "k", SLIDER.replace(
+        "expect: {mobility: 1, loops: 1}", "expect: {mobilty: 2, loops: 3, tolerance: -1}"))
+    code, errors = _check(path)
+    text = "\n".join(errors)
+    assert code == 1 and "unknown key 'mobilty'; did you mean 'mobility'?" in text
+    assert "must be > 0" in text and "expected 3 loop(s)" in text  # loops was hidden
+    assert run_cli(["pose", path]).exit_code == 1  # the file is still invalid elsewhere
+    both = _write(tmp_path, "b", SLIDER.replace(
+        "expect: {mobility: 1, loops: 1}", "expect: {mobilty: 2, loops: 3}\nbogus: 1"))
+    code, errors = _check(both)  # a problem outside expect: stops as before
+    assert code == 1 and len(errors) == 2 and not any("loop(s)" in e for e in errors)
+
+
+@pytest.mark.parametrize(("old", "new", "what"), [
+    ("drive: {x: 13, c: 60deg}", "drive: {x: 13, c: 60deg}\nrates: {x: 2deg}",
+     "rates: 'x' (a translation's speed)"),
+    ("expect: {mobility: 1, loops: 1}", "expect: {variables: {x: 13deg}}",
+     "expected 'x' (a translation)"),
+    ("expect: {mobility: 1, loops: 1}", "motions: {m: {keyframes: [{x: 12}, {x: 13deg}]}}",
+     "keyframe 'x' (a translation)"),
+    ("    variables: [x]\n", "    variables: [x]\n    pose: {x: 1deg}\n",
+     "pose: 'x' (a translation offset)"),
+])
+def test_angle_in_other_translation_slots(tmp_path, old, new, what):
+    assert old in SLIDER
+    code, errors = _check(_write(tmp_path, "s", SLIDER.replace(old, new)))
+    assert code == 1 and len(errors) == 1 and what in errors[0]
+
+
+def test_angle_in_a_sets_file_length_column(models, tmp_path):
+    out = tmp_path / "out.csv"
+    for header, row, column in (("x", "13deg", 1), ("x,a", "12.5,4deg", 6)):
+        sets = tmp_path / "sets.csv"
+        sets.write_text(f"{header}\n12\n{row}\n" if header == "x" else
+                        f"{header}\n12,4\n{row}\n")
+        result = run_cli(["pose", models["slider"], "--sets", sets, "-o", out])
+        assert result.exit_code == 1 and not out.exists()
+        assert f"{sets}:3:{column}: error: column " in result.stderr
+    sets.write_text("x,a\n12,4\n12.5,4.25\n")
+    assert run_cli(["pose", models["slider"], "--sets", sets, "-o", out]).exit_code == 0
+    rows = out.read_text().splitlines()
+    assert len(rows) == 3

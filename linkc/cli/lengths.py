@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from typing import TYPE_CHECKING
 
-from linkc.errors import Location, UsageError
+from linkc.errors import LinkcError, Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from linkc.compiler.model import Linkage
@@ -29,9 +29,11 @@ def length_parameters(linkage: Linkage) -> frozenset[str]:
 
 
 def check_length_text(name: str, text: str, lengths: Collection[str], what: str,
-                      where: Location, role: str = VARIABLE) -> None:
-    """A usage error when ``name`` is a length (in ``lengths``) and ``text`` is an angle by
-    its writing (``13deg``): lengths are plain numbers in the model's length unit."""
+                      where: Location, role: str = VARIABLE,
+                      error: type[LinkcError] = UsageError) -> None:
+    """An ``error`` (a usage error of an option; a file's cell: a ``SourceError``) when
+    ``name`` is a length (in ``lengths``) and ``text`` is an angle by its writing
+    (``13deg``): lengths are plain numbers in the model's length unit."""
     if name not in lengths:
         return
     from linkc.literals import literal_unit
@@ -44,6 +46,6 @@ def check_length_text(name: str, text: str, lengths: Collection[str], what: str,
     else:
         angle = 0 if unit else None
     if angle is not None:
-        raise UsageError(f"{what} {name}: {name!r} {role}, but "
+        raise error(f"{what} {name}: {name!r} {role}, but "
                          f"{text.strip()!r} is an angle: lengths are plain numbers in the model's "
                          "length unit, without deg or rad", where)

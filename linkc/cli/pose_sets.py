@@ -41,9 +41,22 @@ def read_sets(path: str, linkage: Linkage, fixed: dict[str, float]) -> list[Pose
                               f"parameter of {linkage.name}{hint}", table.location(None, column))
     if not table.rows:
         raise SourceError("the sets file has a header but no rows", table.location(None))
+    from linkc.cli.lengths import (
+        PARAMETER,
+        VARIABLE,
+        check_length_text,
+        length_parameters,
+        length_variables,
+    )
+
+    variables, lengths = length_variables(linkage), length_parameters(linkage)
     known = linkage.parameter_values()
     sets = []
     for row in table.rows:
+        for i, name in enumerate(table.header):
+            role = VARIABLE if name in variables else PARAMETER
+            check_length_text(name, row.cells[i], variables | lengths, "column",
+                              table.location(row, i), role, SourceError)
         cells = {name: table.value(row, i, known) for i, name in enumerate(table.header)}
         values = {**fixed, **{n: v for n, v in cells.items() if n in settable}}
         params = {n: v for n, v in cells.items() if n in parameters}

@@ -36,11 +36,14 @@ class ModelLoader:
         """Validate and resolve a loaded ``linkc.source.SourceDocument``; ``stack`` holds
         the real paths of the files attaching this one (cycle detection)."""
         from linkc.schema import validate_document
+        from linkc.schema.validate import validate_keeping_expect
 
-        document = validate_document(source)
+        keep = self.keep_expect_problems and not stack
+        document, problems = (validate_keeping_expect(source) if keep
+                              else (validate_document(source), []))
         folder = Path(base_dir) if base_dir is not None else base_dir_of(source)
-        model = resolve(document, source, base_dir=folder,
-                        keep_expect_problems=self.keep_expect_problems and not stack)
+        model = resolve(document, source, base_dir=folder, keep_expect_problems=keep,
+                        expect_problems=problems)
         if not document.attach:
             return model
         return inline_attachments(model, document, source, folder, stack, self.load_attached)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -468,6 +469,9 @@ class _Resolver:
         pose = {}
         for var, value in pair.pose.items():
             if self._own_variable(var, variables, (*base, "pose", var)):
+                if self.is_length_variable(var):
+                    self.check_length(value, (*base, "pose", var),
+                                      f"pose: {var!r} (a translation offset)")
                 pose[var] = self.expression(value, (*base, "pose", var), constants, "joint poses")
         loop_variables = None
         if pair.loop_variables is not None:
@@ -607,6 +611,8 @@ class _Resolver:
                 self.error(f"{var!r} is driven by a function of the time t in drive:; its rate "
                            "is that function's derivative", path, key=True)
                 continue
+            if self.is_length_variable(var):
+                self.check_length(value, path, f"rates: {var!r} (a translation's speed)")
             rates[var] = self.expression(value, path, allowed,
                                          "rates (only parameters and derived names)")
         return rates
@@ -759,6 +765,8 @@ class _Resolver:
                     keys[var], locs[var] = self.key_loc(path), self.loc(path)
                     if var not in self.joint_vars:
                         self.error(self._not_a_variable(var, "keyframe variable"), path, key=True)
+                    if self.is_length_variable(var):
+                        self.check_length(value, path, f"keyframe {var!r} (a translation)")
                     values[var] = self.expression(value, path, set(self.parameters),
                                                   "keyframe values (only simple parameters)")
                 keyframes.append(frozen(values))
@@ -870,6 +878,8 @@ class _Resolver:
                 problems.append(Diagnostic(self._not_a_variable(var, "expected variable"),
                                            self.key_loc(path)))
                 continue
+            if self.is_length_variable(var):
+                self.check_length(value, path, f"expected {var!r} (a translation)")
             values[var] = self.expression(value, path, set(self.parameters),
                                           "expected values (only simple parameters)")
         return Expectations(
@@ -899,14 +909,17 @@ def _base_dir(source: Any) -> Path:
 
 
 def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | None = None,
-            keep_expect_problems: bool = False) -> ResolvedModel:
+            keep_expect_problems: bool = False,
+            expect_problems: Iterable[Diagnostic] = ()) -> ResolvedModel:
     """Resolve a validated ``doc`` loaded from ``source`` (a ``linkc.source.SourceDocument``),
     its own content only: ``attach:`` entries are checked here and inlined by
     :mod:`linkc.compiler.load`. ``base_dir`` is the folder that mesh paths and attached
     models are relative to (default: the model file's folder). Raises
     :class:`SemanticError` with every problem found; with ``keep_expect_problems`` (``linkc
     check``) problems of the ``expect:`` block alone are kept on ``expect.problems`` instead,
-    to be reported with the expectations that can still be compared.
+    to be reported with the expectations that can still be compared (``expect_problems``:
+    the schema's, of entries the validation left out; see
+    :func:`linkc.schema.validate.validate_keeping_expect`).
     """
     r = _Resolver(doc, source, Path(base_dir) if base_dir is not None else _base_dir(source))
     r.remember(("name",))
@@ -930,6 +943,8 @@ def resolve(doc: Document, source: Any, *, base_dir: str | os.PathLike[str] | No
     motions = r.resolve_motions()
     r.check_attach()
     expect = r.resolve_expect()
+    if expect is not None and expect_problems:
+        expect = replace(expect, problems=(*expect_problems, *expect.problems))
     drive_by = r.resolve_drive_by()
     expect_problems = list(expect.problems) if expect is not None else []
     if r.diagnostics or (expect_problems and not keep_expect_problems):

@@ -160,3 +160,29 @@ def validate_document(source: Any) -> Document:
         raise SchemaError(diagnostics=diagnostics_from(error, source)) from None
     except RecursionError:
         raise SchemaError("document nested too deeply", Location(str(source.path))) from None
+
+
+def validate_keeping_expect(source: Any) -> tuple[Document, list[Diagnostic]]:
+    """:func:`validate_document`, except that problems inside the ``expect:`` block alone
+    (a misspelt key, a value of the wrong type) do not stop it: the entries with a problem
+    are left out, the rest of the block is kept, and the problems are returned (``linkc
+    check`` reports them with the expectations that can still be compared)."""
+    data = source.data
+    if not isinstance(data, dict) or not isinstance(data.get("expect"), dict):
+        return validate_document(source), []
+    try:
+        return Document.model_validate(data), []
+    except ValidationError as error:
+        locs = [tuple(e["loc"]) for e in error.errors()]
+        problems = diagnostics_from(error, source)
+        if any(len(loc) < 2 or loc[0] != "expect" for loc in locs):
+            raise SchemaError(diagnostics=problems) from None
+    except RecursionError:
+        raise SchemaError("document nested too deeply", Location(str(source.path))) from None
+    bad = {loc[1] for loc in locs}
+    kept = {k: v for k, v in data["expect"].items() if k not in bad}
+    try:
+        return Document.model_validate({**data, "expect": kept}), problems
+    except ValidationError:  # pragma: no cover - the other keys validated before
+        raise SchemaError(diagnostics=problems) from None
+
