@@ -48,11 +48,12 @@ def default_compile_step() -> CompileStep | None:
 
 def _compile_and_check(model: Any) -> list[Diagnostic]:
     from linkc.compiler.compile import compile_linkage
+    from linkc.compiler.expect import expect_problems
 
     try:
         linkage = compile_linkage(model)
     except LinkcError as error:
-        return list(error.diagnostics)
+        return list(error.diagnostics) + expect_problems(model)
     return _linkage_diagnostics(linkage)
 
 
@@ -151,7 +152,7 @@ def check_file(
     if cache and compile_step is _compile_and_check:
         return _cached_check(name)
     try:
-        model = _resolved(name)
+        model = _resolved(name, keep_expect_problems=compile_step is not None)
         if compile_step is not None:
             return list(compile_step(model))
     except LinkcError as error:
@@ -161,9 +162,10 @@ def check_file(
     return []
 
 
-def _resolved(name: str) -> Any:
+def _resolved(name: str, keep_expect_problems: bool = False) -> Any:
     """The resolved model of the file ``name`` (a :class:`SemanticError` when it has no
-    top-level ``linkc:`` key)."""
+    top-level ``linkc:`` key); ``keep_expect_problems``: problems of its ``expect:`` block are
+    kept on the model for the check to report, not raised."""
     from linkc.compiler.load import resolve_source
     from linkc.errors import SemanticError
     from linkc.source import load_source
@@ -172,7 +174,7 @@ def _resolved(name: str) -> Any:
     if isinstance(source.data, dict) and "linkc" not in source.data:
         raise SemanticError("not a linkc model: no top-level 'linkc: 1' key",
                             source.locate(()))
-    return resolve_source(source)
+    return resolve_source(source, keep_expect_problems=keep_expect_problems)
 
 
 def _cached_check(name: str) -> list[Diagnostic]:
@@ -181,10 +183,10 @@ def _cached_check(name: str) -> list[Diagnostic]:
     from linkc.compiler.cache import command_options, compile_cached, derived_cached
 
     def diagnostics() -> list[Diagnostic]:
-        try:
+        try:  # the linkage every other command compiles (an expect: problem refuses it)
             linkage = compile_cached(name, command_options(), lambda: _compile(name))
-        except LinkcError as error:
-            return list(error.diagnostics)
+        except LinkcError:  # checked again without the cache: every problem reported
+            return check_file(name, _compile_and_check)
         except RecursionError:
             return [Diagnostic("model nested too deeply", Location(name))]
         return _linkage_diagnostics(linkage)

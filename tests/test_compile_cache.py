@@ -577,3 +577,19 @@ def test_check_without_cache(cache_on: Path, tmp_path: Path) -> None:
         assert code == 0 and out["summary"]["errors"] == 0
         assert ("stored" in err) == (not first)
         assert "hit" not in err
+
+
+def test_check_of_a_model_with_expect_problems_does_not_poison_the_cache(
+        cache_on: Path, tmp_path: Path) -> None:
+    """check reports a misspelt expect: key (with the block's other mismatches) every time,
+    and stores no linkage for it: pose refuses the file afterwards as before."""
+    model = tmp_path / "quad.yaml"
+    model.write_text(FOURBAR + "expect:\n  mobilty: 1\n  loops: 2\n")
+    for _ in range(2):
+        out, err, code = check_json(model)
+        messages = [d["message"] for d in out["files"][0]["diagnostics"]]
+        assert code == 1 and any("mobilty" in m for m in messages), messages
+        assert any("loop" in m and "2" in m for m in messages), messages
+        assert "stored" not in err and "hit" not in err
+    refused = run_cli(["pose", str(model)])
+    assert refused.exit_code == 1 and "mobilty" in refused.stderr

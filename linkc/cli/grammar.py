@@ -7,9 +7,10 @@ Heavy modules (sympy through ``linkc.expr``, numpy) are imported inside the pars
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from typing import TYPE_CHECKING, Any
 
+from linkc.cli.lengths import VARIABLE, check_length_text
 from linkc.errors import LinkcError, Location, UsageError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -59,19 +60,60 @@ def parse_markers(text: str | None) -> str | list[str] | None:
 
 
 def parse_assignments(
-    items: list[str] | None, what: str, values: Mapping[str, float] | None = None
+    items: list[str] | None, what: str, values: Mapping[str, float] | None = None,
+    lengths: Collection[str] = (), role: str = VARIABLE,
 ) -> dict[str, float]:
-    """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...}; expressions may use ``values``
-    and the names assigned before them."""
-    out: dict[str, float] = {}
+    """``["a=30deg", "b=l1/2"]`` -> {"a": 0.5236, "b": ...} (in the order given).
+
+    The assignments are one set, not a sequence: an expression may use ``values`` and the
+    other assignments whatever their order (``b=a+1 a=4`` gives b = 5); a name naming
+    itself reads its old value in ``values`` (``a=a*2``). A name given twice, or
+    assignments that refer to each other in a cycle, are usage errors, as is an angle
+    assigned to a name in ``lengths`` (see :func:`check_length_text`)."""
+    texts: dict[str, tuple[str, Location]] = {}
     for item in items or []:
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep or not name or not text.strip():
             raise UsageError(f"{what} expects NAME=EXPR, got {item!r}")
         where = Location(f"<{what} {name}>", 1, len(name) + 2)
-        out[name] = evaluate_text(text, {**(values or {}), **out}, where)
-    return out
+        check_length_text(name, text, lengths, what, where, role)
+        if name in texts:
+            raise UsageError(f"{what} {name} is given twice ({texts[name][0].strip()!r} and "
+                             f"{text.strip()!r}): give it once", where)
+        texts[name] = (text, where)
+    out: dict[str, float] = {}
+    for name in texts:
+        _assign(name, texts, dict(values or {}), out, what, ())
+    return {name: out[name] for name in texts}
+
+
+def _assign(name: str, texts: Mapping[str, tuple[str, Location]], values: dict[str, float],
+            out: dict[str, float], what: str, chain: tuple[str, ...]) -> None:
+    """``out[name]``: the assignment's expression evaluated after the assignments it names
+    (depth-first along ``chain``, which detects cycles)."""
+    from linkc.literals import literal_value
+
+    if name in out:
+        return
+    text, where = texts[name]
+    if name in chain:
+        cycle = " -> ".join((*chain[chain.index(name):], name))
+        raise UsageError(f"{what} assignments refer to each other in a cycle ({cycle}): "
+                         "give one of them a value", where)
+    if literal_value(text) is None:
+        from linkc.expr import free_names, parse_expression_naming
+
+        names = set(values) | set(texts)
+        try:
+            used = free_names(parse_expression_naming(text, where, names))
+        except LinkcError as error:  # a bad option value is a usage error (exit 2)
+            raise UsageError(diagnostics=error.diagnostics) from None
+        for other in sorted(used):
+            if other != name and other in texts:
+                _assign(other, texts, values, out, what, (*chain, name))
+    scope = {**values, **{k: v for k, v in out.items() if k != name}}
+    out[name] = evaluate_text(text, scope, where)
 
 
 def is_variable_name(name: str) -> bool:
@@ -79,17 +121,19 @@ def is_variable_name(name: str) -> bool:
     return all(part.isidentifier() for part in name.split("."))
 
 
-def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe"
-                   ) -> dict[str, float]:
+def parse_keyframe(text: str, values: Mapping[str, float], what: str = "--keyframe",
+                   lengths: Collection[str] = ()) -> dict[str, float]:
     """``"q1=0,q2=-70deg"`` -> {"q1": 0.0, "q2": -1.2217}; commas inside parentheses
-    belong to the expression."""
+    belong to the expression; an angle for a name in ``lengths`` is a usage error."""
     out: dict[str, float] = {}
     for part, _ in split_top_level(text):
         name, sep, expr = part.partition("=")
         name = name.strip()
         if not sep or not is_variable_name(name) or not expr.strip():
             raise UsageError(f"{what} expects VAR=EXPR[,VAR=EXPR...], got {text!r}")
-        out[name] = evaluate_text(expr, values, Location(f"<{what} {name}>", 1, len(name) + 2))
+        where = Location(f"<{what} {name}>", 1, len(name) + 2)
+        check_length_text(name, expr, lengths, what, where)
+        out[name] = evaluate_text(expr, values, where)
     return out
 
 

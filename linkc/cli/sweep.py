@@ -10,6 +10,7 @@ import typer
 
 from linkc.cli.app import app
 from linkc.cli.grammar import parse_keyframe
+from linkc.cli.lengths import length_parameters, length_variables
 from linkc.cli.linkage import compile_model
 from linkc.cli.options import ForceOpt, ModelArg
 from linkc.cli.ranges import check_fixed_params, parse_drive, parse_sweep_param
@@ -58,14 +59,16 @@ def sweep_motion(linkage: Linkage, *, motion: str | None, drive: list[str] | Non
                              "has no motions:)")
         motion = names[0]
     values = linkage.expression_values()
+    lengths = length_variables(linkage)
     return fr.motion_spec(linkage, motion=motion,
-                          drives=[parse_drive(d, values) for d in drive or []],
-                          keyframes=[parse_keyframe(k, values) for k in keyframe or []],
+                          drives=[parse_drive(d, values, lengths) for d in drive or []],
+                          keyframes=[parse_keyframe(k, values, lengths=lengths)
+                                     for k in keyframe or []],
                           frames=frames, resolution=resolution)
 
 
 def build_job(model: str, param: list[str], measure: list[str], *, samples: int | None,
-              seed: int, motion: str | None, drive: list[str] | None,
+              seed: int | None, motion: str | None, drive: list[str] | None,
               keyframe: list[str] | None, frames: int | None, resolution: int | None,
               batch: int | None, method: str = "auto") -> tuple[Job, Linkage]:
     """The job of the command line and the model compiled with its fixed overrides."""
@@ -76,12 +79,15 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
     from linkc.design.space import Axis, DesignSpace
     from linkc.numeric.pose import parameter_vector
 
+    if seed is not None and samples is None:
+        raise UsageError("--seed seeds the Latin-hypercube samples of --samples; a grid has "
+                         "nothing random: add --samples N or drop --seed")
     base = compile_model(model, None)
     values = base.expression_values()
     axes: list[Axis] = []
     fixed: dict[str, float] = {}
     for item in param:
-        name, value = parse_sweep_param(item, values)
+        name, value = parse_sweep_param(item, values, length_parameters(base))
         if isinstance(value, Axis):
             axes.append(value)
         else:
@@ -95,7 +101,7 @@ def build_job(model: str, param: list[str], measure: list[str], *, samples: int 
         raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     if batch is not None and batch < 1:
         raise UsageError(f"--batch must be at least 1, got {batch}")
-    space = DesignSpace(tuple(axes), samples or 0, seed)
+    space = DesignSpace(tuple(axes), samples or 0, seed or 0)
     linkage = base
     if fixed:
         from linkc.numeric.reparam import with_parameters
@@ -150,7 +156,10 @@ def sweep_command(
         int | None, typer.Option("--samples", help="Latin-hypercube samples of the "
                                  "NAME=A..B intervals instead of a grid.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of --samples.")] = 0,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Seed of --samples (default 0; only with "
+                                 "--samples).")
+    ] = None,
     motion: Annotated[
         str | None, typer.Option("--motion", help="The motion measures are taken over "
                                  "(default: the model's first).")

@@ -82,12 +82,13 @@ def motion_spec(
 def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | None = None,
                 cycle_time: float | None = None) -> MotionSpec:
     """The motion of a linkage driven by the time t (``drive: {q1: omega*t}``) from
-    ``time`` = (A, B) seconds: one keyframe per frame (``frames``, default
-    :data:`DEFAULT_FRAMES`) at evenly spaced times, the driving values of the time
-    functions there (drivers without one keep the model's), played in B - A seconds unless
+    ``time`` = (A, B) seconds: ``frames`` (default :data:`DEFAULT_FRAMES`) evenly spaced
+    times, the driving values of the time functions there (drivers without one keep the
+    model's; :func:`linkc.numeric.rates.time_motion`), played in B - A seconds unless
     ``cycle_time`` (so an animation's time is t - A)."""
     from linkc.numeric import motion as mo
-    from linkc.numeric.rates import driver_law, time_values
+    from linkc.numeric.rates import driver_law
+    from linkc.numeric.rates import time_motion as through_times
 
     law = driver_law(linkage)
     if not law.timed:
@@ -95,14 +96,13 @@ def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | No
                             "drive: {q1: omega*t})")
     start, end = (float(v) for v in time)
     if not end > start:
-        raise ArgumentError(f"`time` must run forwards (A < B), got {start:g}..{end:g}")
+        raise ArgumentError(f"`time` must run forwards (B > A), got {start:g}..{end:g}")
     check_timing(frames=frames, cycle_time=cycle_time)
     count = DEFAULT_FRAMES if frames is None else frames
+    if count < 2:
+        raise ArgumentError(f"`time` needs at least 2 frames, got {count}")
     mo.resolutions(1, count - 1, usage=True)  # the frame budget, before the time functions
-    keyframes = time_values(law, np.linspace(start, end, count))
-    return mo.motion_from_keyframes(linkage, keyframes, resolution=1,
-                                    cycle_time=end - start if cycle_time is None else cycle_time,
-                                    name=f"t={start:g}..{end:g}")
+    return through_times(linkage, law, np.linspace(start, end, count), cycle_time)
 
 
 @dataclass(frozen=True, eq=False)
