@@ -47,6 +47,10 @@ MODE_HOMOTOPY_STARTS = 4
 SAME_POSE = 1e-6
 #: a solution is singular when sigma_min / sigma_max of its loop Jacobian is below this
 SINGULAR = 1e-9
+#: rank tolerance (relative singular value) of a closed candidate's Jacobian: closed to a
+#: residual tol near a singular point, Newton stops about sqrt(tol) away from it (the residual
+#: is quadratic there), where the lost singular values are of that order (1e-6 at 1e-12)
+CLOSED_RANK_TOL = 1e-5
 #: how far an assembled variable may be from its drive: value before check/pose warn
 FAR_ANGLE = math.radians(10.0)
 FAR_LENGTH = 0.1  # of the model's length scale
@@ -126,10 +130,10 @@ class AssemblySearch:
     found_by: int = 0
 
 
-def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndarray
-                  ) -> np.ndarray:
+def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndarray,
+                  rtol: float = 1e-8) -> np.ndarray:
     """Numerical rank of the scaled Jacobian in the ``unknown`` columns at each row of
-    ``x`` (N, n): (N,) ints (singular values above 1e-8 of the largest)."""
+    ``x`` (N, n): (N,) ints (singular values above ``rtol`` of the largest)."""
     _, jac = fn(x)
     a = jac[:, :, unknown] * scale[unknown]
     if a.size == 0:
@@ -138,7 +142,7 @@ def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndar
     out = np.zeros(x.shape[0], dtype=int)
     if finite.any():
         sv = np.linalg.svd(a[finite], compute_uv=False)
-        out[finite] = np.sum(sv > 1e-8 * np.maximum(sv[:, :1], 1.0), axis=1)
+        out[finite] = np.sum(sv > rtol * np.maximum(sv[:, :1], 1.0), axis=1)
     return out
 
 
@@ -156,7 +160,7 @@ class _Candidates:
 
     def add(self, x: np.ndarray, start: int) -> bool:
         """Remember ``x``; True when it is generic and inside the limits (stop searching)."""
-        r = int(jacobian_rank(self.fn, x[None], self.unknown, self.scale)[0])
+        r = int(jacobian_rank(self.fn, x[None], self.unknown, self.scale, CLOSED_RANK_TOL)[0])
         key = (bool(self.acceptable(x)), r)
         self.found.append((key, start, x.copy()))
         return key[0] and r >= self.generic

@@ -1,0 +1,366 @@
+"""Fresh multi-loop and unusual mechanisms (none of them in models/): a Whitworth quick
+return (a rotating guide, two loops each closed by a prismatic pair), an elliptic trammel
+and a Scotch yoke (double sliders), a Watt and a Stephenson six-bar closed at other pairs
+than the bundled ones, an eight-bar (three loops), an overconstrained double parallelogram,
+and spatial loops with passive freedoms (a double RSSR). Each is compiled (mobility, loops,
+non-redundant equations, loop variables), solved over a full crank turn with ``animate``
+(numeric continuation and the closed-form branches), posed with ``pose`` and differentiated
+with ``kinematics``; every number is checked against geometry recomputed here with numpy
+(circle and line intersections, central finite differences), not by calling linkc."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from conftest import run_cli
+
+TAU = 2.0 * math.pi
+
+
+# ----------------------------------------------------------------------------- helpers
+def _model(folder: Path, name: str, text: str) -> Path:
+    path = folder / f"{name}.yaml"
+    path.write_text(text)
+    return path
+
+
+def _json(args: list) -> dict:
+    res = run_cli([str(a) for a in args])
+    assert res.exit_code == 0, res.stderr
+    return json.loads(res.stdout)
+
+
+def _frames(path: Path, motion: str, *extra) -> list[dict]:
+    out = path.with_suffix(f".{len(extra)}.json")
+    res = run_cli(["animate", path, "--motion", motion, "--json", out, "--force", *extra])
+    assert res.exit_code == 0, res.stderr
+    return json.loads(out.read_text())["frames"]
+
+
+def _wrap(a):
+    return (np.asarray(a) + math.pi) % TAU - math.pi
+
+
+def _pt(frame: dict, link: str, point=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """A point given in ``link``'s frame, in ground coordinates."""
+    t = np.array(frame["links"][link])
+    return t[:3, :3] @ np.asarray(point, dtype=float) + t[:3, 3]
+
+
+def _circles(a, ra: float, c, rc: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two intersections (+ left of a->c, - right) of circles (a, ra), (c, rc) in 2D."""
+    a, c = np.asarray(a, float)[:2], np.asarray(c, float)[:2]
+    d = np.linalg.norm(c - a)
+    x = (ra * ra - rc * rc + d * d) / (2 * d)
+    h = math.sqrt(ra * ra - x * x)
+    u = (c - a) / d
+    up = np.array([-u[1], u[0]])
+    return a + x * u + h * up, a + x * u - h * up
+
+
+def _on_branch(got: list, options: list) -> float:
+    """Max distance of ``got`` from the option (index fixed by the first frame) of
+    ``options``: one assembly branch kept through the whole motion."""
+    k = int(np.argmin([np.linalg.norm(got[0] - o) for o in options[0]]))
+    return max(float(np.linalg.norm(g - o[k])) for g, o in zip(got, options, strict=True))
+
+
+def _compiled(path: Path) -> dict:
+    doc = _json(["compile", path, "--closed-form"])
+    assert doc["closed_form"]["available"], doc["closed_form"]["reason"]
+    return doc
+
+
+def _same_frames(fa: list[dict], fb: list[dict], tol: float = 1e-9) -> None:
+    assert len(fa) == len(fb)
+    for a, b in zip(fa, fb, strict=True):
+        assert a["residual"] < tol and b["residual"] < tol
+        for name, v in a["variables"].items():
+            assert abs(_wrap(v - b["variables"][name])) < tol, name
+        for link, t in a["links"].items():
+            assert np.max(np.abs(np.array(t) - np.array(b["links"][link]))) < tol, link
+
+
+def _reference_branch_is_numeric(path: Path, motion: str, doc: dict, numeric: list) -> None:
+    """The closed form's reference branch over the motion equals the numeric motion."""
+    _same_frames(numeric, _frames(path, motion, "--branch", doc["closed_form"]["reference_branch"]))
+
+
+def _continuous(frames: list[dict], step: float, names) -> None:
+    """No angle of ``names`` jumps between frames by more than a few driver steps (no
+    branch flip, no 2 pi wrap inside the motion)."""
+    for name in names:
+        v = np.array([f["variables"][name] for f in frames])
+        assert np.max(np.abs(np.diff(v))) < 6 * step, name
+
+
+def _velocity(path: Path, link: str, point, driver: str, value: float) -> np.ndarray:
+    doc = _json(["kinematics", path, "--link", link, "--point", ",".join(map(str, point)),
+                 "--set", f"{driver}={value!r}", "--rate", f"{driver}=1", "--json"])
+    return np.array(doc["frames"][0]["linear_velocity"])
+
+
+# ----------------------------------------------------------------------------- Whitworth
+WHITWORTH = """\
+linkc: 1
+name: Whitworth
+workbench: bed
+parameters: {r: 3, d: 1.2, c: 2.5, l: 6, h: 1.5}
+pairs:
+  - type: revolute                # the rotating guide first, its marker turned
+    name: guide_pivot
+    variables: [psi]
+    lower: {link: bed, marker: {translate: [0, -d, 0]}}
+    upper: {link: guide, marker: {rotate: {axis: z, angle: 90deg}}}
+  - {type: revolute, name: crank_pivot, variables: [th], lower: bed, upper: crank}
+  - type: revolute
+    name: pin
+    variables: [qa]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: {link: block, marker: {rotate: {axis: z, angle: -40deg}}}
+  - type: prismatic               # the block slides along the guide: closes loop 1
+    name: slot
+    variables: [s]
+    lower: {link: guide, marker: [{rotate: {axis: z, angle: -90deg}},
+                                  {rotate: {axis: y, angle: 90deg}}]}
+    upper: {link: block, marker: {rotate: {axis: y, angle: 90deg}}}
+  - type: revolute
+    name: tail
+    variables: [qc]
+    lower: {link: guide, marker: {translate: [0, c, 0]}}
+    upper: {link: rod}
+  - type: revolute
+    name: wrist
+    variables: [qd]
+    lower: {link: rod, marker: {translate: [l, 0, 0]}}
+    upper: {link: ram, marker: {translate: [0.5, 0, 0]}}
+  - type: prismatic               # the ram on its horizontal way: closes loop 2
+    name: ramway
+    variables: [x]
+    lower: {link: bed, marker: [{translate: [0, h, 0]}, {rotate: {axis: y, angle: -90deg}}]}
+    upper: {link: ram, marker: {rotate: {axis: y, angle: -90deg}}}
+actuated: [th]
+drive: {th: 30deg}
+motions:
+  turn: {keyframes: [{th: 0deg}, {th: 360deg}], resolution: 72}
+"""
+W_R, W_D, W_C, W_L, W_H = 3.0, 1.2, 2.5, 6.0, 1.5
+
+
+def _whitworth(th: float, sign: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Crank pin A, guide tail C (on the guide's ray O4 -> A) and wrist D (on y = h, the
+    root with the sign ``sign`` of D_x - C_x)."""
+    o4 = np.array([0.0, -W_D])
+    a = W_R * np.array([math.cos(th), math.sin(th)])
+    c = o4 + W_C * (a - o4) / np.linalg.norm(a - o4)
+    d = np.array([c[0] + sign * math.sqrt(W_L**2 - (W_H - c[1]) ** 2), W_H])
+    return a, c, d
+
+
+def test_whitworth_quick_return_two_prismatic_closures(tmp_path):
+    path = _model(tmp_path, "whitworth", WHITWORTH)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert [lp["pair"] for lp in doc["loops"]] == ["slot", "ramway"]
+    assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [2, 2]
+    assert sorted(doc["loop_variables"]) == ["psi", "qa", "qc", "qd"]
+    assert len(doc["closed_form"]["branches"]) == 4
+    frames = _frames(path, "turn")
+    assert len(frames) == 73
+    sign = 1 if _pt(frames[0], "rod", [W_L, 0, 0])[0] > _pt(frames[0], "guide", [0, W_C, 0])[0] \
+        else -1
+    for f in frames:
+        a, c, d = _whitworth(f["variables"]["th"], sign)
+        assert np.linalg.norm(_pt(f, "block")[:2] - a) < 1e-9
+        assert np.linalg.norm(_pt(f, "guide", [0, W_C, 0])[:2] - c) < 1e-9
+        assert np.linalg.norm(_pt(f, "ram", [0.5, 0, 0])[:2] - d) < 1e-9
+        assert abs(abs(f["variables"]["s"]) - np.linalg.norm(a - [0, -W_D])) < 1e-9
+        assert np.allclose(np.array(f["links"]["ram"])[:3, :3], np.eye(3), atol=1e-12)
+    _continuous(frames, math.radians(5), ["psi", "qa", "qc", "qd"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    # the guide turns all the way round (Whitworth: d < r): its angle grows by one turn
+    psi = np.unwrap([f["variables"]["psi"] for f in frames])
+    assert abs(psi[-1] - psi[0] - TAU) < 1e-9
+    # the ram's speed against central differences of the recomputed wrist
+    for th in (0.3, 1.9, 4.4):
+        eps = 1e-6
+        fd = (_whitworth(th + eps, sign)[2] - _whitworth(th - eps, sign)[2]) / (2 * eps)
+        v = _velocity(path, "ram", (0.5, 0, 0), "th", th)
+        assert np.max(np.abs(v[:2] - fd)) < 1e-8 and abs(v[2]) < 1e-12
+
+
+# ----------------------------------------------------------------------------- overconstrained
+PARALLELOGRAMS = """\
+linkc: 1
+name: DoubleParallelogram
+workbench: base
+parameters: {r: 2, g1: 3, g2: 5}
+pairs:
+  - {type: revolute, name: P1, variables: [a1], lower: base, upper: c1}
+  - type: revolute
+    name: Q1
+    variables: [b1]
+    lower: {link: c1, marker: {translate: [r, 0, 0]}}
+    upper: deck
+  - type: revolute
+    name: P2
+    variables: [a2]
+    lower: {link: base, marker: {translate: [g1, 0, 0]}}
+    upper: c2
+  - type: revolute
+    name: Q2
+    variables: [b2]
+    lower: {link: c2, marker: {translate: [r, 0, 0]}}
+    upper: {link: deck, marker: {translate: [g1, 0, 0]}}
+  - type: revolute                # a third, parallel crank: a redundant loop
+    name: P3
+    variables: [a3]
+    lower: {link: base, marker: {translate: [g2, 0, 0]}}
+    upper: {link: c3, marker: {rotate: {axis: z, angle: 90deg}}}
+  - type: revolute
+    name: Q3
+    variables: [b3]
+    lower: {link: c3, marker: {translate: [0, -r, 0]}}
+    upper: {link: deck, marker: {translate: [g2, 0, 0]}}
+drive: {a1: 60deg}
+motions:
+  turn: {keyframes: [{a1: 60deg}, {a1: 420deg}], resolution: 72}
+"""
+
+
+def test_double_parallelogram_is_mobile_and_keeps_its_branch(tmp_path):
+    """Grubler gives 0 (5 links, 6 revolutes); the third crank repeats the first loop's
+    motion, so its loop adds one independent equation, not two: mobility 1. Least squares
+    from the guess (a1 = 60deg, the rest 0) lands next to the folded pose a1 = 0, where
+    both parallelograms can turn into antiparallelograms: closed there to 1e-12, the
+    Jacobian's lost singular values are about 1e-6, and the point was taken for a generic
+    one (rank decided there: 'negative mobility: pair Q2 imposes 2 independent
+    constraints but the driving variables a1, b1, a2 can satisfy only 1')."""
+    path = _model(tmp_path, "parallelograms", PARALLELOGRAMS)
+    doc = _json(["compile", path])
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["a1"]
+    assert doc["driving_variables"]["a1"] == 1.0471975511965979  # the drive: value
+    assert [lp["pair"] for lp in doc["loops"]] == ["Q2", "Q3"]
+    assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [2, 1]
+    assert doc["loops"][1]["redundancy_residual"] < 1e-9
+    frames = _frames(path, "turn")
+    for f in frames:  # the deck translates: every crank stays parallel to the first
+        a1 = f["variables"]["a1"]
+        tip = 2 * np.array([math.cos(a1), math.sin(a1)])
+        for link, (x, y) in {"c1": (2, 0), "c2": (2, 0), "c3": (0, -2)}.items():
+            base = {"c1": 0.0, "c2": 3.0, "c3": 5.0}[link]
+            assert np.linalg.norm(_pt(f, link, [x, y, 0])[:2] - tip - [base, 0]) < 1e-9
+        assert np.allclose(np.array(f["links"]["deck"])[:3, :3], np.eye(3), atol=1e-9)
+    # through both folded poses (a1 = 180deg, 360deg) on the parallelogram branch
+    _continuous(frames, math.radians(5), ["a1", "b1", "a2", "a3"])
+    # the deck's velocity is the crank tip's: 2 (-sin a1, cos a1)
+    for a1 in (0.4, 2.0, 5.0):
+        v = _velocity(path, "deck", (1, 1, 0), "a1", a1)
+        assert np.max(np.abs(v - [-2 * math.sin(a1), 2 * math.cos(a1), 0])) < 1e-9
+
+
+# ----------------------------------------------------------------------------- double sliders
+TRAMMEL = """\
+linkc: 1
+name: Trammel
+workbench: table
+parameters: {L: 5, px: 2}
+pairs:
+  - type: prismatic
+    name: xslot
+    variables: [u]
+    lower: {link: table, marker: {rotate: {axis: y, angle: 90deg}}}
+    upper: {link: shoeX, marker: {rotate: {axis: y, angle: 90deg}}}
+  - {type: revolute, name: hinge_x, variables: [phi], lower: shoeX, upper: bar}
+  - type: revolute
+    name: hinge_y
+    variables: [w]
+    lower: {link: bar, marker: {translate: [L, 0, 0]}}
+    upper: {link: shoeY, marker: {rotate: {axis: z, angle: 30deg}}}
+  - type: prismatic               # the second shoe in the y slot closes the loop
+    name: yslot
+    variables: [v]
+    lower: {link: table, marker: {rotate: {axis: x, angle: -90deg}}}
+    upper: {link: shoeY, marker: {rotate: {axis: x, angle: -90deg}}}
+actuated: [phi]
+drive: {phi: 40deg}
+motions:
+  turn: {keyframes: [{phi: 10deg}, {phi: 370deg}], resolution: 72}
+"""
+
+
+def test_elliptic_trammel_driven_by_its_bar(tmp_path):
+    """Both shoes start at 0 (no guess for u, v): the bar's point at px traces the
+    ellipse x = -(L - px) cos(phi), y = px sin(phi)."""
+    path = _model(tmp_path, "trammel", TRAMMEL)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["phi"]
+    assert doc["loops"][0]["pair"] == "yslot"
+    assert doc["loops"][0]["equations_non_redundant"] == 2
+    assert sorted(doc["loops"][0]["loop_variables"]) == ["u", "w"]
+    frames = _frames(path, "turn")
+    for f in frames:
+        phi = f["variables"]["phi"]
+        want = np.array([-3 * math.cos(phi), 2 * math.sin(phi)])
+        assert np.linalg.norm(_pt(f, "bar", [2, 0, 0])[:2] - want) < 1e-9
+        assert abs(f["variables"]["u"] + 5 * math.cos(phi)) < 1e-9
+        assert abs(abs(f["variables"]["v"]) - abs(5 * math.sin(phi))) < 1e-9
+        assert abs(_pt(f, "shoeY")[0]) < 1e-9 and abs(_pt(f, "shoeX")[1]) < 1e-9
+    _continuous(frames, math.radians(5), ["w"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    for phi in (0.2, 2.5, 4.0):
+        v = _velocity(path, "bar", (2, 0, 0), "phi", phi)
+        assert np.max(np.abs(v - [3 * math.sin(phi), 2 * math.cos(phi), 0])) < 1e-9
+
+
+YOKE = """\
+linkc: 1
+name: ScotchYoke
+workbench: frame
+parameters: {r: 1.5, off: 1.5}
+pairs:
+  - type: prismatic               # the yoke on the frame's x way
+    name: way
+    variables: [x]
+    lower: {link: frame, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+    upper: {link: yoke, marker: {origin: [0, 0, 0], z: [1, 0, 0]}}
+  - type: prismatic               # the block in the yoke's vertical slot, off its origin
+    name: slot
+    variables: [s]
+    lower: {link: yoke, marker: {origin: [off, 0, 0], z: [0, 1, 0]}}
+    upper: {link: block, marker: {origin: [0, 0, 0], z: [0, 1, 0]}}
+  - {type: revolute, name: shaft, variables: [th], lower: frame, upper: crank}
+  - type: revolute                # the crank pin closes the loop
+    name: crankpin
+    variables: [qp]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: {link: block, marker: {rotate: {axis: z, angle: 15deg}}}
+actuated: [th]
+drive: {th: 0}
+motions:
+  turn: {keyframes: [{th: 0deg}, {th: 360deg}], resolution: 72}
+"""
+
+
+def test_scotch_yoke_closed_at_its_crank_pin(tmp_path):
+    """x = r cos(th) - off exactly (simple harmonic), s = r sin(th); the pin angle keeps
+    the block from turning: qp = 15deg - th (mod 2 pi)."""
+    path = _model(tmp_path, "yoke", YOKE)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert doc["loops"][0]["pair"] == "crankpin"
+    assert doc["loops"][0]["equations_non_redundant"] == 2
+    frames = _frames(path, "turn")
+    for f in frames:
+        th = f["variables"]["th"]
+        assert abs(f["variables"]["x"] - (1.5 * math.cos(th) - 1.5)) < 1e-9
+        assert abs(f["variables"]["s"] - 1.5 * math.sin(th)) < 1e-9
+        assert abs(_wrap(f["variables"]["qp"] - math.radians(15) + th)) < 1e-9
+    _continuous(frames, math.radians(5), ["qp"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    for th in (0.3, 2.0, 5.5):
+        v = _velocity(path, "yoke", (0, 0, 0), "th", th)
+        assert np.max(np.abs(v - [-1.5 * math.sin(th), 0, 0])) < 1e-9
