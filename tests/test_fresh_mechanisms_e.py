@@ -364,3 +364,153 @@ def test_scotch_yoke_closed_at_its_crank_pin(tmp_path):
     for th in (0.3, 2.0, 5.5):
         v = _velocity(path, "yoke", (0, 0, 0), "th", th)
         assert np.max(np.abs(v - [-1.5 * math.sin(th), 0, 0])) < 1e-9
+
+
+# ----------------------------------------------------------------------------- eight-bar
+EIGHT = """\
+linkc: 1
+name: EightBar
+workbench: Frame
+parameters: {crank: 1.5, ab: 4, rk: 3, eg: 3, gf: 3, hk: 3.5, ko: 3}
+pairs:
+  - type: revolute
+    name: O1
+    variables: [theta]
+    lower: {link: Frame, marker: {translate: [-1, 0.5, 0]}}
+    upper: {link: Crank, marker: {rotate: {axis: z, angle: -90deg}}}
+  - type: revolute
+    name: A
+    variables: [q_a]
+    lower: {link: Crank, marker: {translate: [0, -crank, 0]}}
+    upper: {link: plate_ABE, marker: {translate: [1, 1, 0]}}
+  - type: revolute
+    name: B
+    variables: [q_b]
+    lower: {link: plate_ABE, marker: {translate: [1 + ab, 1, 0]}}
+    upper: {link: Rocker2, marker: {translate: [-rk, 0, 0]}}
+  - type: revolute                # closes the four-bar at the rocker's ground pivot
+    name: O2
+    variables: [q_o2]
+    lower: {link: Frame, marker: {translate: [3, 0.5, 0]}}
+    upper: {link: Rocker2, marker: {rotate: {axis: z, angle: 180deg}}}
+  - type: revolute
+    name: E
+    variables: [q_e]
+    lower: {link: plate_ABE, marker: {translate: [3, 3, 0]}}
+    upper: {link: tri_EGH}
+  - type: revolute
+    name: F
+    variables: [q_f]
+    lower: {link: Rocker2, marker: {translate: [-2, 1.5, 0]}}
+    upper: {link: bar_FG, marker: {rotate: {axis: z, angle: 45deg}}}
+  - type: revolute                # closes the Watt dyad in its middle
+    name: G
+    variables: [q_g]
+    lower: {link: tri_EGH, marker: {translate: [eg, 0, 0]}}
+    upper: {link: bar_FG, marker: [{rotate: {axis: z, angle: 45deg}}, {translate: [gf, 0, 0]}]}
+  - type: revolute
+    name: O3
+    variables: [q_o3]
+    lower: {link: Frame, marker: {translate: [1.5, 6, 0]}}
+    upper: {link: lever_K}
+  - type: revolute
+    name: H
+    variables: [q_h]
+    lower: {link: tri_EGH, marker: {translate: [1.5, 0.8, 0]}}
+    upper: {link: bar_HK}
+  - type: revolute                # the third loop: a dyad H-K-O3 from the Watt link
+    name: K
+    variables: [q_k]
+    lower: {link: bar_HK, marker: {translate: [hk, 0, 0]}}
+    upper: {link: lever_K, marker: {translate: [ko, 0, 0]}}
+actuated: [theta]
+drive: {theta: 0}
+motions:
+  turn: {keyframes: [{theta: 0deg}, {theta: 360deg}], resolution: 72}
+"""
+E_O1, E_O2, E_O3 = np.array([-1.0, 0.5]), np.array([3.0, 0.5]), np.array([1.5, 6.0])
+
+
+def _turned(v) -> np.ndarray:
+    """The rotation (2x2) taking the x-axis to the direction of ``v``."""
+    c, s = np.asarray(v, float) / np.linalg.norm(v)
+    return np.array([[c, -s], [s, c]])
+
+
+def _eight(th: float, signs) -> dict[str, np.ndarray] | None:
+    """Pins B, G, K of the eight-bar on the dyad branches ``signs`` (+1: left of the
+    line between the dyad's ends); None where a dyad cannot close."""
+    a = E_O1 + 1.5 * np.array([math.cos(th), math.sin(th)])
+    out = {}
+    try:
+        b = _circles(a, 4.0, E_O2, 3.0)[(1 - signs[0]) // 2]
+        e = a + _turned(b - a) @ [2, 2]
+        f = E_O2 + _turned(b - E_O2) @ [2, -1.5]
+        g = _circles(e, 3.0, f, 3.0)[(1 - signs[1]) // 2]
+        h = e + _turned(g - e) @ [1.5, 0.8]
+        k = _circles(h, 3.5, E_O3, 3.0)[(1 - signs[2]) // 2]
+    except ValueError:  # math.sqrt of a negative number: out of reach
+        return None
+    out.update(B=b, G=g, K=k)
+    return out
+
+
+def _eight_points(frame: dict) -> dict[str, np.ndarray]:
+    return {"B": _pt(frame, "Rocker2", [-3, 0, 0])[:2],
+            "G": _pt(frame, "tri_EGH", [3, 0, 0])[:2],
+            "K": _pt(frame, "bar_HK", [3.5, 0, 0])[:2]}
+
+
+def _which(points: dict, th: float) -> tuple[int, int, int] | None:
+    """The dyad branches whose recomputed pins are ``points`` (to 1e-9)."""
+    for signs in [(s1, s2, s3) for s1 in (1, -1) for s2 in (1, -1) for s3 in (1, -1)]:
+        want = _eight(th, signs)
+        if want and all(np.linalg.norm(points[k] - want[k]) < 1e-9 for k in want):
+            return signs
+    return None
+
+
+def test_eight_bar_modes_branches_and_a_full_turn(tmp_path):
+    """Three loops (closed at a ground pivot, in the middle of a dyad, at a dyad's far
+    pin), markers turned and offset, no guess but the driver. At theta = 0 six of the
+    eight dyad-branch combinations close: linkc modes finds exactly those, the closed
+    form's branches are those six (two fail as out of reach), and the two modes that
+    can turn the crank all the way (B left of A->O2, G right of E->F) keep their
+    branches over a full turn, numerically and in closed form."""
+    path = _model(tmp_path, "eight", EIGHT)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["theta"]
+    assert [lp["pair"] for lp in doc["loops"]] == ["O2", "G", "K"]
+    assert all(lp["equations_non_redundant"] == 2 for lp in doc["loops"])
+    assert len(doc["closed_form"]["branches"]) == 8
+    real = {s for s in [(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)]
+            if _eight(0.0, s) is not None}
+    assert len(real) == 6
+    listing = _json(["modes", path, "--json"])
+    modes = listing["modes"]
+    found = [_which(_eight_points(m), 0.0) for m in modes]
+    assert None not in found and set(found) == real and len(found) == 6
+    # the velocity of the last pin K at the model's pose against central differences
+    own = found[listing["model_mode"]]
+    eps = 1e-6
+    fd = (_eight(eps, own)["K"] - _eight(-eps, own)["K"]) / (2 * eps)
+    v = _velocity(path, "bar_HK", (3.5, 0, 0), "theta", 0.0)
+    assert np.max(np.abs(v[:2] - fd)) < 1e-8
+    by_branch = {}
+    for k in range(8):
+        res = run_cli(["pose", path, "--branch", str(k), "--json"])
+        if res.exit_code == 0:
+            by_branch[k] = _which(_eight_points(json.loads(res.stdout)), 0.0)
+        else:
+            assert "loops closed by pairs 'O2', 'G', 'K' cannot close" in res.stderr
+    assert set(by_branch.values()) == real and len(by_branch) == 6
+    full_turn = [k for k, s in enumerate(found) if s[:2] == (1, -1)]
+    assert len(full_turn) == 2
+    for k in full_turn:
+        frames = _frames(path, "turn", "--mode", str(k))
+        assert len(frames) == 73
+        for f in frames:
+            assert _which(_eight_points(f), f["variables"]["theta"]) == found[k]
+        _continuous(frames, math.radians(5), ["q_a", "q_b", "q_e", "q_f", "q_h", "q_o3"])
+        branch = next(j for j, s in by_branch.items() if s == found[k])
+        _same_frames(frames, _frames(path, "turn", "--branch", str(branch)))

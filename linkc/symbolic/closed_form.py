@@ -365,7 +365,9 @@ class ClosedFormLinkage:
         for u in self.units:
             if np.isnan(x[self._columns(u)]).any():
                 pairs = ", ".join(repr(self.linkage.loops[i].pair) for i in u.loops)
-                return (f"the loop closed by pair {pairs} cannot close at "
+                what = ("the loop closed by pair" if len(u.loops) == 1
+                        else "the loops closed by pairs")
+                return (f"{what} {pairs} cannot close at "
                         f"{describe_values(self.linkage, x)} on closed-form branch {k}: "
                         "a real-solution condition of its closed form fails there "
                         "(out of reach)")
