@@ -514,3 +514,306 @@ def test_eight_bar_modes_branches_and_a_full_turn(tmp_path):
         _continuous(frames, math.radians(5), ["q_a", "q_b", "q_e", "q_f", "q_h", "q_o3"])
         branch = next(j for j, s in by_branch.items() if s == found[k])
         _same_frames(frames, _frames(path, "turn", "--branch", str(branch)))
+
+
+# ----------------------------------------------------------------------------- spatial, passive
+TWIN_RSSR = """\
+linkc: 1
+name: TwinRSSR
+workbench: stand
+parameters: {r: 1, l1: 4, l2: 2.6, k1: 2, k2: 1.5}
+pairs:
+  - type: revolute
+    name: input
+    variables: [th]
+    lower: {link: stand, marker: {origin: [0, 0, 0], z: [0, 0, 1]}}
+    upper: crank
+  - type: spherical
+    name: s1
+    variables: [a1, b1, c1]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: rod1
+  - type: revolute
+    name: out1
+    variables: [psi1]
+    lower: {link: stand, marker: {origin: [3, 0, 1], z: [0, 1, 0]}}
+    upper: rocker1
+  - type: spherical
+    name: t1
+    variables: [d1, e1, f1]
+    lower: {link: rocker1, marker: {translate: [k1, 0, 0]}}
+    upper: {link: rod1, marker: {translate: [0, 0, l1]}}
+  - type: spherical
+    name: s2
+    variables: [a2, b2, c2]
+    lower: {link: crank, marker: {translate: [-r, 0, 0]}}
+    upper: {link: rod2, marker: {rotate: {axis: y, angle: 90deg}}}
+  - type: revolute
+    name: out2
+    variables: [psi2]
+    lower: {link: stand, marker: {origin: [-2, 1, -1], z: [1, 1, 0]}}
+    upper: rocker2
+  - type: spherical
+    name: t2
+    variables: [d2, e2, f2]
+    lower: {link: rocker2, marker: {translate: [k2, 0, 0]}}
+    upper: {link: rod2, marker: {translate: [l2, 0, 0]}}
+actuated: [th]
+freeze: [c1, c2]
+drive: {th: 20deg}
+motions:
+  turn: {keyframes: [{th: 0deg}, {th: 360deg}], resolution: 72}
+"""
+#: per rocker: pivot, axis, the x-axis of MakeHomogenousMatrix[pivot, axis], arm, rod length
+#: and on which side of the crank its rod hangs
+TWIN = [(np.array([3.0, 0, 1]), np.array([0, 1.0, 0]), np.array([-1.0, 0, 0]), 2.0, 4.0, 1),
+        (np.array([-2.0, 1, -1]), np.array([1.0, 1, 0]) / math.sqrt(2),
+         np.array([-1.0, 1, 0]) / math.sqrt(2), 1.5, 2.6, -1)]
+
+
+def _rocker_pins(th: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two pins of rocker ``k`` at ``|pin - crank pin| = rod``: the circle of the
+    pin, ``o + arm (cos psi x + sin psi y)``, meets the sphere about the crank pin where
+    ``A cos psi + B sin psi + C = 0``."""
+    o, z, x, arm, rod, side = TWIN[k]
+    y = np.cross(z, x)
+    p = side * np.array([math.cos(th), math.sin(th), 0.0])
+    w = o - p
+    a, b, c = 2 * arm * (w @ x), 2 * arm * (w @ y), w @ w + arm * arm - rod * rod
+    base, half = math.atan2(b, a), math.acos(-c / math.hypot(a, b))
+    return tuple(o + arm * (math.cos(s) * x + math.sin(s) * y)
+                 for s in (base + half, base - half))
+
+
+def test_twin_rssr_with_frozen_rod_spins(tmp_path):
+    """One crank drives two rockers through two ball-ended rods (two loops, closed at the
+    rockers' balls). Mobility 3 (the crank and both rods' spins about their own axes);
+    freeze: [c1, c2] leaves 1, the spins fixed at 0: each rod's x-axis (rod2: its z-axis)
+    stays horizontal, as Rz(a) Rx(b) Rz(0) about the crank's pin frame says."""
+    bare = _model(tmp_path, "twin_free", TWIN_RSSR.replace("freeze: [c1, c2]\n", ""))
+    res = run_cli(["compile", bare])
+    assert res.exit_code == 1
+    assert "its mobility is 3 but 1 variable(s) are actuated, so c1, c2" in res.stderr
+    path = _model(tmp_path, "twin", TWIN_RSSR)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert doc["frozen"] == {"c1": 0.0, "c2": 0.0}
+    assert [lp["pair"] for lp in doc["loops"]] == ["t1", "t2"]
+    assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [3, 3]
+    assert [u["method"] for u in doc["closed_form"]["units"]] == ["rssr", "rssr"]
+    frames = _frames(path, "turn")
+    assert len(frames) == 73
+    for k, (rocker, rod, axis) in enumerate([("rocker1", "rod1", 0), ("rocker2", "rod2", 2)]):
+        got = [_pt(f, rocker, [TWIN[k][3], 0, 0]) for f in frames]
+        assert _on_branch(got, [_rocker_pins(f["variables"]["th"], k) for f in frames]) < 1e-9
+        for f in frames:
+            assert abs(np.array(f["links"][rod])[2, axis]) < 1e-9
+    _continuous(frames, math.radians(5), ["psi1", "psi2", "a1", "b1", "a2", "b2"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    for th in (0.5, 3.0):  # rocker 2's pin velocity against central differences
+        pins = _rocker_pins(th, 1)
+        f = _json(["pose", path, "--set", f"th={th!r}", "--json"])
+        j = int(np.argmin([np.linalg.norm(_pt(f, "rocker2", [1.5, 0, 0]) - q) for q in pins]))
+        eps = 1e-6
+        fd = (_rocker_pins(th + eps, 1)[j] - _rocker_pins(th - eps, 1)[j]) / (2 * eps)
+        v = _velocity(path, "rocker2", (1.5, 0, 0), "th", th)
+        assert np.max(np.abs(v - fd)) < 1e-8
+
+
+# ----------------------------------------------------------------------------- six-bars
+STEPHENSON = """\
+linkc: 1
+name: StephensonFar
+workbench: Base
+parameters: {o2x: 4, o3x: 1, o3y: 6, crank: 1.5, coupler: 4, rocker: 3, ex: 2, ey: 2.5,
+             eg: 3.5, go3: 2.5}
+pairs:
+  - type: revolute                # the dyad hangs from the third pivot first
+    name: O3
+    variables: [q_o3]
+    lower: {link: Base, marker: {translate: [o3x, o3y, 0]}}
+    upper: {link: Lever, marker: [{rotate: {axis: z, angle: 120deg}}, {translate: [go3, 0, 0]}]}
+  - type: revolute
+    name: G
+    variables: [q_g]
+    lower: {link: Lever, marker: {rotate: {axis: z, angle: 120deg}}}
+    upper: {link: Link_EG, marker: {translate: [-eg, 0, 0]}}
+  - {type: revolute, name: O1, variables: [theta], lower: Base, upper: Crank}
+  - type: revolute
+    name: A
+    variables: [q_a]
+    lower: {link: Crank, marker: {translate: [crank, 0, 0]}}
+    upper: {link: Plate, marker: {rotate: {axis: z, angle: -90deg}}}
+  - type: revolute
+    name: B
+    variables: [q_b]
+    lower: {link: Plate, marker: [{rotate: {axis: z, angle: -90deg}}, {translate: [coupler, 0, 0]}]}
+    upper: {link: Rocker, marker: {translate: [rocker, 0, 0]}}
+  - type: revolute                # closes the four-bar at the rocker's ground pivot
+    name: O2
+    variables: [q_o2]
+    lower: {link: Base, marker: {translate: [o2x, 0, 0]}}
+    upper: Rocker
+  - type: revolute                # closes the dyad at the coupler point
+    name: E
+    variables: [q_e]
+    lower: {link: Plate, marker: [{rotate: {axis: z, angle: -90deg}}, {translate: [ex, ey, 0]}]}
+    upper: Link_EG
+actuated: [theta]
+drive: {theta: 60deg, q_a: 3, q_b: -3, q_g: 2.5, q_o3: -2}
+motions:
+  turn: {keyframes: [{theta: 60deg}, {theta: 420deg}], resolution: 72}
+"""
+S_O2, S_O3 = np.array([4.0, 0.0]), np.array([1.0, 6.0])
+
+
+def _stephenson(th: float, signs) -> tuple[np.ndarray, np.ndarray] | None:
+    """Pins B and G of the Stephenson six-bar on the dyad branches ``signs``."""
+    a = 1.5 * np.array([math.cos(th), math.sin(th)])
+    try:
+        b = _circles(a, 4.0, S_O2, 3.0)[(1 - signs[0]) // 2]
+        e = a + _turned(b - a) @ [2, 2.5]
+        return b, _circles(e, 3.5, S_O3, 2.5)[(1 - signs[1]) // 2]
+    except ValueError:
+        return None
+
+
+def _stephenson_pins(frame: dict) -> tuple[np.ndarray, np.ndarray]:
+    return _pt(frame, "Rocker", [3, 0, 0])[:2], _pt(frame, "Lever")[:2]
+
+
+def test_stephenson_six_bar_assembled_from_far_guesses(tmp_path):
+    """Guesses for every loop variable far from any closure (the crank held at 60deg):
+    least squares and the restarts that sample only the variables not in drive: found
+    nothing (all of them were given: 256 copies of the same start), so the actuator was
+    let go and the loops closed at theta = 73deg on the four-bar branch that exists only
+    from 73 to 252deg; the way back to 60deg stopped at once ('the drive: values cannot
+    be reached on the assembly branch (stopped at 6% of the way)'). The restarts now
+    sample the given variables too before the actuator is let go."""
+    path = _model(tmp_path, "stephenson", STEPHENSON)
+    checked = run_cli(["check", path])
+    assert checked.exit_code == 0 and "cannot be reached" not in checked.stderr
+    assert "assembled far from its drive: guess (q_a, q_b, q_g, q_o3 moved" in checked.stderr
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["theta"]
+    assert abs(doc["driving_variables"]["theta"] - math.radians(60)) < 1e-15
+    assert [lp["pair"] for lp in doc["loops"]] == ["O2", "E"]
+    assert all(lp["equations_non_redundant"] == 2 for lp in doc["loops"])
+    signs = [(s1, s2) for s1 in (1, -1) for s2 in (1, -1)]
+    real = [s for s in signs if _stephenson(math.radians(60), s) is not None]
+    assert len(real) == 2
+    modes = _json(["modes", path, "--json"])["modes"]
+    assert len(modes) == 2
+    frames = _frames(path, "turn")
+    assert len(frames) == 73
+    which = [s for s in real if np.allclose(np.hstack(_stephenson_pins(frames[0])),
+                                             np.hstack(_stephenson(math.radians(60), s)),
+                                             atol=1e-9)]
+    assert len(which) == 1 and which[0][0] == 1  # the branch that turns all the way
+    for f in frames:
+        b, g = _stephenson(f["variables"]["theta"], which[0])
+        got_b, got_g = _stephenson_pins(f)
+        assert np.linalg.norm(got_b - b) < 1e-9 and np.linalg.norm(got_g - g) < 1e-9
+    _continuous(frames, math.radians(5), ["q_o3", "q_g", "q_a", "q_b"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    for th in (1.0, 3.5):
+        eps = 1e-6
+        fd = (_stephenson(th + eps, which[0])[1] - _stephenson(th - eps, which[0])[1]) / (2 * eps)
+        v = _velocity(path, "Lever", (0, 0, 0), "theta", th)
+        assert np.max(np.abs(v[:2] - fd)) < 1e-8
+
+
+WATT_TWO = """\
+linkc: 1
+name: WattTwo
+workbench: base-plate
+parameters: {c: 1.2, cp1: 3.5, rk: 2.5, rc: 2, cp2: 4, out: 3}
+pairs:
+  - type: revolute
+    name: Joint-O3
+    variables: [phi_out]
+    lower: {link: base-plate, marker: {translate: [6, 1, 0]}}
+    upper: {link: out-rocker, marker: {rotate: {axis: z, angle: 200deg}}}
+  - {type: revolute, name: Joint-O1, variables: [th], lower: base-plate, upper: crank.1}
+  - type: revolute
+    name: Joint-A
+    variables: [qa]
+    lower: {link: crank.1, marker: {translate: [c, 0, 0]}}
+    upper: {link: coupler.1}
+  - type: revolute
+    name: Joint-O2
+    variables: [qr]
+    lower: {link: base-plate, marker: {translate: [3, 0, 0]}}
+    upper: {link: mid.rocker, marker: {rotate: {axis: z, angle: 90deg}}}
+  - type: revolute                # closes the first four-bar at the coupler pin
+    name: Joint-B
+    variables: [qb]
+    lower: {link: coupler.1, marker: {translate: [cp1, 0, 0]}}
+    upper: {link: mid.rocker, marker: {translate: [0, rk, 0]}}
+  - type: revolute
+    name: Joint-C
+    variables: [qc]
+    lower: {link: mid.rocker, marker: {translate: [rc, 0, 0]}}
+    upper: {link: coupler.2}
+  - type: revolute                # closes the second four-bar at the output pin
+    name: Joint-D
+    variables: [qd]
+    lower: {link: coupler.2, marker: {translate: [cp2, 0, 0]}}
+    upper: {link: out-rocker, marker: {translate: [out, 0, 0]}}
+actuated: [th]
+motions:
+  turn: {keyframes: [{th: 0deg}, {th: 360deg}], resolution: 72}
+"""
+W2_O2, W2_O3 = np.array([3.0, 0.0]), np.array([6.0, 1.0])
+
+
+def _watt_two(th: float, signs) -> tuple[np.ndarray, np.ndarray]:
+    """Pins B and D of the two four-bars in series (C a quarter turn clockwise from B
+    about O2)."""
+    a = 1.2 * np.array([math.cos(th), math.sin(th)])
+    b = _circles(a, 3.5, W2_O2, 2.5)[(1 - signs[0]) // 2]
+    v = (b - W2_O2) / 2.5
+    c = W2_O2 + 2 * np.array([v[1], -v[0]])
+    return b, _circles(c, 4.0, W2_O3, 3.0)[(1 - signs[1]) // 2]
+
+
+def _watt_two_pins(frame: dict) -> np.ndarray:
+    return np.hstack([_pt(frame, "mid.rocker", [0, 2.5, 0])[:2],
+                      _pt(frame, "out-rocker", [3, 0, 0])[:2]])
+
+
+def test_watt_two_with_no_guess_at_all(tmp_path):
+    """Two four-bars in series through a ternary rocker, no drive: at all (every variable
+    starts at 0), dashed and dotted names, loops closed at a coupler pin and an output
+    pin. All four dyad-branch combinations turn the crank fully: modes, closed-form
+    branches and the numeric motion against the recomputed pins."""
+    path = _model(tmp_path, "watt_two", WATT_TWO)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert [lp["pair"] for lp in doc["loops"]] == ["Joint-B", "Joint-D"]
+    assert len(doc["closed_form"]["branches"]) == 4
+    signs = [(s1, s2) for s1 in (1, -1) for s2 in (1, -1)]
+    modes = _json(["modes", path, "--set", "th=0", "--json"])["modes"]
+    got = {tuple(_watt_two_pins(m)) for m in modes}
+    assert len(modes) == 4
+    for s in signs:
+        want = np.hstack(_watt_two(0.0, s))
+        assert min(np.max(np.abs(np.array(g) - want)) for g in got) < 1e-9
+    frames = _frames(path, "turn")
+    first = _watt_two_pins(frames[0])
+    own = min(signs, key=lambda s: np.max(np.abs(np.hstack(_watt_two(0.0, s)) - first)))
+    for f in frames:
+        want = np.hstack(_watt_two(f["variables"]["th"], own))
+        assert np.max(np.abs(_watt_two_pins(f) - want)) < 1e-9
+    _continuous(frames, math.radians(5), ["phi_out", "qa", "qr", "qc"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    seen = set()
+    for k in range(4):  # every closed-form branch stays on one combination all the way
+        closed = _frames(path, "turn", "--branch", str(k))
+        pins = _watt_two_pins(closed[0])
+        s = min(signs, key=lambda s: np.max(np.abs(np.hstack(_watt_two(0.0, s)) - pins)))
+        seen.add(s)
+        for f in closed:
+            want = np.hstack(_watt_two(f["variables"]["th"], s))
+            assert np.max(np.abs(_watt_two_pins(f) - want)) < 1e-9
+    assert seen == set(signs)

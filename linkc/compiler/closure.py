@@ -24,6 +24,7 @@ import numpy as np
 from linkc.compiler import constraints as cons
 from linkc.compiler.analysis_kernel import AnalysisKernel
 from linkc.compiler.assembly import (
+    AssemblySearch,
     coordinate_box,
     into_limits,
     periodic_columns,
@@ -102,15 +103,15 @@ class _Analysis:
 
     def assemble(self, guess: np.ndarray, free: np.ndarray) -> np.ndarray:
         """Least squares from the guess; when it does not close, homotopy and seeded
-        restarts (the variables not given in ``drive:`` sampled over their ranges)."""
+        restarts: first with the variables not given in ``drive:`` sampled over their
+        ranges, then (nothing closed: the guesses themselves are off) with every variable
+        but the held actuators sampled."""
         st = self.st
         if not self.full_rows and st.implicit is None:
             return guess
         given = {self.cindex[n] for n in st.model.drive if n in self.cindex}
-        sample = np.array([c for c in free if c not in given], dtype=int)
         limits = {self.cindex[v]: b for info in st.pair_infos for v, b in info.limits.items()
                   if v in self.cindex}
-        lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
         fn = self.system(self.full_rows)
 
         held = {self.cindex[n] for n in (st.model.actuated or ()) if self.cindex.get(n) in given}
@@ -122,14 +123,22 @@ class _Analysis:
             x = into_limits(x, limits, periodic)
             return all(a - 1e-9 <= x[c] <= b + 1e-9 for c, (a, b) in limits.items())
 
+        def search(unknown: np.ndarray) -> AssemblySearch:
+            narrow = np.array([c for c in unknown if c not in given], dtype=int)
+            found = None
+            for sample in [narrow] + ([unknown] if unknown.size > narrow.size else []):
+                lo, hi = coordinate_box(st.kinds, limits, guess, sample, st.length_scale)
+                found = search_assembly(fn, guess, unknown, scale=self.col_scale, tol=CLOSE_TOL,
+                                        sample=sample, lo=lo, hi=hi, acceptable=inside)
+                if found.x is not None:
+                    break
+            return found
+
         found = None
         if held:  # the actuators stay at their drive: values while the loops close
-            found = search_assembly(fn, guess, np.array([c for c in free if c not in held]),
-                                    scale=self.col_scale, tol=CLOSE_TOL, sample=sample, lo=lo,
-                                    hi=hi, acceptable=inside)
+            found = search(np.array([c for c in free if c not in held]))
         if found is None or found.x is None:
-            found = search_assembly(fn, guess, free, scale=self.col_scale, tol=CLOSE_TOL,
-                                    sample=sample, lo=lo, hi=hi, acceptable=inside)
+            found = search(free)
         if found.x is None:
             self.assembly_error(found.best, found.starts)
         if found.found_by > 0:
