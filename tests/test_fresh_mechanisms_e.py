@@ -190,6 +190,13 @@ def test_whitworth_quick_return_two_prismatic_closures(tmp_path):
         fd = (_whitworth(th + eps, sign)[2] - _whitworth(th - eps, sign)[2]) / (2 * eps)
         v = _velocity(path, "ram", (0.5, 0, 0), "th", th)
         assert np.max(np.abs(v[:2] - fd)) < 1e-8 and abs(v[2]) < 1e-12
+        # the acceleration at a unit crank rate: second central differences (h = 1e-4)
+        h = 1e-4
+        fdd = (_whitworth(th + h, sign)[2] - 2 * _whitworth(th, sign)[2]
+               + _whitworth(th - h, sign)[2]) / h**2
+        acc = _json(["kinematics", path, "--link", "ram", "--order", "2", "--set",
+                     f"th={th!r}", "--json"])["frames"][0]["linear_acceleration"]
+        assert np.max(np.abs(np.array(acc[:2]) - fdd)) < 1e-6
 
 
 # ----------------------------------------------------------------------------- overconstrained
@@ -817,3 +824,70 @@ def test_watt_two_with_no_guess_at_all(tmp_path):
             want = np.hstack(_watt_two(f["variables"]["th"], s))
             assert np.max(np.abs(_watt_two_pins(f) - want)) < 1e-9
     assert seen == set(signs)
+
+
+# ----------------------------------------------------------------------------- inverted
+OSCILLATING = """\
+linkc: 1
+name: OscillatingGuide
+workbench: ground
+parameters: {r: 2, d: 5}
+pairs:
+  - {type: revolute, name: crank-axle, variables: [th], lower: ground, upper: crank}
+  - type: revolute
+    name: crank-pin
+    variables: [qp]
+    lower: {link: crank, marker: {translate: [r, 0, 0]}}
+    upper: {link: sleeve, marker: {rotate: {axis: z, angle: 70deg}}}
+  - type: prismatic               # the guide slides through the sleeve (a moving slide)
+    name: sleeve-slide
+    variables: [s]
+    lower: {link: sleeve, marker: {rotate: {axis: x, angle: 90deg}}}
+    upper: {link: guide, marker: [{translate: [0, 0, 0]}, {rotate: {axis: x, angle: 90deg}}]}
+    limits: {s: [0, 20]}
+  - type: revolute                # closes at the guide's ground pivot
+    name: guide-pivot
+    variables: [psi]
+    lower: {link: ground, marker: {translate: [d, 0, 0]}}
+    upper: {link: guide, marker: {translate: [0, 0, 0]}}
+actuated: [th]
+drive: {th: 0}
+motions:
+  turn: {keyframes: [{th: 0deg}, {th: 360deg}], resolution: 72}
+"""
+
+
+def _guide_angle(th: float) -> float:
+    """Direction angle of the crank pin A = 2 (cos th, sin th) seen from the pivot (5, 0)."""
+    return math.atan2(2 * math.sin(th), 2 * math.cos(th) - 5)
+
+
+def test_oscillating_guide_slide_on_a_moving_link_kept_in_its_limits(tmp_path):
+    """Inverted slider-crank: the guide slides through a sleeve on the crank pin (the
+    prismatic pair between two moving links), the loop closed at the guide's ground
+    pivot; limits s in [0, 20] leave one of the two closed-form branches. The guide
+    oscillates: its angular velocity against central differences of atan2."""
+    path = _model(tmp_path, "oscillating", OSCILLATING)
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert doc["loops"][0]["pair"] == "guide-pivot"
+    assert sorted(doc["loops"][0]["loop_variables"]) == ["qp", "s"]
+    frames = _frames(path, "turn")
+    for f in frames:
+        th = f["variables"]["th"]
+        a = 2 * np.array([math.cos(th), math.sin(th)])
+        assert np.linalg.norm(_pt(f, "sleeve")[:2] - a) < 1e-9
+        assert np.linalg.norm(_pt(f, "guide")[:2] - [5, 0]) < 1e-9
+        assert abs(f["variables"]["s"] - np.linalg.norm(a - [5, 0])) < 1e-9  # inside limits
+        # T_sleeve_guide = Rx(90) Tz(s) Rx(-90) = a shift by -s along y: the guide's y-axis
+        # points from the pivot to A
+        up = np.array(f["links"]["guide"])[:2, 1]
+        assert np.linalg.norm(up - (a - [5, 0]) / np.linalg.norm(a - [5, 0])) < 1e-9
+    _continuous(frames, math.radians(5), ["qp", "psi"])
+    _reference_branch_is_numeric(path, "turn", doc, frames)
+    for th in (0.5, 2.0, 4.0):
+        eps = 1e-6
+        fd = (_guide_angle(th + eps) - _guide_angle(th - eps)) / (2 * eps)
+        got = _json(["kinematics", path, "--link", "guide", "--set", f"th={th!r}", "--json"])
+        w = got["frames"][0]["angular_velocity"]
+        assert abs(w[2] - fd) < 1e-8 and abs(w[0]) < 1e-12 and abs(w[1]) < 1e-12
