@@ -723,6 +723,13 @@ def test_stephenson_six_bar_assembled_from_far_guesses(tmp_path):
         assert np.linalg.norm(got_b - b) < 1e-9 and np.linalg.norm(got_g - g) < 1e-9
     _continuous(frames, math.radians(5), ["q_o3", "q_g", "q_a", "q_b"])
     _reference_branch_is_numeric(path, "turn", doc, frames)
+    # a pose far from the reference stays on its branch (the other one exists there too)
+    assert _stephenson(3.5, (-1, which[0][1])) is not None
+    for extra in ([], ["--branch", str(doc["closed_form"]["reference_branch"])]):
+        far = _json(["pose", path, "--set", "theta=3.5", "--json", *extra])
+        b, g = _stephenson(3.5, which[0])
+        got_b, got_g = _stephenson_pins(far)
+        assert np.linalg.norm(got_b - b) < 1e-9 and np.linalg.norm(got_g - g) < 1e-9
     for th in (1.0, 3.5):
         eps = 1e-6
         fd = (_stephenson(th + eps, which[0])[1] - _stephenson(th - eps, which[0])[1]) / (2 * eps)
