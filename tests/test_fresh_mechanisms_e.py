@@ -521,6 +521,16 @@ def test_eight_bar_modes_branches_and_a_full_turn(tmp_path):
         _continuous(frames, math.radians(5), ["q_a", "q_b", "q_e", "q_f", "q_h", "q_o3"])
         branch = next(j for j, s in by_branch.items() if s == found[k])
         _same_frames(frames, _frames(path, "turn", "--branch", str(branch)))
+    # forth and back over almost two turns each way: the branch is kept throughout
+    out = tmp_path / "keys.json"
+    res = run_cli(["animate", path, "--keyframe", "theta=0", "--keyframe", "theta=400deg",
+                   "--keyframe", "theta=-300deg", "--resolution", "40", "--mode",
+                   str(full_turn[0]), "--json", out])
+    assert res.exit_code == 0, res.stderr
+    keys = json.loads(out.read_text())["frames"]
+    assert len(keys) == 81
+    assert all(_which(_eight_points(f), f["variables"]["theta"]) == found[full_turn[0]]
+               for f in keys)
 
 
 # ----------------------------------------------------------------------------- spatial, passive
