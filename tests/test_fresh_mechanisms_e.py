@@ -908,3 +908,44 @@ def test_oscillating_guide_slide_on_a_moving_link_kept_in_its_limits(tmp_path):
         got = _json(["kinematics", path, "--link", "guide", "--set", f"th={th!r}", "--json"])
         w = got["frames"][0]["angular_velocity"]
         assert abs(w[2] - fd) < 1e-8 and abs(w[0]) < 1e-12 and abs(w[1]) < 1e-12
+
+
+def _ram_driven() -> str:
+    """WHITWORTH driven by its ram: the ram's way defined before the rod, so the wrist
+    closes the second loop and the ram's slide x can be actuated."""
+    text = WHITWORTH.replace("actuated: [th]\ndrive: {th: 30deg}", "actuated: [x]\ndrive: {x: -6}")
+    start = text.index("  - type: prismatic               # the ram")
+    ram = text[start : text.index("actuated:")]
+    text = text.replace(ram, "")
+    tail = text.index("  - type: revolute\n    name: tail")
+    return text[:tail] + ram + text[tail:]
+
+
+def test_whitworth_driven_backwards_by_its_ram(tmp_path):
+    """actuated: [x]: the crank, the guide and the block follow the ram. The ram's origin
+    is at (0, h) + x Ry(-90) e_z = (-x, h); the guide's tail C is on the circles about
+    the wrist D (rod l) and the pivot O4 (arm c); the crank pin A where the guide's line
+    meets the crank circle: 2 x 2 = 4 closed-form branches."""
+    path = _model(tmp_path, "ram_driven", _ram_driven())
+    doc = _compiled(path)
+    assert doc["mobility"] == 1 and doc["driving_variables"] == {"x": -6.0}
+    assert [lp["pair"] for lp in doc["loops"]] == ["slot", "wrist"]
+    assert sorted(doc["loop_variables"]) == ["psi", "qa", "qc", "th"]
+    assert len(doc["closed_form"]["branches"]) == 4
+    res = run_cli(["animate", path, "--drive", "x=-6..-3.5", "--frames", "26", "--json",
+                   tmp_path / "ram.json"])
+    assert res.exit_code == 0, res.stderr
+    frames = json.loads((tmp_path / "ram.json").read_text())["frames"]
+    o4 = np.array([0.0, -W_D])
+    got_c, want_c, got_a, want_a = [], [], [], []
+    for f in frames:
+        d = np.array([-f["variables"]["x"] + 0.5, W_H])
+        assert np.linalg.norm(_pt(f, "ram", [0.5, 0, 0])[:2] - d) < 1e-9
+        got_c.append(_pt(f, "guide", [0, W_C, 0])[:2])
+        want_c.append(_circles(d, W_L, o4, W_C))
+        u = (got_c[-1] - o4) / W_C  # A = o4 + t u with |A| = r
+        t0, disc = -(o4 @ u), math.sqrt((o4 @ u) ** 2 - o4 @ o4 + W_R**2)
+        want_a.append((o4 + (t0 + disc) * u, o4 + (t0 - disc) * u))
+        got_a.append(_pt(f, "block")[:2])
+    assert _on_branch(got_c, want_c) < 1e-9 and _on_branch(got_a, want_a) < 1e-9
+    _continuous(frames, 0.1, ["th", "psi", "qa", "qc"])
