@@ -949,3 +949,46 @@ def test_whitworth_driven_backwards_by_its_ram(tmp_path):
         got_a.append(_pt(f, "block")[:2])
     assert _on_branch(got_c, want_c) < 1e-9 and _on_branch(got_a, want_a) < 1e-9
     _continuous(frames, 0.1, ["th", "psi", "qa", "qc"])
+
+
+def _twin_rsur() -> str:
+    """TWIN_RSSR with universal pairs at the rockers (their second axis across each rod):
+    the rods' spins are no longer idle."""
+    text = TWIN_RSSR.replace("freeze: [c1, c2]\n", "")
+    for k in ("1", "2"):
+        text = text.replace(
+            f"  - type: spherical\n    name: t{k}\n    variables: [d{k}, e{k}, f{k}]",
+            f"  - type: universal\n    name: t{k}\n    variables: [d{k}, e{k}]")
+    return text.replace("upper: {link: rod2, marker: {translate: [l2, 0, 0]}}",
+                        "upper: {link: rod2, marker: {rotate: {axis: z, angle: 90deg}, "
+                        "translate: [l2, 0, 0]}}")
+
+
+def test_twin_rsur_spins_fixed_by_universal_pairs(tmp_path):
+    """Mobility 1 with no freeze: (9 tree variables, 4 + 4 independent equations); each
+    rod's cross axis (rod1: x, rod2: y) stays perpendicular to its rocker's axis; the
+    pins are the RSSR's. No closed form (solved numerically): the numeric motion over a
+    turn and the velocities against central differences."""
+    path = _model(tmp_path, "twin_rsur", _twin_rsur())
+    doc = _json(["compile", path])
+    assert doc["mobility"] == 1 and list(doc["driving_variables"]) == ["th"]
+    assert doc["frozen"] == {}
+    assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [4, 4]
+    assert sorted(doc["loop_variables"]) == sorted(
+        ["psi1", "c1", "b1", "a1", "psi2", "c2", "b2", "a2"])
+    frames = _frames(path, "turn")
+    assert len(frames) == 73
+    for k, (rocker, rod, cross) in enumerate([("rocker1", "rod1", 0), ("rocker2", "rod2", 1)]):
+        got = [_pt(f, rocker, [TWIN[k][3], 0, 0]) for f in frames]
+        assert _on_branch(got, [_rocker_pins(f["variables"]["th"], k) for f in frames]) < 1e-9
+        for f in frames:
+            assert abs(np.array(f["links"][rod])[:3, cross] @ TWIN[k][1]) < 1e-9
+    _continuous(frames, math.radians(5), ["psi1", "psi2", "a1", "b1", "c1", "a2", "b2", "c2"])
+    for th in (0.5, 3.0):
+        pins = _rocker_pins(th, 0)
+        f = _json(["pose", path, "--set", f"th={th!r}", "--json"])
+        j = int(np.argmin([np.linalg.norm(_pt(f, "rocker1", [2, 0, 0]) - q) for q in pins]))
+        eps = 1e-6
+        fd = (_rocker_pins(th + eps, 0)[j] - _rocker_pins(th - eps, 0)[j]) / (2 * eps)
+        v = _velocity(path, "rocker1", (2, 0, 0), "th", th)
+        assert np.max(np.abs(v - fd)) < 1e-8
