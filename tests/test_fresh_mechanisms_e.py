@@ -444,7 +444,7 @@ def _turned(v) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _eight(th: float, signs) -> dict[str, np.ndarray] | None:
+def _eight(th: float, signs, hk: float = 3.5, ko: float = 3.0) -> dict[str, np.ndarray] | None:
     """Pins B, G, K of the eight-bar on the dyad branches ``signs`` (+1: left of the
     line between the dyad's ends); None where a dyad cannot close."""
     a = E_O1 + 1.5 * np.array([math.cos(th), math.sin(th)])
@@ -455,7 +455,7 @@ def _eight(th: float, signs) -> dict[str, np.ndarray] | None:
         f = E_O2 + _turned(b - E_O2) @ [2, -1.5]
         g = _circles(e, 3.0, f, 3.0)[(1 - signs[1]) // 2]
         h = e + _turned(g - e) @ [1.5, 0.8]
-        k = _circles(h, 3.5, E_O3, 3.0)[(1 - signs[2]) // 2]
+        k = _circles(h, hk, E_O3, ko)[(1 - signs[2]) // 2]
     except ValueError:  # math.sqrt of a negative number: out of reach
         return None
     out.update(B=b, G=g, K=k)
@@ -503,6 +503,12 @@ def test_eight_bar_modes_branches_and_a_full_turn(tmp_path):
     fd = (_eight(eps, own)["K"] - _eight(-eps, own)["K"]) / (2 * eps)
     v = _velocity(path, "bar_HK", (3.5, 0, 0), "theta", 0.0)
     assert np.max(np.abs(v[:2] - fd)) < 1e-8
+    # other lengths of the last dyad (--param): the pose is carried over in its mode
+    moved = _json(["pose", path, "--param", "hk=3.2", "--param", "ko=2.8", "--json"])
+    want = _eight(0.0, own, hk=3.2, ko=2.8)
+    got = {"B": _pt(moved, "Rocker2", [-3, 0, 0])[:2], "G": _pt(moved, "tri_EGH", [3, 0, 0])[:2],
+           "K": _pt(moved, "bar_HK", [3.2, 0, 0])[:2]}
+    assert all(np.linalg.norm(got[k] - want[k]) < 1e-9 for k in want)
     by_branch = {}
     for k in range(8):
         res = run_cli(["pose", path, "--branch", str(k), "--json"])
