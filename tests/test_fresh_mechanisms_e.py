@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 from conftest import run_cli
+from robot_clients import requires_mujoco
 
 TAU = 2.0 * math.pi
 
@@ -253,6 +254,8 @@ def test_double_parallelogram_is_mobile_and_keeps_its_branch(tmp_path):
     assert [lp["pair"] for lp in doc["loops"]] == ["Q2", "Q3"]
     assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [2, 1]
     assert doc["loops"][1]["redundancy_residual"] < 1e-9
+    # one mode: the antiparallelogram does not fit the third crank
+    assert len(_json(["modes", path, "--json"])["modes"]) == 1
     frames = _frames(path, "turn")
     for f in frames:  # the deck translates: every crank stays parallel to the first
         a1 = f["variables"]["a1"]
@@ -998,3 +1001,45 @@ def test_twin_rsur_spins_fixed_by_universal_pairs(tmp_path):
         fd = (_rocker_pins(th + eps, 0)[j] - _rocker_pins(th - eps, 0)[j]) / (2 * eps)
         v = _velocity(path, "rocker1", (2, 0, 0), "th", th)
         assert np.max(np.abs(v - fd)) < 1e-8
+
+
+# ----------------------------------------------------------------------------- MJCF
+@requires_mujoco
+def test_mjcf_of_the_multi_loop_mechanisms_closes_in_mujoco(tmp_path):
+    """Every loop cut where MJCF can express it (the Whitworth's slides cannot be
+    equalities: its crank pin and wrist are cut instead; the RSUR's universal pairs stay
+    joints, its balls are cut): at linkc's frames of a turn MuJoCo's equality residuals
+    vanish and its bodies sit where linkc puts the links; the Whitworth's wrist also
+    where the circle-line geometry puts it."""
+    import mujoco
+
+    cases = {"whitworth": (WHITWORTH, ["pin", "wrist"]), "eight": (EIGHT, ["O2", "G", "K"]),
+             "twin_rsur": (_twin_rsur(), ["s1", "s2"])}
+    for name, (text, cuts) in cases.items():
+        path = _model(tmp_path, name, text)
+        out = tmp_path / f"{name}.xml"
+        res = run_cli(["export", path, "-o", out])
+        assert res.exit_code == 0, res.stderr
+        model = mujoco.MjModel.from_xml_path(str(out))
+        data = mujoco.MjData(model)
+        assert sorted(model.equality(k).name for k in range(model.neq)) == sorted(cuts)
+        frames = _frames(path, "turn")[::9]
+        bench = _json(["compile", path])["workbench"]  # MJCF's world body
+        for f in frames:
+            for j in range(model.njnt):
+                var = model.joint(j).name.rsplit("__", 1)[-1]
+                data.qpos[model.jnt_qposadr[j]] = f["variables"][var]
+            mujoco.mj_forward(model, data)
+            rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+            assert rows.sum() >= 3 * len(cuts)
+            assert np.abs(data.efc_pos[: data.nefc][rows]).max() < 1e-9
+            for link in [k for k in f["links"] if k not in ("Ground", bench)]:
+                t = np.array(f["links"][link])
+                assert np.abs(data.body(link).xpos - t[:3, 3]).max() < 1e-9, link
+                assert np.abs(data.body(link).xmat.reshape(3, 3) - t[:3, :3]).max() < 1e-9
+            if name == "whitworth":
+                t = np.array(data.body("ram").xmat).reshape(3, 3)
+                wrist = t @ [0.5, 0, 0] + data.body("ram").xpos
+                sign = 1 if wrist[0] > _whitworth(f["variables"]["th"], 1)[1][0] else -1
+                assert np.linalg.norm(wrist[:2] - _whitworth(f["variables"]["th"], sign)[2]) \
+                    < 1e-9
