@@ -826,9 +826,18 @@ def test_watt_two_with_no_guess_at_all(tmp_path):
     assert [lp["pair"] for lp in doc["loops"]] == ["Joint-B", "Joint-D"]
     assert len(doc["closed_form"]["branches"]) == 4
     signs = [(s1, s2) for s1 in (1, -1) for s2 in (1, -1)]
-    modes = _json(["modes", path, "--set", "th=0", "--json"])["modes"]
+    listing = _json(["modes", path, "--set", "th=0", "--json"])
+    modes = listing["modes"]
     got = {tuple(_watt_two_pins(m)) for m in modes}
     assert len(modes) == 4
+    # the modes found from Halton starts give their angles within (-pi, pi] (Newton had
+    # landed on qc = 387.48deg, phi_out = 181.64deg); the model's own keeps its values
+    for k, m in enumerate(modes):
+        if k != listing["model_mode"]:
+            assert all(-math.pi < m["variables"][v] <= math.pi
+                       for v in ("phi_out", "qa", "qr", "qc")), m["variables"]
+    own = _json(["pose", path, "--set", "th=0", "--json"])["variables"]
+    assert modes[listing["model_mode"]]["variables"] == own
     for s in signs:
         want = np.hstack(_watt_two(0.0, s))
         assert min(np.max(np.abs(np.array(g) - want)) for g in got) < 1e-9

@@ -379,13 +379,35 @@ def find_modes(linkage: Linkage, x_fixed: np.ndarray, p: np.ndarray, *,
     if x.shape[0]:
         x = x[distinct(pose_features(linkage, x, p))]
         tree = [(pr.type, pr.variables) for pr in linkage.pairs if not pr.loop_closing]
-        x = into_limits(x, lim, periodic_columns(tree, linkage.index))
+        periodic = periodic_columns(tree, linkage.index)
+        x = into_limits(x, lim, periodic)
+        x = _turns_wrapped(linkage, x, p, pts[: len(seeds)], sorted(periodic - set(lim)))
     inside = within_limits(linkage, x, p) if limits else np.ones(x.shape[0], dtype=bool)
     kept, out = x[inside], x[~inside]
     kept = kept[mode_order(linkage, kept)] if kept.shape[0] else kept
     return ModeSearch(kept, int(out.shape[0]), int(pts.shape[0]), out,
                       int(len(distinct(pose_features(linkage, singular, p))))
                       if singular.shape[0] else 0)
+
+
+def _turns_wrapped(linkage: Linkage, x: np.ndarray, p: np.ndarray, seeds: np.ndarray,
+                   cols: list[int]) -> np.ndarray:
+    """``x`` (K, n) with the periodic angles ``cols`` (no limits) wrapped into (-pi, pi]
+    (Newton from a start lands on any turn of them: 387deg is 27deg), except in the
+    assemblies that are a seed's (their representation is kept: motions from them go on
+    from the values the seed had). The same link placements either way."""
+    if not cols or x.shape[0] == 0:
+        return x
+    other = np.ones(x.shape[0], dtype=bool)
+    if seeds.shape[0]:
+        feats = pose_features(linkage, np.concatenate([seeds, x]), p)
+        own, rows = feats[: seeds.shape[0]], feats[seeds.shape[0]:]
+        gap = np.max(np.abs(rows[:, None, :] - own[None, :, :]), axis=2)
+        other = np.min(gap, axis=1) > SAME_POSE
+    out = x.copy()
+    pick = np.ix_(other, cols)
+    out[pick] = _wrap(out[pick])
+    return out
 
 
 def mode_index(linkage: Linkage, search: ModeSearch, x: np.ndarray, p: np.ndarray
