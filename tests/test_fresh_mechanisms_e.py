@@ -321,6 +321,12 @@ def test_elliptic_trammel_driven_by_its_bar(tmp_path):
         assert abs(_pt(f, "shoeY")[0]) < 1e-9 and abs(_pt(f, "shoeX")[1]) < 1e-9
     _continuous(frames, math.radians(5), ["w"])
     _reference_branch_is_numeric(path, "turn", doc, frames)
+    out = tmp_path / "trace.json"
+    res = run_cli(["animate", path, "--motion", "turn", "--trace", "bar:2,0,0", "--json", out])
+    assert res.exit_code == 0, res.stderr
+    trace = np.array(json.loads(out.read_text())["traces"]["bar:2,0,0"])
+    assert trace.shape == (73, 3)
+    assert np.max(np.abs(trace[:, 0] ** 2 / 9 + trace[:, 1] ** 2 / 4 - 1)) < 1e-12
     for phi in (0.2, 2.5, 4.0):
         v = _velocity(path, "bar", (2, 0, 0), "phi", phi)
         assert np.max(np.abs(v - [3 * math.sin(phi), 2 * math.cos(phi), 0])) < 1e-9
