@@ -1058,3 +1058,25 @@ def test_mjcf_of_the_multi_loop_mechanisms_closes_in_mujoco(tmp_path):
                 sign = 1 if wrist[0] > _whitworth(f["variables"]["th"], 1)[1][0] else -1
                 assert np.linalg.norm(wrist[:2] - _whitworth(f["variables"]["th"], sign)[2]) \
                     < 1e-9
+
+
+def test_whitworth_driven_by_time(tmp_path):
+    """drive: {th: 0.5 + 2 t}: the ram's velocity and acceleration at t = 0, 0.5, 1 are
+    2 dD/dth and 4 d2D/dth2 of the recomputed wrist (central differences)."""
+    path = _model(tmp_path, "timed", WHITWORTH.replace("drive: {th: 30deg}",
+                                                       "drive: {th: 0.5 + 2*t}"))
+    doc = _json(["kinematics", path, "--link", "ram", "--point", "0.5,0,0", "--time", "0..1",
+                 "--frames", "3", "--order", "2", "--json"])
+    sign = None
+    for f in doc["frames"]:
+        th = 0.5 + 2 * f["time"]
+        assert abs(f["variables"]["th"] - th) < 1e-12
+        got = np.array([-f["variables"]["x"] + 0.5, W_H])  # the ram at (-x, h)
+        if sign is None:
+            sign = min((1, -1), key=lambda s: np.linalg.norm(_whitworth(th, s)[2] - got))
+        assert np.linalg.norm(_whitworth(th, sign)[2] - got) < 1e-9
+        h = 1e-4
+        d = [_whitworth(th + k * h, sign)[2] for k in (-1, 0, 1)]
+        assert np.max(np.abs(np.array(f["linear_velocity"][:2]) - (d[2] - d[0]) / h)) < 1e-7
+        acc = 4 * (d[2] - 2 * d[1] + d[0]) / h**2
+        assert np.max(np.abs(np.array(f["linear_acceleration"][:2]) - acc)) < 1e-5
