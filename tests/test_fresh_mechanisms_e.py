@@ -1080,3 +1080,43 @@ def test_whitworth_driven_by_time(tmp_path):
         assert np.max(np.abs(np.array(f["linear_velocity"][:2]) - (d[2] - d[0]) / h)) < 1e-7
         acc = 4 * (d[2] - 2 * d[1] + d[0]) / h**2
         assert np.max(np.abs(np.array(f["linear_acceleration"][:2]) - acc)) < 1e-5
+
+
+def _cad_parallelograms() -> str:
+    """PARALLELOGRAMS written in place (as from CAD): every link's frame and every joint's
+    frame in one common frame at the pose a1 = 60deg, where all variables are 0."""
+
+    def m(x: float, y: float, deg: float) -> str:
+        c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        return "{matrix: " + json.dumps([[c, -s, 0, x], [s, c, 0, y], [0, 0, 1, 0],
+                                         [0, 0, 0, 1]]) + "}"
+
+    tip = (1.0, math.sqrt(3.0))
+    frames = {"base": (0, 0, 0), "c1": (0, 0, 60), "c2": (3, 0, 60), "c3": (5, 0, 60),
+              "deck": (*tip, 0)}
+    joints = [("P1", "a1", "base", "c1", (0, 0)), ("Q1", "b1", "c1", "deck", tip),
+              ("P2", "a2", "base", "c2", (3, 0)), ("Q2", "b2", "c2", "deck", (3 + tip[0], tip[1])),
+              ("P3", "a3", "base", "c3", (5, 0)), ("Q3", "b3", "c3", "deck", (5 + tip[0], tip[1]))]
+    text = "linkc: 1\nname: CadParallelograms\nworkbench: base\npairs:\n"
+    for name, var, lo, up, (x, y) in joints:
+        text += (f"  - type: revolute\n    name: {name}\n    variables: [{var}]\n"
+                 f"    lower: {lo}\n    upper: {up}\n    in_place: {{lower_frame: "
+                 f"{m(*frames[lo])}, upper_frame: {m(*frames[up])}, joint: {m(x, y, 0)}}}\n")
+    return text + ("drive: {a1: 0}\nmotions:\n"
+                   "  turn: {keyframes: [{a1: 0deg}, {a1: 360deg}], resolution: 72}\n")
+
+
+def test_double_parallelogram_written_in_place(tmp_path):
+    path = _model(tmp_path, "cad", _cad_parallelograms())
+    doc = _json(["compile", path])
+    assert doc["mobility"] == 1 and doc["driving_variables"] == {"a1": 0.0}
+    assert [lp["equations_non_redundant"] for lp in doc["loops"]] == [2, 1]
+    for f in _frames(path, "turn"):
+        a = math.radians(60) + f["variables"]["a1"]
+        t = np.array(f["links"]["deck"])
+        assert np.linalg.norm(t[:2, 3] - [2 * math.cos(a), 2 * math.sin(a)]) < 1e-9
+        assert np.max(np.abs(t[:3, :3] - np.eye(3))) < 1e-9
+        for link, base in (("c2", 3.0), ("c3", 5.0)):  # parallel to the first crank
+            np.testing.assert_allclose(np.array(f["links"][link])[:2, :2],
+                                       np.array(f["links"]["c1"])[:2, :2], atol=1e-9)
+            assert abs(np.array(f["links"][link])[0, 3] - base) < 1e-12
