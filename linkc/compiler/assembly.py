@@ -47,6 +47,10 @@ MODE_HOMOTOPY_STARTS = 4
 SAME_POSE = 1e-6
 #: a solution is singular when sigma_min / sigma_max of its loop Jacobian is below this
 SINGULAR = 1e-9
+#: rank tolerance (relative singular value) of a closed candidate's Jacobian: closed to a
+#: residual tol near a singular point, Newton stops about sqrt(tol) away from it (the residual
+#: is quadratic there), where the lost singular values are of that order (1e-6 at 1e-12)
+CLOSED_RANK_TOL = 1e-5
 #: how far an assembled variable may be from its drive: value before check/pose warn
 FAR_ANGLE = math.radians(10.0)
 FAR_LENGTH = 0.1  # of the model's length scale
@@ -126,10 +130,10 @@ class AssemblySearch:
     found_by: int = 0
 
 
-def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndarray
-                  ) -> np.ndarray:
+def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndarray,
+                  rtol: float = 1e-8) -> np.ndarray:
     """Numerical rank of the scaled Jacobian in the ``unknown`` columns at each row of
-    ``x`` (N, n): (N,) ints (singular values above 1e-8 of the largest)."""
+    ``x`` (N, n): (N,) ints (singular values above ``rtol`` of the largest)."""
     _, jac = fn(x)
     a = jac[:, :, unknown] * scale[unknown]
     if a.size == 0:
@@ -138,7 +142,7 @@ def jacobian_rank(fn: System, x: np.ndarray, unknown: np.ndarray, scale: np.ndar
     out = np.zeros(x.shape[0], dtype=int)
     if finite.any():
         sv = np.linalg.svd(a[finite], compute_uv=False)
-        out[finite] = np.sum(sv > 1e-8 * np.maximum(sv[:, :1], 1.0), axis=1)
+        out[finite] = np.sum(sv > rtol * np.maximum(sv[:, :1], 1.0), axis=1)
     return out
 
 
@@ -156,7 +160,7 @@ class _Candidates:
 
     def add(self, x: np.ndarray, start: int) -> bool:
         """Remember ``x``; True when it is generic and inside the limits (stop searching)."""
-        r = int(jacobian_rank(self.fn, x[None], self.unknown, self.scale)[0])
+        r = int(jacobian_rank(self.fn, x[None], self.unknown, self.scale, CLOSED_RANK_TOL)[0])
         key = (bool(self.acceptable(x)), r)
         self.found.append((key, start, x.copy()))
         return key[0] and r >= self.generic
@@ -375,13 +379,35 @@ def find_modes(linkage: Linkage, x_fixed: np.ndarray, p: np.ndarray, *,
     if x.shape[0]:
         x = x[distinct(pose_features(linkage, x, p))]
         tree = [(pr.type, pr.variables) for pr in linkage.pairs if not pr.loop_closing]
-        x = into_limits(x, lim, periodic_columns(tree, linkage.index))
+        periodic = periodic_columns(tree, linkage.index)
+        x = into_limits(x, lim, periodic)
+        x = _turns_wrapped(linkage, x, p, pts[: len(seeds)], sorted(periodic - set(lim)))
     inside = within_limits(linkage, x, p) if limits else np.ones(x.shape[0], dtype=bool)
     kept, out = x[inside], x[~inside]
     kept = kept[mode_order(linkage, kept)] if kept.shape[0] else kept
     return ModeSearch(kept, int(out.shape[0]), int(pts.shape[0]), out,
                       int(len(distinct(pose_features(linkage, singular, p))))
                       if singular.shape[0] else 0)
+
+
+def _turns_wrapped(linkage: Linkage, x: np.ndarray, p: np.ndarray, seeds: np.ndarray,
+                   cols: list[int]) -> np.ndarray:
+    """``x`` (K, n) with the periodic angles ``cols`` (no limits) wrapped into (-pi, pi]
+    (Newton from a start lands on any turn of them: 387deg is 27deg), except in the
+    assemblies that are a seed's (their representation is kept: motions from them go on
+    from the values the seed had). The same link placements either way."""
+    if not cols or x.shape[0] == 0:
+        return x
+    other = np.ones(x.shape[0], dtype=bool)
+    if seeds.shape[0]:
+        feats = pose_features(linkage, np.concatenate([seeds, x]), p)
+        own, rows = feats[: seeds.shape[0]], feats[seeds.shape[0]:]
+        gap = np.max(np.abs(rows[:, None, :] - own[None, :, :]), axis=2)
+        other = np.min(gap, axis=1) > SAME_POSE
+    out = x.copy()
+    pick = np.ix_(other, cols)
+    out[pick] = _wrap(out[pick])
+    return out
 
 
 def mode_index(linkage: Linkage, search: ModeSearch, x: np.ndarray, p: np.ndarray
