@@ -925,3 +925,19 @@ def test_angle_in_a_sets_file_length_column(models, tmp_path):
     assert run_cli(["pose", models["slider"], "--sets", sets, "-o", out]).exit_code == 0
     rows = out.read_text().splitlines()
     assert len(rows) == 3
+
+
+def test_time_motion_refuses_a_huge_frame_count_before_building_anything(models, monkeypatch):
+    """--time with --frames 1e9 was refused only after a list of 1e9 resolutions had been
+    built (32 s and gigabytes); the budget is now checked on the count itself."""
+    import linkc
+    from linkc.errors import ArgumentError
+    from linkc.numeric import frames, motion
+
+    def no_lists(*args, **kwargs):
+        raise AssertionError("resolutions() must not be asked for a billion segments")
+
+    linkage = linkc.compile_file(models["timed"])
+    monkeypatch.setattr(motion, "resolutions", no_lists)
+    with pytest.raises(ArgumentError, match="`frames` 1000000000"):
+        frames.time_motion(linkage, (0.0, 1.0), frames=10**9)

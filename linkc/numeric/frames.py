@@ -86,7 +86,6 @@ def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | No
     times, the driving values of the time functions there (drivers without one keep the
     model's; :func:`linkc.numeric.rates.time_motion`), played in B - A seconds unless
     ``cycle_time`` (so an animation's time is t - A)."""
-    from linkc.numeric import motion as mo
     from linkc.numeric.rates import driver_law
     from linkc.numeric.rates import time_motion as through_times
 
@@ -101,7 +100,9 @@ def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | No
     count = DEFAULT_FRAMES if frames is None else frames
     if count < 2:
         raise ArgumentError(f"`time` needs at least 2 frames, got {count}")
-    mo.resolutions(1, count - 1, usage=True)  # the frame budget, before the time functions
+    from linkc.budgets import check_frames
+
+    check_frames(count, usage=True, what=f"`frames` {count}")  # before the times are made
     return through_times(linkage, law, np.linspace(start, end, count), cycle_time)
 
 
