@@ -199,8 +199,12 @@ def main() -> str:
         "same values bit for bit) and the two-unknown gains are written out (18x -> 15x). "
         "What is left is numpy's per-call overhead on the batched levels (about 250 calls on "
         "248 frames, then a kernel evaluation, a Hermite prediction, a Newton step and the "
-        "checks on 3,340) and the coarse pass's 11 marches; meeting 10x would take dropping a "
-        "level, which loosens the branch-keeping margins.",
+        "checks on 3,340) and the coarse pass's 11 marches. Dropping the first batched level "
+        "was tried (the last level predicted from the coarse pass's 12 frames, largest "
+        "prediction error 3.3e-4, so two Newton rounds over all 3,588 frames and a third on "
+        "1,199 of them): 1.5-1.65 ms against 1.44-1.53 ms, slower, since one round over every "
+        "frame (the kernel 0.18 ms, Cramer's rule 0.03 ms) costs as much as the first level's "
+        "248 frames. Below 10x every piece would have to be near its floor at once.",
         "",
         *floor_lines(fourbar, turn, closed[0]),
         "",

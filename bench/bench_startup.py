@@ -165,13 +165,15 @@ def main() -> str:
     help_note = help_prose()
     rows += pose_rows()
     rows += export_rows()
-    with tempfile.TemporaryDirectory() as tmp:
-        def animate(frames: int) -> float:
-            return best(LINKC + ["animate", "models/fourbar.yaml", "--drive",
-                                 "theta1=0..360deg", "--frames", str(frames), "--json",
-                                 str(Path(tmp) / f"m{frames}.json")], 3,
-                        env={"LINKC_NO_CACHE": "1"})
-        two, many = animate(2), animate(3600)
+    with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as cache_home:
+        env = {"XDG_CACHE_HOME": cache_home, "LINKC_NO_CACHE": "0"}  # warm: the frames' cost
+
+        def animate(frames: int) -> list[str]:
+            return LINKC + ["animate", "models/fourbar.yaml", "--drive", "theta1=0..360deg",
+                            "--frames", str(frames), "--json", str(Path(tmp) / f"m{frames}.json")]
+        best(animate(2), 1, env)  # fills the cache
+        t = interleaved({"two": (animate(2), env), "many": (animate(3600), env)}, 9)
+        two, many = t["two"], t["many"]
     lines = [HEADING, "",
              "`bench/bench_startup.py`: best wall time of whole processes, side by side. "
              f"Load average {load0:.1f} at start, {os.getloadavg()[0]:.1f} at end "
@@ -185,7 +187,8 @@ def main() -> str:
                      f"{target} |")
     lines += ["", help_note]
     extra = many - two
-    lines += ["", f"`animate --json` of the four-bar: 3,600 frames {many:.3f} s, 2 frames "
+    lines += ["", f"`animate --json` of the four-bar (cache warm, run alternately): 3,600 frames "
+              f"{many:.3f} s, 2 frames "
               f"{two:.3f} s: the 3,598 more frames add {extra:.3f} s (goal <= 0.25 s: "
               f"{'met' if extra <= 0.25 else 'missed'}; JSON written by orjson from numpy "
               "arrays).", "",
