@@ -144,12 +144,15 @@ def check_file(
     cache: bool = False,
 ) -> list[Diagnostic]:
     """Diagnostics of the model file at ``path`` (empty when it is valid). ``cache`` with
-    the default compile step: the compiled linkage and the diagnostics through the compile
-    cache (:mod:`linkc.compiler.cache`; the linkage is the one ``linkc pose`` of the file
-    compiles, so a check warms the cache for the other commands and a second check of an
-    unchanged file, its attachments and meshes reads its diagnostics back)."""
+    the default compile step (and ``LINKC_NO_CACHE`` unset): the compiled linkage and the
+    diagnostics through the compile cache (:mod:`linkc.compiler.cache`; the linkage is the
+    one ``linkc pose`` of the file compiles, so a check warms the cache for the other
+    commands and a second check of an unchanged file, its attachments and meshes reads its
+    diagnostics back)."""
+    from linkc.compiler.cache import enabled_by_environment
+
     name = os.fspath(path)
-    if cache and compile_step is _compile_and_check:
+    if cache and compile_step is _compile_and_check and enabled_by_environment():
         return _cached_check(name)
     try:
         model = _resolved(name, keep_expect_problems=compile_step is not None)
