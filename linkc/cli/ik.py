@@ -149,8 +149,8 @@ def ik_command(
 
             return summarize(model_ik())
 
-        summary = derived(model, param, ("ik summary", *asked[1:]), summary_of)
         matrix = None if target is None else transform_from_text(target, values, "--target")
+        summary = derived(model, param, ("ik summary", *asked[1:]), summary_of)
         return _report(summary, model_ik, matrix, output if emit else None, as_json)
 
     run(action, OPTIONS, force=force)
