@@ -911,3 +911,25 @@ def test_a_constant_marker_angle_is_printed_as_itself(tmp_path):
         pin = _link_point(frame, "bar", [0, 0, 0])
         angle = math.radians(20) + frame["variables"]["crank"]
         assert np.allclose(pin[:2], [4 * math.cos(angle), 4 * math.sin(angle)], atol=1e-9)
+
+
+def test_api_refuses_values_that_are_not_finite(tmp_path):
+    """From Python, a NaN or infinite driving value or parameter is an ArgumentError naming
+    it (it was a SolveError about 'the implicit equations' of a model without any, at
+    'crank = nandeg'); motions refuse such keyframes the same way."""
+    import pytest
+
+    import linkc
+    from linkc.errors import ArgumentError
+    from linkc.numeric.motion import motion_from_keyframes
+    from linkc.numeric.pose import solve_pose
+
+    lk = linkc.compile_file(_model(tmp_path, "tilted", TILTED_CRANK))
+    for values, params, name in (({"crank": math.nan}, None, "crank"),
+                                 ({"crank": -math.inf}, None, "crank"),
+                                 ({"crank": 0.3}, {"b": math.inf}, "b")):
+        with pytest.raises(ArgumentError, match=f"'{name}' must be a finite number"):
+            solve_pose(lk, values, params)
+    with pytest.raises(ArgumentError, match="finite"):
+        motion_from_keyframes(lk, [{"crank": 0.0}, {"crank": math.nan}], frames=5)
+    assert solve_pose(lk, {"crank": 0.3}).residual < 1e-12

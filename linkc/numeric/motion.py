@@ -879,6 +879,8 @@ def _failure(linkage: Linkage, solver: _Solver, stuck: _Stuck, n_frames: int) ->
     text = (f"cannot close at {describe_drivers(linkage, target, changing)} (frame {f + 1} of "
             f"{n_frames}): residual {worst:.3g}; the motion locks at "
             f"{describe_drivers(linkage, stuck.d, changing)} ({kind}, sigma_min {smin:.2g})")
-    if which is None:
+    if which is None and linkage.implicit is not None:
         return SolveError(f"the implicit equations {text}", Location(linkage.path))
+    if which is None:  # no finite closure residual (an overflow on the way)
+        return SolveError(f"the loops {text}", Location(linkage.path))
     return SolveError(f"the loop closed by pair {which.pair!r} {text}", which.location)

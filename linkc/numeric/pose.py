@@ -9,6 +9,7 @@ values instead (Newton may then land on any branch).
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -48,12 +49,23 @@ def describe_values(linkage: Linkage, x: np.ndarray) -> str:
     return ", ".join(parts) if parts else "(no driving variables)"
 
 
+def _finite(name: str, value: float) -> float:
+    """``value`` as a float; an :class:`ArgumentError` naming ``name`` when it is NaN or
+    infinite (no pose has it)."""
+    v = float(value)
+    if not math.isfinite(v):
+        raise ArgumentError(f"{name!r} must be a finite number, got {v}")
+    return v
+
+
 def check_values(linkage: Linkage, values: Mapping[str, float]) -> None:
-    """Reject names that are not settable driving variables, with a reason."""
+    """Reject names that are not settable driving variables, with a reason, and values
+    that are not finite numbers."""
     loop_of = {v: lp.pair for lp in linkage.loops for v in lp.loop_variables}
     closing_of = {v: lp.pair for lp in linkage.loops for v in lp.closing_variables}
     for name in values:
         if name in linkage.driving_variables:
+            _finite(name, values[name])
             continue
         if name in loop_of:
             why = (f"{name!r} is a loop variable, determined by the loop closed by pair "
@@ -84,7 +96,7 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
             close = difflib.get_close_matches(name, linkage.parameter_names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ArgumentError(f"{name!r} is not a simple parameter of {linkage.name}{hint}")
-        p[linkage.parameter_names.index(name)] = float(value)
+        p[linkage.parameter_names.index(name)] = _finite(name, value)
     return p
 
 
@@ -227,9 +239,12 @@ def _failure(linkage: Linkage, state: State, x_target: np.ndarray, reached: floa
         if v > worst:
             worst, which = v, lp
     where = describe_values(linkage, x_target)
-    if which is None:
+    if which is None and linkage.implicit is not None:
         return SolveError(f"the implicit equations cannot be solved at {where}",
                           Location(linkage.path))
+    if which is None:  # no finite residual anywhere (an overflow on the way)
+        return SolveError(f"the loops cannot close at {where}: no finite closure residual "
+                          "there", Location(linkage.path))
     return SolveError(
         f"the loop closed by pair {which.pair!r} cannot close at {where}: residual "
         f"{worst:.3g} (continuation from the model's pose stopped at {reached:.0%} of the way, "
