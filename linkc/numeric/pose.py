@@ -9,7 +9,6 @@ values instead (Newton may then land on any branch).
 from __future__ import annotations
 
 import difflib
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -49,13 +48,15 @@ def describe_values(linkage: Linkage, x: np.ndarray) -> str:
     return ", ".join(parts) if parts else "(no driving variables)"
 
 
-def _finite(name: str, value: float) -> float:
-    """``value`` as a float; an :class:`ArgumentError` naming ``name`` when it is NaN or
-    infinite (no pose has it)."""
-    v = float(value)
-    if not math.isfinite(v):
-        raise ArgumentError(f"{name!r} must be a finite number, got {v}")
-    return v
+def _finite(name: str, value):
+    """``value`` (a number, or an array of them for batched callers) unchanged; an
+    :class:`ArgumentError` naming ``name`` when it is or holds a NaN or an infinity (no pose
+    has it)."""
+    values = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(values)):
+        bad = values if values.ndim == 0 else values[~np.isfinite(values)][0]
+        raise ArgumentError(f"{name!r} must be a finite number, got {float(bad)}")
+    return value
 
 
 def check_values(linkage: Linkage, values: Mapping[str, float]) -> None:
@@ -96,7 +97,7 @@ def parameter_vector(linkage: Linkage, parameters: Mapping[str, float]) -> np.nd
             close = difflib.get_close_matches(name, linkage.parameter_names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ArgumentError(f"{name!r} is not a simple parameter of {linkage.name}{hint}")
-        p[linkage.parameter_names.index(name)] = _finite(name, value)
+        p[linkage.parameter_names.index(name)] = float(_finite(name, value))
     return p
 
 
