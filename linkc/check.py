@@ -14,7 +14,15 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from linkc.errors import Diagnostic, LinkcError, Location, UsageError, escape, quote
+from linkc.errors import (
+    Diagnostic,
+    LinkcError,
+    Location,
+    SemanticError,
+    UsageError,
+    escape,
+    quote,
+)
 
 #: the compile step: diagnostics for a resolved model (an empty list when it is fine)
 CompileStep = Callable[[Any], list[Diagnostic]]
@@ -170,7 +178,6 @@ def _resolved(name: str, keep_expect_problems: bool = False) -> Any:
     top-level ``linkc:`` key); ``keep_expect_problems``: problems of its ``expect:`` block are
     kept on the model for the check to report, not raised."""
     from linkc.compiler.load import resolve_source
-    from linkc.errors import SemanticError
     from linkc.source import load_source
 
     source = load_source(name)

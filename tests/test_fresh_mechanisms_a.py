@@ -19,34 +19,14 @@ from pathlib import Path
 
 import numpy as np
 from conftest import run_cli
-
-TAU = 2.0 * math.pi
+from fresh_cli import cli_json as _json
+from fresh_cli import compiled as _compiled
+from fresh_cli import model_file as _model
+from fresh_cli import motion_frames as _frames
+from fresh_cli import wrap as _wrap
 
 
 # ----------------------------------------------------------------------------- helpers
-def _model(folder: Path, name: str, text: str) -> Path:
-    path = folder / f"{name}.yaml"
-    path.write_text(text)
-    return path
-
-
-def _json(args: list) -> dict:
-    res = run_cli([str(a) for a in args])
-    assert res.exit_code == 0, res.stderr
-    return json.loads(res.stdout)
-
-
-def _frames(path: Path, motion: str, *extra) -> list[dict]:
-    out = path.with_suffix(f".{len(extra)}.json")
-    res = run_cli(["animate", path, "--motion", motion, "--json", out, "--force", *extra])
-    assert res.exit_code == 0, res.stderr
-    return json.loads(out.read_text())["frames"]
-
-
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % TAU - math.pi
-
-
 def _link_point(frame: dict, link: str, point) -> np.ndarray:
     t = np.array(frame["links"][link])
     return t[:3, :3] @ np.asarray(point, dtype=float) + t[:3, 3]
@@ -66,12 +46,6 @@ def _same_branch(points: list[np.ndarray], expected: list[tuple[np.ndarray, ...]
     """Max distance of ``points`` from the branch of ``expected`` that the first one is on."""
     k = int(np.argmin([np.linalg.norm(points[0] - e) for e in expected[0]]))
     return max(float(np.linalg.norm(p - e[k])) for p, e in zip(points, expected, strict=True))
-
-
-def _compiled(path: Path) -> dict:
-    doc = _json(["compile", path, "--closed-form"])
-    assert doc["closed_form"]["available"], doc["closed_form"]["reason"]
-    return doc
 
 
 def _branch_equals_numeric(path: Path, motion: str, doc: dict, numeric: list[dict]) -> None:

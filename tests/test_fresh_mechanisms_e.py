@@ -16,35 +16,16 @@ from pathlib import Path
 
 import numpy as np
 from conftest import run_cli
+from fresh_cli import TAU
+from fresh_cli import cli_json as _json
+from fresh_cli import compiled as _compiled
+from fresh_cli import model_file as _model
+from fresh_cli import motion_frames as _frames
+from fresh_cli import wrap as _wrap
 from robot_clients import requires_mujoco
-
-TAU = 2.0 * math.pi
 
 
 # ----------------------------------------------------------------------------- helpers
-def _model(folder: Path, name: str, text: str) -> Path:
-    path = folder / f"{name}.yaml"
-    path.write_text(text)
-    return path
-
-
-def _json(args: list) -> dict:
-    res = run_cli([str(a) for a in args])
-    assert res.exit_code == 0, res.stderr
-    return json.loads(res.stdout)
-
-
-def _frames(path: Path, motion: str, *extra) -> list[dict]:
-    out = path.with_suffix(f".{len(extra)}.json")
-    res = run_cli(["animate", path, "--motion", motion, "--json", out, "--force", *extra])
-    assert res.exit_code == 0, res.stderr
-    return json.loads(out.read_text())["frames"]
-
-
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % TAU - math.pi
-
-
 def _pt(frame: dict, link: str, point=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A point given in ``link``'s frame, in ground coordinates."""
     t = np.array(frame["links"][link])
@@ -67,12 +48,6 @@ def _on_branch(got: list, options: list) -> float:
     ``options``: one assembly branch kept through the whole motion."""
     k = int(np.argmin([np.linalg.norm(got[0] - o) for o in options[0]]))
     return max(float(np.linalg.norm(g - o[k])) for g, o in zip(got, options, strict=True))
-
-
-def _compiled(path: Path) -> dict:
-    doc = _json(["compile", path, "--closed-form"])
-    assert doc["closed_form"]["available"], doc["closed_form"]["reason"]
-    return doc
 
 
 def _same_frames(fa: list[dict], fb: list[dict], tol: float = 1e-9) -> None:

@@ -258,7 +258,7 @@ def kernel_functions(src: str, fcode: types.CodeType | None = None) -> tuple[Cal
     return fns
 
 
-def _bind(src: str, names: dict) -> Callable:
+def bind_function(src: str, names: dict) -> Callable:
     """The one function defined by the generated ``src``, its globals ``names`` only."""
     return types.FunctionType(_code(src), dict(names))
 

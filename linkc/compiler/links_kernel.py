@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from linkc.compiler.codegen import _TEMP, Value, _bind, _Emitter, _forward
+from linkc.compiler.codegen import _TEMP, Value, _Emitter, _forward, bind_function
 from linkc.compiler.kinematics import StepKernel
 
 _UFUNCS = {"cos": np.cos, "sin": np.sin, "add": np.add, "subtract": np.subtract,
@@ -128,7 +128,7 @@ class LinksKernel:
                  constants: Sequence[tuple[int, str, float]], links_src: str) -> None:
         self.n_links, self.n_scratch, self.links_src = n_links, n_scratch, links_src
         self.constants = tuple(constants)
-        self._links = _bind(links_src, _UFUNCS)
+        self._links = bind_function(links_src, _UFUNCS)
         self._rows = {kind: np.array([k for k, w, _ in self.constants if w == kind], dtype=int)
                       for kind in ("", "c", "s")}
         self._values = {kind: np.array([v for _, w, v in self.constants if w == kind])

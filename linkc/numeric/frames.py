@@ -86,6 +86,7 @@ def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | No
     times, the driving values of the time functions there (drivers without one keep the
     model's; :func:`linkc.numeric.rates.time_motion`), played in B - A seconds unless
     ``cycle_time`` (so an animation's time is t - A)."""
+    from linkc.budgets import check_frames
     from linkc.numeric.rates import driver_law
     from linkc.numeric.rates import time_motion as through_times
 
@@ -100,8 +101,6 @@ def time_motion(linkage: Linkage, time: tuple[float, float], *, frames: int | No
     count = DEFAULT_FRAMES if frames is None else frames
     if count < 2:
         raise ArgumentError(f"`time` needs at least 2 frames, got {count}")
-    from linkc.budgets import check_frames
-
     check_frames(count, usage=True, what=f"`frames` {count}")  # before the times are made
     return through_times(linkage, law, np.linspace(start, end, count), cycle_time)
 

@@ -35,12 +35,16 @@ class StraightLine:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.source, self.constants, self._run = state["source"], state["constants"], None
 
-    def __call__(self, *args: Any) -> tuple:
+    def function(self):
+        """The compiled ``run`` (compiled once; a SyntaxError when the source cannot be)."""
         if self._run is None:
-            namespace: dict[str, Any] = {"_np": np, "_c": self.constants}
-            exec(compile(self.source, "<linkc straight-line program>", "exec"), namespace)  # noqa: S102 - linkc's own generated code
-            self._run = namespace["run"]
-        return self._run(*args)
+            from linkc.compiler.codegen import bind_function
+
+            self._run = bind_function(self.source, {"_np": np, "_c": self.constants})
+        return self._run
+
+    def __call__(self, *args: Any) -> tuple:
+        return self.function()(*args)
 
 
 def finish_branches(out: np.ndarray, wrap: Sequence[bool]) -> np.ndarray:

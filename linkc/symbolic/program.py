@@ -366,11 +366,12 @@ def straight_line(args: Sequence[sp.Symbol], assignments: Sequence[tuple[sp.Symb
         return None
     source = "\n".join([f"def run({', '.join(f'_a{k}' for k in range(len(args)))}):",
                         *writer.lines, f"    return ({', '.join(results)},)", ""])
+    code = StraightLine(source, writer.constants)
     try:
-        compile(source, "<linkc straight-line program>", "exec")
+        code.function()  # compiled once here: the caller runs it
     except (SyntaxError, RecursionError, MemoryError, ValueError):
         return None
-    return StraightLine(source, writer.constants)
+    return code
 
 
 def compile_program(program: Program):
